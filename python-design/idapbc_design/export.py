@@ -1,0 +1,173 @@
+"""CasADi SX functions to ``idapbc-graph`` JSON (docs/graph-format.md).
+
+The node list is read from CasADi's instruction API (``cse`` on,
+``live_variables`` off). Op ids are mapped to names through CasADi's own
+``OP_*`` constants, by name, at export time: no integer is hard-coded here.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from pathlib import Path
+
+import casadi as ca
+
+from . import __version__
+from .symbols import INPUTS, PARAMETERS
+from .uips import Design, Fn
+
+FORMAT = "idapbc-graph"
+VERSION = 1
+
+# The format's vocabulary: op name -> arity (docs/graph-format.md, "Nodes").
+UNARY = (
+    "neg sq twice inv sqrt exp log sin cos tan asin acos atan sinh cosh tanh fabs sign floor ceil not"
+).split()
+BINARY = (
+    "add sub mul div pow constpow atan2 fmin fmax fmod copysign lt le eq ne and or if_else_zero"
+).split()
+ARITY = {**{o: 1 for o in UNARY}, **{o: 2 for o in BINARY}}
+
+
+class ExportError(Exception):
+    """The expression uses something the format cannot carry."""
+
+
+def casadi_op_names() -> dict[int, str]:
+    """CasADi op id -> lower-case name, from the ``casadi.OP_*`` constants."""
+    names: dict[int, str] = {}
+    for attr in sorted(dir(ca)):
+        if attr.startswith("OP_"):
+            op_id = getattr(ca, attr)
+            if op_id in names:
+                raise ExportError(f"casadi op id {op_id} has two names: {names[op_id]}, {attr}")
+            names[op_id] = attr[3:].lower()
+    return names
+
+
+def script_sha256() -> str:
+    """SHA-256 of the design package's sources: path NUL bytes NUL, sorted by path."""
+    root = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for path in sorted(root.glob("*.py")):
+        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    return h.hexdigest()
+
+
+def function_graph(fn: Fn, design: Design, ops: dict[int, str]) -> dict:
+    """Export one function as a flat, topologically ordered, deduplicated node list."""
+    s = design.s
+    sym_names = list(fn.inputs) + [p.name for p in PARAMETERS]
+    in_syms = [s[n] for n in sym_names]
+    outs = [ca.densify(e) for _, e in fn.outputs]
+    f = ca.Function(fn.name, in_syms, outs, {"cse": True, "live_variables": False})
+
+    nodes: list[dict] = []
+    index: dict[str, int] = {}  # canonical key -> node index (hash-consing)
+    slot: dict[int, int] = {}  # CasADi work slot -> node index
+    out_nodes = [[None] * e.numel() for e in outs]
+
+    def add(node: dict) -> int:
+        key = json.dumps(node, sort_keys=True)
+        if key not in index:
+            index[key] = len(nodes)
+            nodes.append(node)
+        return index[key]
+
+    for k in range(f.n_instructions()):
+        op = ops.get(f.instruction_id(k))
+        ins = list(f.instruction_input(k))
+        res = list(f.instruction_output(k))
+        if op == "input":
+            name = sym_names[ins[0]]
+            kind = "input" if ins[0] < len(fn.inputs) else "param"
+            slot[res[0]] = add({"op": kind, "name": name})
+        elif op == "const":
+            value = float(f.instruction_constant(k))
+            if not math.isfinite(value):
+                raise ExportError(f"{fn.name}: non-finite constant {value}")
+            slot[res[0]] = add({"op": "const", "value": value})
+        elif op == "output":
+            out_nodes[res[0]][res[1]] = slot[ins[0]]
+        elif op in ARITY:
+            if len(ins) != ARITY[op]:
+                raise ExportError(f"{fn.name}: op {op} has {len(ins)} arguments, expected {ARITY[op]}")
+            slot[res[0]] = add({"op": op, "args": [slot[i] for i in ins]})
+        else:
+            raise ExportError(f"{fn.name}: casadi op {op!r} is not in the idapbc-graph vocabulary")
+
+    outputs = []
+    for (name, _), e, col_major in zip(fn.outputs, outs, out_nodes):
+        rows, cols = e.shape
+        if any(n is None for n in col_major):
+            raise ExportError(f"{fn.name}.{name}: an output entry was never written")
+        row_major = [col_major[c * rows + r] for r in range(rows) for c in range(cols)]
+        outputs.append({"name": name, "shape": [rows, cols], "nodes": row_major})
+    return {
+        "name": fn.name,
+        "doc": fn.doc,
+        "equation": fn.equation,
+        "role": fn.role,
+        "inputs": list(fn.inputs),
+        "outputs": outputs,
+        "nodes": nodes,
+    }
+
+
+def document(design: Design, model: str) -> dict:
+    ops = casadi_op_names()
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "model": model,
+        "convention": design.convention,
+        "spec": "shared/spec/uips-iida-pbc.md",
+        "generator": {
+            "name": "idapbc_design",
+            "version": __version__,
+            "casadi": ca.__version__,
+            "script_sha256": script_sha256(),
+        },
+        "inputs": [
+            {"name": i.name, "unit": i.unit, "doc": i.doc, "domain": [float(i.domain[0]), float(i.domain[1])]}
+            for i in INPUTS
+        ],
+        "parameters": [
+            {"name": p.name, "unit": p.unit, "doc": p.doc, "default": float(p.default), "kind": p.kind}
+            for p in PARAMETERS
+        ],
+        "functions": [function_graph(fn, design, ops) for fn in design.functions],
+    }
+
+
+def dumps(doc: dict) -> str:
+    """The fixed layout: two-space indent, one node per line, keys in schema order."""
+
+    def one(v) -> str:
+        return json.dumps(v, ensure_ascii=False, allow_nan=False)
+
+    def obj_lines(items: list[str], indent: str) -> str:
+        inner = indent + "  "
+        return "{\n" + ",\n".join(inner + it for it in items) + "\n" + indent + "}"
+
+    def list_lines(values: list[str], indent: str) -> str:
+        if not values:
+            return "[]"
+        inner = indent + "  "
+        return "[\n" + ",\n".join(inner + v for v in values) + "\n" + indent + "]"
+
+    def function(fn: dict, indent: str) -> str:
+        ind = indent + "  "
+        items = [f"{one(k)}: {one(fn[k])}" for k in ("name", "doc", "equation", "role", "inputs")]
+        items.append('"outputs": ' + list_lines([one(o) for o in fn["outputs"]], ind))
+        items.append('"nodes": ' + list_lines([one(n) for n in fn["nodes"]], ind))
+        return obj_lines(items, indent)
+
+    top = [f"{one(k)}: {one(doc[k])}" for k in ("format", "version", "model", "convention", "spec")]
+    top.append('"generator": ' + one(doc["generator"]))
+    top.append('"inputs": ' + list_lines([one(i) for i in doc["inputs"]], "  "))
+    top.append('"parameters": ' + list_lines([one(p) for p in doc["parameters"]], "  "))
+    top.append('"functions": ' + list_lines([function(f, "    ") for f in doc["functions"]], "  "))
+    return obj_lines(top, "") + "\n"
