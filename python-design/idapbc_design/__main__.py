@@ -24,6 +24,7 @@ def generate(model: str, convention: str, points: int) -> tuple[str, list[checks
     reports = checks.check_residuals(design, points=points)
     reports.append(checks.check_equilibrium(design))
     reports.append(checks.check_inertia_pd(design, points=points))
+    reports.append(checks.check_zeta_structure(design, points=points))
     return export.dumps(export.document(design, model)), reports
 
 

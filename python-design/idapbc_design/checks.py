@@ -150,3 +150,35 @@ def check_inertia_pd(design: Design, points: int = DEFAULT_POINTS, seed: int = D
     if not rep.passed:
         raise DesignError(rep, 0.0)
     return rep
+
+
+def check_zeta_structure(design: Design, points: int = DEFAULT_POINTS, seed: int = DEFAULT_SEED,
+                         tol: float = DEFAULT_TOL) -> Report:
+    """ζ̇ (25) is free of ζ, v (10) is affine in ζ, and the exported slope ``dv_dzeta`` holds everywhere.
+
+    The discrete controller relies on all three to integrate ζ by the trapezoidal rule
+    and correct v exactly (controller crate).
+    """
+    s, ex = design.s, design.ex
+    zeta = s["zeta"]
+    name, eq = "dv_dzeta", "(10), (24), (25)"
+    if ca.depends_on(ex["zeta_dot"], zeta) or ca.depends_on(ex["dv_dzeta_full"], zeta):
+        rep = Report(name, eq, float("inf"), float("inf"), {}, False)
+        raise DesignError(rep, tol)
+    fn = next(f for f in design.functions if f.name == name)
+    full = Fn("dv_dzeta_full", "", "", "check", ("x", "theta", "x_dot", "theta_dot"),
+              [("s", ex["dv_dzeta_full"])])
+    pts = sample(points, seed)
+    rep = Report(name, eq, 0.0, 0.0, {}, True)
+    for params in parameter_sets(seed):
+        (at_rest,) = evaluate(fn, design, {"_": np.zeros(1)}, params)
+        (everywhere,) = evaluate(full, design, pts, params)
+        err = np.abs(everywhere[:, 0, 0] - at_rest[0, 0, 0]) / max(abs(at_rest[0, 0, 0]), 1e-300)
+        i = int(np.argmax(err))
+        if err[i] >= rep.max_rel:
+            rep.max_rel = rep.max_abs = float(err[i])
+            rep.worst = {n: float(pts[n][i]) for n in full.inputs}
+    rep.passed = rep.max_rel <= tol
+    if not rep.passed:
+        raise DesignError(rep, tol)
+    return rep

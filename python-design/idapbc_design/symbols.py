@@ -41,6 +41,7 @@ INPUTS: tuple[Input, ...] = (
     Input("x_dot", "m/s", "cart velocity, p1 = ẋ since M_t = I (12)", (-2.0, 2.0)),
     Input("theta_dot", "rad/s", "pendulum rate, p2 = θ̇ since M_t = I (12)", (-6.0, 6.0)),
     Input("zeta", "m/s", "iIDA-PBC integral state ζ, the estimate of c2 G_cᵀ x_p (25), (26)", (-20.0, 20.0)),
+    Input("d", "N", "constant matched disturbance of (9), for the predicted equilibria only", (-1.0, 1.0)),
 )
 
 PARAMETERS: tuple[Parameter, ...] = (

@@ -85,6 +85,7 @@ def build(
     d = Design(convention, s)
     ex = d.ex
     x, th, xd, thd, zeta = (s[n] for n in QPZ)
+    dist = s["d"]
     g, r, R, B, kt, l, b1, b2, J, m, M = (
         s[n] for n in ("g", "r", "R", "B", "kt", "l", "b1", "b2", "J", "m", "M")
     )
@@ -216,6 +217,21 @@ def build(
         "iida_diag", "Diagnostics of one iIDA-PBC step: u_es, u_di, u_c, H_d and ε.",
         "(13), (5), (24), (17), (26)", "control", QPZ,
         [("u_es", u_es), ("u_di", u_di), ("u_c", u_c), ("H_d", H_d), ("eps", eps)],
+    ))
+    # v is affine in ζ with a slope c1 c3 g_d/g1 in which Δ cancels, so the slope is
+    # parameter-only. SX cannot cancel Δ, so it is exported at rest and
+    # checks.check_zeta_structure proves the slope state-free over the domain.
+    at_rest = lambda e: ca.substitute(e, ca.vertcat(q, p), ca.DM.zeros(4, 1))  # noqa: E731
+    ex["dv_dzeta_full"] = ca.jacobian(v, zeta)
+    F(Fn(
+        "dv_dzeta", "∂v/∂ζ = c1 c3 g_d / g1, state-free: v is affine in ζ, and ζ̇ does not depend on ζ.",
+        "(10), (24), (25)", "control", (), [("dv_dzeta", at_rest(ex["dv_dzeta_full"]))],
+    ))
+    g_d0 = at_rest(g_d)
+    F(Fn(
+        "predictions", "Equilibria under a constant d: x* of (21) for IDA-PBC; ζ*, u* of Remark 6 (ζ* needs c1 c3 > 0).",
+        "(21), Remark 6", "check", ("d",),
+        [("x_star", 2 * g_d0 * dist / (P * k)), ("zeta_star", dist / (c1 * c3)), ("u_star", g_d0 * dist)],
     ))
     F(Fn("res_kinetic", "Kinetic matching PDE residual G⊥[−M_d ∇_q(pᵀM_d⁻¹p) + 2 J_2 M_d⁻¹ p].", "(14)", "residual", QP,
          [("residual", res_kin), ("scale", res_kin_scale)]))
