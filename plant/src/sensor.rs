@@ -1,0 +1,189 @@
+//! Measurement model: encoder quantisation and seeded Gaussian noise.
+//! Only used with a sampled-data controller (see `sim`).
+
+use crate::model::State;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::TAU;
+
+/// What the controller sees of `(x, θ, ẋ, θ̇)`. Ideal by default.
+///
+/// * `θ`: an encoder of `theta_counts_per_rev` counts per revolution,
+///   resolution `2π / counts` rad.
+/// * `x`: an encoder of `x_counts_per_rev` on the motor shaft; through the
+///   pulley of radius `r` its resolution is `2π r / counts` m.
+/// * Quantisation rounds to the nearest count (zero-mean error, ±half a count).
+/// * Rates are not quantised (no velocity estimator is modelled).
+/// * Noise: `noise_std[i]` (SI units) of zero-mean Gaussian noise added to
+///   channel `i` after quantisation. Sample `k` of channel `i` is a pure
+///   function of `(seed, i, k)`, so runs are reproducible bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sensor {
+    #[serde(default)]
+    pub theta_counts_per_rev: Option<u32>,
+    #[serde(default)]
+    pub x_counts_per_rev: Option<u32>,
+    #[serde(default)]
+    pub noise_std: [f64; 4],
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// A sensor that cannot be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SensorError {
+    #[error("encoder counts per revolution must be > 0")]
+    ZeroCounts,
+    #[error("noise standard deviation of channel {channel} must be finite and >= 0, got {value}")]
+    BadNoise { channel: usize, value: f64 },
+}
+
+impl Sensor {
+    /// Exact measurement.
+    pub const fn ideal() -> Self {
+        Self {
+            theta_counts_per_rev: None,
+            x_counts_per_rev: None,
+            noise_std: [0.0; 4],
+            seed: 0,
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), SensorError> {
+        if self.theta_counts_per_rev == Some(0) || self.x_counts_per_rev == Some(0) {
+            return Err(SensorError::ZeroCounts);
+        }
+        for (channel, &value) in self.noise_std.iter().enumerate() {
+            if !value.is_finite() || value < 0.0 {
+                return Err(SensorError::BadNoise { channel, value });
+            }
+        }
+        Ok(())
+    }
+
+    pub fn is_ideal(&self) -> bool {
+        self.theta_counts_per_rev.is_none()
+            && self.x_counts_per_rev.is_none()
+            && self.noise_std.iter().all(|&s| s == 0.0)
+    }
+
+    /// Resolutions `(x (m), θ (rad))`, `None` where not quantised.
+    pub fn resolution(&self, r: f64) -> (Option<f64>, Option<f64>) {
+        (
+            self.x_counts_per_rev.map(|n| TAU * r / f64::from(n)),
+            self.theta_counts_per_rev.map(|n| TAU / f64::from(n)),
+        )
+    }
+
+    /// The measurement of `s` at sample `k`; `r` is the pulley radius.
+    pub fn measure(&self, s: &State, r: f64, k: u64) -> State {
+        let mut m = *s;
+        let (rx, rth) = self.resolution(r);
+        if let Some(q) = rx {
+            m[0] = (m[0] / q).round() * q;
+        }
+        if let Some(q) = rth {
+            m[1] = (m[1] / q).round() * q;
+        }
+        for (i, mi) in m.iter_mut().enumerate() {
+            let sd = self.noise_std[i];
+            if sd > 0.0 {
+                *mi += sd * gaussian(self.seed, i as u64, k);
+            }
+        }
+        m
+    }
+}
+
+/// SplitMix64's output function (Steele, Lea, Flood 2014) used as a hash.
+///
+/// Hand-written rather than a `rand` dependency: a counter-based generator
+/// makes each noise sample a pure function of `(seed, channel, k)`, which
+/// keeps results independent of how many samples were drawn before, and it
+/// is ten lines.
+fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// A uniform draw in `[0, 1)` with 53 random bits.
+fn uniform(seed: u64, channel: u64, k: u64, j: u64) -> f64 {
+    let h = splitmix64(splitmix64(splitmix64(seed ^ (channel << 2 | j)) ^ k));
+    (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// A standard normal draw by Box–Muller.
+pub(crate) fn gaussian(seed: u64, channel: u64, k: u64) -> f64 {
+    let u1 = 1.0 - uniform(seed, channel, k, 0); // (0, 1]: ln is finite
+    let u2 = uniform(seed, channel, k, 1);
+    (-2.0 * u1.ln()).sqrt() * (TAU * u2).cos()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gaussian_moments_and_determinism() {
+        let n = 200_000u64;
+        let (mut s1, mut s2, mut s4) = (0.0, 0.0, 0.0);
+        for k in 0..n {
+            let z = gaussian(7, 1, k);
+            assert!(z.is_finite());
+            s1 += z;
+            s2 += z * z;
+            s4 += z * z * z * z;
+        }
+        let nf = n as f64;
+        let mean = s1 / nf;
+        let var = s2 / nf - mean * mean;
+        // Standard errors: mean 1/sqrt(n) ≈ 0.0022, var sqrt(2/n) ≈ 0.0032.
+        assert!(mean.abs() < 0.01, "mean {mean}");
+        assert!((var - 1.0).abs() < 0.015, "var {var}");
+        assert!((s4 / nf - 3.0).abs() < 0.1, "kurtosis {}", s4 / nf);
+        assert_eq!(gaussian(7, 1, 12345), gaussian(7, 1, 12345));
+        assert_ne!(gaussian(7, 1, 12345), gaussian(8, 1, 12345));
+        assert_ne!(gaussian(7, 1, 12345), gaussian(7, 2, 12345));
+    }
+
+    #[test]
+    fn quantisation_rounds_to_counts() {
+        let s = Sensor {
+            theta_counts_per_rev: Some(4096),
+            x_counts_per_rev: Some(1000),
+            ..Sensor::ideal()
+        };
+        let r = 0.019099;
+        let (qx, qth) = s.resolution(r);
+        let (qx, qth) = (qx.unwrap(), qth.unwrap());
+        assert!((qth - TAU / 4096.0).abs() < 1e-18);
+        assert!((qx - TAU * r / 1000.0).abs() < 1e-18);
+        let m = s.measure(&[0.1, 0.3, 0.25, -0.5], r, 0);
+        assert!((m[0] - 0.1).abs() <= qx / 2.0 && m[0] != 0.1);
+        assert!((m[1] - 0.3).abs() <= qth / 2.0);
+        assert!(((m[1] / qth).round() - m[1] / qth).abs() < 1e-9);
+        assert_eq!((m[2], m[3]), (0.25, -0.5));
+    }
+
+    #[test]
+    fn noise_only_on_chosen_channels_and_validation() {
+        let s = Sensor {
+            noise_std: [0.0, 1e-3, 0.0, 0.0],
+            seed: 3,
+            ..Sensor::ideal()
+        };
+        let m = s.measure(&[0.1, 0.2, 0.3, 0.4], 0.02, 5);
+        assert_eq!(m[0], 0.1);
+        assert_ne!(m[1], 0.2);
+        assert!((m[1] - 0.2).abs() < 6e-3);
+        assert!(Sensor {
+            noise_std: [0.0, -1.0, 0.0, 0.0],
+            ..Sensor::ideal()
+        }
+        .validate()
+        .is_err());
+        assert!(Sensor::ideal().is_ideal() && !s.is_ideal());
+    }
+}
