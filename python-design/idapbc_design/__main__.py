@@ -21,7 +21,8 @@ MODELS = {"uips": uips.build}
 def generate(model: str, convention: str, points: int) -> tuple[str, list[checks.Report]]:
     """Build, check (raising :class:`checks.DesignError`), and serialise."""
     design = MODELS[model](convention)
-    reports = checks.check_residuals(design, points=points)
+    reports = [checks.check_j2_coefficient(design, points=points)]
+    reports += checks.check_residuals(design, points=points)
     reports.append(checks.check_equilibrium(design))
     reports.append(checks.check_inertia_pd(design, points=points))
     reports.append(checks.check_zeta_structure(design, points=points))

@@ -182,3 +182,25 @@ def check_zeta_structure(design: Design, points: int = DEFAULT_POINTS, seed: int
     if not rep.passed:
         raise DesignError(rep, tol)
     return rep
+
+
+def check_j2_coefficient(design: Design, points: int = DEFAULT_POINTS, seed: int = DEFAULT_SEED) -> Report:
+    """The equation J_2 is solved from (derive.py) has a coefficient bounded away from 0.
+
+    Margin: the smallest |e₁[0]| over the domain, relative to the largest |e₁| entry there.
+    """
+    fn = Fn("j2_coefficient", "", "(14)", "check", ("x", "theta"), [("e1", design.ex["e1_j2"])])
+    pts = sample(points, seed)
+    rep = Report("J2 coefficient", "(14)", np.inf, np.inf, {}, True)
+    for params in parameter_sets(seed):
+        (e1,) = evaluate(fn, design, pts, params)
+        margin = np.abs(e1[:, 0, 0]) / np.abs(e1).reshape(points, -1).max(axis=1)
+        margin[~np.isfinite(margin)] = 0.0
+        i = int(np.argmin(margin))
+        if margin[i] < rep.max_rel:
+            rep.max_rel = rep.max_abs = float(margin[i])
+            rep.worst = {n: float(pts[n][i]) for n in fn.inputs}
+    rep.passed = rep.max_rel > 1e-6
+    if not rep.passed:
+        raise DesignError(rep, 1e-6)
+    return rep

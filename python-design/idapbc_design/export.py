@@ -135,7 +135,8 @@ def document(design: Design, model: str) -> dict:
             for i in INPUTS
         ],
         "parameters": [
-            {"name": p.name, "unit": p.unit, "doc": p.doc, "default": float(p.default), "kind": p.kind}
+            {"name": p.name, "unit": p.unit, "doc": p.doc, "default": float(p.default), "kind": p.kind,
+             "constraint": p.constraint}
             for p in PARAMETERS
         ],
         "functions": [function_graph(fn, design, ops) for fn in design.functions],

@@ -25,13 +25,19 @@ class Input:
 
 @dataclass(frozen=True)
 class Parameter:
-    """A parameter: set once, hoisted out of the per-step path by codegen."""
+    """A parameter: set once, hoisted out of the per-step path by codegen.
+
+    ``constraint`` is the admissible range the tools enforce (``verify``, the
+    controllers): k, P > 0; K_v, K̂_v, c1, c2, c3 ≥ 0; masses, lengths, g, r, R, kt > 0;
+    frictions and J ≥ 0.
+    """
 
     name: str
     unit: str
     doc: str
     default: float
     kind: str  # "physical" or "gain"
+    constraint: str  # "positive", "nonnegative" or "any": what the controllers accept
 
 
 # Canonical order of the state inputs: q = (x, θ), p = (ẋ, θ̇) with M_t = I (12), then ζ (25).
@@ -45,24 +51,24 @@ INPUTS: tuple[Input, ...] = (
 )
 
 PARAMETERS: tuple[Parameter, ...] = (
-    Parameter("g", "m/s^2", "gravitational acceleration", 9.81, "physical"),
-    Parameter("r", "m", "motor pulley radius", 0.019099, "physical"),
-    Parameter("R", "ohm", "motor armature resistance", 0.32828, "physical"),
-    Parameter("B", "N*m*s/rad", "motor viscous friction", 5.4207e-4, "physical"),
-    Parameter("kt", "N*m/A", "motor torque constant", 0.077166, "physical"),
-    Parameter("l", "m", "pivot to pendulum centre of mass", 0.12419, "physical"),
-    Parameter("b1", "N*s/m", "cart viscous friction", 0.85151, "physical"),
-    Parameter("b2", "N*m*s/rad", "pendulum pivot friction", 2.0887e-5, "physical"),
-    Parameter("J", "kg*m^2", "motor and pulley inertia", 4.6843e-5, "physical"),
-    Parameter("m", "kg", "pendulum mass", 0.040796, "physical"),
-    Parameter("M", "kg", "cart mass", 0.029392, "physical"),
-    Parameter("k", "1", "inertia shaping gain, φ(θ) = k sin θ, k > 0 (Table II step 2)", 5.0, "gain"),
-    Parameter("P", "1", "potential shaping gain, P > 0 (Table II step 4)", 10.0, "gain"),
-    Parameter("K_v", "1", "damping injection gain of u_di (5), K_v ≥ 0", 25.0, "gain"),
-    Parameter("K_v_hat", "1", "model damping gain in ξ̂ of (25), K̂_v ≥ 0", 25.0, "gain"),
-    Parameter("c1", "1", "iIDA-PBC gain c1 of (24)-(25)", 0.2, "gain"),
-    Parameter("c2", "1", "iIDA-PBC gain c2 of (24)-(26)", 0.2, "gain"),
-    Parameter("c3", "1", "iIDA-PBC gain c3 of (24), (29)", 0.2, "gain"),
+    Parameter("g", "m/s^2", "gravitational acceleration", 9.81, "physical", "positive"),
+    Parameter("r", "m", "motor pulley radius", 0.019099, "physical", "positive"),
+    Parameter("R", "ohm", "motor armature resistance", 0.32828, "physical", "positive"),
+    Parameter("B", "N*m*s/rad", "motor viscous friction", 5.4207e-4, "physical", "nonnegative"),
+    Parameter("kt", "N*m/A", "motor torque constant", 0.077166, "physical", "positive"),
+    Parameter("l", "m", "pivot to pendulum centre of mass", 0.12419, "physical", "positive"),
+    Parameter("b1", "N*s/m", "cart viscous friction", 0.85151, "physical", "nonnegative"),
+    Parameter("b2", "N*m*s/rad", "pendulum pivot friction", 2.0887e-5, "physical", "nonnegative"),
+    Parameter("J", "kg*m^2", "motor and pulley inertia", 4.6843e-5, "physical", "nonnegative"),
+    Parameter("m", "kg", "pendulum mass", 0.040796, "physical", "positive"),
+    Parameter("M", "kg", "cart mass", 0.029392, "physical", "positive"),
+    Parameter("k", "1", "inertia shaping gain, φ(θ) = k sin θ, k > 0 (Table II step 2)", 5.0, "gain", "positive"),
+    Parameter("P", "1", "potential shaping gain, P > 0 (Table II step 4)", 10.0, "gain", "positive"),
+    Parameter("K_v", "1", "damping injection gain of u_di (5), K_v ≥ 0", 25.0, "gain", "nonnegative"),
+    Parameter("K_v_hat", "1", "model damping gain in ξ̂ of (25), K̂_v ≥ 0", 25.0, "gain", "nonnegative"),
+    Parameter("c1", "1", "iIDA-PBC gain c1 of (24)-(25)", 0.2, "gain", "nonnegative"),
+    Parameter("c2", "1", "iIDA-PBC gain c2 of (24)-(26)", 0.2, "gain", "nonnegative"),
+    Parameter("c3", "1", "iIDA-PBC gain c3 of (24), (29)", 0.2, "gain", "nonnegative"),
 )
 
 

@@ -129,7 +129,7 @@ def build(
     grad_H_d = ca.gradient(H_d, xp)
     grad_q_H_d = grad_H_d[0:2]
     grad_p_H_d = grad_H_d[2:4]  # = M_d⁻¹ p
-    J2, alpha = derive_j2(q, p, M_d, M_d_inv, G_perp)
+    J2, a_j2, e1_j2 = derive_j2(q, p, M_d, M_d_inv, G, G_perp)
     M_d_inv_p = ca.mtimes(M_d_inv, p)
 
     u_es = ca.mtimes(G_plus, grad_q_H - ca.mtimes(M_d, grad_q_H_d) + ca.mtimes(J2, M_d_inv_p))  # (13)
@@ -154,7 +154,7 @@ def build(
     ex.update(
         f1=f1, g1=g1, f2=f2, g2=g2, g_d=g_d, G=G, G_perp=G_perp, D=D, Omega=Omega, H=H,
         M_d=M_d, M_d_inv=M_d_inv, Omega_d=Omega_d, z=z, H_d=H_d, grad_H_d=grad_H_d, J2=J2,
-        alpha=alpha, u_es=u_es, u_di=u_di, u_c=u_c, zeta_dot=zeta_dot, eps=eps, u1=u1, v=v,
+        a_j2=a_j2, e1_j2=e1_j2, u_es=u_es, u_di=u_di, u_c=u_c, zeta_dot=zeta_dot, eps=eps, u1=u1, v=v,
     )
 
     # --- Residuals. Each has `residual` (≡ 0) and `scale`, the sum of the magnitudes

@@ -28,7 +28,7 @@ def spec(pts, p):
     scal = a * np.einsum("ni,nij,nj->n", pv, Minv, G)
     W = np.array([[0.0, 1.0], [-1.0, 0.0]])
     out["J2"] = scal[:, None, None] * W
-    out["alpha"] = a[:, None] * G
+    out["a"] = a
     out["Minv"], out["G"], out["pv"] = Minv, G, pv
     return out
 
@@ -41,9 +41,9 @@ def test_derived_j2_equals_spec_closed_form(design, params):
     scale = np.abs(ref["J2"]).max(axis=(1, 2)) + 1e-300
     rel = np.abs(j2 - ref["J2"]).max(axis=(1, 2)) / np.maximum(scale, 1e-12)
     assert rel.max() < 1e-9, rel.max()
-    # The derivation did not assume α ∥ G; it finds it.
-    alpha = eval_expr(design, design.ex["alpha"], Q, pts, params)[:, :, 0]
-    np.testing.assert_allclose(alpha, ref["alpha"], rtol=1e-9, atol=1e-12)
+    # The coefficient solved from (14) is the spec's a(θ) = (k²/(12 l²)) sin θ cos³θ.
+    a = eval_expr(design, design.ex["a_j2"], Q, pts, params)[:, 0, 0]
+    np.testing.assert_allclose(a, ref["a"], rtol=1e-9, atol=1e-12 * np.abs(ref["a"]).max())
 
 
 @pytest.mark.parametrize("params", param_sets())
