@@ -1,0 +1,3 @@
+idapbc_derive::model!("tests/fixtures/missing.json");
+
+fn main() {}
