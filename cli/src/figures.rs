@@ -1,0 +1,284 @@
+//! SVG figures in the spirit of the paper's Figs. 5–13: for one scenario, x, θ, ζ, u1 and the
+//! voltage over time, every case overlaid, a legend, axis labels with units.
+//!
+//! Only plotters' SVG backend: text is written as SVG `<text>` elements, so no font files
+//! are needed (the viewer picks a sans-serif font). Long runs are decimated to a min/max
+//! envelope per pixel column, which keeps every peak and keeps the files small.
+
+use std::path::Path;
+
+use anyhow::{anyhow, bail, Result};
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use plant::Trajectory;
+
+/// The panels: trajectory column, axis label with unit.
+pub const PANELS: [(&str, &str); 5] = [
+    ("x", "x [m]"),
+    ("theta", "θ [rad]"),
+    ("zeta", "ζ [m/s]"),
+    ("u1", "u1 [m/s²]"),
+    ("v", "v (commanded) [V]"),
+];
+
+/// Tableau 10: distinguishable, and readable by most colour-blind viewers.
+const PALETTE: [(u8, u8, u8); 10] = [
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
+];
+
+/// One line of a figure.
+pub struct Line<'a> {
+    pub label: String,
+    pub traj: &'a Trajectory,
+    /// Colour index; lines may share one (a CS3 pair).
+    pub color: usize,
+    pub dashed: bool,
+}
+
+const WIDTH: u32 = 1100;
+const PANEL_H: u32 = 250;
+const FONT: &str = "sans-serif";
+
+fn color(i: usize) -> RGBColor {
+    let (r, g, b) = PALETTE[i % PALETTE.len()];
+    RGBColor(r, g, b)
+}
+
+/// Min/max per bucket, in time order: at most `2 buckets` points that keep every extremum.
+pub fn decimate(t: &[f64], y: &[f64], buckets: usize) -> Vec<(f64, f64)> {
+    let n = t.len().min(y.len());
+    if n <= 2 * buckets.max(1) {
+        return t.iter().zip(y).map(|(a, b)| (*a, *b)).collect();
+    }
+    let mut out = Vec::with_capacity(2 * buckets + 2);
+    for b in 0..buckets {
+        let (lo, hi) = (b * n / buckets, ((b + 1) * n / buckets).min(n));
+        if lo >= hi {
+            continue;
+        }
+        let (mut imin, mut imax) = (lo, lo);
+        for i in lo..hi {
+            if y[i] < y[imin] {
+                imin = i;
+            }
+            if y[i] > y[imax] {
+                imax = i;
+            }
+        }
+        let (a, c) = if imin <= imax {
+            (imin, imax)
+        } else {
+            (imax, imin)
+        };
+        out.push((t[a], y[a]));
+        if c != a {
+            out.push((t[c], y[c]));
+        }
+    }
+    // Keep the exact end points.
+    if out.last().map(|p| p.0) != Some(t[n - 1]) {
+        out.push((t[n - 1], y[n - 1]));
+    }
+    out
+}
+
+/// A y range with 5 % margins; a flat signal gets ±1 (or ±10 % of its value).
+fn y_range(lines: &[Line], col: &str) -> Result<(f64, f64)> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for l in lines {
+        let y = l
+            .traj
+            .column(col)
+            .ok_or_else(|| anyhow!("internal: no column {col}"))?;
+        for &v in y {
+            if !v.is_finite() {
+                bail!(
+                    "{}: non-finite {col} in the trajectory, cannot plot",
+                    l.label
+                );
+            }
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        bail!("no data to plot for {col}");
+    }
+    let span = hi - lo;
+    if span <= 1e-12 * lo.abs().max(hi.abs()).max(1e-300) {
+        let pad = if lo.abs() > 0.0 { 0.1 * lo.abs() } else { 1.0 };
+        return Ok((lo - pad, hi + pad));
+    }
+    Ok((lo - 0.05 * span, hi + 0.05 * span))
+}
+
+/// Tick labels: short, no float noise (a tick within `1e-9 span` of 0 is 0).
+fn tick(v: f64, span: f64) -> String {
+    let a = v.abs();
+    if a <= 1e-9 * span.abs() {
+        "0".into()
+    } else if !(1e-3..1e4).contains(&a) {
+        format!("{v:.1e}")
+    } else {
+        let s = format!("{v:.4}");
+        let s = s.trim_end_matches('0').trim_end_matches('.');
+        if s == "-0" {
+            "0".into()
+        } else {
+            s.to_string()
+        }
+    }
+}
+
+fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
+    anyhow!("drawing the figure: {e}")
+}
+
+/// Legend entries per row, from the longest label (the SVG text width is estimated).
+fn legend_columns(lines: &[Line]) -> usize {
+    let longest = lines
+        .iter()
+        .map(|l| l.label.chars().count())
+        .max()
+        .unwrap_or(1);
+    let entry = 40 + 8 * longest as u32;
+    ((WIDTH - 20) / entry.max(1)).clamp(1, 4) as usize
+}
+
+/// Writes the figure of one scenario to `path`.
+pub fn scenario_figure(path: &Path, title: &str, lines: &[Line]) -> Result<()> {
+    if lines.is_empty() {
+        bail!("{title}: nothing to plot");
+    }
+    let t_end = lines
+        .iter()
+        .map(|l| l.traj.t.last().copied().unwrap_or(0.0))
+        .fold(0.0, f64::max);
+    if !(t_end > 0.0 && t_end.is_finite()) {
+        bail!("{title}: empty trajectories");
+    }
+    let cols = legend_columns(lines);
+    let rows = lines.len().div_ceil(cols) as u32;
+    let header = 44 + 24 * rows;
+    let height = header + PANEL_H * PANELS.len() as u32;
+    let root = SVGBackend::new(path, (WIDTH, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (top, body) = root.split_vertically(header);
+    top.draw_text(
+        title,
+        &TextStyle::from((FONT, 20).into_font()).color(&BLACK),
+        (16, 10),
+    )
+    .map_err(err)?;
+    // Legend: a line sample and the label, `cols` entries per row.
+    let col_w = (WIDTH as i32 - 32) / cols as i32;
+    for (i, l) in lines.iter().enumerate() {
+        let (r, c) = ((i / cols) as i32, (i % cols) as i32);
+        let (x, y) = (16 + c * col_w, 48 + r * 24);
+        let style = color(l.color).stroke_width(3);
+        if l.dashed {
+            for k in 0..3 {
+                top.draw(&PathElement::new(
+                    vec![(x + 12 * k, y), (x + 12 * k + 7, y)],
+                    style,
+                ))
+                .map_err(err)?;
+            }
+        } else {
+            top.draw(&PathElement::new(vec![(x, y), (x + 31, y)], style))
+                .map_err(err)?;
+        }
+        let text = TextStyle::from((FONT, 15).into_font())
+            .color(&BLACK)
+            .pos(Pos::new(HPos::Left, VPos::Center));
+        top.draw_text(&l.label, &text, (x + 40, y)).map_err(err)?;
+    }
+    let panels = body.split_evenly((PANELS.len(), 1));
+    let buckets = (WIDTH as usize).saturating_sub(100);
+    for (area, (col, ylabel)) in panels.iter().zip(PANELS) {
+        let (lo, hi) = y_range(lines, col)?;
+        let mut chart = ChartBuilder::on(area)
+            .margin_left(10)
+            .margin_right(20)
+            .margin_top(8)
+            .margin_bottom(4)
+            .x_label_area_size(42)
+            .y_label_area_size(86)
+            .build_cartesian_2d(0f64..t_end, lo..hi)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc("t [s]")
+            .y_desc(ylabel)
+            .x_label_formatter(&|v| tick(*v, t_end))
+            .y_label_formatter(&|v| tick(*v, hi - lo))
+            .x_labels(12)
+            .y_labels(6)
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 16))
+            .bold_line_style(RGBColor(200, 200, 200).stroke_width(1))
+            .light_line_style(RGBColor(242, 242, 242).stroke_width(1))
+            .draw()
+            .map_err(err)?;
+        for l in lines {
+            let y = l
+                .traj
+                .column(col)
+                .ok_or_else(|| anyhow!("internal: no column {col}"))?;
+            let pts = decimate(&l.traj.t, y, buckets);
+            let style = color(l.color).stroke_width(2);
+            if l.dashed {
+                chart
+                    .draw_series(DashedLineSeries::new(pts, 8, 5, style))
+                    .map_err(err)?;
+            } else {
+                chart
+                    .draw_series(LineSeries::new(pts, style))
+                    .map_err(err)?;
+            }
+        }
+    }
+    root.present()
+        .map_err(|e| anyhow!("cannot write {}: {e}", path.display()))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decimation_keeps_extrema_and_ends() {
+        let t: Vec<f64> = (0..10_001).map(|i| i as f64 * 1e-3).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .map(|t| (7.0 * t).sin() + if (*t - 3.3).abs() < 1e-9 { 5.0 } else { 0.0 })
+            .collect();
+        let d = decimate(&t, &y, 500);
+        assert!(d.len() <= 1002);
+        assert_eq!(d[0], (0.0, y[0]));
+        assert_eq!(d.last().copied(), Some((10.0, y[10_000])));
+        let max = d.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+        assert_eq!(max, y.iter().copied().fold(f64::MIN, f64::max));
+        assert!(d.windows(2).all(|w| w[0].0 < w[1].0));
+    }
+
+    #[test]
+    fn ticks_are_short() {
+        assert_eq!(tick(0.0, 1.0), "0");
+        assert_eq!(tick(-1.4e-17, 0.2), "0");
+        assert_eq!(tick(0.25, 1.0), "0.25");
+        assert_eq!(tick(15.0, 30.0), "15");
+        assert_eq!(tick(-0.00001, 1e-4), "-1.0e-5");
+    }
+}

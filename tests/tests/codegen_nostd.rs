@@ -1,0 +1,93 @@
+//! The standalone file that `idapbc codegen` writes needs nothing but `core` and `libm`: it is
+//! compiled here in a throwaway `#![no_std]`, `#![forbid(unsafe_code)]`, `#![deny(warnings)]`
+//! crate, offline (`cargo build --offline`), against the `libm` version of the workspace's
+//! Cargo.lock, which cargo's registry cache holds since the workspace was built.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use idapbc_codegen::{generate_from_path, EmitOptions, Float, Math, Options};
+
+fn cargo() -> String {
+    std::env::var("CARGO").unwrap_or_else(|_| "cargo".into())
+}
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// The version of `libm` in the workspace's Cargo.lock: cargo has it in its registry cache,
+/// so an `--offline` build can use it.
+fn libm_version() -> String {
+    let lock = std::fs::read_to_string(workspace().join("Cargo.lock")).expect("Cargo.lock");
+    let mut lines = lock.lines();
+    while let Some(l) = lines.next() {
+        if l.trim() == "name = \"libm\"" {
+            if let Some(v) = lines
+                .next()
+                .and_then(|v| v.trim().strip_prefix("version = "))
+            {
+                return v.trim_matches('"').to_string();
+            }
+        }
+    }
+    panic!("no libm in Cargo.lock");
+}
+
+#[test]
+fn standalone_file_builds_in_a_no_std_crate() {
+    let model = workspace().join("controller/model/uips.json");
+    let dir = std::env::temp_dir().join(format!("idapbc-codegen-nostd-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("src")).unwrap();
+    for (name, float) in [("model64", Float::F64), ("model32", Float::F32)] {
+        let src = generate_from_path(
+            &model,
+            &Options {
+                emit: EmitOptions {
+                    float,
+                    math: Math::Libm,
+                },
+                ..Options::default()
+            },
+        )
+        .unwrap();
+        std::fs::write(dir.join("src").join(format!("{name}.rs")), src).unwrap();
+    }
+    std::fs::write(
+        dir.join("Cargo.toml"),
+        format!(
+            "[package]\nname = \"nostd_check\"\nversion = \"0.0.0\"\nedition = \"2021\"\n\n\
+             [dependencies]\nlibm = \"={}\"\n\n[workspace]\n",
+            libm_version()
+        ),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("src/lib.rs"),
+        "#![no_std]\n#![forbid(unsafe_code)]\n#![deny(warnings)]\n\
+         pub mod model64;\npub mod model32;\n\
+         pub fn step64(m: &model64::Model, s: [f64; 5]) -> f64 {\n\
+             m.iida_step(s[0], s[1], s[2], s[3], s[4]).v\n}\n\
+         pub fn step32(m: &model32::Model, s: [f32; 5]) -> f32 {\n\
+             m.iida_step(s[0], s[1], s[2], s[3], s[4]).v\n}\n",
+    )
+    .unwrap();
+    let out = Command::new(cargo())
+        .args(["build", "--offline", "--quiet"])
+        .current_dir(&dir)
+        .env("CARGO_TARGET_DIR", dir.join("target"))
+        .env_remove("RUSTFLAGS")
+        .env_remove("CARGO_ENCODED_RUSTFLAGS")
+        .output()
+        .expect("run cargo build");
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    if out.status.success() {
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+    assert!(
+        out.status.success(),
+        "no_std build failed (left in {}):\n{stderr}",
+        dir.display()
+    );
+}

@@ -1,0 +1,161 @@
+//! The controllers' contract: validation by name, the domain guard, no NaN voltage,
+//! saturation with anti-windup, and the f32 twin.
+
+use controller::model::{f32 as m32, f64::Params};
+use controller::{f32 as c32, f64 as c64, Config, ParamError, Quantity, State, StepError};
+
+fn state(x: f64, th: f64, xd: f64, thd: f64) -> State<f64> {
+    State::new(x, th, xd, thd)
+}
+
+#[test]
+fn each_rule_is_refused_by_the_parameters_name() {
+    let cases: [(&str, fn(&mut Params)); 9] = [
+        ("k", |p| p.k = 0.0),
+        ("k", |p| p.k = -1.0),
+        ("P", |p| p.P = 0.0),
+        ("K_v", |p| p.K_v = -0.1),
+        ("K_v_hat", |p| p.K_v_hat = f64::NAN),
+        ("c1", |p| p.c1 = -1e-9),
+        ("c3", |p| p.c3 = f64::INFINITY),
+        ("l", |p| p.l = 0.0),
+        ("m", |p| p.m = -0.04),
+    ];
+    for (name, spoil) in cases {
+        let mut p = Params::DEFAULT;
+        spoil(&mut p);
+        let e = c64::IIdaPbc::new(&p, Config::default()).unwrap_err();
+        assert_eq!(e.name, name, "{e}");
+        assert!(e.to_string().contains(name));
+    }
+}
+
+#[test]
+fn plain_ida_pbc_ignores_the_integral_gains() {
+    // c1 < 0 would be refused by iIDA-PBC; plain IDA-PBC sets c1 = c2 = c3 = 0 itself.
+    let p = Params { c1: 0.7, c2: 0.3, c3: 2.0, ..Params::DEFAULT };
+    let ida = c64::IdaPbc::new(&p, Config::default()).unwrap();
+    let zero = Params { c1: 0.0, c2: 0.0, c3: 0.0, ..p };
+    let iida = c64::IIdaPbc::new(&zero, Config::default()).unwrap();
+    let s = state(0.1, 0.3, -0.2, 0.5);
+    assert_eq!(ida.eval(&s).unwrap().v, iida.eval(&s, 0.0).unwrap().v);
+}
+
+#[test]
+fn config_is_validated() {
+    let bad = Config { theta_max: 1.6, v_max: None };
+    assert_eq!(c64::IIdaPbc::new(&Params::DEFAULT, bad).unwrap_err().name, "theta_max");
+    let bad = Config { theta_max: 1.2, v_max: Some(0.0) };
+    assert_eq!(c64::IIdaPbc::new(&Params::DEFAULT, bad).unwrap_err().name, "v_max");
+}
+
+#[test]
+fn out_of_domain_and_non_finite_inputs_are_errors_and_change_nothing() {
+    let mut c = c64::IIdaPbc::new(&Params::DEFAULT, Config { theta_max: 1.2, v_max: None }).unwrap();
+    c.step(&state(0.1, 0.3, 0.0, 0.0), 1e-3).unwrap();
+    let zeta = c.zeta();
+    let e = c.step(&state(0.0, 1.2, 0.0, 0.0), 1e-3).unwrap_err();
+    assert!(matches!(e, StepError::OutOfDomain { theta, theta_max } if theta == 1.2 && theta_max == 1.2));
+    assert!(e.to_string().contains("domain"));
+    let e = c.step(&state(0.0, -2.0, 0.0, 0.0), 1e-3).unwrap_err();
+    assert!(matches!(e, StepError::OutOfDomain { .. }));
+    let e = c.step(&state(0.0, f64::NAN, 0.0, 0.0), 1e-3).unwrap_err();
+    assert!(matches!(e, StepError::NonFiniteInput { quantity: Quantity::Theta, .. }));
+    let e = c.step(&state(0.0, 0.1, f64::INFINITY, 0.0), 1e-3).unwrap_err();
+    assert!(matches!(e, StepError::NonFiniteInput { quantity: Quantity::XDot, .. }));
+    let e = c.step(&state(0.0, 0.1, 0.0, 0.0), 0.0).unwrap_err();
+    assert!(matches!(e, StepError::BadTimeStep { .. }));
+    let e = c.step(&state(0.0, 0.1, 0.0, 0.0), f64::NAN).unwrap_err();
+    assert!(matches!(e, StepError::BadTimeStep { .. }));
+    assert_eq!(c.zeta(), zeta, "a failed step must not move zeta");
+}
+
+#[test]
+fn huge_momenta_give_an_error_or_a_finite_voltage_never_nan() {
+    let c = c64::IIdaPbc::new(&Params::DEFAULT, Config::default()).unwrap();
+    for big in [1e10, 1e100, 1e200, 1e300, f64::MAX] {
+        for th in [-1.49, -0.3, 0.0, 0.7, 1.49] {
+            match c.eval(&state(big, th, -big, big), big) {
+                Ok(o) => assert!(o.v.is_finite() && o.zeta_dot.is_finite()),
+                Err(e) => assert!(matches!(e, StepError::NonFiniteOutput { .. }), "{e}"),
+            }
+        }
+    }
+}
+
+#[test]
+fn saturation_clamps_and_anti_windup_holds_zeta() {
+    let p = Params::DEFAULT;
+    let cfg = Config { theta_max: 1.5, v_max: Some(1.0) };
+    let mut c = c64::IIdaPbc::new(&p, cfg).unwrap();
+    let free = c64::IIdaPbc::new(&p, Config::default()).unwrap();
+    assert!(c.dv_dzeta() > 0.0);
+    // A state far from the origin saturates the voltage.
+    let s = state(0.5, 0.4, 0.3, 0.2);
+    let raw = free.eval(&s, 0.0).unwrap();
+    assert!(raw.v.abs() > 1.0, "the test state must saturate, v = {}", raw.v);
+    let step = c.step(&s, 1e-3).unwrap();
+    assert!(step.saturated);
+    assert_eq!(step.v, raw.v.signum());
+    assert_eq!(step.v_unsaturated, raw.v);
+    // ζ moves only if its motion pulls v back inside the limits.
+    let winds_up = (raw.v > 0.0) == (c.dv_dzeta() * raw.zeta_dot > 0.0);
+    if winds_up {
+        assert_eq!(c.zeta(), 0.0);
+    } else {
+        assert_eq!(c.zeta(), 1e-3 * raw.zeta_dot);
+    }
+    // Unsaturated: forward Euler, ζ_{k+1} = ζ_k + dt ζ̇_k.
+    let mut c = c64::IIdaPbc::new(&p, Config::default()).unwrap();
+    let s = state(0.01, 0.02, 0.0, 0.0);
+    let o = c.eval(&s, 0.0).unwrap();
+    let step = c.step(&s, 2e-3).unwrap();
+    assert!(!step.saturated);
+    assert_eq!(step.zeta, 0.0);
+    assert_eq!(c.zeta(), 2e-3 * o.zeta_dot);
+}
+
+#[test]
+fn anti_windup_holds_zeta_when_it_would_push_further() {
+    // Find states on both sides; at least one winding case must occur and hold ζ.
+    let p = Params::DEFAULT;
+    let mut held = 0;
+    for i in 0..200 {
+        let th = -1.0 + i as f64 * 0.01;
+        let s = state(0.3, th, 0.5, -1.0);
+        let mut c = c64::IIdaPbc::new(&p, Config { theta_max: 1.5, v_max: Some(0.5) }).unwrap();
+        let o = c.eval(&s, 0.0).unwrap();
+        let step = c.step(&s, 1e-3).unwrap();
+        if step.saturated && (o.v > 0.0) == (c.dv_dzeta() * o.zeta_dot > 0.0) {
+            assert_eq!(c.zeta(), 0.0);
+            held += 1;
+        }
+    }
+    assert!(held > 0, "no winding state found");
+}
+
+#[test]
+fn diagnostics_add_up_to_u1() {
+    let p = Params::DEFAULT;
+    let c = c64::IIdaPbc::new(&p, Config::default()).unwrap();
+    let s = state(0.1, 0.3, 0.2, -0.4);
+    let d = c.diagnostics(&s).unwrap();
+    let o = c.eval(&s, 0.0).unwrap();
+    assert!((d.u_es + d.u_di + d.u_c - o.u1).abs() <= 1e-12 * (d.u_es.abs() + d.u_di.abs() + d.u_c.abs()));
+    assert_eq!(d.h_d, o.h_d);
+}
+
+#[test]
+fn f32_twin_follows_f64() {
+    let c = c64::IIdaPbc::new(&Params::DEFAULT, Config::default()).unwrap();
+    let c32 = c32::IIdaPbc::new(&m32::Params::DEFAULT, Config::default()).unwrap();
+    let o = c.eval(&state(0.1, 0.3, 0.2, -0.4), 0.5).unwrap();
+    let o32 = c32.eval(&State::new(0.1f32, 0.3, 0.2, -0.4), 0.5).unwrap();
+    assert!(((o32.v as f64) - o.v).abs() <= 1e-4 * o.v.abs(), "{} vs {}", o32.v, o.v);
+}
+
+#[test]
+fn param_error_displays_name_value_and_rule() {
+    let e = ParamError { name: "k", value: -1.0, requirement: "finite and > 0" };
+    assert_eq!(e.to_string(), "parameter `k` = -1 must be finite and > 0");
+}
