@@ -1,0 +1,310 @@
+//! The firmware's [`ControlLoop`] on its own: the same numbers as the `controller` crate's f32
+//! law, the rate filters, saturation, faults and validation.
+
+use idapbc_firmware::uips_f32::Params;
+use idapbc_firmware::velocity::VelocityFilter;
+use idapbc_firmware::{
+    Actuator, Command, Config, ControlLoopF32, Counts, Fault, SensorFault, Sensors, State, Status,
+    StepError,
+};
+
+fn cfg() -> Config {
+    Config::rig(1000.0)
+}
+
+fn counts_at(c: &Config, x: f64, theta: f64) -> Counts {
+    Counts {
+        x: (x / c.x_per_count).round() as i32,
+        theta: (theta / c.theta_per_count).round() as i32,
+    }
+}
+
+/// A swing through the domain, fast enough to saturate at the start.
+fn path(c: &Config, n: usize) -> Vec<Counts> {
+    (0..n)
+        .map(|k| {
+            let t = k as f64 * c.dt();
+            counts_at(
+                c,
+                0.2 * (3.0 * t).cos(),
+                0.5 * (-t).exp() * (20.0 * t).cos(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn same_numbers_as_the_controller_crates_f32_law() {
+    // The checked-in standalone file (through src/law.rs) and the f32 model that `controller`
+    // expands at compile time come from the same JSON and codegen: bit for bit the same steps.
+    let c = cfg();
+    let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &c).unwrap();
+    let p = controller::model::f32::Params::from_array(Params::DEFAULT.to_array());
+    let cc = controller::Config {
+        theta_max: c.theta_max as f32,
+        v_max: Some(c.v_max as f32),
+    };
+    let mut reference = controller::f32::IIdaPbc::new(&p, cc).unwrap();
+    let (mut saturated, mut held) = (0, 0);
+    for counts in path(&c, 3000) {
+        let zeta_before = ctl.zeta();
+        let cmd = ctl.step(counts);
+        let s = ctl.state();
+        let r = reference.step(&s, 1e-3).unwrap();
+        assert_eq!(ctl.last_step(), Some(r));
+        assert_eq!(cmd.volts, r.v);
+        assert_eq!(ctl.zeta(), reference.zeta());
+        assert_eq!(cmd.duty, r.v * (1.0f64 / 12.0) as f32);
+        assert_eq!(cmd.status == Status::Saturated, r.saturated);
+        if r.saturated {
+            saturated += 1;
+            assert_eq!(cmd.volts.abs(), 12.0);
+            held += usize::from(ctl.zeta() == zeta_before);
+        }
+    }
+    assert!(
+        saturated > 0 && held > 0,
+        "saturated {saturated}, zeta held {held}"
+    );
+    // x and θ are exactly the counts times the resolution.
+    let last = *path(&c, 3000).last().unwrap();
+    assert_eq!(
+        ctl.state().theta,
+        last.theta as f32 * c.theta_per_count as f32
+    );
+}
+
+#[test]
+fn filtered_difference_estimates_a_constant_rate_without_bias() {
+    let (q, dt, fc) = (2.0 * std::f64::consts::PI / 4096.0, 1e-3, 50.0);
+    let mut f = VelocityFilter::<f32>::new(q, dt, fc);
+    assert_eq!(f.update(7), 0.0, "the first sample only initialises");
+    let rate = 3.0 * q / dt; // 3 counts per sample
+    let mut est = 0.0;
+    for k in 1..400 {
+        est = f.update(7 + 3 * k);
+    }
+    assert!(
+        (f64::from(est) - rate).abs() < 1e-5 * rate,
+        "{est} vs {rate}"
+    );
+    // One count step: the estimate jumps by (1 − a) q/T, then decays by the pole a per sample.
+    let a = (-2.0 * std::f64::consts::PI * fc * dt).exp();
+    assert!((f64::from(f.pole()) - a).abs() < 1e-7);
+    let mut g = VelocityFilter::<f64>::new(q, dt, fc);
+    g.update(0);
+    let first = g.update(1);
+    let second = g.update(1);
+    assert!((first - (1.0 - a) * q / dt).abs() < 1e-12);
+    assert!((second - a * first).abs() < 1e-12);
+    g.reset();
+    assert_eq!(g.rate(), 0.0);
+    assert_eq!(g.update(100), 0.0);
+}
+
+#[test]
+fn a_wrapping_hardware_counter_gives_the_right_rate() {
+    let (q, dt) = (1e-4, 1e-3);
+    let mut wrapped = VelocityFilter::<f64>::new(q, dt, 50.0);
+    let mut plain = VelocityFilter::<f64>::new(q, dt, 50.0);
+    for k in 0..100i64 {
+        let n = i64::from(i32::MAX) - 250 + 5 * k; // crosses i32::MAX at k = 50
+        let w = wrapped.update(n as i32 /* wraps */);
+        let p = plain.update((n - i64::from(i32::MAX)) as i32);
+        assert_eq!(w, p, "k = {k}");
+    }
+}
+
+#[test]
+fn out_of_domain_latches_zero_volts_until_reset() {
+    let c = cfg();
+    let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &c).unwrap();
+    let ok = ctl.step(counts_at(&c, 0.0, 0.1));
+    assert!(!ok.status.is_fault());
+    let zeta = ctl.zeta();
+    let out = ctl.step(counts_at(&c, 0.0, 1.6));
+    assert_eq!(
+        out,
+        Command {
+            volts: 0.0,
+            duty: 0.0,
+            status: Status::Fault(Fault::OutOfDomain)
+        }
+    );
+    assert_eq!(out.status.code(), 2);
+    assert!(matches!(
+        ctl.last_error(),
+        Some(StepError::OutOfDomain { .. })
+    ));
+    assert_eq!(ctl.zeta(), zeta, "a failed step changes nothing");
+    // Back in the domain: still latched, the rate filters keep tracking.
+    let again = ctl.step(counts_at(&c, 0.0, 0.1));
+    assert_eq!(again.status, Status::Fault(Fault::OutOfDomain));
+    assert_eq!(again.volts, 0.0);
+    assert!(ctl.state().theta_dot < 0.0);
+    ctl.reset();
+    assert_eq!(ctl.fault(), None);
+    assert!(!ctl.step(counts_at(&c, 0.0, 0.1)).status.is_fault());
+}
+
+struct Failing;
+impl Sensors for Failing {
+    fn read(&mut self) -> Result<Counts, SensorFault> {
+        Err(SensorFault)
+    }
+}
+struct Fixed(Counts);
+impl Sensors for Fixed {
+    fn read(&mut self) -> Result<Counts, SensorFault> {
+        Ok(self.0)
+    }
+}
+struct Recorder(Vec<Command<f32>>);
+impl Actuator<f32> for Recorder {
+    fn apply(&mut self, c: &Command<f32>) {
+        self.0.push(*c);
+    }
+}
+
+#[test]
+fn tick_reads_steps_and_applies_every_period_even_on_a_fault() {
+    let c = cfg();
+    let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &c).unwrap();
+    let mut drive = Recorder(Vec::new());
+    let st = ctl.tick(&mut Fixed(counts_at(&c, 0.05, 0.2)), &mut drive);
+    assert!(!st.is_fault());
+    assert_eq!(drive.0.len(), 1);
+    assert_ne!(drive.0[0].volts, 0.0);
+    let st = ctl.tick(&mut Failing, &mut drive);
+    assert_eq!(st, Status::Fault(Fault::Sensor));
+    assert_eq!(st.code(), 5);
+    assert_eq!(drive.0.len(), 2);
+    assert_eq!((drive.0[1].volts, drive.0[1].duty), (0.0, 0.0));
+    // Latched: good readings do not restart the motor.
+    assert!(ctl
+        .tick(&mut Fixed(counts_at(&c, 0.05, 0.2)), &mut drive)
+        .is_fault());
+    assert_eq!(drive.0[2].volts, 0.0);
+}
+
+#[test]
+fn configuration_and_parameters_are_validated_with_names() {
+    let name = |c: Config| ControlLoopF32::new(&Params::DEFAULT, &c).unwrap_err().name;
+    let c = cfg();
+    assert_eq!(
+        name(Config {
+            velocity_cutoff_hz: 500.0,
+            ..c
+        }),
+        "velocity_cutoff_hz"
+    );
+    assert_eq!(
+        name(Config {
+            velocity_cutoff_hz: 0.0,
+            ..c
+        }),
+        "velocity_cutoff_hz"
+    );
+    assert_eq!(
+        name(Config {
+            rate_hz: f64::NAN,
+            ..c
+        }),
+        "rate_hz"
+    );
+    assert_eq!(
+        name(Config {
+            theta_per_count: -1.0,
+            ..c
+        }),
+        "theta_per_count"
+    );
+    assert_eq!(name(Config { v_max: 13.0, ..c }), "v_max");
+    assert_eq!(
+        name(Config {
+            theta_max: 1.6,
+            ..c
+        }),
+        "theta_max"
+    );
+    let e = ControlLoopF32::new(
+        &Params {
+            k: 0.0,
+            ..Params::DEFAULT
+        },
+        &c,
+    )
+    .unwrap_err();
+    assert_eq!((e.name, e.requirement), ("k", "finite and > 0"));
+    // The defaults: 50 Hz, and never above 0.4 f_s.
+    assert_eq!(
+        Config::rig(1000.0).velocity_cutoff_hz,
+        Config::DEFAULT_VELOCITY_CUTOFF_HZ
+    );
+    assert_eq!(Config::rig(100.0).velocity_cutoff_hz, 40.0);
+    assert!(
+        (Config::rig(1000.0).x_per_count - 2.0 * std::f64::consts::PI * 0.019099 / 4096.0).abs()
+            < 1e-15
+    );
+}
+
+#[test]
+fn extreme_counts_never_panic_and_never_give_a_bad_voltage() {
+    let c = cfg();
+    let extremes = [
+        0,
+        1,
+        -1,
+        100,
+        -100,
+        1 << 20,
+        -(1 << 20),
+        i32::MAX,
+        i32::MIN,
+        i32::MAX / 2,
+        37,
+    ];
+    for &a in &extremes {
+        for &b in &extremes {
+            for &d in &extremes {
+                let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &c).unwrap();
+                for counts in [
+                    Counts { x: a, theta: b },
+                    Counts {
+                        x: a.wrapping_add(d),
+                        theta: b.wrapping_sub(d),
+                    },
+                ] {
+                    let cmd = ctl.step(counts);
+                    assert!(
+                        cmd.volts.is_finite() && cmd.volts.abs() <= 12.0,
+                        "{counts:?}: {cmd:?}"
+                    );
+                    assert!(cmd.duty.abs() <= 1.0);
+                    if cmd.status.is_fault() {
+                        assert_eq!(cmd.volts, 0.0);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_state_is_what_the_law_saw() {
+    let c = cfg();
+    let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &c).unwrap();
+    ctl.step(counts_at(&c, 0.01, 0.02));
+    let s: State<f32> = ctl.state();
+    assert_eq!(
+        (s.x_dot, s.theta_dot),
+        (0.0, 0.0),
+        "at rest on the first sample"
+    );
+    assert!(
+        (f64::from(s.x) - 0.01).abs() <= c.x_per_count
+            && (f64::from(s.theta) - 0.02).abs() <= c.theta_per_count
+    );
+    assert_eq!(ctl.dt(), 1e-3);
+    assert!(ctl.law().diagnostics(&s).is_ok());
+}
