@@ -9,3 +9,5 @@ echo "== drift check: controller/model/uips.json against a fresh generation"
 (cd python-design && ../.venv/bin/python -m idapbc_design --model uips --quiet --check ../controller/model/uips.json)
 echo "== cargo test --workspace"
 cargo test --workspace --locked
+echo "== no_std build of the example firmware (no default features)"
+cargo build -p idapbc-firmware --no-default-features --locked

@@ -30,7 +30,15 @@ pub fn run(model: &str, convention: &str, out: &Path) -> Result<ExitCode> {
     let out = std::env::current_dir()?.join(out);
     let py = python();
     let status = Command::new(&py)
-        .args(["-m", "idapbc_design", "--model", model, "--convention", convention, "--out"])
+        .args([
+            "-m",
+            "idapbc_design",
+            "--model",
+            model,
+            "--convention",
+            convention,
+            "--out",
+        ])
         .arg(&out)
         .current_dir(workspace_root().join("python-design"))
         .status()

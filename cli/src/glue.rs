@@ -7,7 +7,9 @@
 use anyhow::{Context, Result};
 use controller::model::f64::Params;
 use controller::{Config, State, StepError};
-use plant::{Case, ControlError, ControlOutput, ContinuousController, DiscreteController, SampleOutput};
+use plant::{
+    Case, ContinuousController, ControlError, ControlOutput, DiscreteController, SampleOutput,
+};
 
 /// The generated parameters for a plant preset and a case's gains.
 pub fn params_for(p: &plant::PlantParams, case: &Case) -> Params {
@@ -51,7 +53,9 @@ impl GeneratedLaw {
 fn control_error(e: StepError) -> ControlError {
     match e {
         StepError::OutOfDomain { .. } => ControlError::OutOfDomain(e.to_string()),
-        StepError::NonFiniteInput { .. } | StepError::NonFiniteOutput { .. } => ControlError::NonFinite(e.to_string()),
+        StepError::NonFiniteInput { .. } | StepError::NonFiniteOutput { .. } => {
+            ControlError::NonFinite(e.to_string())
+        }
         StepError::BadTimeStep { .. } => ControlError::Other(e.to_string()),
     }
 }
@@ -61,9 +65,18 @@ fn state(s: plant::State) -> State<f64> {
 }
 
 impl ContinuousController for GeneratedLaw {
-    fn eval(&mut self, _t: f64, meas: plant::State, zeta: f64) -> Result<ControlOutput, ControlError> {
+    fn eval(
+        &mut self,
+        _t: f64,
+        meas: plant::State,
+        zeta: f64,
+    ) -> Result<ControlOutput, ControlError> {
         let o = self.law.eval(&state(meas), zeta).map_err(control_error)?;
-        Ok(ControlOutput { v: o.v, zeta_dot: o.zeta_dot, u1: o.u1 })
+        Ok(ControlOutput {
+            v: o.v,
+            zeta_dot: o.zeta_dot,
+            u1: o.u1,
+        })
     }
 }
 
@@ -74,6 +87,10 @@ impl DiscreteController for GeneratedLaw {
 
     fn step(&mut self, _t: f64, meas: plant::State, dt: f64) -> Result<SampleOutput, ControlError> {
         let s = self.law.step(&state(meas), dt).map_err(control_error)?;
-        Ok(SampleOutput { v: s.v, zeta: s.zeta, u1: s.u1 })
+        Ok(SampleOutput {
+            v: s.v,
+            zeta: s.zeta,
+            u1: s.u1,
+        })
     }
 }

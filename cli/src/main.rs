@@ -8,7 +8,11 @@ use clap::{Parser, Subcommand};
 use idapbc::{codegen_cmd, design_cmd, reproduce_cmd, simulate_cmd, verify_cmd};
 
 #[derive(Parser)]
-#[command(name = "idapbc", version, about = "IDA-PBC / iIDA-PBC toolchain for the UIPS cart-pole")]
+#[command(
+    name = "idapbc",
+    version,
+    about = "IDA-PBC / iIDA-PBC toolchain for the UIPS cart-pole"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -86,17 +90,36 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Design { model, convention, out } => design_cmd::run(&model, &convention, &out),
-        Command::Codegen { model, float, math, out } => {
-            codegen_cmd::run(&model, float, math, out.as_deref()).map(|()| ExitCode::SUCCESS)
-        }
-        Command::Verify { model, params, points, seed } => {
-            verify_cmd::run(&model, params.as_deref(), points, seed)
-                .map(|ok| if ok { ExitCode::SUCCESS } else { ExitCode::FAILURE })
-        }
-        Command::Simulate { scenario, case, out, actuator, format } => {
-            simulate_cmd::run(&scenario, case, &out, actuator, format).map(|()| ExitCode::SUCCESS)
-        }
+        Command::Design {
+            model,
+            convention,
+            out,
+        } => design_cmd::run(&model, &convention, &out),
+        Command::Codegen {
+            model,
+            float,
+            math,
+            out,
+        } => codegen_cmd::run(&model, float, math, out.as_deref()).map(|()| ExitCode::SUCCESS),
+        Command::Verify {
+            model,
+            params,
+            points,
+            seed,
+        } => verify_cmd::run(&model, params.as_deref(), points, seed).map(|ok| {
+            if ok {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
+        }),
+        Command::Simulate {
+            scenario,
+            case,
+            out,
+            actuator,
+            format,
+        } => simulate_cmd::run(&scenario, case, &out, actuator, format).map(|()| ExitCode::SUCCESS),
         Command::Reproduce { out } => reproduce_cmd::run(&out).map(|()| ExitCode::SUCCESS),
     };
     match result {

@@ -49,7 +49,11 @@ impl Report {
             "check", "equation", "max |r|", "max rel", "worst point"
         );
         for r in &self.rows {
-            let worst: Vec<String> = r.worst.iter().map(|(n, v)| format!("{n}={v:+.4}")).collect();
+            let worst: Vec<String> = r
+                .worst
+                .iter()
+                .map(|(n, v)| format!("{n}={v:+.4}"))
+                .collect();
             let _ = writeln!(
                 s,
                 "{:<18} {:<22} {:>10.3e} {:>10.3e}  {:<62} {}",
@@ -109,22 +113,31 @@ pub fn sample(model: &Model, points: usize, seed: u64) -> Vec<Vec<f64>> {
 pub fn params(model: &Model, file: Option<&Path>) -> Result<Vec<f64>> {
     let mut values = model.default_params();
     let Some(file) = file else { return Ok(values) };
-    let text = std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
-    let table: BTreeMap<String, toml::Value> =
-        toml::from_str(&text).with_context(|| format!("{}: not a TOML table of parameters", file.display()))?;
+    let text =
+        std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
+    let table: BTreeMap<String, toml::Value> = toml::from_str(&text)
+        .with_context(|| format!("{}: not a TOML table of parameters", file.display()))?;
     for (name, value) in table {
         let Some(i) = model.params.iter().position(|p| p.name == name) else {
             let known: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
-            bail!("{}: unknown parameter `{name}`; the model has: {}", file.display(), known.join(", "));
+            bail!(
+                "{}: unknown parameter `{name}`; the model has: {}",
+                file.display(),
+                known.join(", ")
+            );
         };
         let v = match value {
             toml::Value::Float(f) => f,
             toml::Value::Integer(n) => n as f64,
-            other => bail!("{}: parameter `{name}` must be a number, not {other}", file.display()),
+            other => bail!(
+                "{}: parameter `{name}` must be a number, not {other}",
+                file.display()
+            ),
         };
         values[i] = v;
     }
-    check_param_rules(model, &values).with_context(|| format!("{}: parameter refused", file.display()))?;
+    check_param_rules(model, &values)
+        .with_context(|| format!("{}: parameter refused", file.display()))?;
     Ok(values)
 }
 
@@ -132,7 +145,12 @@ pub fn params(model: &Model, file: Option<&Path>) -> Result<Vec<f64>> {
 pub fn check_param_rules(model: &Model, values: &[f64]) -> Result<()> {
     for (p, &v) in model.params.iter().zip(values) {
         if !p.constraint.holds(v) {
-            bail!("parameter `{}` = {v} must be {} ({})", p.name, p.constraint.requirement(), p.doc);
+            bail!(
+                "parameter `{}` = {v} must be {} ({})",
+                p.name,
+                p.constraint.requirement(),
+                p.doc
+            );
         }
     }
     Ok(())
@@ -144,7 +162,10 @@ fn eval(f: &Function, pt: &[f64], params: &[f64]) -> Result<Vec<Vec<f64>>> {
 }
 
 fn point_of(model: &Model, f: &Function, pt: &[f64]) -> Vec<(String, f64)> {
-    f.inputs.iter().map(|&i| (model.inputs[i as usize].name.clone(), pt[i as usize])).collect()
+    f.inputs
+        .iter()
+        .map(|&i| (model.inputs[i as usize].name.clone(), pt[i as usize]))
+        .collect()
 }
 
 /// Runs every check. Never stops early: the table shows them all.
@@ -169,8 +190,16 @@ pub fn verify(model: &Model, params: &[f64], points: usize, seed: u64) -> Result
         for pt in &pts {
             let out = eval(f, pt, params)?;
             for (r, s) in out[res].iter().zip(&out[scale]) {
-                let rel = if r.is_finite() && s.is_finite() { r.abs() / s.max(1e-300) } else { f64::INFINITY };
-                row.max_abs = row.max_abs.max(if r.is_finite() { r.abs() } else { f64::INFINITY });
+                let rel = if r.is_finite() && s.is_finite() {
+                    r.abs() / s.max(1e-300)
+                } else {
+                    f64::INFINITY
+                };
+                row.max_abs = row.max_abs.max(if r.is_finite() {
+                    r.abs()
+                } else {
+                    f64::INFINITY
+                });
                 if rel > row.max_rel || row.worst.is_empty() {
                     row.max_rel = rel;
                     row.worst = point_of(model, f, pt);
@@ -206,7 +235,11 @@ fn inertia_pd(model: &Model, f: &Function, pts: &[Vec<f64>], params: &[f64]) -> 
         let hi = (a + d) / 2.0 + (((a - d) / 2.0).powi(2) + b * c).max(0.0).sqrt();
         // The smaller eigenvalue as det/hi: no cancellation, unlike (tr − disc)/2.
         let lo = det / hi;
-        let margin = if a > 0.0 && det > 0.0 && (lo / hi).is_finite() { lo / hi } else { -1.0 };
+        let margin = if a > 0.0 && det > 0.0 && (lo / hi).is_finite() {
+            lo / hi
+        } else {
+            -1.0
+        };
         if margin < row.max_rel {
             row.max_rel = margin;
             row.max_abs = lo;
@@ -220,7 +253,8 @@ fn inertia_pd(model: &Model, f: &Function, pts: &[Vec<f64>], params: &[f64]) -> 
 
 /// ∇Ω_d(0) = 0 and ∇²Ω_d(0) > 0 (spec section 3).
 fn equilibrium(f: &Function, params: &[f64]) -> Result<Row> {
-    let out = idapbc_codegen::interp::eval(f, &[], params).map_err(|e| anyhow!("{}: {e}", f.name))?;
+    let out =
+        idapbc_codegen::interp::eval(f, &[], params).map_err(|e| anyhow!("{}: {e}", f.name))?;
     let (grad, h) = (&out[0], &out[1]);
     let scale = h.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
     let gmax = grad.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -236,9 +270,16 @@ fn equilibrium(f: &Function, params: &[f64]) -> Result<Row> {
 }
 
 /// The `idapbc verify` command.
-pub fn run(model_path: &Path, params_path: Option<&Path>, points: usize, seed: u64) -> Result<bool> {
-    let bytes = std::fs::read(model_path).with_context(|| format!("cannot read {}", model_path.display()))?;
-    let model = idapbc_codegen::schema::parse(&bytes).with_context(|| format!("{}", model_path.display()))?;
+pub fn run(
+    model_path: &Path,
+    params_path: Option<&Path>,
+    points: usize,
+    seed: u64,
+) -> Result<bool> {
+    let bytes = std::fs::read(model_path)
+        .with_context(|| format!("cannot read {}", model_path.display()))?;
+    let model = idapbc_codegen::schema::parse(&bytes)
+        .with_context(|| format!("{}", model_path.display()))?;
     let values = params(&model, params_path)?;
     let report = verify(&model, &values, points, seed)?;
     println!(
@@ -255,7 +296,10 @@ pub fn run(model_path: &Path, params_path: Option<&Path>, points: usize, seed: u
         println!("all {} checks pass", report.rows.len());
         Ok(true)
     } else {
-        let names: Vec<String> = failed.iter().map(|r| format!("{} {}", r.name, r.equation)).collect();
+        let names: Vec<String> = failed
+            .iter()
+            .map(|r| format!("{} {}", r.name, r.equation))
+            .collect();
         eprintln!("idapbc verify: FAILED: {}", names.join(", "));
         Ok(false)
     }

@@ -10,7 +10,12 @@ fn root() -> PathBuf {
 fn verify(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_idapbc"))
         .arg("verify")
-        .args(["--model", root().join("controller/model/uips.json").to_str().unwrap(), "--points", "300"])
+        .args([
+            "--model",
+            root().join("controller/model/uips.json").to_str().unwrap(),
+            "--points",
+            "300",
+        ])
         .args(args)
         .output()
         .unwrap()
@@ -20,8 +25,21 @@ fn verify(args: &[&str]) -> std::process::Output {
 fn the_committed_model_prints_its_table_and_exits_0() {
     let out = verify(&[]);
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    for row in ["res_kinetic", "(14)", "res_potential", "(15)", "res_inertia", "res_matching", "M_d > 0", "seed"] {
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for row in [
+        "res_kinetic",
+        "(14)",
+        "res_potential",
+        "(15)",
+        "res_inertia",
+        "res_matching",
+        "M_d > 0",
+        "seed",
+    ] {
         assert!(stdout.contains(row), "missing {row} in\n{stdout}");
     }
     assert!(!stdout.contains("FAIL"));
@@ -55,7 +73,15 @@ fn unknown_parameters_and_non_numbers_are_refused_by_name() {
 fn other_parameter_values_still_pass_the_matching_conditions() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("rig.toml");
-    std::fs::write(&file, "M = 0.1293\nJ = 3.8704e-5\nkt = 0.065\nR = 0.7878\nk = 10\nP = 10\n").unwrap();
+    std::fs::write(
+        &file,
+        "M = 0.1293\nJ = 3.8704e-5\nkt = 0.065\nR = 0.7878\nk = 10\nP = 10\n",
+    )
+    .unwrap();
     let out = verify(&["--params", file.to_str().unwrap()]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
 }

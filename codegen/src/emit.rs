@@ -4,6 +4,9 @@
 //! The emitted code uses no heap, no indexing, no `unwrap` and no `unsafe`; with
 //! [`Math::Libm`] it needs nothing but `core` and the `libm` crate. Its shape (the generated
 //! API) is documented in the crate root.
+//!
+//! A `sin` and a `cos` of the same argument are emitted as one `sincos` call
+//! ([`sin_cos_pairs`]): one argument reduction instead of two, and the same bits.
 
 use std::str::FromStr;
 
@@ -378,8 +381,23 @@ impl Ctx<'_> {
         })
     }
 
+    /// `sincos(a)` (libm) or `T::sin_cos(a)` (std): `(sin a, cos a)` in one call.
+    fn sincos(&self, a: TokenStream) -> TokenStream {
+        let ty = float_ty(self.float);
+        match self.math {
+            Math::Libm => {
+                let f = self.libm_name("sincos");
+                quote!(::libm::#f(#a))
+            }
+            Math::Std => quote!(#ty::sin_cos(#a)),
+        }
+    }
+
     /// `let` statements for the operations of `graph` that `roots` need, in order. Returns
     /// the statements and, per node, the temporary that holds it.
+    ///
+    /// A live `sin(a)` and a live `cos(a)` of the same `a` become one
+    /// `let (ts, tc) = sincos(a);` at the place of the first ([`sin_cos_pairs`]).
     fn lets(
         &self,
         graph: &Graph,
@@ -387,11 +405,27 @@ impl Ctx<'_> {
     ) -> Result<(Vec<TokenStream>, Vec<Option<Ident>>), Error> {
         let live = crate::passes::dce::live(graph, roots.iter().copied());
         let ty = float_ty(self.float);
+        let mut pair_of: std::collections::HashMap<Id, (Id, Id)> = std::collections::HashMap::new();
+        for (s, c) in sin_cos_pairs(graph, &live) {
+            pair_of.insert(s, (s, c));
+            pair_of.insert(c, (s, c));
+        }
         let mut temps: Vec<Option<Ident>> = vec![None; graph.len()];
         let mut stmts = Vec::new();
         let mut k = 0usize;
         for (id, n) in graph.iter() {
-            if n.is_leaf() || !live[id.index()] {
+            if n.is_leaf() || !live[id.index()] || temps[id.index()].is_some() {
+                continue;
+            }
+            if let (Some(&(s, c)), Node::Unary(_, a)) = (pair_of.get(&id), n) {
+                let a = self.operand(graph, &temps, *a)?;
+                let ts = format_ident!("{}{}", self.temp_prefix, k);
+                let tc = format_ident!("{}{}", self.temp_prefix, k + 1);
+                k += 2;
+                let call = self.sincos(a);
+                stmts.push(quote!(let (#ts, #tc): (#ty, #ty) = #call;));
+                temps[s.index()] = Some(ts);
+                temps[c.index()] = Some(tc);
                 continue;
             }
             let e = self.expr(graph, &temps, n)?;
@@ -402,6 +436,35 @@ impl Ctx<'_> {
         }
         Ok((stmts, temps))
     }
+}
+
+/// The `(sin a, cos a)` pairs of live nodes with the same argument `a`, which the emitter
+/// computes with one `sincos` call (libm's `sincos`/`sincosf` return the same bits as its
+/// `sin`/`cos` and `sinf`/`cosf`: they share the argument reduction and the kernels; std's
+/// `sin_cos` is `(sin, cos)`). In graph order of the `sin` node.
+pub fn sin_cos_pairs(graph: &Graph, live: &[bool]) -> Vec<(Id, Id)> {
+    let mut sin_of: std::collections::HashMap<Id, Id> = std::collections::HashMap::new();
+    let mut cos_of: std::collections::HashMap<Id, Id> = std::collections::HashMap::new();
+    for (id, n) in graph.iter() {
+        if !live.get(id.index()).copied().unwrap_or(false) {
+            continue;
+        }
+        match *n {
+            Node::Unary(UnOp::Sin, a) => {
+                sin_of.entry(a).or_insert(id);
+            }
+            Node::Unary(UnOp::Cos, a) => {
+                cos_of.entry(a).or_insert(id);
+            }
+            _ => {}
+        }
+    }
+    let mut pairs: Vec<(Id, Id)> = sin_of
+        .iter()
+        .filter_map(|(a, &s)| cos_of.get(a).map(|&c| (s, c)))
+        .collect();
+    pairs.sort_unstable();
+    pairs
 }
 
 fn shape_ty(rows: u32, cols: u32, ty: &TokenStream) -> TokenStream {

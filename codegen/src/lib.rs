@@ -179,7 +179,8 @@ pub struct OpCount {
     pub hoisted_ops: usize,
     /// Operations per call, after hoisting.
     pub step_ops: usize,
-    /// Of which math-function calls.
+    /// Of which math-function calls, as emitted: a `sin` and a `cos` of the same argument
+    /// are one `sincos` call ([`emit::sin_cos_pairs`]).
     pub step_calls: usize,
 }
 
@@ -211,7 +212,8 @@ pub fn op_count(program: &Program, name: &str) -> Option<OpCount> {
         hoisted_values: slots.len(),
         hoisted_ops,
         step_ops: step.graph.op_count(),
-        step_calls: step.graph.nodes().iter().filter(|n| n.is_call()).count(),
+        step_calls: step.graph.nodes().iter().filter(|n| n.is_call()).count()
+            - emit::sin_cos_pairs(&step.graph, &vec![true; step.graph.len()]).len(),
     })
 }
 

@@ -13,8 +13,8 @@ use sha2::{Digest, Sha256};
 
 use crate::error::{f64Display, Error};
 use crate::ir::{
-    BinOp, Const, Convention, Function, Generator, Graph, InputDecl, Model, Node, Output,
-    ParamDecl, ParamKind, Role, UnOp, Constraint,
+    BinOp, Const, Constraint, Convention, Function, Generator, Graph, InputDecl, Model, Node,
+    Output, ParamDecl, ParamKind, Role, UnOp,
 };
 
 /// A `T` that must be written as a JSON object. serde's derived structs also accept an array
@@ -225,7 +225,19 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 /// `format` and `version` are checked first, on their own, so that a file of another format
 /// or version is refused as such, whatever the rest of it looks like.
 pub fn parse(bytes: &[u8]) -> Result<Model, Error> {
-    let Obj(header): Obj<RawHeader> = deserialize(bytes)?;
+    let Obj(header): Obj<RawHeader> = match deserialize(bytes) {
+        Ok(h) => h,
+        // The header pass skips everything but `format` and `version`, so a syntax error
+        // inside a skipped value only gets its top-level key as a path; the full reading
+        // reaches it with the whole path (`functions[0].nodes[4].value`).
+        Err(e @ (Error::Syntax { .. } | Error::NonFiniteConstant { .. })) => {
+            return Err(match deserialize::<Obj<RawFile>>(bytes) {
+                Err(deep @ (Error::Syntax { .. } | Error::NonFiniteConstant { .. })) => deep,
+                _ => e,
+            })
+        }
+        Err(e) => return Err(e),
+    };
     match header.format {
         Some(serde_json::Value::String(s)) if s == "idapbc-graph" => {}
         Some(other) => {
@@ -286,6 +298,12 @@ fn deserialize<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, Error>
                 path,
                 value: f64Display(f64::INFINITY),
             }
+        } else if let Some(v) = non_finite_token(bytes, inner.line(), inner.column()) {
+            // `NaN`, `Infinity`, `-Infinity`: not JSON, but what Python's `json` writes.
+            Error::NonFiniteConstant {
+                path,
+                value: f64Display(v),
+            }
         } else if inner.is_syntax() || inner.is_eof() || inner.is_io() {
             Error::Syntax {
                 path,
@@ -316,6 +334,28 @@ fn deserialize<T: serde::de::DeserializeOwned>(bytes: &[u8]) -> Result<T, Error>
         message: serde_message(&inner),
     })?;
     Ok(value)
+}
+
+/// The number that the token `NaN`, `Infinity` or `-Infinity` at the 1-based `line`:`column`
+/// (in bytes, as serde_json counts) of `bytes` stands for, if there is one there.
+fn non_finite_token(bytes: &[u8], line: usize, column: usize) -> Option<f64> {
+    let start: usize = bytes
+        .split(|&b| b == b'\n')
+        .take(line.checked_sub(1)?)
+        .map(|l| l.len() + 1)
+        .sum();
+    let at = start.checked_add(column.checked_sub(1)?)?;
+    let rest = bytes.get(at..)?;
+    let minus = at.checked_sub(1).and_then(|i| bytes.get(i)) == Some(&b'-');
+    if rest.starts_with(b"NaN") {
+        Some(f64::NAN)
+    } else if rest.starts_with(b"-Infinity") || (minus && rest.starts_with(b"Infinity")) {
+        Some(f64::NEG_INFINITY)
+    } else if rest.starts_with(b"Infinity") {
+        Some(f64::INFINITY)
+    } else {
+        None
+    }
 }
 
 /// serde_json's message without its " at line L column C" (the error says where itself).

@@ -310,3 +310,96 @@ fn eval_checks_its_arguments() {
     let v = model.eval("M", &[0.0, 0.0], &[5.0, 0.5, 0.1]).unwrap();
     assert_eq!(v[0], vec![5.0, 5.0, 5.0, 5.0 / 0.75]);
 }
+
+#[test]
+fn sin_and_cos_of_one_argument_are_one_sincos_call() {
+    // uips: iida_step reads both sin θ and cos θ (g1, g_d read sin θ only).
+    let json = uips();
+    for (float, math, call, single) in [
+        (
+            Float::F64,
+            Math::Libm,
+            "::libm::sincos(theta)",
+            "::libm::sin(theta)",
+        ),
+        (
+            Float::F32,
+            Math::Libm,
+            "::libm::sincosf(theta)",
+            "::libm::sinf(theta)",
+        ),
+        (
+            Float::F64,
+            Math::Std,
+            "f64::sin_cos(theta)",
+            "f64::sin(theta)",
+        ),
+        (
+            Float::F32,
+            Math::Std,
+            "f32::sin_cos(theta)",
+            "f32::sin(theta)",
+        ),
+    ] {
+        let src = gen(&json, float, math);
+        let step = src
+            .split("pub fn iida_step(")
+            .nth(1)
+            .and_then(|s| s.split("pub fn ").next())
+            .unwrap();
+        assert!(step.contains(call), "{float:?} {math:?}: no {call}");
+        assert!(
+            !step.contains(single),
+            "{float:?} {math:?}: a lone {single} is left"
+        );
+    }
+    // A lone cos (TINY has no sin) stays a plain call.
+    let src = gen(TINY.as_bytes(), Float::F64, Math::Libm);
+    assert!(src.contains("::libm::cos(theta)") && !src.contains("sincos"));
+    // And the op counts count the pair as one call.
+    let model = parse(&json).unwrap();
+    let p = compile(&model, &CompileOptions::default()).unwrap();
+    let c = op_count(&p, "iida_step").unwrap();
+    assert_eq!(c.step_calls, 2, "sincos and log");
+}
+
+/// libm's sincos returns the bits of its sin and cos (they share the argument reduction and
+/// the kernels), which is what makes the fusion exact; checked here on a grid and on random
+/// bit patterns (and once, exhaustively, for every f32).
+#[test]
+fn libm_sincos_is_bitwise_sin_and_cos() {
+    let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+    let same32 = |a: f32, b: f32| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+    let mut seed = 0x5eed_u64;
+    for i in 0..400_000u64 {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let x = match i % 4 {
+            0 => f64::from_bits(seed),
+            1 => ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 20.0,
+            2 => (i as f64 - 200_000.0) * 1e-5,
+            _ => ((seed >> 11) as f64 / (1u64 << 53) as f64) * 1e-7,
+        };
+        let (s, c) = libm::sincos(x);
+        assert!(same(s, libm::sin(x)) && same(c, libm::cos(x)), "{x:e}");
+        let xf = x as f32;
+        let (s, c) = libm::sincosf(xf);
+        assert!(
+            same32(s, libm::sinf(xf)) && same32(c, libm::cosf(xf)),
+            "{xf:e}"
+        );
+    }
+    for x in [
+        0.0,
+        -0.0,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NAN,
+        1e-300,
+        2e-8,
+    ] {
+        let (s, c) = libm::sincos(x);
+        assert!(same(s, libm::sin(x)) && same(c, libm::cos(x)), "{x:e}");
+    }
+}

@@ -15,7 +15,11 @@ pub struct ParamError {
 
 impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "parameter `{}` = {} must be {}", self.name, self.value, self.requirement)
+        write!(
+            f,
+            "parameter `{}` = {} must be {}",
+            self.name, self.value, self.requirement
+        )
     }
 }
 

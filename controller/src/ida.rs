@@ -15,7 +15,12 @@ pub struct State<T> {
 
 impl<T: Real> State<T> {
     pub fn new(x: T, theta: T, x_dot: T, theta_dot: T) -> Self {
-        State { x, theta, x_dot, theta_dot }
+        State {
+            x,
+            theta,
+            x_dot,
+            theta_dot,
+        }
     }
     fn array(&self) -> [T; 4] {
         [self.x, self.theta, self.x_dot, self.theta_dot]
@@ -34,7 +39,10 @@ pub struct Config<T> {
 impl<T: Real> Default for Config<T> {
     /// θ_max = 1.5 rad, the domain the design is checked on; no saturation.
     fn default() -> Self {
-        Config { theta_max: T::from_f64(1.5), v_max: None }
+        Config {
+            theta_max: T::from_f64(1.5),
+            v_max: None,
+        }
     }
 }
 
@@ -42,12 +50,20 @@ impl<T: Real> Config<T> {
     fn validate(&self) -> Result<(), ParamError> {
         let tm = self.theta_max.to_f64();
         if !(tm.is_finite() && tm > 0.0 && tm < core::f64::consts::FRAC_PI_2) {
-            return Err(ParamError { name: "theta_max", value: tm, requirement: "in (0, pi/2)" });
+            return Err(ParamError {
+                name: "theta_max",
+                value: tm,
+                requirement: "in (0, pi/2)",
+            });
         }
         if let Some(v) = self.v_max {
             let v = v.to_f64();
             if !(v.is_finite() && v > 0.0) {
-                return Err(ParamError { name: "v_max", value: v, requirement: "finite and > 0" });
+                return Err(ParamError {
+                    name: "v_max",
+                    value: v,
+                    requirement: "finite and > 0",
+                });
             }
         }
         Ok(())
@@ -92,21 +108,33 @@ fn check_state<T: Real>(s: &State<T>, zeta: T, theta_max: T) -> Result<(), StepE
     ];
     for (quantity, v) in named {
         if !v.is_finite() {
-            return Err(StepError::NonFiniteInput { quantity, value: v.to_f64() });
+            return Err(StepError::NonFiniteInput {
+                quantity,
+                value: v.to_f64(),
+            });
         }
     }
     if !(s.theta.abs() < theta_max) {
-        return Err(StepError::OutOfDomain { theta: s.theta.to_f64(), theta_max: theta_max.to_f64() });
+        return Err(StepError::OutOfDomain {
+            theta: s.theta.to_f64(),
+            theta_max: theta_max.to_f64(),
+        });
     }
     Ok(())
 }
 
 fn check_output<T: Real>(r: &Raw<T>) -> Result<(), StepError> {
     if !r.v.is_finite() {
-        return Err(StepError::NonFiniteOutput { quantity: Quantity::Voltage, value: r.v.to_f64() });
+        return Err(StepError::NonFiniteOutput {
+            quantity: Quantity::Voltage,
+            value: r.v.to_f64(),
+        });
     }
     if !r.zeta_dot.is_finite() {
-        return Err(StepError::NonFiniteOutput { quantity: Quantity::ZetaDot, value: r.zeta_dot.to_f64() });
+        return Err(StepError::NonFiniteOutput {
+            quantity: Quantity::ZetaDot,
+            value: r.zeta_dot.to_f64(),
+        });
     }
     Ok(())
 }
@@ -132,7 +160,10 @@ impl<M: Law> IdaPbc<M> {
         let p = M::without_integral(params);
         M::validate(&p)?;
         config.validate()?;
-        Ok(IdaPbc { model: M::build(&p), config })
+        Ok(IdaPbc {
+            model: M::build(&p),
+            config,
+        })
     }
 
     /// The continuous-time law at a measured state.
@@ -140,14 +171,26 @@ impl<M: Law> IdaPbc<M> {
         check_state(s, M::T::ZERO, self.config.theta_max)?;
         let r = self.model.step(s.array(), M::T::ZERO);
         check_output(&r)?;
-        Ok(Output { v: r.v, zeta_dot: M::T::ZERO, u1: r.u1, h_d: r.h_d })
+        Ok(Output {
+            v: r.v,
+            zeta_dot: M::T::ZERO,
+            u1: r.u1,
+            h_d: r.h_d,
+        })
     }
 
     /// The voltage to apply now, saturated if configured.
     pub fn step(&self, s: &State<M::T>) -> Result<Step<M::T>, StepError> {
         let o = self.eval(s)?;
         let (v, saturated) = saturate(o.v, self.config.v_max);
-        Ok(Step { v, v_unsaturated: o.v, saturated, zeta: M::T::ZERO, u1: o.u1, h_d: o.h_d })
+        Ok(Step {
+            v,
+            v_unsaturated: o.v,
+            saturated,
+            zeta: M::T::ZERO,
+            u1: o.u1,
+            h_d: o.h_d,
+        })
     }
 
     /// u_es, u_di, H_d at a state (u = 0, ε = 0), for logging.
@@ -180,7 +223,12 @@ impl<M: Law> IIdaPbc<M> {
         config.validate()?;
         let model = M::build(params);
         let dv_dzeta = model.dv_dzeta();
-        Ok(IIdaPbc { model, config, zeta: M::T::ZERO, dv_dzeta })
+        Ok(IIdaPbc {
+            model,
+            config,
+            zeta: M::T::ZERO,
+            dv_dzeta,
+        })
     }
 
     /// The continuous-time law at a measured state and a given ζ: v (10) with u1 (37), and ζ̇ (25).
@@ -188,7 +236,12 @@ impl<M: Law> IIdaPbc<M> {
         check_state(s, zeta, self.config.theta_max)?;
         let r = self.model.step(s.array(), zeta);
         check_output(&r)?;
-        Ok(Output { v: r.v, zeta_dot: r.zeta_dot, u1: r.u1, h_d: r.h_d })
+        Ok(Output {
+            v: r.v,
+            zeta_dot: r.zeta_dot,
+            u1: r.u1,
+            h_d: r.h_d,
+        })
     }
 
     /// One sampled step: the voltage for this sample, then ζ advanced by `dt`.
@@ -206,15 +259,26 @@ impl<M: Law> IIdaPbc<M> {
         let zeta = self.zeta;
         // dv/dt from ζ alone is dv_dzeta · ζ̇; it winds up when it has the sign of the excess.
         let push = self.dv_dzeta * o.zeta_dot;
-        let winds_up = saturated && ((o.v > v && push > M::T::ZERO) || (o.v < v && push < M::T::ZERO));
+        let winds_up =
+            saturated && ((o.v > v && push > M::T::ZERO) || (o.v < v && push < M::T::ZERO));
         if !winds_up {
             let next = zeta + dt * o.zeta_dot;
             if !next.is_finite() {
-                return Err(StepError::NonFiniteOutput { quantity: Quantity::Zeta, value: next.to_f64() });
+                return Err(StepError::NonFiniteOutput {
+                    quantity: Quantity::Zeta,
+                    value: next.to_f64(),
+                });
             }
             self.zeta = next;
         }
-        Ok(Step { v, v_unsaturated: o.v, saturated, zeta, u1: o.u1, h_d: o.h_d })
+        Ok(Step {
+            v,
+            v_unsaturated: o.v,
+            saturated,
+            zeta,
+            u1: o.u1,
+            h_d: o.h_d,
+        })
     }
 
     /// u_es, u_di, u, H_d and ε at a state with the current ζ, for logging.

@@ -69,13 +69,24 @@ macro_rules! impl_law {
             #[inline]
             fn step(&self, s: [$t; 4], zeta: $t) -> Raw<$t> {
                 let o = self.iida_step(s[0], s[1], s[2], s[3], zeta);
-                Raw { v: o.v, zeta_dot: o.zeta_dot, u1: o.u1, h_d: o.H_d }
+                Raw {
+                    v: o.v,
+                    zeta_dot: o.zeta_dot,
+                    u1: o.u1,
+                    h_d: o.H_d,
+                }
             }
 
             #[inline]
             fn diag(&self, s: [$t; 4], zeta: $t) -> Diagnostics<$t> {
                 let o = self.iida_diag(s[0], s[1], s[2], s[3], zeta);
-                Diagnostics { u_es: o.u_es, u_di: o.u_di, u_c: o.u_c, h_d: o.H_d, eps: o.eps }
+                Diagnostics {
+                    u_es: o.u_es,
+                    u_di: o.u_di,
+                    u_c: o.u_c,
+                    h_d: o.H_d,
+                    eps: o.eps,
+                }
             }
 
             #[inline]

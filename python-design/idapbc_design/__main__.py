@@ -23,6 +23,7 @@ def generate(model: str, convention: str, points: int) -> tuple[str, list[checks
     design = MODELS[model](convention)
     reports = [checks.check_j2_coefficient(design, points=points)]
     reports += checks.check_residuals(design, points=points)
+    reports.append(checks.check_gradient(design, points=points))
     reports.append(checks.check_equilibrium(design))
     reports.append(checks.check_inertia_pd(design, points=points))
     reports.append(checks.check_zeta_structure(design, points=points))

@@ -184,8 +184,33 @@ def check_zeta_structure(design: Design, points: int = DEFAULT_POINTS, seed: int
     return rep
 
 
+def check_gradient(design: Design, points: int = DEFAULT_POINTS, seed: int = DEFAULT_SEED,
+                   tol: float = DEFAULT_TOL) -> Report:
+    """The closed-form ∇H_d of uips.py equals SX's own gradient of H_d (17) over the domain."""
+    s, ex = design.s, design.ex
+    xp = ca.vertcat(*[s[n] for n in ("x", "theta", "x_dot", "theta_dot")])
+    ad = ca.gradient(ex["H_d"], xp)
+    inputs = ("x", "theta", "x_dot", "theta_dot")
+    fn = Fn("grad_check", "", "(17)", "check", inputs, [("residual", ex["grad_H_d"] - ad), ("scale", ca.fabs(ad))])
+    pts = sample(points, seed)
+    rep = Report("grad_H_d", "(17)", 0.0, 0.0, {}, True)
+    for params in parameter_sets(seed):
+        r, scale = evaluate(fn, design, pts, params)
+        # Relative to the largest entry of the gradient at that point.
+        rel = np.abs(r).reshape(points, -1).max(axis=1) / np.maximum(scale.reshape(points, -1).max(axis=1), 1e-300)
+        i = int(np.argmax(rel))
+        if rel[i] >= rep.max_rel:
+            rep.max_rel = float(rel[i])
+            rep.worst = {n: float(pts[n][i]) for n in inputs}
+        rep.max_abs = max(rep.max_abs, float(np.abs(r).max()))
+    rep.passed = rep.max_rel <= tol
+    if not rep.passed:
+        raise DesignError(rep, tol)
+    return rep
+
+
 def check_j2_coefficient(design: Design, points: int = DEFAULT_POINTS, seed: int = DEFAULT_SEED) -> Report:
-    """The equation J_2 is solved from (derive.py) has a coefficient bounded away from 0.
+    """The equation J_2 is solved from (derive.py, the y₁² one) has a coefficient bounded away from 0.
 
     Margin: the smallest |e₁[0]| over the domain, relative to the largest |e₁| entry there.
     """

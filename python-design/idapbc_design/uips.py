@@ -31,8 +31,11 @@ def table2_inertia(theta: ca.SX, k: ca.SX, l: ca.SX) -> ca.SX:
 
 
 def table2_z(x: ca.SX, theta: ca.SX, l: ca.SX) -> ca.SX:
-    """z(q) = x − 3 l ln(sec θ + tan θ) (Table II step 4)."""
-    return x - 3 * l * ca.log(1 / ca.cos(theta) + ca.tan(theta))
+    """z(q) = x − 3 l ln(sec θ + tan θ) (Table II step 4).
+
+    Written with sec θ + tan θ = (1 + sin θ)/cos θ: the same z, without a call to tan.
+    """
+    return x - 3 * l * ca.log((1 + ca.sin(theta)) / ca.cos(theta))
 
 
 def table2_potential(x: ca.SX, theta: ca.SX, s: Symbols) -> ca.SX:
@@ -126,11 +129,19 @@ def build(
     z = table2_z(x, th, l)
     kinetic = ca.mtimes([p.T, M_d_inv, p])
     H_d = 0.5 * kinetic + Omega_d  # (17)
-    grad_H_d = ca.gradient(H_d, xp)
+    # ∇H_d in closed form rather than by AD through M_d⁻¹ (an adjugate over a determinant,
+    # whose quotient rule SX cannot cancel): ∇_p H_d = M_d⁻¹ p, and, by
+    # ∂(M_d⁻¹) = −M_d⁻¹ (∂M_d) M_d⁻¹ with ∂_θ M_d = −φ G Gᵀ, φ = k sin θ (the inertia ODE of
+    # Table II step 2, which res_inertia checks; M_d does not depend on x),
+    # ∂_θ(½ pᵀ M_d⁻¹ p) = ½ φ (Gᵀ M_d⁻¹ p)². checks.check_gradient compares it with SX's
+    # own gradient of H_d over the domain.
+    M_d_inv_p = ca.mtimes(M_d_inv, p)
+    Gt_M_d_inv_p = ca.mtimes(G.T, M_d_inv_p)
+    grad_kin_q = ca.vertcat(0, 0.5 * (k * sin) * Gt_M_d_inv_p**2)
+    grad_H_d = ca.vertcat(ca.gradient(Omega_d, q) + grad_kin_q, M_d_inv_p)
     grad_q_H_d = grad_H_d[0:2]
     grad_p_H_d = grad_H_d[2:4]  # = M_d⁻¹ p
     J2, a_j2, e1_j2 = derive_j2(q, p, M_d, M_d_inv, G, G_perp)
-    M_d_inv_p = ca.mtimes(M_d_inv, p)
 
     u_es = ca.mtimes(G_plus, grad_q_H - ca.mtimes(M_d, grad_q_H_d) + ca.mtimes(J2, M_d_inv_p))  # (13)
     u_di = -K_v * ca.mtimes(G.T, grad_p_H_d)  # (5)
@@ -146,7 +157,16 @@ def build(
     Gc_xp = ca.mtimes(G_c.T, xp)  # = Gᵀ p
     Gc_dot_xp = ca.mtimes(ca.jacobian(G, th).T * thd, p)  # Ġ_cᵀ x_p = d/dt(Gᵀ) p
     u_c = -c1 * c3 * g_d * (c2 * Gc_xp - zeta)  # (24)
-    zeta_dot = ca.mtimes(G_c.T, ca.mtimes(c2 * xi(K_v_hat) - c1 * g_d * ca.SX.eye(4), grad_H_d)) + c2 * Gc_dot_xp  # (25)
+    def xi_times(kv: ca.SX, grad: ca.SX) -> ca.SX:
+        """ξ(kv) ∇, block by block: the product mtimes(xi(kv), grad), without forming ξ."""
+        g_q, g_p = grad[0:2], grad[2:4]
+        M_g_p = ca.mtimes(M_d, g_p)
+        lower = -ca.mtimes(M_d, g_q) + ca.mtimes(J2, g_p) - G * (kv * ca.mtimes(G.T, g_p)) - ca.mtimes(D, M_g_p)
+        return ca.vertcat(M_g_p, lower)
+
+    # (25), distributed: G_cᵀ (c2 ξ̂ − c1 g_d I₄) ∇H_d = c2 G_cᵀ (ξ̂ ∇H_d) − c1 g_d G_cᵀ ∇H_d.
+    zeta_dot = (c2 * ca.mtimes(G_c.T, xi_times(K_v_hat, grad_H_d)) - c1 * g_d * ca.mtimes(G_c.T, grad_H_d)
+                + c2 * Gc_dot_xp)  # (25)
     eps = c2 * Gc_xp - zeta  # (26)
     u1 = u_es + u_di + u_c  # (37)
     v = (u1 - f1) / g1  # (10)

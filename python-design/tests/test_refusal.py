@@ -47,3 +47,11 @@ def test_correct_design_passes_with_margin(design):
     reports = checks.check_residuals(design, points=500)
     assert {r.name for r in reports} == {"res_kinetic", "res_potential", "res_inertia", "res_matching"}
     assert all(r.max_rel < 1e-11 for r in reports), [r.line() for r in reports]
+
+
+def test_closed_form_gradient_is_checked_against_ad():
+    """uips.py writes ∇_θ of the kinetic energy through the inertia ODE; with an M_d that does
+    not satisfy it, check_gradient refuses (the gradient is not SX's AD gradient of H_d)."""
+    checks.check_gradient(uips.build(), points=300)
+    with pytest.raises(checks.DesignError, match=r"grad_H_d \(17\)"):
+        checks.check_gradient(uips.build(inertia=wrong_inertia), points=300)

@@ -33,9 +33,19 @@ fn each_rule_is_refused_by_the_parameters_name() {
 #[test]
 fn plain_ida_pbc_ignores_the_integral_gains() {
     // c1 < 0 would be refused by iIDA-PBC; plain IDA-PBC sets c1 = c2 = c3 = 0 itself.
-    let p = Params { c1: 0.7, c2: 0.3, c3: 2.0, ..Params::DEFAULT };
+    let p = Params {
+        c1: 0.7,
+        c2: 0.3,
+        c3: 2.0,
+        ..Params::DEFAULT
+    };
     let ida = c64::IdaPbc::new(&p, Config::default()).unwrap();
-    let zero = Params { c1: 0.0, c2: 0.0, c3: 0.0, ..p };
+    let zero = Params {
+        c1: 0.0,
+        c2: 0.0,
+        c3: 0.0,
+        ..p
+    };
     let iida = c64::IIdaPbc::new(&zero, Config::default()).unwrap();
     let s = state(0.1, 0.3, -0.2, 0.5);
     assert_eq!(ida.eval(&s).unwrap().v, iida.eval(&s, 0.0).unwrap().v);
@@ -43,26 +53,61 @@ fn plain_ida_pbc_ignores_the_integral_gains() {
 
 #[test]
 fn config_is_validated() {
-    let bad = Config { theta_max: 1.6, v_max: None };
-    assert_eq!(c64::IIdaPbc::new(&Params::DEFAULT, bad).unwrap_err().name, "theta_max");
-    let bad = Config { theta_max: 1.2, v_max: Some(0.0) };
-    assert_eq!(c64::IIdaPbc::new(&Params::DEFAULT, bad).unwrap_err().name, "v_max");
+    let bad = Config {
+        theta_max: 1.6,
+        v_max: None,
+    };
+    assert_eq!(
+        c64::IIdaPbc::new(&Params::DEFAULT, bad).unwrap_err().name,
+        "theta_max"
+    );
+    let bad = Config {
+        theta_max: 1.2,
+        v_max: Some(0.0),
+    };
+    assert_eq!(
+        c64::IIdaPbc::new(&Params::DEFAULT, bad).unwrap_err().name,
+        "v_max"
+    );
 }
 
 #[test]
 fn out_of_domain_and_non_finite_inputs_are_errors_and_change_nothing() {
-    let mut c = c64::IIdaPbc::new(&Params::DEFAULT, Config { theta_max: 1.2, v_max: None }).unwrap();
+    let mut c = c64::IIdaPbc::new(
+        &Params::DEFAULT,
+        Config {
+            theta_max: 1.2,
+            v_max: None,
+        },
+    )
+    .unwrap();
     c.step(&state(0.1, 0.3, 0.0, 0.0), 1e-3).unwrap();
     let zeta = c.zeta();
     let e = c.step(&state(0.0, 1.2, 0.0, 0.0), 1e-3).unwrap_err();
-    assert!(matches!(e, StepError::OutOfDomain { theta, theta_max } if theta == 1.2 && theta_max == 1.2));
+    assert!(
+        matches!(e, StepError::OutOfDomain { theta, theta_max } if theta == 1.2 && theta_max == 1.2)
+    );
     assert!(e.to_string().contains("domain"));
     let e = c.step(&state(0.0, -2.0, 0.0, 0.0), 1e-3).unwrap_err();
     assert!(matches!(e, StepError::OutOfDomain { .. }));
     let e = c.step(&state(0.0, f64::NAN, 0.0, 0.0), 1e-3).unwrap_err();
-    assert!(matches!(e, StepError::NonFiniteInput { quantity: Quantity::Theta, .. }));
-    let e = c.step(&state(0.0, 0.1, f64::INFINITY, 0.0), 1e-3).unwrap_err();
-    assert!(matches!(e, StepError::NonFiniteInput { quantity: Quantity::XDot, .. }));
+    assert!(matches!(
+        e,
+        StepError::NonFiniteInput {
+            quantity: Quantity::Theta,
+            ..
+        }
+    ));
+    let e = c
+        .step(&state(0.0, 0.1, f64::INFINITY, 0.0), 1e-3)
+        .unwrap_err();
+    assert!(matches!(
+        e,
+        StepError::NonFiniteInput {
+            quantity: Quantity::XDot,
+            ..
+        }
+    ));
     let e = c.step(&state(0.0, 0.1, 0.0, 0.0), 0.0).unwrap_err();
     assert!(matches!(e, StepError::BadTimeStep { .. }));
     let e = c.step(&state(0.0, 0.1, 0.0, 0.0), f64::NAN).unwrap_err();
@@ -86,14 +131,21 @@ fn huge_momenta_give_an_error_or_a_finite_voltage_never_nan() {
 #[test]
 fn saturation_clamps_and_anti_windup_holds_zeta() {
     let p = Params::DEFAULT;
-    let cfg = Config { theta_max: 1.5, v_max: Some(1.0) };
+    let cfg = Config {
+        theta_max: 1.5,
+        v_max: Some(1.0),
+    };
     let mut c = c64::IIdaPbc::new(&p, cfg).unwrap();
     let free = c64::IIdaPbc::new(&p, Config::default()).unwrap();
     assert!(c.dv_dzeta() > 0.0);
     // A state far from the origin saturates the voltage.
     let s = state(0.5, 0.4, 0.3, 0.2);
     let raw = free.eval(&s, 0.0).unwrap();
-    assert!(raw.v.abs() > 1.0, "the test state must saturate, v = {}", raw.v);
+    assert!(
+        raw.v.abs() > 1.0,
+        "the test state must saturate, v = {}",
+        raw.v
+    );
     let step = c.step(&s, 1e-3).unwrap();
     assert!(step.saturated);
     assert_eq!(step.v, raw.v.signum());
@@ -123,7 +175,14 @@ fn anti_windup_holds_zeta_when_it_would_push_further() {
     for i in 0..200 {
         let th = -1.0 + i as f64 * 0.01;
         let s = state(0.3, th, 0.5, -1.0);
-        let mut c = c64::IIdaPbc::new(&p, Config { theta_max: 1.5, v_max: Some(0.5) }).unwrap();
+        let mut c = c64::IIdaPbc::new(
+            &p,
+            Config {
+                theta_max: 1.5,
+                v_max: Some(0.5),
+            },
+        )
+        .unwrap();
         let o = c.eval(&s, 0.0).unwrap();
         let step = c.step(&s, 1e-3).unwrap();
         if step.saturated && (o.v > 0.0) == (c.dv_dzeta() * o.zeta_dot > 0.0) {
@@ -141,7 +200,10 @@ fn diagnostics_add_up_to_u1() {
     let s = state(0.1, 0.3, 0.2, -0.4);
     let d = c.diagnostics(&s).unwrap();
     let o = c.eval(&s, 0.0).unwrap();
-    assert!((d.u_es + d.u_di + d.u_c - o.u1).abs() <= 1e-12 * (d.u_es.abs() + d.u_di.abs() + d.u_c.abs()));
+    assert!(
+        (d.u_es + d.u_di + d.u_c - o.u1).abs()
+            <= 1e-12 * (d.u_es.abs() + d.u_di.abs() + d.u_c.abs())
+    );
     assert_eq!(d.h_d, o.h_d);
 }
 
@@ -151,11 +213,20 @@ fn f32_twin_follows_f64() {
     let c32 = c32::IIdaPbc::new(&m32::Params::DEFAULT, Config::default()).unwrap();
     let o = c.eval(&state(0.1, 0.3, 0.2, -0.4), 0.5).unwrap();
     let o32 = c32.eval(&State::new(0.1f32, 0.3, 0.2, -0.4), 0.5).unwrap();
-    assert!(((o32.v as f64) - o.v).abs() <= 1e-4 * o.v.abs(), "{} vs {}", o32.v, o.v);
+    assert!(
+        ((o32.v as f64) - o.v).abs() <= 1e-4 * o.v.abs(),
+        "{} vs {}",
+        o32.v,
+        o.v
+    );
 }
 
 #[test]
 fn param_error_displays_name_value_and_rule() {
-    let e = ParamError { name: "k", value: -1.0, requirement: "finite and > 0" };
+    let e = ParamError {
+        name: "k",
+        value: -1.0,
+        requirement: "finite and > 0",
+    };
     assert_eq!(e.to_string(), "parameter `k` = -1 must be finite and > 0");
 }

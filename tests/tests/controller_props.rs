@@ -25,13 +25,22 @@ impl Spec {
         let (s, c) = th.sin_cos();
         let delta = p.M + p.J / p.r + p.m * s * s;
         let b_x = p.b1 + p.B / p.r + p.kt * p.kt / (p.R * p.r);
-        let f1 = (-p.m * p.l * thd * thd * s - b_x * xd + c * (p.m * p.g * p.l * s - p.b2 * thd) / p.l) / delta;
+        let f1 = (-p.m * p.l * thd * thd * s - b_x * xd
+            + c * (p.m * p.g * p.l * s - p.b2 * thd) / p.l)
+            / delta;
         let g1 = (p.kt / p.R) / delta;
         let g_d = 1.0 / delta;
         let (k, l) = (p.k, p.l);
         let gv = Vector2::new(1.0, c / l);
-        let md = Matrix2::new(k * c, k / (2.0 * l) * c * c, k / (2.0 * l) * c * c, k / (3.0 * l * l) * c * c * c);
-        let mdi = md.try_inverse().expect("M_d is invertible for |theta| < pi/2");
+        let md = Matrix2::new(
+            k * c,
+            k / (2.0 * l) * c * c,
+            k / (2.0 * l) * c * c,
+            k / (3.0 * l * l) * c * c * c,
+        );
+        let mdi = md
+            .try_inverse()
+            .expect("M_d is invertible for |theta| < pi/2");
         let pv = Vector2::new(xd, thd);
         let w = Matrix2::new(0.0, 1.0, -1.0, 0.0);
         let a = k * k / (12.0 * l * l) * s * c.powi(3);
@@ -39,7 +48,10 @@ impl Spec {
         let dmd = -k * s * gv * gv.transpose(); // inertia ODE: dM_d/dθ = −k sin θ G Gᵀ
         let sec = 1.0 / c;
         let z = x - 3.0 * l * (sec + th.tan()).ln();
-        let grad_q_omega_d = Vector2::new(p.P * z, 6.0 * p.g * l / k * sec * sec * th.tan() - 3.0 * l * p.P * z * sec);
+        let grad_q_omega_d = Vector2::new(
+            p.P * z,
+            6.0 * p.g * l / k * sec * sec * th.tan() - 3.0 * l * p.P * z * sec,
+        );
         let mdi_p = mdi * pv;
         let grad_q_kin = Vector2::new(0.0, -0.5 * (mdi_p.transpose() * dmd * mdi_p)[0]);
         let grad_q_hd = grad_q_kin + grad_q_omega_d;
@@ -52,8 +64,17 @@ impl Spec {
         let u_c = -p.c1 * p.c3 * g_d * (p.c2 * gt_p - zeta);
         let dmat = Matrix2::new(0.0, 0.0, 0.0, p.b2 / (p.m * l * l));
         let inner = -md * grad_q_hd + (j2 - p.K_v_hat * gv * gv.transpose() - dmat * md) * mdi_p;
-        let zeta_dot = p.c2 * (gv.transpose() * inner)[0] - p.c1 * g_d * gt_mdi_p - p.c2 * s / l * thd * thd;
-        SpecOut { f1, g1, g_d, u_es, u_di, u_c, zeta_dot }
+        let zeta_dot =
+            p.c2 * (gv.transpose() * inner)[0] - p.c1 * g_d * gt_mdi_p - p.c2 * s / l * thd * thd;
+        SpecOut {
+            f1,
+            g1,
+            g_d,
+            u_es,
+            u_di,
+            u_c,
+            zeta_dot,
+        }
     }
 }
 

@@ -18,7 +18,14 @@ fn the_committed_model_passes_every_check() {
     let model = load(&std::fs::read(committed()).unwrap());
     let report = verify_cmd::verify(&model, &model.default_params(), 1000, 1).unwrap();
     let names: Vec<&str> = report.rows.iter().map(|r| r.name.as_str()).collect();
-    for want in ["res_kinetic", "res_potential", "res_inertia", "res_matching", "M_d > 0", "equilibrium_check"] {
+    for want in [
+        "res_kinetic",
+        "res_potential",
+        "res_inertia",
+        "res_matching",
+        "M_d > 0",
+        "equilibrium_check",
+    ] {
         assert!(names.contains(&want), "missing check {want}: {names:?}");
     }
     assert!(report.failed().is_empty(), "{}", report.table());
@@ -30,7 +37,8 @@ fn the_committed_model_passes_every_check() {
 
 /// Replace the constant 3 of M_d₂₂ = k cos³θ / (3 l²) by 3.3 in the residual graphs.
 fn doctored() -> String {
-    let mut doc: serde_json::Value = serde_json::from_slice(&std::fs::read(committed()).unwrap()).unwrap();
+    let mut doc: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(committed()).unwrap()).unwrap();
     let mut changed = 0;
     for f in doc["functions"].as_array_mut().unwrap() {
         for n in f["nodes"].as_array_mut().unwrap() {

@@ -12,6 +12,7 @@
 //! | `x*1`, `1*x` → `x` | multiplying by one is exact and keeps the sign of zero |
 //! | `x/1` → `x` | the same |
 //! | `x*(-1)`, `(-1)*x`, `x/(-1)` → `-x` | exact, the sign flips as negation flips it (also for ±0) |
+//! | `x/c` → `x*(1/c)` for `c = ±2^k`, \|k\| ≤ 126 | `1/c` is exact, so both are the correctly rounded value of the same real number `x/c` (also for ±0, ±∞, NaN, and in f32, where `c` and `1/c` are normal too); a multiplication instead of a division |
 //! | `x-0` → `x` (`+0` only) | `x - (+0) = x` for all `x`; `-0 - (+0) = -0` |
 //! | `x+(-0)`, `(-0)+x` → `x` | `x + (-0) = x` for all `x`; `+0 + (-0) = +0` |
 //! | `-(-x)` → `x` | negation only flips the sign bit |
@@ -57,6 +58,19 @@ fn is_const(g: &Graph, id: Id, v: f64) -> bool {
     matches!(g.get(id), Some(Node::Const(c)) if c.value().to_bits() == v.to_bits())
 }
 
+/// `1/c` when the node is a constant `c = ±2^k` with |k| ≤ 126 (so that `c` and `1/c` are
+/// normal numbers in f64 and in f32, and `1/c` is exact).
+fn exact_reciprocal(g: &Graph, id: Id) -> Option<f64> {
+    let Some(Node::Const(c)) = g.get(id) else {
+        return None;
+    };
+    let c = c.value();
+    let bits = c.to_bits();
+    let mantissa = bits & ((1u64 << 52) - 1);
+    let exponent = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    (mantissa == 0 && (-126..=126).contains(&exponent)).then(|| 1.0 / c)
+}
+
 fn neg_arg(g: &Graph, id: Id) -> Option<Id> {
     match g.get(id) {
         Some(&Node::Unary(UnOp::Neg, x)) => Some(x),
@@ -99,6 +113,9 @@ fn rewrite(g: &mut Graph, node: Node, relaxed: bool) -> Id {
                 a
             } else if is_const(g, b, -1.0) {
                 g.push_trusted(Node::Unary(UnOp::Neg, a))
+            } else if let Some(r) = exact_reciprocal(g, b) {
+                let r = g.push_trusted(Node::Const(Const::new(r)));
+                g.push_trusted(Node::Binary(BinOp::Mul, a, r))
             } else {
                 g.push_trusted(node)
             }
@@ -243,6 +260,14 @@ mod tests {
                 let m = b.c(-1.0);
                 b.bin(BinOp::Div, x, m)
             }),
+            ("x/4", |b, x, _| {
+                let c = b.c(4.0);
+                b.bin(BinOp::Div, x, c)
+            }),
+            ("x/(-0.5)", |b, x, _| {
+                let c = b.c(-0.5);
+                b.bin(BinOp::Div, x, c)
+            }),
             ("fabs(-x)", |b, x, _| {
                 let n = b.un(UnOp::Neg, x);
                 b.un(UnOp::Fabs, n)
@@ -259,7 +284,11 @@ mod tests {
                 changed && after <= before,
                 "{name}: {before} -> {after} ops"
             );
-            assert!(after < before || name.contains("(-1)"), "{name}");
+            // x/c -> x*(1/c) too: a multiplication instead of a division.
+            assert!(
+                after < before || name.contains("(-1)") || name.starts_with("x/"),
+                "{name}"
+            );
             assert!(exact, "{name} changed a value");
         }
     }
@@ -296,6 +325,16 @@ mod tests {
                 b.bin(BinOp::Mul, x, z)
             }),
             ("x-x", |b, x, _| b.bin(BinOp::Sub, x, x)),
+            // 1/3 is not exact: x/3 stays a division.
+            ("x/3", |b, x, _| {
+                let c = b.c(3.0);
+                b.bin(BinOp::Div, x, c)
+            }),
+            // 2^-1030 is subnormal: its reciprocal would overflow.
+            ("x/2^-1030", |b, x, _| {
+                let c = b.c(f64::from_bits(1u64 << 45));
+                b.bin(BinOp::Div, x, c)
+            }),
             ("-(x-y)", |b, x, y| {
                 let d = b.bin(BinOp::Sub, x, y);
                 b.un(UnOp::Neg, d)

@@ -7,6 +7,7 @@
 //! | [`fold`] | constant folding |
 //! | [`identities`] | algebraic identities exact in IEEE arithmetic |
 //! | [`dce`] | dead-code elimination |
+//! | [`recip`] | shared and parameter divisors as reciprocals: **not** exact, off unless asked for |
 //! | [`hoist`] | parameter-only nodes computed once, when the parameters are set |
 
 use std::collections::HashMap;
@@ -18,6 +19,7 @@ pub mod dce;
 pub mod fold;
 pub mod hoist;
 pub mod identities;
+pub mod recip;
 
 pub use identities::Identities;
 
@@ -32,6 +34,9 @@ pub struct PassOptions {
     pub identities: Identities,
     /// Dead-code elimination.
     pub dce: bool,
+    /// [`recip`]: `a/d` as `a*(1/d)` for shared and parameter-only divisors. Not exact (one
+    /// or two units in the last place), so off by default.
+    pub reciprocals: bool,
 }
 
 impl Default for PassOptions {
@@ -41,6 +46,7 @@ impl Default for PassOptions {
             fold: true,
             identities: Identities::Exact,
             dce: true,
+            reciprocals: false,
         }
     }
 }
@@ -52,17 +58,21 @@ impl PassOptions {
         fold: false,
         identities: Identities::None,
         dce: false,
+        reciprocals: false,
     };
 }
 
 /// Runs the enabled passes to a fixed point (at most eight rounds):
-/// identities, folding, CSE, DCE.
+/// identities, reciprocals, folding, CSE, DCE.
 pub fn optimize(f: &Function, opts: &PassOptions) -> Function {
     let mut cur = f.clone();
     for _ in 0..8 {
         let before = (cur.graph.len(), cur.graph.op_count());
         if opts.identities != Identities::None {
             cur = identities::run(&cur, opts.identities);
+        }
+        if opts.reciprocals {
+            cur = recip::run(&cur);
         }
         if opts.fold {
             cur = fold::run(&cur);
