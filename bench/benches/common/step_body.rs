@@ -144,6 +144,9 @@ fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
+/// A timed batch of one implementation, boxed.
+type Timed<'a> = Box<dyn Fn() -> f64 + 'a>;
+
 /// Interleaved timing: `ROUNDS` rounds, each timing one batch of every implementation in
 /// turn, so that a change of the machine's load (other builds share its 2 cores) hits all of
 /// them alike. Prints the median per step and the median over rounds of each round's ratio
@@ -160,7 +163,7 @@ fn interleaved() {
     let r64 = |s: &[f64; 5]| imps.fast_f64.iida_step(s[0], s[1], s[2], s[3], s[4]);
     let r32 = |s: &[f32; 5]| imps.fast_f32.iida_step(s[0], s[1], s[2], s[3], s[4]);
     let hw = |s: &[f64; 5]| handwritten::iida_step(&imps.params, *s);
-    let mut runs: Vec<(&str, Box<dyn Fn() -> f64 + '_>)> = if RECIP {
+    let mut runs: Vec<(&str, Timed<'_>)> = if RECIP {
         vec![
             (NAMES[4], Box::new(|| batch(&s64, &r64))),
             (NAMES[5], Box::new(|| batch(&s32, &r32))),
