@@ -16,6 +16,7 @@
 //! [`graph_json`] turns arbitrary bytes into a (nearly always) valid graph file, so that the
 //! structured target spends its time in the passes and the emitter instead of in the parser.
 
+use idapbc_codegen::ir::{BinOp, UnOp};
 use idapbc_codegen::{
     compile, emit_file, eval, eval_program, parse, CompileOptions, EmitOptions, Error, Float,
     Identities, Math, PassOptions,
@@ -191,30 +192,6 @@ impl Bytes<'_> {
     }
 }
 
-const UNARY: [&str; 21] = [
-    "neg", "sq", "twice", "inv", "sqrt", "exp", "log", "sin", "cos", "tan", "asin", "acos", "atan",
-    "sinh", "cosh", "tanh", "fabs", "sign", "floor", "ceil", "not",
-];
-const BINARY: [&str; 18] = [
-    "add",
-    "sub",
-    "mul",
-    "div",
-    "pow",
-    "constpow",
-    "atan2",
-    "fmin",
-    "fmax",
-    "fmod",
-    "copysign",
-    "lt",
-    "le",
-    "eq",
-    "ne",
-    "and",
-    "or",
-    "if_else_zero",
-];
 const INPUTS: [&str; 4] = ["x", "theta", "x_dot", "t1"];
 const PARAMS: [&str; 5] = ["k", "l", "K_v", "t0", "h0"];
 
@@ -272,12 +249,12 @@ pub fn graph_json(data: &[u8]) -> Vec<u8> {
                     }
                 }
             } else if pick < 150 {
-                let op = UNARY[b.below(UNARY.len())];
+                let op = UnOp::ALL[b.below(UnOp::ALL.len())].name();
                 let a = b.below(n);
                 nodes.push(json!({ "op": op, "args": [a] }));
                 is_const.push(false);
             } else {
-                let op = BINARY[b.below(BINARY.len())];
+                let op = BinOp::ALL[b.below(BinOp::ALL.len())].name();
                 let a = b.below(n);
                 let mut c = b.below(n);
                 if op == "constpow" && !is_const[c] {

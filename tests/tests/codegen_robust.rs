@@ -16,6 +16,7 @@
 //! The deterministic, hand-picked cases of each error are in `codegen/tests/boundary.rs`;
 //! the byte-level fuzzing is `fuzz/` (see `fuzz/README.md`).
 
+use idapbc_codegen::ir::{BinOp, UnOp};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use idapbc_codegen::{
@@ -30,30 +31,6 @@ use serde_json::{json, Value};
 const VALID_CASES: u32 = 512;
 const INVALID_CASES: u32 = 1024;
 
-const UNARY: [&str; 21] = [
-    "neg", "sq", "twice", "inv", "sqrt", "exp", "log", "sin", "cos", "tan", "asin", "acos", "atan",
-    "sinh", "cosh", "tanh", "fabs", "sign", "floor", "ceil", "not",
-];
-const BINARY: [&str; 18] = [
-    "add",
-    "sub",
-    "mul",
-    "div",
-    "pow",
-    "constpow",
-    "atan2",
-    "fmin",
-    "fmax",
-    "fmod",
-    "copysign",
-    "lt",
-    "le",
-    "eq",
-    "ne",
-    "and",
-    "or",
-    "if_else_zero",
-];
 /// `t0` clashes with the emitter's temporaries, `h0` with the hoisted fields.
 const INPUTS: [&str; 4] = ["x", "theta", "t0", "x_dot"];
 const PARAMS: [&str; 4] = ["k", "l", "h0", "K_v"];
@@ -101,8 +78,8 @@ fn node() -> impl Strategy<Value = N> {
         2 => (0..4usize).prop_map(N::Input),
         2 => (0..4usize).prop_map(N::Param),
         2 => constant().prop_map(N::Const),
-        5 => (0..UNARY.len(), any::<usize>()).prop_map(|(o, a)| N::Un(o, a)),
-        6 => (0..BINARY.len(), any::<usize>(), any::<usize>()).prop_map(|(o, a, b)| N::Bin(o, a, b)),
+        5 => (0..UnOp::ALL.len(), any::<usize>()).prop_map(|(o, a)| N::Un(o, a)),
+        6 => (0..BinOp::ALL.len(), any::<usize>(), any::<usize>()).prop_map(|(o, a, b)| N::Bin(o, a, b)),
         1 => (any::<usize>(), select(vec![2.0, 3.0, 4.0, 0.5, -1.0, 1.0, 0.0]))
             .prop_map(|(a, e)| N::ConstPow(a, e)),
     ]
@@ -181,9 +158,9 @@ fn to_json(spec: &Spec) -> Value {
                     N::Input(_) | N::Param(_) => leaf_const(1.25),
                     N::Const(c) => leaf_const(c),
                     _ if len == 0 => leaf_const(0.75),
-                    N::Un(o, a) => json!({ "op": UNARY[o], "args": [a % len] }),
-                    N::Bin(o, a, b) if BINARY[o] != "constpow" => {
-                        json!({ "op": BINARY[o], "args": [a % len, b % len] })
+                    N::Un(o, a) => json!({ "op": UnOp::ALL[o].name(), "args": [a % len] }),
+                    N::Bin(o, a, b) if BinOp::ALL[o].name() != "constpow" => {
+                        json!({ "op": BinOp::ALL[o].name(), "args": [a % len, b % len] })
                     }
                     N::Bin(_, a, _) => json!({ "op": "pow", "args": [a % len, len - 1] }),
                     N::ConstPow(a, e) => {
@@ -360,8 +337,8 @@ fn mutation() -> impl Strategy<Value = Mutation> {
             .prop_map(|(f, o, e, k)| Mutation::DanglingOutput { f, o, e, k }),
         (any::<usize>(), any::<usize>(), "[a-z_]{1,10}")
             .prop_filter("not an op", |(_, _, op)| {
-                !UNARY.contains(&op.as_str())
-                    && !BINARY.contains(&op.as_str())
+                UnOp::from_name(op).is_none()
+                    && BinOp::from_name(op).is_none()
                     && !["const", "input", "param"].contains(&op.as_str())
             })
             .prop_map(|(f, n, op)| Mutation::UnknownOp { f, n, op }),
