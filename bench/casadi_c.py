@@ -2,7 +2,7 @@
 
     python bench/casadi_c.py --out DIR
 
-Builds the design with ``idapbc_design.uips.build()`` (the same SX expressions that
+Builds the design with ``idapbc_design.core.build`` of the registered ``uips`` system (the same SX expressions that
 ``controller/model/uips.json`` is exported from), and writes into DIR:
 
 * ``iida_step_casadi.c``: CasADi's ``CodeGenerator`` output for
@@ -29,8 +29,8 @@ sys.path.insert(0, str(HERE.parent / "python-design"))
 
 import casadi as ca  # noqa: E402
 
-from idapbc_design import uips  # noqa: E402
-from idapbc_design.symbols import PARAMETERS  # noqa: E402
+from idapbc_design import core  # noqa: E402
+from idapbc_design.systems import REGISTRY  # noqa: E402
 
 NON_OPS = ("OP_INPUT", "OP_OUTPUT", "OP_CONST", "OP_PARAMETER")
 
@@ -64,11 +64,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, required=True)
     args = ap.parse_args(argv)
 
-    design = uips.build()
+    design = core.build(REGISTRY["uips"])
     s = design.s
     fn = next(f for f in design.functions if f.name == "iida_step")
     x = ca.vertcat(*[s[n] for n in fn.inputs])
-    p = ca.vertcat(*[s[q.name] for q in PARAMETERS])
+    p = ca.vertcat(*[s[q.name] for q in design.system.parameters])
     outs = [ca.densify(e) for _, e in fn.outputs]
     out_names = [n for n, _ in fn.outputs]
     opts = {"cse": True}

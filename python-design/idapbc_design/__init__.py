@@ -1,7 +1,7 @@
 """Symbolic design of the UIPS IDA-PBC and iIDA-PBC controllers.
 
 Builds the model and the controllers in CasADi SX (the math of
-``shared/spec/uips-iida-pbc.md``), derives J_2 from the kinetic PDE (14),
+``docs/math/uips.md``), derives J_2 from the kinetic PDE (14),
 checks every matching residual numerically, and writes the functions as
 ``idapbc-graph`` JSON (``docs/graph-format.md``).
 """

@@ -1,7 +1,8 @@
-"""``python -m idapbc_design --model uips --out <file>``: check the design, then write the JSON.
+"""``python -m idapbc_design --model NAME --out <file>``: build, check, then write the JSON.
 
-``--check <file>`` regenerates in memory and compares with ``<file>`` byte for
-byte (the drift test); it exits 1 with a summary of what differs.
+``--list`` prints the registered systems. ``--check <file>`` regenerates in memory and
+compares with ``<file>`` byte for byte (the drift test); it exits 1 with a summary of what
+differs. A refused design exits 2, naming the check, its equation and the worst point.
 """
 
 from __future__ import annotations
@@ -13,21 +14,15 @@ import sys
 import time
 from pathlib import Path
 
-from . import checks, export, uips
+from . import checks, core, export
+from .systems import REGISTRY
 
-MODELS = {"uips": uips.build}
 
-
-def generate(model: str, convention: str, points: int) -> tuple[str, list[checks.Report]]:
+def generate(model: str, options: dict[str, str], points: int) -> tuple[str, list[checks.Report]]:
     """Build, check (raising :class:`checks.DesignError`), and serialise."""
-    design = MODELS[model](convention)
-    reports = [checks.check_j2_coefficient(design, points=points)]
-    reports += checks.check_residuals(design, points=points)
-    reports.append(checks.check_gradient(design, points=points))
-    reports.append(checks.check_equilibrium(design))
-    reports.append(checks.check_inertia_pd(design, points=points))
-    reports.append(checks.check_zeta_structure(design, points=points))
-    return export.dumps(export.document(design, model)), reports
+    design = core.build(REGISTRY[model], **options)
+    reports = checks.run_all(design, points=points)
+    return export.dumps(export.document(design)), reports
 
 
 def drift_summary(committed: str, fresh: str) -> str:
@@ -43,7 +38,7 @@ def drift_summary(committed: str, fresh: str) -> str:
                 nb = len(b["nodes"]) if b else "absent"
                 lines.append(f"  function {name}: nodes {na} -> {nb}")
         oj, nj = json.loads(committed), json.loads(fresh)
-        for key in ("generator", "inputs", "parameters", "convention", "version"):
+        for key in ("generator", "inputs", "parameters", "options", "version"):
             if oj.get(key) != nj.get(key):
                 lines.append(f"  top-level {key!r} differs")
     except (json.JSONDecodeError, KeyError, TypeError) as e:
@@ -55,23 +50,47 @@ def drift_summary(committed: str, fresh: str) -> str:
     return "\n".join(lines)
 
 
+def parse_options(items: list[str]) -> dict[str, str]:
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise argparse.ArgumentTypeError(f"--option takes KEY=VALUE, got {item!r}")
+        out[key] = value
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m idapbc_design", description=__doc__.splitlines()[0])
-    ap.add_argument("--model", choices=sorted(MODELS), default="uips")
-    ap.add_argument("--convention", choices=uips.CONVENTIONS, default="paper")
+    ap.add_argument("--model", choices=sorted(REGISTRY), default="uips")
+    ap.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
+                    help="a model option, e.g. convention=first-principles for uips (see --list)")
     ap.add_argument("--points", type=int, default=checks.DEFAULT_POINTS,
                     help="domain points per parameter set for the residual checks")
     out = ap.add_mutually_exclusive_group(required=True)
+    out.add_argument("--list", action="store_true", help="print the registered systems and exit")
     out.add_argument("--out", type=Path, help="write the JSON here (only if its content changes)")
     out.add_argument("--check", type=Path, help="compare a regenerated file with this one (drift test)")
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
 
+    if args.list:
+        for name, system in sorted(REGISTRY.items()):
+            opts = "".join(f"; option {k}: {', '.join(v)}" for k, v in system.options.items())
+            print(f"{name}: {system.title} ({system.spec}{opts})")
+        return 0
+    try:
+        options = parse_options(args.option)
+    except argparse.ArgumentTypeError as e:
+        ap.error(str(e))
     t0 = time.perf_counter()
     try:
-        text, reports = generate(args.model, args.convention, args.points)
+        text, reports = generate(args.model, options, args.points)
     except checks.DesignError as e:
         print(f"idapbc_design: refused: {e}", file=sys.stderr)
+        return 2
+    except ValueError as e:
+        print(f"idapbc_design: {e}", file=sys.stderr)
         return 2
     if not args.quiet:
         for r in reports:

@@ -1,10 +1,10 @@
-"""Numerical checks run before anything is written.
+"""Numerical checks run before anything is written (docs/math/general.md, section 5).
 
-Every residual function (role ``residual``) is evaluated at many points of
-the domain, for the default parameters and for perturbed ones (a matching
-condition must hold for every parameter value, not only the paper's). The
-pipeline refuses a design, naming the residual, its equation and the worst
-point, if any relative residual exceeds ``tol``.
+Every residual function (role ``residual``) is evaluated at many points of the domain, for
+the default parameters and for perturbed ones (a matching condition must hold for every
+parameter value, not only the defaults). The pipeline refuses a design, naming the check,
+its equation and the worst point, if any relative residual exceeds ``tol``. Nothing here
+knows a system: points come from the declared domains, coordinates from their roles.
 """
 
 from __future__ import annotations
@@ -14,12 +14,10 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .symbols import INPUTS, PARAMETERS, default_params
-from .uips import Design, Fn
+from .core import Design, Fn
+from .sampling import DEFAULT_POINTS, DEFAULT_SEED, evaluate, parameter_sets, sample
 
 DEFAULT_TOL = 1e-9
-DEFAULT_POINTS = 2000
-DEFAULT_SEED = 20250612
 
 
 @dataclass
@@ -41,143 +39,131 @@ class Report:
 class DesignError(Exception):
     """A design check failed: the message names the check, its equation and the worst point."""
 
-    def __init__(self, report: Report, tol: float):
+    def __init__(self, report: Report, tol: float, claim: str | None = None):
         self.report = report
         where = ", ".join(f"{k}={v:.17g}" for k, v in report.worst.items())
-        super().__init__(
-            f"{report.name} {report.equation} does not vanish: relative residual "
-            f"{report.max_rel:.3e} > {tol:.0e} (|r| = {report.max_abs:.3e}) at {where}"
-        )
+        claim = claim or (f"does not vanish: relative residual {report.max_rel:.3e} > {tol:.0e} "
+                          f"(|r| = {report.max_abs:.3e})")
+        super().__init__(f"{report.name} {report.equation} {claim} at {where}")
 
 
-def sample(n: int, seed: int) -> dict[str, np.ndarray]:
-    """Deterministic points of the domain of every input, including the θ edges."""
-    rng = np.random.default_rng(seed)
-    pts = {i.name: rng.uniform(i.domain[0], i.domain[1], n) for i in INPUTS}
-    edges = [INPUTS[1].domain[0], INPUTS[1].domain[1], 0.0]
-    pts["theta"][: len(edges)] = edges
-    return pts
+def _eval(design: Design, inputs, outputs, pts, params) -> list[np.ndarray]:
+    return evaluate(design.system, design.s, inputs, outputs, pts, params)
 
 
-def parameter_sets(seed: int, count: int = 3) -> list[dict[str, float]]:
-    """The defaults, then ``count`` sets with every parameter scaled by U(0.5, 2)."""
-    rng = np.random.default_rng(seed + 1)
-    base = default_params()
-    sets = [base]
-    for _ in range(count):
-        sets.append({k: v * float(rng.uniform(0.5, 2.0)) for k, v in base.items()})
-    return sets
+def _point(pts: dict[str, np.ndarray], names, i: int) -> dict[str, float]:
+    return {n: float(pts[n][i]) for n in names}
 
 
-def evaluate(fn: Fn, design: Design, pts: dict[str, np.ndarray], params: dict[str, float]) -> list[np.ndarray]:
-    """Evaluate ``fn`` at every point; each output comes back as (n, rows, cols)."""
-    s = design.s
-    n = len(next(iter(pts.values())))
-    syms = [s[i] for i in fn.inputs] + s.param_list()
-    f = ca.Function(fn.name, syms, [ca.densify(e) for _, e in fn.outputs]).map(n)
-    args = [ca.DM(pts[i]).T for i in fn.inputs] + [ca.DM(np.full(n, params[p.name])).T for p in PARAMETERS]
-    outs = f(*args)
-    outs = outs if isinstance(outs, (list, tuple)) else [outs]
-    result = []
-    for (_, e), o in zip(fn.outputs, outs):
-        rows, cols = e.shape
-        a = np.asarray(o.full()).reshape(rows, n, cols).transpose(1, 0, 2)
-        result.append(a)
-    return result
+def _relative(design: Design, name: str, equation: str, inputs, residual: ca.SX, scale: ca.SX,
+              points: int, seed: int, tol: float, per_point_scale: bool = False) -> Report:
+    """max |residual| / scale over the domain and the parameter sets; refuse above ``tol``.
 
-
-def check_residuals(design: Design, points: int = DEFAULT_POINTS, seed: int = DEFAULT_SEED,
-                    tol: float = DEFAULT_TOL) -> list[Report]:
-    """Check every residual; raise :class:`DesignError` on the first that fails."""
-    pts = sample(points, seed)
-    reports = []
-    for fn in design.functions:
-        if fn.role != "residual":
-            continue
-        worst = Report(fn.name, fn.equation, 0.0, 0.0, {}, True)
-        for params in parameter_sets(seed):
-            r, scale = evaluate(fn, design, pts, params)
-            if not (np.all(np.isfinite(r)) and np.all(np.isfinite(scale))):
-                bad = int(np.argmax(~np.isfinite(r).reshape(points, -1).all(axis=1)))
-                worst = Report(fn.name, fn.equation, float("nan"), float("inf"),
-                               {i: float(pts[i][bad]) for i in fn.inputs}, False)
-                raise DesignError(worst, tol)
-            rel = np.abs(r) / np.maximum(scale, 1e-300)
-            per_point = rel.reshape(points, -1).max(axis=1)
-            i = int(np.argmax(per_point))
-            if per_point[i] >= worst.max_rel:
-                worst.max_rel = float(per_point[i])
-                worst.worst = {name: float(pts[name][i]) for name in fn.inputs}
-            worst.max_abs = max(worst.max_abs, float(np.abs(r).max()))
-        worst.passed = worst.max_rel <= tol
-        reports.append(worst)
-        if not worst.passed:
-            raise DesignError(worst, tol)
-    return reports
-
-
-def check_equilibrium(design: Design, tol: float = DEFAULT_TOL) -> Report:
-    """∇Ω_d(0) = 0 and ∇²Ω_d(0) > 0, for every parameter set (spec section 3)."""
-    fn = next(f for f in design.functions if f.name == "equilibrium_check")
-    worst_grad, ok = 0.0, True
-    for params in parameter_sets(DEFAULT_SEED):
-        grad, hess = evaluate(fn, design, {"_": np.zeros(1)}, params)
-        h = hess[0]
-        scale = np.abs(h).max()
-        worst_grad = max(worst_grad, float(np.abs(grad).max() / max(scale, 1e-300)))
-        ok = ok and h[0, 0] > 0 and np.linalg.det(h) > 0
-    rep = Report("equilibrium_check", fn.equation, worst_grad, worst_grad, {"x": 0.0, "theta": 0.0},
-                 ok and worst_grad <= tol)
+    ``per_point_scale`` divides every entry by the largest scale entry at its point instead
+    of its own (for a gradient, whose entries vanish separately)."""
+    pts = sample(design.system, points, seed)
+    rep = Report(name, equation, 0.0, 0.0, {}, True)
+    for params in parameter_sets(design.system, seed):
+        r, s = _eval(design, inputs, [residual, scale], pts, params)
+        r, s = r.reshape(points, -1), s.reshape(points, -1)
+        if not (np.all(np.isfinite(r)) and np.all(np.isfinite(s))):
+            bad = int(np.argmax(~(np.isfinite(r).all(axis=1) & np.isfinite(s).all(axis=1))))
+            rep = Report(name, equation, float("nan"), float("inf"), _point(pts, inputs, bad), False)
+            raise DesignError(rep, tol)
+        if per_point_scale:
+            rel = np.abs(r).max(axis=1) / np.maximum(s.max(axis=1), 1e-300)
+        else:
+            rel = (np.abs(r) / np.maximum(s, 1e-300)).max(axis=1)
+        i = int(np.argmax(rel))
+        if rel[i] >= rep.max_rel:
+            rep.max_rel = float(rel[i])
+            rep.worst = _point(pts, inputs, i)
+        rep.max_abs = max(rep.max_abs, float(np.abs(r).max()))
+    rep.passed = rep.max_rel <= tol
     if not rep.passed:
         raise DesignError(rep, tol)
     return rep
 
 
+def check_residuals(design: Design, points: int = DEFAULT_POINTS, seed: int = DEFAULT_SEED,
+                    tol: float = DEFAULT_TOL) -> list[Report]:
+    """Check every exported residual; raise :class:`DesignError` on the first that fails."""
+    reports = []
+    for fn in design.functions:
+        if fn.role != "residual":
+            continue
+        (_, r), (_, s) = fn.outputs
+        reports.append(_relative(design, fn.name, fn.equation, fn.inputs, r, s, points, seed, tol))
+    return reports
+
+
+def check_equilibrium(design: Design, tol: float = DEFAULT_TOL) -> Report:
+    """∇V_d(q*) = 0 and ∇²V_d(q*) > 0 at the default parameters.
+
+    Unlike a matching condition, this is a property of the designer's gains for the nominal
+    plant, not an identity: it is checked where the design is meant to be used (and
+    ``idapbc verify --params`` checks it anywhere else)."""
+    fn = design.fn("equilibrium_check")
+    worst_grad, ok = 0.0, True
+    for params in parameter_sets(design.system, DEFAULT_SEED, count=0):
+        grad, hess = _eval(design, (), [e for _, e in fn.outputs], {"_": np.zeros(1)}, params)
+        h = hess[0]
+        scale = np.abs(h).max()
+        worst_grad = max(worst_grad, float(np.abs(grad).max() / max(scale, 1e-300)))
+        ok = ok and bool(np.all(np.linalg.eigvalsh(h) > 0))
+    q = design.s.names["q"]
+    (q_star,) = _eval(design, (), [design.ex["q_star"]], {"_": np.zeros(1)}, parameter_sets(design.system, 0, 0)[0])
+    rep = Report("equilibrium_check", fn.equation, worst_grad, worst_grad,
+                 {n: float(v) for n, v in zip(q, q_star[0, :, 0])}, ok and worst_grad <= tol)
+    if not ok:
+        raise DesignError(rep, tol, "is not a strict minimum of V_d: ∇²V_d(q*) is not positive definite")
+    if not rep.passed:
+        raise DesignError(rep, tol, f"is not a stationary point of V_d: |∇V_d(q*)| relative {worst_grad:.3e}")
+    return rep
+
+
 def check_inertia_pd(design: Design, points: int = DEFAULT_POINTS, seed: int = DEFAULT_SEED) -> Report:
-    """M_d is positive definite at every sampled point (Table II step 2, Remark 3)."""
-    fn = next(f for f in design.functions if f.name == "M_d")
-    pts = sample(points, seed)
+    """M_d is positive definite at every sampled point of the domain, at the default parameters
+    (like :func:`check_equilibrium`, a property of the design for its nominal plant)."""
+    fn = design.fn("M_d")
+    pts = sample(design.system, points, seed)
     worst_margin, worst = np.inf, {}
-    for params in parameter_sets(seed):
-        (m,) = evaluate(fn, design, pts, params)
-        # Smallest eigenvalue of each symmetric 2×2, relative to the largest.
-        eig = np.linalg.eigvalsh(m)
+    for params in parameter_sets(design.system, seed, count=0):
+        (m,) = _eval(design, fn.inputs, [fn.outputs[0][1]], pts, params)
+        eig = np.linalg.eigvalsh(m)  # smallest eigenvalue of each symmetric 2×2, relative to the largest
         margin = eig[:, 0] / np.abs(eig).max(axis=1)
         i = int(np.argmin(margin))
         if margin[i] < worst_margin:
-            worst_margin, worst = float(margin[i]), {n: float(pts[n][i]) for n in fn.inputs}
+            worst_margin, worst = float(margin[i]), _point(pts, fn.inputs, i)
     rep = Report("M_d > 0", fn.equation, worst_margin, worst_margin, worst, worst_margin > 0)
     if not rep.passed:
-        raise DesignError(rep, 0.0)
+        raise DesignError(rep, 0.0, f"is not positive definite: smallest eigenvalue / largest = {worst_margin:.3e}")
     return rep
 
 
 def check_zeta_structure(design: Design, points: int = DEFAULT_POINTS, seed: int = DEFAULT_SEED,
                          tol: float = DEFAULT_TOL) -> Report:
-    """ζ̇ (25) is free of ζ, v (10) is affine in ζ, and the exported slope ``dv_dzeta`` holds everywhere.
+    """ζ̇ (25) is free of ζ, v is affine in ζ, and the exported slope ``dv_dzeta`` holds everywhere.
 
-    The discrete controller relies on all three to integrate ζ by the trapezoidal rule
-    and correct v exactly (controller crate).
-    """
+    The discrete controller relies on all three: it integrates ζ by forward Euler with a ζ̇
+    that the voltage of the same step does not change, and its anti-windup reads the sign of
+    ∂v/∂ζ (controller crate)."""
     s, ex = design.s, design.ex
-    zeta = s["zeta"]
     name, eq = "dv_dzeta", "(10), (24), (25)"
-    if ca.depends_on(ex["zeta_dot"], zeta) or ca.depends_on(ex["dv_dzeta_full"], zeta):
-        rep = Report(name, eq, float("inf"), float("inf"), {}, False)
-        raise DesignError(rep, tol)
-    fn = next(f for f in design.functions if f.name == name)
-    full = Fn("dv_dzeta_full", "", "", "check", ("x", "theta", "x_dot", "theta_dot"),
-              [("s", ex["dv_dzeta_full"])])
-    pts = sample(points, seed)
+    if ca.depends_on(ex["zeta_dot"], s.zeta) or ca.depends_on(ex["dv_dzeta_full"], s.zeta):
+        raise DesignError(Report(name, eq, float("inf"), float("inf"), {}, False), tol)
+    fn = design.fn(name)
+    inputs = s.names["q"] + s.names["q_dot"]
+    pts = sample(design.system, points, seed)
     rep = Report(name, eq, 0.0, 0.0, {}, True)
-    for params in parameter_sets(seed):
-        (at_rest,) = evaluate(fn, design, {"_": np.zeros(1)}, params)
-        (everywhere,) = evaluate(full, design, pts, params)
+    for params in parameter_sets(design.system, seed):
+        (at_rest,) = _eval(design, (), [fn.outputs[0][1]], {"_": np.zeros(1)}, params)
+        (everywhere,) = _eval(design, inputs, [ex["dv_dzeta_full"]], pts, params)
         err = np.abs(everywhere[:, 0, 0] - at_rest[0, 0, 0]) / max(abs(at_rest[0, 0, 0]), 1e-300)
         i = int(np.argmax(err))
         if err[i] >= rep.max_rel:
             rep.max_rel = rep.max_abs = float(err[i])
-            rep.worst = {n: float(pts[n][i]) for n in full.inputs}
+            rep.worst = _point(pts, inputs, i)
     rep.passed = rep.max_rel <= tol
     if not rep.passed:
         raise DesignError(rep, tol)
@@ -186,22 +172,61 @@ def check_zeta_structure(design: Design, points: int = DEFAULT_POINTS, seed: int
 
 def check_gradient(design: Design, points: int = DEFAULT_POINTS, seed: int = DEFAULT_SEED,
                    tol: float = DEFAULT_TOL) -> Report:
-    """The closed-form ∇H_d of uips.py equals SX's own gradient of H_d (17) over the domain."""
+    """The core's closed-form ∇H_d equals SX's own gradient of H_d (17) in (q, p), over the domain."""
     s, ex = design.s, design.ex
-    xp = ca.vertcat(*[s[n] for n in ("x", "theta", "x_dot", "theta_dot")])
-    ad = ca.gradient(ex["H_d"], xp)
-    inputs = ("x", "theta", "x_dot", "theta_dot")
-    fn = Fn("grad_check", "", "(17)", "check", inputs, [("residual", ex["grad_H_d"] - ad), ("scale", ca.fabs(ad))])
-    pts = sample(points, seed)
-    rep = Report("grad_H_d", "(17)", 0.0, 0.0, {}, True)
-    for params in parameter_sets(seed):
-        r, scale = evaluate(fn, design, pts, params)
-        # Relative to the largest entry of the gradient at that point.
-        rel = np.abs(r).reshape(points, -1).max(axis=1) / np.maximum(scale.reshape(points, -1).max(axis=1), 1e-300)
+    qp = ca.vertcat(s.q, s.p)
+    ad = ca.gradient(ex["H_d_qp"], qp)
+    # Evaluated at p = M q̇ like everything exported.
+    p_of_qd = ca.mtimes(design.model.M, s.q_dot)
+    r = ca.substitute(ex["grad_H_d_qp"] - ad, s.p, p_of_qd)
+    scale = ca.substitute(ca.fabs(ad), s.p, p_of_qd)
+    inputs = s.names["q"] + s.names["q_dot"]
+    return _relative(design, "grad_H_d", "(17)", inputs, r, scale, points, seed, tol, per_point_scale=True)
+
+
+def check_j2_coefficient(design: Design, points: int = DEFAULT_POINTS, seed: int = DEFAULT_SEED) -> Report:
+    """The coefficient J_2's a is solved with (the pivot equation of kinetic.py) stays away from 0.
+
+    Margin: the smallest |coefficient| over the domain, relative to its largest there."""
+    q = design.s.names["q"]
+    pts = sample(design.system, points, seed)
+    rep = Report("J2 coefficient", "(14)", np.inf, np.inf, {}, True)
+    for params in parameter_sets(design.system, seed):
+        (c,) = _eval(design, q, [design.ex["j2_coefficient"]], pts, params)
+        c = np.abs(c[:, 0, 0])
+        margin = c / max(c.max(), 1e-300)
+        margin[~np.isfinite(margin)] = 0.0
+        i = int(np.argmin(margin))
+        if margin[i] < rep.max_rel:
+            rep.max_rel = rep.max_abs = float(margin[i])
+            rep.worst = _point(pts, q, i)
+    rep.passed = rep.max_rel > 1e-6
+    if not rep.passed:
+        raise DesignError(rep, 1e-6, f"comes within {rep.max_rel:.3e} of 0 (relative): J_2 cannot be solved for")
+    return rep
+
+
+def check_actuator(design: Design, points: int = DEFAULT_POINTS, seed: int = DEFAULT_SEED,
+                   tol: float = DEFAULT_TOL) -> Report:
+    """The actuator map and its inverse agree: voltage(input_of(v)) = v at every state."""
+    s, m = design.s, design.model
+    v = ca.SX.sym("v_check")
+    back = m.voltage(m.input_of(v))
+    inputs = s.names["q"] + s.names["q_dot"] + s.names["zeta"]
+    pts = sample(design.system, points, seed)
+    pts["v_check"] = np.linspace(-24.0, 24.0, points)
+    syms_inputs = list(inputs)
+    rep = Report("actuator map", "(10)", 0.0, 0.0, {}, True)
+    f_inputs = [s[n] for n in syms_inputs] + [v]
+    for params in parameter_sets(design.system, seed):
+        f = ca.Function("act", f_inputs + s.param_list(), [back - v, ca.fabs(v)]).map(points)
+        args = [ca.DM(pts[n]).T for n in syms_inputs] + [ca.DM(pts["v_check"]).T]
+        args += [ca.DM(np.full(points, params[p.name])).T for p in design.system.parameters]
+        r, sc = (np.asarray(o.full()).ravel() for o in f(*args))
+        rel = np.abs(r) / np.maximum(sc, 1.0)
         i = int(np.argmax(rel))
         if rel[i] >= rep.max_rel:
-            rep.max_rel = float(rel[i])
-            rep.worst = {n: float(pts[n][i]) for n in inputs}
+            rep.max_rel, rep.worst = float(rel[i]), {**_point(pts, syms_inputs, i), "v": float(pts["v_check"][i])}
         rep.max_abs = max(rep.max_abs, float(np.abs(r).max()))
     rep.passed = rep.max_rel <= tol
     if not rep.passed:
@@ -209,23 +234,51 @@ def check_gradient(design: Design, points: int = DEFAULT_POINTS, seed: int = DEF
     return rep
 
 
-def check_j2_coefficient(design: Design, points: int = DEFAULT_POINTS, seed: int = DEFAULT_SEED) -> Report:
-    """The equation J_2 is solved from (derive.py, the y₁² one) has a coefficient bounded away from 0.
+def check_predictions(design: Design, tol: float = DEFAULT_TOL) -> Report:
+    """The predicted equilibria are equilibria of the closed loop (Remark 6, and the system's
+    closed form for plain IDA-PBC, e.g. (21)).
 
-    Margin: the smallest |e₁[0]| over the domain, relative to the largest |e₁| entry there.
-    """
-    fn = Fn("j2_coefficient", "", "(14)", "check", ("x", "theta"), [("e1", design.ex["e1_j2"])])
-    pts = sample(points, seed)
-    rep = Report("J2 coefficient", "(14)", np.inf, np.inf, {}, True)
-    for params in parameter_sets(seed):
-        (e1,) = evaluate(fn, design, pts, params)
-        margin = np.abs(e1[:, 0, 0]) / np.abs(e1).reshape(points, -1).max(axis=1)
-        margin[~np.isfinite(margin)] = 0.0
-        i = int(np.argmin(margin))
-        if margin[i] < rep.max_rel:
-            rep.max_rel = rep.max_abs = float(margin[i])
-            rep.worst = {n: float(pts[n][i]) for n in fn.inputs}
-    rep.passed = rep.max_rel > 1e-6
+    Under a constant d, at x_ida with c1 = c2 = c3 = 0, and at x_iida with ζ = ζ*: q̇ = 0 and
+    ṗ = −∇_q H + G (u_es + u_di + u − g_d d) = 0, and for iIDA-PBC ζ̇ = 0. Relative, at each
+    point, to the largest magnitude of −∇_q H and G g_d d."""
+    s, ex, fn = design.s, design.ex, design.fn("predictions")
+    outs = dict(fn.outputs)
+    state = ca.vertcat(s.q, s.q_dot)
+    p_dot = -ex["grad_q_H"] + ex["G"] * (ex["u1"] - ex["g_d"] * s.d)
+    scale = ca.mmax(ca.vertcat(ca.fabs(ex["grad_q_H"]), ca.fabs(ex["G"]) * ca.fabs(ex["g_d"] * s.d)))
+    integral = [s[p.name] for p in design.system.parameters if p.role == "integral"]
+    ida = ca.substitute(ca.vertcat(p_dot, scale), ca.vertcat(state, s.zeta, *integral),
+                        ca.vertcat(outs["x_ida"], 0, *[0] * len(integral)))
+    iida = ca.substitute(ca.vertcat(p_dot, ex["zeta_dot"], scale), ca.vertcat(state, s.zeta),
+                         ca.vertcat(outs["x_iida"], outs["zeta_star"]))
+    d_name = s.names["d"][0]
+    lo, hi = next(i.domain for i in design.system.inputs if i.name == d_name)
+    pts = {d_name: np.array([lo, 0.5 * lo, 0.5 * hi, hi])}
+    rep = Report("predictions", fn.equation, 0.0, 0.0, {}, True)
+    for params in parameter_sets(design.system, DEFAULT_SEED):
+        for e in _eval(design, (d_name,), [ida, iida], pts, params):
+            r, sc = e[:, :-1, 0], e[:, -1, 0]
+            if not np.all(np.isfinite(e)):
+                raise DesignError(Report("predictions", fn.equation, np.nan, np.inf, {}, False), tol)
+            rel = np.abs(r).max(axis=1) / np.maximum(sc, 1e-300)
+            i = int(np.argmax(rel))
+            if rel[i] >= rep.max_rel:
+                rep.max_rel, rep.worst = float(rel[i]), {d_name: float(pts[d_name][i])}
+            rep.max_abs = max(rep.max_abs, float(np.abs(r).max()))
+    rep.passed = rep.max_rel <= tol
     if not rep.passed:
-        raise DesignError(rep, 1e-6)
+        raise DesignError(rep, tol)
     return rep
+
+
+def run_all(design: Design, points: int = DEFAULT_POINTS) -> list[Report]:
+    """Every check, in the order they are printed; raises on the first failure."""
+    reports = [check_j2_coefficient(design, points=points)]
+    reports += check_residuals(design, points=points)
+    reports.append(check_gradient(design, points=points))
+    reports.append(check_equilibrium(design))
+    reports.append(check_inertia_pd(design, points=points))
+    reports.append(check_zeta_structure(design, points=points))
+    reports.append(check_actuator(design, points=points))
+    reports.append(check_predictions(design))
+    return reports

@@ -8,6 +8,7 @@ The node list is read from CasADi's instruction API (``cse`` on,
 from __future__ import annotations
 
 import hashlib
+import inspect
 import json
 import math
 from pathlib import Path
@@ -15,11 +16,10 @@ from pathlib import Path
 import casadi as ca
 
 from . import __version__
-from .symbols import INPUTS, PARAMETERS
-from .uips import Design, Fn
+from .core import Design, Fn
 
 FORMAT = "idapbc-graph"
-VERSION = 1
+VERSION = 2
 
 # The format's vocabulary: op name -> arity (docs/graph-format.md, "Nodes").
 UNARY = (
@@ -47,19 +47,24 @@ def casadi_op_names() -> dict[int, str]:
     return names
 
 
-def script_sha256() -> str:
-    """SHA-256 of the design package's sources: path NUL bytes NUL, sorted by path."""
+def script_sha256(system_file: Path) -> str:
+    """SHA-256 of the sources a model file comes from: the design core (every module outside
+    ``systems/``) and the system's own module, each as relative path NUL bytes NUL, sorted by
+    path. Other systems and the registry are left out, so adding a system changes no other
+    system's file."""
     root = Path(__file__).resolve().parent
+    files = [p for p in root.rglob("*.py") if "systems" not in p.relative_to(root).parts]
+    files.append(system_file.resolve())
     h = hashlib.sha256()
-    for path in sorted(root.glob("*.py")):
-        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    for path in sorted(files, key=lambda p: p.relative_to(root).as_posix()):
+        h.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     return h.hexdigest()
 
 
 def function_graph(fn: Fn, design: Design, ops: dict[int, str]) -> dict:
     """Export one function as a flat, topologically ordered, deduplicated node list."""
     s = design.s
-    sym_names = list(fn.inputs) + [p.name for p in PARAMETERS]
+    sym_names = list(fn.inputs) + [p.name for p in design.system.parameters]
     in_syms = [s[n] for n in sym_names]
     outs = [ca.densify(e) for _, e in fn.outputs]
     f = ca.Function(fn.name, in_syms, outs, {"cse": True, "live_variables": False})
@@ -104,7 +109,10 @@ def function_graph(fn: Fn, design: Design, ops: dict[int, str]) -> dict:
         if any(n is None for n in col_major):
             raise ExportError(f"{fn.name}.{name}: an output entry was never written")
         row_major = [col_major[c * rows + r] for r in range(rows) for c in range(cols)]
-        outputs.append({"name": name, "shape": [rows, cols], "nodes": row_major})
+        out = {"name": name, "shape": [rows, cols], "nodes": row_major}
+        if name in design.units:
+            out["unit"] = design.units[name]
+        outputs.append(out)
     return {
         "name": fn.name,
         "doc": fn.doc,
@@ -116,29 +124,39 @@ def function_graph(fn: Fn, design: Design, ops: dict[int, str]) -> dict:
     }
 
 
-def document(design: Design, model: str) -> dict:
+def _input(i) -> dict:
+    d = {"name": i.name, "unit": i.unit, "doc": i.doc, "domain": [float(i.domain[0]), float(i.domain[1])],
+         "role": i.role}
+    if i.guarded:
+        d["guarded"] = True
+    return d
+
+
+def _parameter(p) -> dict:
+    d = {"name": p.name, "unit": p.unit, "doc": p.doc, "default": float(p.default), "kind": p.kind,
+         "constraint": p.constraint}
+    if p.role is not None:
+        d["role"] = p.role
+    return d
+
+
+def document(design: Design) -> dict:
     ops = casadi_op_names()
+    system = design.system
     return {
         "format": FORMAT,
         "version": VERSION,
-        "model": model,
-        "convention": design.convention,
-        "spec": "shared/spec/uips-iida-pbc.md",
+        "model": system.name,
+        "options": dict(sorted(design.options.items())),
+        "spec": system.spec,
         "generator": {
             "name": "idapbc_design",
             "version": __version__,
             "casadi": ca.__version__,
-            "script_sha256": script_sha256(),
+            "script_sha256": script_sha256(Path(inspect.getsourcefile(system.model))),
         },
-        "inputs": [
-            {"name": i.name, "unit": i.unit, "doc": i.doc, "domain": [float(i.domain[0]), float(i.domain[1])]}
-            for i in INPUTS
-        ],
-        "parameters": [
-            {"name": p.name, "unit": p.unit, "doc": p.doc, "default": float(p.default), "kind": p.kind,
-             "constraint": p.constraint}
-            for p in PARAMETERS
-        ],
+        "inputs": [_input(i) for i in system.inputs],
+        "parameters": [_parameter(p) for p in system.parameters],
         "functions": [function_graph(fn, design, ops) for fn in design.functions],
     }
 
@@ -166,7 +184,7 @@ def dumps(doc: dict) -> str:
         items.append('"nodes": ' + list_lines([one(n) for n in fn["nodes"]], ind))
         return obj_lines(items, indent)
 
-    top = [f"{one(k)}: {one(doc[k])}" for k in ("format", "version", "model", "convention", "spec")]
+    top = [f"{one(k)}: {one(doc[k])}" for k in ("format", "version", "model", "options", "spec")]
     top.append('"generator": ' + one(doc["generator"]))
     top.append('"inputs": ' + list_lines([one(i) for i in doc["inputs"]], "  "))
     top.append('"parameters": ' + list_lines([one(p) for p in doc["parameters"]], "  "))

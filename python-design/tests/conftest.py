@@ -6,36 +6,35 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from idapbc_design import checks, uips  # noqa: E402
-from idapbc_design.symbols import PARAMETERS, default_params  # noqa: E402
+from idapbc_design import core, sampling  # noqa: E402
+from idapbc_design.systems import REGISTRY  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
-COMMITTED = REPO / "controller" / "model" / "uips.json"
+MODELS = REPO / "controller" / "model"
+SYSTEMS = sorted(REGISTRY)
 
 
 @pytest.fixture(scope="session")
-def design():
-    return uips.build()
+def designs():
+    """One default build per registered system, shared by the tests."""
+    return {name: core.build(REGISTRY[name]) for name in SYSTEMS}
 
 
-def fn(design, name):
-    return next(f for f in design.functions if f.name == name)
-
-
-def random_points(n, seed):
-    """Random points of the domain, θ strictly inside (−1.5, 1.5)."""
-    return checks.sample(n, seed)
-
-
-def param_sets():
-    return checks.parameter_sets(7, count=2)
+def committed(name: str) -> Path:
+    return MODELS / f"{name}.json"
 
 
 def eval_expr(design, expr, inputs, pts, params):
-    """Evaluate an SX expression of the given inputs at every point: (n, rows, cols)."""
-    f = uips.Fn("tmp", "", "", "model", tuple(inputs), [("e", expr)])
-    return checks.evaluate(f, design, pts, params)[0]
+    """Evaluate an SX expression of the named inputs at every point: (n, rows, cols)."""
+    return sampling.evaluate(design.system, design.s, inputs, [expr], pts, params)[0]
 
 
-__all__ = ["fn", "random_points", "param_sets", "eval_expr", "np", "PARAMETERS", "default_params", "COMMITTED",
-           "REPO"]
+def points(design, n, seed):
+    return sampling.sample(design.system, n, seed)
+
+
+def param_sets(design, seed=7, count=2):
+    return sampling.parameter_sets(design.system, seed, count=count)
+
+
+__all__ = ["SYSTEMS", "REGISTRY", "committed", "eval_expr", "points", "param_sets", "np", "REPO"]

@@ -1,20 +1,26 @@
-"""The JSON: deterministic, by-name op mapping, schema vocabulary, drift detection."""
+"""The JSON of every system: deterministic, by-name op mapping, schema vocabulary, drift detection."""
 
 import json
 import subprocess
 import sys
 
-from conftest import COMMITTED, REPO
+import pytest
+
+from conftest import REPO, SYSTEMS, committed
 from idapbc_design import export
 
-CMD = [sys.executable, "-m", "idapbc_design", "--model", "uips", "--quiet"]
 CWD = REPO / "python-design"
 
 
-def test_two_runs_are_byte_identical(tmp_path):
+def cmd(name):
+    return [sys.executable, "-m", "idapbc_design", "--model", name, "--quiet"]
+
+
+@pytest.mark.parametrize("name", SYSTEMS)
+def test_two_runs_are_byte_identical(tmp_path, name):
     a, b = tmp_path / "a.json", tmp_path / "b.json"
     for out in (a, b):
-        subprocess.run(CMD + ["--out", str(out)], cwd=CWD, check=True)
+        subprocess.run(cmd(name) + ["--out", str(out)], cwd=CWD, check=True)
     assert a.read_bytes() == b.read_bytes()
 
 
@@ -29,9 +35,10 @@ def test_op_names_come_from_casadi_and_match_the_schema():
     assert unary == set(export.UNARY) and binary == set(export.BINARY)
 
 
-def test_graphs_are_topological_and_deduplicated():
-    doc = json.loads(COMMITTED.read_text())
-    assert doc["format"] == "idapbc-graph" and doc["version"] == 1
+@pytest.mark.parametrize("name", SYSTEMS)
+def test_graphs_are_topological_and_deduplicated(name):
+    doc = json.loads(committed(name).read_text())
+    assert doc["format"] == "idapbc-graph" and doc["version"] == export.VERSION and doc["model"] == name
     for f in doc["functions"]:
         seen = set()
         for i, node in enumerate(f["nodes"]):
@@ -46,11 +53,25 @@ def test_graphs_are_topological_and_deduplicated():
 
 
 def test_drift_check_reports_what_differs(tmp_path):
-    doctored = json.loads(COMMITTED.read_text())
+    doctored = json.loads(committed("uips").read_text())
     md = next(f for f in doctored["functions"] if f["name"] == "M_d")
     md["nodes"].append({"op": "const", "value": 1.5})
     copy = tmp_path / "uips.json"
     copy.write_text(json.dumps(doctored))
-    run = subprocess.run(CMD + ["--check", str(copy)], cwd=CWD, capture_output=True, text=True)
+    run = subprocess.run(cmd("uips") + ["--check", str(copy)], cwd=CWD, capture_output=True, text=True)
     assert run.returncode == 1
     assert "function M_d" in run.stderr and "Regenerate with" in run.stderr
+
+
+def test_list_prints_every_registered_system():
+    run = subprocess.run([sys.executable, "-m", "idapbc_design", "--list"], cwd=CWD, capture_output=True,
+                         text=True, check=True)
+    listed = [line.split(":")[0] for line in run.stdout.splitlines()]
+    assert listed == SYSTEMS
+    assert "convention: paper, first-principles" in run.stdout
+
+
+def test_unknown_option_is_refused_by_name():
+    run = subprocess.run(cmd("uips") + ["--option", "convention=sideways", "--out", "/dev/null"], cwd=CWD,
+                         capture_output=True, text=True)
+    assert run.returncode == 2 and "unknown option convention=sideways" in run.stderr

@@ -1,0 +1,390 @@
+"""The design core: from a :class:`~idapbc_design.system.System`, everything that is the
+same for every 2-DOF, one-actuator system (docs/math/general.md).
+
+It builds, in CasADi SX with every parameter a symbol: the PCH form (12), J_2 from the
+kinetic PDE (14) (:mod:`idapbc_design.kinetic`), u_es (13), u_di (5), ξ of (16), the
+iIDA-PBC (24)-(37), the predictions of Remark 6, the residuals of the general spec's
+section 5, and the list of functions to export. The system module supplies only its model
+and the designer's choices.
+
+The momentum p is a symbol of its own while the law is built (so that ∇_q means "at fixed
+p", as in (12)); the exported functions take the measured rates q̇ and substitute
+p = M(q) q̇.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from . import kinetic, sampling
+from .system import (CONSTRAINTS, KINDS, PARAM_ROLES, ROLES, InertiaResidual, Model, Parameter,
+                     RankOneInertia, System)
+
+# The gains of the law itself, the same for every system: (name, doc, constraint, role).
+LAW_GAINS = (
+    ("K_v", "damping injection gain of u_di (5), K_v ≥ 0", "nonnegative", None),
+    ("K_v_hat", "model damping gain in ξ̂ of (25), K̂_v ≥ 0", "nonnegative", None),
+    ("c1", "iIDA-PBC gain c1 of (24)-(25)", "nonnegative", "integral"),
+    ("c2", "iIDA-PBC gain c2 of (24)-(26)", "nonnegative", "integral"),
+    ("c3", "iIDA-PBC gain c3 of (24), (29)", "nonnegative", "integral"),
+)
+
+# Tolerance for "this component of J_2 vanishes identically": relative to the terms that
+# cancel in it, at every sampled point of every parameter set. res_kinetic then certifies
+# the simplified J_2 over the whole domain.
+VANISH_TOL = 1e-10
+
+
+def law_gains(**defaults: float) -> tuple[Parameter, ...]:
+    """The parameters of the law's own gains, with the system's defaults (all five needed)."""
+    names = [g[0] for g in LAW_GAINS]
+    if sorted(defaults) != sorted(names):
+        raise ValueError(f"law_gains needs defaults for exactly {names}, got {sorted(defaults)}")
+    return tuple(Parameter(n, "1", doc, float(defaults[n]), "gain", c, role) for n, doc, c, role in LAW_GAINS)
+
+
+class Symbols:
+    """One SX scalar per input and per parameter, looked up by name, and the inputs by role."""
+
+    def __init__(self, system: System) -> None:
+        self.system = system
+        self.inputs = {i.name: ca.SX.sym(i.name) for i in system.inputs}
+        self.params = {p.name: ca.SX.sym(p.name) for p in system.parameters}
+        self.names = {role: tuple(i.name for i in system.inputs if i.role == role) for role in ROLES}
+        self.q = ca.vertcat(*[self.inputs[n] for n in self.names["q"]])
+        self.q_dot = ca.vertcat(*[self.inputs[n] for n in self.names["q_dot"]])
+        self.zeta = self.inputs[self.names["zeta"][0]]
+        self.d = self.inputs[self.names["d"][0]]
+        self.p = ca.SX.sym("p", 2)  # the momentum while the law is built; never exported
+
+    def __getitem__(self, name: str) -> ca.SX:
+        if name in self.inputs:
+            return self.inputs[name]
+        return self.params[name]
+
+    def param_list(self) -> list[ca.SX]:
+        return [self.params[p.name] for p in self.system.parameters]
+
+
+@dataclass
+class Fn:
+    """One function to export: its outputs are SX expressions of the named inputs."""
+
+    name: str
+    doc: str
+    equation: str
+    role: str
+    inputs: tuple[str, ...]
+    outputs: list[tuple[str, ca.SX]]
+
+
+@dataclass
+class Design:
+    """The symbolic design: named expressions (in q, q̇, ζ, d), and the functions to export."""
+
+    system: System
+    options: dict[str, str]
+    s: Symbols
+    model: Model
+    ex: dict[str, ca.SX] = field(default_factory=dict)
+    functions: list[Fn] = field(default_factory=list)
+    j2_solve: kinetic.KineticSolve | None = None
+    j2_kept: tuple[bool, bool] = (True, True)  # whether a, b of J_2 are kept
+    units: dict[str, str] = field(default_factory=dict)  # of the standard outputs, by name
+
+    def fn(self, name: str) -> Fn:
+        return next(f for f in self.functions if f.name == name)
+
+
+def validate(system: System) -> None:
+    """The declarations the core relies on; a mistake here is the module author's."""
+    names = [i.name for i in system.inputs] + [p.name for p in system.parameters]
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ValueError(f"{system.name}: names used twice: {dup}")
+    roles = [i.role for i in system.inputs]
+    if any(r not in ROLES for r in roles):
+        raise ValueError(f"{system.name}: input roles must be in {ROLES}, got {roles}")
+    expected = ["q", "q", "q_dot", "q_dot", "zeta", "d"]
+    if roles != expected:
+        raise ValueError(f"{system.name}: inputs must be, in order, roles {expected}; got {roles}")
+    q = [i.name for i in system.inputs if i.role == "q"]
+    qd = [i.name for i in system.inputs if i.role == "q_dot"]
+    if qd != [f"{n}_dot" for n in q]:
+        raise ValueError(f"{system.name}: the rates must be named {[n + '_dot' for n in q]}, got {qd}")
+    for i in system.inputs:
+        lo, hi = i.domain
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+            raise ValueError(f"{system.name}: input {i.name} has a bad domain {i.domain}")
+    for p in system.parameters:
+        if p.kind not in KINDS or p.constraint not in CONSTRAINTS or p.role not in PARAM_ROLES:
+            raise ValueError(f"{system.name}: parameter {p.name}: bad kind, constraint or role")
+    have = {p.name: p for p in system.parameters}
+    for n, _, c, role in LAW_GAINS:
+        if n not in have or have[n].constraint != c or have[n].role != role:
+            raise ValueError(f"{system.name}: the law gain {n} must be declared through core.law_gains")
+
+
+def _inv2(A: ca.SX) -> ca.SX:
+    """Inverse of a 2×2 matrix by its adjugate: short and branch-free."""
+    det = A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]
+    return ca.blockcat([[A[1, 1], -A[0, 1]], [-A[1, 0], A[0, 0]]]) / det
+
+
+def _pivot(system: System, s: Symbols, G: ca.SX, seed: int) -> tuple[int, float]:
+    """The coordinate k on which G_k stays farthest from 0 over the domain, relative to its
+    own size (min |G_k| / max |G_k|): J_2's a is solved with a coefficient ∝ G_k²."""
+    pts = sampling.sample(system, 400, seed)
+    names = s.names["q"]
+    margin = np.full(2, np.inf)
+    for params in sampling.parameter_sets(system, seed, count=1):
+        (g,) = sampling.evaluate(system, s, names, [G], pts, params)
+        g = np.abs(g[:, :, 0])
+        margin = np.minimum(margin, g.min(axis=0) / np.maximum(g.max(axis=0), 1e-300))
+    margin[~np.isfinite(margin)] = 0.0
+    k = int(np.argmax(margin))
+    return k, float(margin[k])
+
+
+def _vanishes(system: System, s: Symbols, terms: tuple[ca.SX, ca.SX], seed: int) -> bool:
+    """Whether t₀ + t₁ ≡ 0 on the domain, relative to |t₀| + |t₁|, for every parameter set."""
+    if all(kinetic.is_zero(t) for t in terms):
+        return True
+    names = s.names["q"]
+    pts = sampling.sample(system, sampling.DEFAULT_POINTS, seed)
+    for params in sampling.parameter_sets(system, seed):
+        t0, t1 = (v[:, 0, 0] for v in sampling.evaluate(system, s, names, list(terms), pts, params))
+        if not (np.all(np.isfinite(t0)) and np.all(np.isfinite(t1))):
+            return False
+        if np.any(np.abs(t0 + t1) > VANISH_TOL * (np.abs(t0) + np.abs(t1))):
+            return False
+    return True
+
+
+def build(system: System, seed: int = sampling.DEFAULT_SEED, derive_j2: bool = True, **options: str) -> Design:
+    """Build the PCH form (12), the IDA-PBC (13)-(17), the iIDA-PBC (24)-(37), the
+    predictions and the residuals of ``system``. ``derive_j2=False`` sets J_2 = 0 instead of
+    deriving it (for tests: the checks must then refuse any system whose J_2 is not 0)."""
+    validate(system)
+    for key, value in options.items():
+        if key not in system.options or value not in system.options[key]:
+            raise ValueError(f"{system.name}: unknown option {key}={value}; allowed: {system.options}")
+    s = Symbols(system)
+    m = system.model(s, **options)
+    d = Design(system, dict(options), s, m)
+    ex = d.ex
+    q, qd, P, zeta, dist = s.q, s.q_dot, s.p, s.zeta, s.d
+    K_v, K_v_hat, c1, c2, c3 = (s[n] for n, *_ in LAW_GAINS)
+    M, G, G_perp, D, g_d, M_d, V_d = m.M, m.G, m.G_perp, m.D, m.g_d, m.M_d, m.V_d
+    q_star = m.q_star if m.q_star is not None else ca.SX.zeros(2, 1)
+
+    # --- PCH form (12): H = ½ pᵀ M⁻¹ p + V, ṗ = −∇_q H − D M⁻¹ p + G (u − g_d d).
+    M_inv = _inv2(M)
+    G_plus = ca.mtimes(ca.inv(ca.mtimes(G.T, G)), G.T)
+    H = 0.5 * ca.mtimes([P.T, M_inv, P]) + m.V
+    grad_q_H = ca.gradient(H, q)
+
+    # --- IDA-PBC: M_d and V_d are the designer's; J_2 is derived from (14).
+    M_d_inv = _inv2(M_d)
+    MdMinv = ca.mtimes(M_d, M_inv)
+    kin_d = ca.mtimes([P.T, M_d_inv, P])
+    H_d = 0.5 * kin_d + V_d  # (17)
+    y = ca.mtimes(M_d_inv, P)  # = ∇_p H_d
+    # ∇_q of ½ pᵀ M_d⁻¹ p. With a rank-one inertia ODE ∂M_d/∂q_i = −φ_i G Gᵀ (Table II step 2,
+    # checked by res_inertia) it is ½ φ_i (Gᵀ M_d⁻¹ p)², by ∂(M_d⁻¹) = −M_d⁻¹ (∂M_d) M_d⁻¹;
+    # otherwise −½ yᵀ (∂M_d/∂q_i) y through the Jacobian of M_d. checks.check_gradient
+    # compares either with SX's own gradient of H_d.
+    if isinstance(m.inertia, RankOneInertia):
+        Gty = ca.mtimes(G.T, y)
+        grad_kin_q = ca.vertcat(*[0.5 * m.inertia.phi[i] * Gty**2 for i in range(2)])
+    else:
+        dM_d = kinetic.jacobians(M_d, q)
+        grad_kin_q = ca.vertcat(*[-0.5 * ca.mtimes([y.T, dM_d[i], y]) for i in range(2)])
+    grad_H_d = ca.vertcat(ca.gradient(V_d, q) + grad_kin_q, y)
+    grad_q_H_d = grad_H_d[0:2]
+    grad_p_H_d = grad_H_d[2:4]
+
+    pivot, margin = _pivot(system, s, G, seed)
+    sol = kinetic.solve(q, M_inv, M_d, G, G_perp, pivot)
+    keep_a = derive_j2 and not kinetic.is_zero(sol.a)
+    keep_b = derive_j2 and not _vanishes(system, s, sol.b_terms, seed)
+    J2 = kinetic.j2(sol.a if keep_a else None, sol.b if keep_b else None, M_d_inv, G, P, sol.other)
+    d.j2_solve, d.j2_kept = sol, (keep_a, keep_b)
+
+    u_es = ca.mtimes(G_plus, grad_q_H - ca.mtimes(MdMinv, grad_q_H_d) + ca.mtimes(J2, y))  # (13)
+    u_di = -K_v * ca.mtimes(G.T, grad_p_H_d)  # (5)
+
+    def xi(kv: ca.SX) -> ca.SX:
+        """ξ of (16) with damping gain kv."""
+        lower = J2 - kv * ca.mtimes(G, G.T) - ca.mtimes(D, ca.mtimes(M_inv, M_d))
+        return ca.blockcat([[ca.SX.zeros(2, 2), ca.mtimes(M_inv, M_d)], [-MdMinv, lower]])
+
+    def xi_times(kv: ca.SX, grad: ca.SX) -> ca.SX:
+        """ξ(kv) ∇, block by block: the product mtimes(xi(kv), grad), without forming ξ."""
+        g_q, g_p = grad[0:2], grad[2:4]
+        upper = ca.mtimes(M_inv, ca.mtimes(M_d, g_p))
+        lower = (-ca.mtimes(M_d, ca.mtimes(M_inv, g_q)) + ca.mtimes(J2, g_p) - G * (kv * ca.mtimes(G.T, g_p))
+                 - ca.mtimes(D, upper))
+        return ca.vertcat(upper, lower)
+
+    # --- iIDA-PBC (24)-(37). G_c = (0, 0, G), so G_cᵀ x_p = Gᵀ p.
+    xp = ca.vertcat(q, P)
+    G_c = ca.vertcat(0, 0, G)
+    Gc_xp = ca.mtimes(G_c.T, xp)
+    Gc_dot_xp = ca.mtimes(ca.mtimes(ca.jacobian(G, q), qd).T, P)  # (dG/dt)ᵀ p, zero for a constant G
+    u_c = -c1 * c3 * g_d * (c2 * Gc_xp - zeta)  # (24)
+    # (25), distributed: G_cᵀ (c2 ξ̂ − c1 g_d I₄) ∇H_d = c2 G_cᵀ (ξ̂ ∇H_d) − c1 g_d G_cᵀ ∇H_d.
+    zeta_dot = (c2 * ca.mtimes(G_c.T, xi_times(K_v_hat, grad_H_d)) - c1 * g_d * ca.mtimes(G_c.T, grad_H_d)
+                + c2 * Gc_dot_xp)  # (25)
+    eps = c2 * Gc_xp - zeta  # (26)
+    u1 = u_es + u_di + u_c  # (37)
+    v = m.voltage(u1)
+
+    # --- The physical plant, from (12) and the actuator map: q̈ = M⁻¹ (ṗ − Ṁ q̇).
+    v_sym = ca.SX.sym("v")
+    p_dot = -grad_q_H - ca.mtimes(D, ca.mtimes(M_inv, P)) + G * (m.input_of(v_sym) - g_d * dist)
+    M_dot_qd = sum((kinetic.jacobians(M, q)[i] * qd[i] for i in range(2)), ca.SX.zeros(2, 2))
+    q_ddot = ca.mtimes(M_inv, p_dot - ca.mtimes(M_dot_qd, qd))
+
+    # Everything exported takes q̇: p = M(q) q̇.
+    p_of_qd = ca.mtimes(M, qd)
+    at_state = lambda e: ca.substitute(e, P, p_of_qd)  # noqa: E731
+    rest = ca.vertcat(q, qd)
+    rest_value = ca.vertcat(q_star, ca.SX.zeros(2, 1))
+    at_rest = lambda e: ca.substitute(at_state(e), rest, rest_value)  # noqa: E731
+
+    q_ddot = at_state(q_ddot)
+    plant_g = ca.jacobian(q_ddot, v_sym)
+    plant_gd = ca.jacobian(q_ddot, dist)
+    plant_f = ca.substitute(q_ddot, ca.vertcat(v_sym, dist), ca.DM.zeros(2, 1))
+    if ca.depends_on(ca.vertcat(plant_g, plant_gd), ca.vertcat(v_sym, dist)):
+        raise ValueError(f"{system.name}: the plant is not affine in the voltage and in d")
+
+    named = dict(
+        G=G, G_perp=G_perp, D=D, M=M, M_inv=M_inv, V=m.V, g_d=g_d, M_d=M_d, M_d_inv=M_d_inv, V_d=V_d,
+        H_d=H_d, grad_H_d=grad_H_d, J2=J2, u_es=u_es, u_di=u_di, u_c=u_c, zeta_dot=zeta_dot, eps=eps,
+        u1=u1, v=v,
+    )
+    ex.update({k: at_state(e) for k, e in named.items()})
+    ex.update(plant_f=plant_f, plant_g=plant_g, plant_gd=plant_gd, grad_q_H=at_state(grad_q_H),
+              j2_a=sol.a, j2_b=sol.b, j2_coefficient=sol.coefficient)
+    # In (q, p), for the checks that differentiate at fixed p.
+    ex.update(H_d_qp=H_d, grad_H_d_qp=grad_H_d)
+
+    # --- Residuals. Each has `residual` (≡ 0) and `scale`, the sum of the magnitudes of the
+    # terms that cancel, products bounded as |A||b|, so that |residual|/scale is a relative
+    # error (docs/graph-format.md).
+    A = ca.fabs
+    # (14): the three coefficients (p₁², p₁p₂, p₂²) of each term's quadratic form in p.
+    kin_terms = [
+        ca.gradient(ca.mtimes([P.T, M_inv, P]), q),  # ∇_q(pᵀ M⁻¹ p)
+        -ca.mtimes(MdMinv, ca.gradient(kin_d, q)),  # −M_d M⁻¹ ∇_q(pᵀ M_d⁻¹ p)
+        2 * ca.mtimes(J2, y),
+    ]
+
+    def coefficients(e: ca.SX) -> ca.SX:
+        h, _ = ca.hessian(e, P)
+        return ca.vertcat(0.5 * h[0, 0], h[0, 1], 0.5 * h[1, 1])
+
+    res_kin = sum((coefficients(ca.mtimes(G_perp, t)) for t in kin_terms), ca.SX.zeros(3, 1))
+    res_kin_scale = sum((A(G_perp[0, i]) * A(coefficients(t[i])) for t in kin_terms for i in range(2)),
+                        ca.SX.zeros(3, 1))
+    if ca.depends_on(ca.vertcat(res_kin, res_kin_scale), P):
+        raise AssertionError("kinetic PDE (14) is not a quadratic form in p")
+    grad_V = ca.gradient(m.V, q)
+    grad_V_d = ca.gradient(V_d, q)
+    res_pot = ca.mtimes(G_perp, grad_V - ca.mtimes(MdMinv, grad_V_d))  # (15)
+    res_pot_scale = ca.mtimes(A(G_perp), A(grad_V) + ca.mtimes(A(MdMinv), A(grad_V_d)))
+    xi_kv = xi(K_v)
+    u_ol = u_es + u_di
+    q_dot_pch = ca.mtimes(M_inv, P)
+    open_loop = ca.vertcat(q_dot_pch, -grad_q_H - ca.mtimes(D, q_dot_pch) + G * u_ol)  # (12), u_es + u_di, d = 0
+    res_match = open_loop - ca.mtimes(xi_kv, grad_H_d)  # minus (16)
+    res_match_scale = (
+        ca.vertcat(A(q_dot_pch), A(grad_q_H) + ca.mtimes(A(D), A(q_dot_pch)) + A(G) * (A(u_es) + A(u_di)))
+        + ca.mtimes(A(xi_kv), A(grad_H_d))
+    )
+    hess_V_d, grad_V_d_eq = ca.hessian(V_d, q)
+    at_q_star = lambda e: ca.substitute(e, q, q_star)  # noqa: E731
+
+    # --- Functions to export: the system's own closed forms first, then the standard set.
+    names = s.names
+    Q = names["q"]
+    QP = names["q"] + names["q_dot"]
+    QPZ = QP + names["zeta"]
+    by_inputs = {"q": Q, "qp": QP, "qpz": QPZ}
+    def F(fn: Fn) -> None:
+        fn.equation = m.equations.get(fn.name, fn.equation)
+        d.functions.append(fn)
+
+    for e in m.extras:
+        F(Fn(e.name, e.doc, e.equation, "model", by_inputs[e.inputs], e.outputs))
+    F(Fn("plant", "The physical plant: q̈ = f + g v + g_dist d (from (12) and the actuator map).",
+         "(12)", "model", QP, [("f", plant_f), ("g", plant_g), ("g_dist", plant_gd)]))
+    F(Fn("g_d", "Matched disturbance gain g_d(q).", "(12)", "model", Q, [("g_d", g_d)]))
+    F(Fn("M", "Inertia matrix M(q), p = M q̇.", "(12)", "model", Q, [("M", M)]))
+    F(Fn("M_d", "Desired inertia matrix M_d(q).", "(13)", "model", Q, [("M_d", M_d)]))
+    F(Fn("M_d_inv", "Inverse of the desired inertia M_d(q).", "(13)", "model", Q, [("M_d_inv", M_d_inv)]))
+    F(Fn("V_d", "Desired potential energy V_d(q) (Ω_d in the paper).", "(15), (17)", "model", Q, [("V_d", V_d)]))
+    F(Fn("H_d", "Desired total energy H_d = ½ pᵀ M_d⁻¹ p + V_d.", "(17)", "model", QP, [("H_d", ex["H_d"])]))
+    F(Fn("grad_H_d", "Gradient of H_d in (q, p): (∇_q H_d, M_d⁻¹ p).", "(16), (17)", "model", QP,
+         [("grad_H_d", ex["grad_H_d"])]))
+    F(Fn("J2", "Skew interconnection J_2(q, p), derived from the kinetic PDE (14).", "(14)", "model", QP,
+         [("J2", ex["J2"])]))
+    F(Fn("u_es", "Energy-shaping input u_es.", "(13)", "control", QP, [("u_es", ex["u_es"])]))
+    F(Fn("u_di", "Damping-injection input u_di = −K_v Gᵀ M_d⁻¹ p.", "(5), (13)", "control", QP,
+         [("u_di", ex["u_di"])]))
+    F(Fn("u_c", "iIDA-PBC compensation input u.", "(24)", "control", QPZ, [("u_c", ex["u_c"])]))
+    F(Fn("zeta_dot", "iIDA-PBC integral state rate ζ̇.", "(25)", "control", QPZ, [("zeta_dot", ex["zeta_dot"])]))
+    F(Fn("u1", "Total input u1 = u_es + u_di + u.", "(37)", "control", QPZ, [("u1", ex["u1"])]))
+    F(Fn("voltage", "Physical input v of the actuator map, from u1.", "(10), (37)", "control", QPZ,
+         [("v", ex["v"])]))
+    F(Fn("iida_step", "One iIDA-PBC step, fused: v, ζ̇, u1 and H_d sharing subexpressions.",
+         "(10), (17), (24), (25), (37)", "control", QPZ,
+         [("v", ex["v"]), ("zeta_dot", ex["zeta_dot"]), ("u1", ex["u1"]), ("H_d", ex["H_d"])]))
+    F(Fn("iida_diag", "Diagnostics of one iIDA-PBC step: u_es, u_di, u_c, H_d and ε.",
+         "(13), (5), (24), (17), (26)", "control", QPZ,
+         [("u_es", ex["u_es"]), ("u_di", ex["u_di"]), ("u_c", ex["u_c"]), ("H_d", ex["H_d"]), ("eps", ex["eps"])]))
+    # v is affine in ζ with a parameter-only slope (for the cart-pole c1 c3 g_d/g1, in which Δ
+    # cancels); SX cannot always cancel it, so it is exported at rest and
+    # checks.check_zeta_structure proves it state-free over the domain.
+    ex["dv_dzeta_full"] = ca.jacobian(ex["v"], zeta)
+    F(Fn("dv_dzeta", "∂v/∂ζ, state-free: v is affine in ζ, and ζ̇ does not depend on ζ.", "(10), (24), (25)",
+         "control", (), [("dv_dzeta", at_rest(ca.jacobian(v, zeta)))]))
+    u_star = at_rest(g_d) * dist
+    v_star = ca.substitute(at_rest(m.voltage(u_star)), zeta, 0)
+    zeros2 = ca.SX.zeros(2, 1)
+    F(Fn("predictions",
+         "Equilibria under a constant d: plain IDA-PBC's x_ida; iIDA-PBC's x_iida = (q*, 0) with ζ* (needs "
+         "c1 c3 > 0); u1 → u* and v → v* in both.",
+         "Remark 6", "check", (names["d"][0],),
+         [("x_ida", ca.vertcat(m.q_ida(dist), zeros2)), ("x_iida", ca.vertcat(q_star, zeros2)),
+          ("zeta_star", dist / (c1 * c3)), ("u_star", u_star), ("v_star", v_star)]))
+    F(Fn("res_kinetic", "Kinetic matching PDE (14): its p₁², p₁p₂, p₂² coefficients.", "(14)", "residual", Q,
+         [("residual", res_kin), ("scale", res_kin_scale)]))
+    F(Fn("res_potential", "Potential matching PDE residual G⊥[∇_q V − M_d M⁻¹ ∇_q V_d].", "(15)", "residual", Q,
+         [("residual", res_pot), ("scale", res_pot_scale)]))
+    if isinstance(m.inertia, RankOneInertia):
+        dM = kinetic.jacobians(M_d, q)
+        ggT = ca.mtimes(G, G.T)
+        blocks = [(dM[i] + m.inertia.phi[i] * ggT, A(dM[i]) + A(m.inertia.phi[i]) * ca.mtimes(A(G), A(G).T))
+                  for i in range(2) if not (kinetic.is_zero(m.inertia.phi[i]) and kinetic.is_zero(dM[i]))]
+        F(Fn("res_inertia", m.inertia.doc, m.inertia.equation, "residual", Q,
+             [("residual", ca.vertcat(*[b[0] for b in blocks])), ("scale", ca.vertcat(*[b[1] for b in blocks]))]))
+    elif isinstance(m.inertia, InertiaResidual):
+        F(Fn("res_inertia", m.inertia.doc, m.inertia.equation, "residual", by_inputs[m.inertia.inputs],
+             [("residual", m.inertia.residual), ("scale", m.inertia.scale)]))
+    F(Fn("res_matching", "Open loop (12) under u_es + u_di minus the target ξ ∇H_d of (16).", "(12), (16)",
+         "residual", QP, [("residual", at_state(res_match)), ("scale", at_state(res_match_scale))]))
+    F(Fn("equilibrium_check", "∇V_d and ∇²V_d at q*: zero and positive definite.", "(17)", "check", (),
+         [("grad", at_q_star(grad_V_d_eq)), ("hessian", at_q_star(hess_V_d))]))
+    ex["q_star"] = q_star
+    z_unit = next(i.unit for i in system.inputs if i.role == "zeta")
+    d.units = {**{n: m.input_unit for n in ("u1", "u_es", "u_di", "u_c", "u_star")},
+               **{n: m.voltage_unit for n in ("v", "v_star")},
+               "zeta_star": z_unit, "zeta_dot": f"({z_unit})/s" if "/" in z_unit else f"{z_unit}/s", "eps": z_unit}
+    ex["pivot_margin"] = ca.SX(margin)
+    return d
