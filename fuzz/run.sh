@@ -4,8 +4,8 @@
 #   fuzz/run.sh json_pipeline  [-runs=1000000 ...libFuzzer flags]
 #   fuzz/run.sh graph_pipeline [-runs=1000000 ...]
 #
-# The corpus (fuzz/corpus/<target>, not committed) is seeded on every run with the real model
-# (controller/model/uips.json), the codegen test fixtures and fuzz/seeds/*.json, so a fresh
+# The corpus (fuzz/corpus/<target>, not committed) is seeded on every run with the real models
+# (controller/model/*.json), the codegen test fixtures and fuzz/seeds/*.json, so a fresh
 # clone starts from valid graphs. Needs cargo-fuzz (`cargo install cargo-fuzz`) and a nightly
 # toolchain (`cargo +nightly`); without one, RUSTC_BOOTSTRAP=1 on stable works too.
 set -euo pipefail
@@ -16,7 +16,9 @@ shift
 corpus="$here/corpus/$target"
 mkdir -p "$corpus"
 # (graph_pipeline decodes any bytes into a graph: the same files are as good a start as any.)
-cp ../controller/model/uips.json "$corpus/seed-uips.json"
+for m in ../controller/model/*.json; do
+    cp "$m" "$corpus/seed-model-$(basename "$m")"
+done
 for f in ../codegen/tests/fixtures/*.json seeds/*.json; do
     cp "$f" "$corpus/seed-$(basename "$f")"
 done

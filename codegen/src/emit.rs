@@ -14,7 +14,11 @@ use proc_macro2::{Ident, Literal, TokenStream};
 use quote::{format_ident, quote};
 
 use crate::error::Error;
-use crate::ir::{BinOp, Constraint, Function, Graph, Id, Node, ParamKind, UnOp};
+use crate::interface::LawArg;
+use crate::ir::{
+    BinArith, BinKind, BinOp, Constraint, Function, Graph, Id, MathFn, Node, ParamId, ParamKind,
+    Slot, StdMath, UnArith, UnKind, UnOp,
+};
 use crate::Program;
 
 /// The float type of the generated code.
@@ -111,7 +115,8 @@ fn allows() -> TokenStream {
             clippy::many_single_char_names,
             clippy::similar_names,
             clippy::doc_markdown,
-            clippy::cast_possible_truncation
+            clippy::cast_possible_truncation,
+            clippy::match_single_binding
         )]
     }
 }
@@ -125,6 +130,32 @@ fn float_ty(f: Float) -> TokenStream {
     match f {
         Float::F64 => quote!(f64),
         Float::F32 => quote!(f32),
+    }
+}
+
+/// The f32 nearest `v` that is inside the closed interval on the side `toward`: `v` rounded
+/// up when `toward` is `+1` (a lower bound), down when `-1` (an upper bound), so that an f32
+/// guard never admits a value the f64 domain does not.
+fn f32_inward(v: f64, toward: i8) -> f32 {
+    let x = v as f32;
+    let step = |x: f32, up: bool| -> f32 {
+        // The next f32 up or down (x finite and not NaN here; a zero steps to the smallest
+        // subnormal of the needed sign).
+        if x == 0.0 {
+            let tiny = f32::from_bits(1);
+            return if up { tiny } else { -tiny };
+        }
+        let bits = x.to_bits();
+        let away = (x > 0.0) == up;
+        f32::from_bits(if away { bits + 1 } else { bits - 1 })
+    };
+    if !x.is_finite() || !v.is_finite() {
+        return x;
+    }
+    match toward {
+        t if t > 0 && f64::from(x) < v => step(x, true),
+        t if t < 0 && f64::from(x) > v => step(x, false),
+        _ => x,
     }
 }
 
@@ -156,6 +187,8 @@ fn literal(v: f64, f: Float) -> Result<TokenStream, Error> {
             quote!(#ty::INFINITY)
         });
     }
+    // The one `Internal` here, and it is external: proc-macro2's (or the compiler's) lexer
+    // refusing a finite f64 as `{:?}` writes it, which it never does.
     let lit = Literal::from_str(&text).map_err(|e| Error::Internal {
         path: ".".into(),
         message: format!("float literal {text:?}: {e}"),
@@ -183,6 +216,17 @@ fn ident(name: &str) -> Result<Ident, Error> {
             reason: "not an identifier ([A-Za-z_][A-Za-z0-9_]*)",
         })
     }
+}
+
+/// Text from the JSON, for a doc comment: `[` and `]` escaped, so that rustdoc does not take
+/// `[m]` or `[1, 2]` for a link.
+fn esc(text: &str) -> String {
+    text.replace('[', "\\[").replace(']', "\\]")
+}
+
+/// A unit, for a doc comment: ` \[V\]`.
+fn unit_doc(unit: &str) -> String {
+    format!("\\[{}\\]", esc(unit))
 }
 
 /// A doc attribute; control characters are replaced by spaces.
@@ -225,82 +269,13 @@ struct Ctx<'a> {
     float: Float,
     math: Math,
     /// How a parameter is read (`self.params.k` or a local `k`).
-    param: &'a dyn Fn(u32) -> Result<TokenStream, Error>,
+    param: &'a dyn Fn(ParamId) -> Result<TokenStream, Error>,
     /// How a hoisted value is read.
-    hoisted: &'a dyn Fn(u32) -> TokenStream,
+    hoisted: &'a dyn Fn(Slot) -> TokenStream,
     temp_prefix: &'a str,
 }
 
 impl Ctx<'_> {
-    /// The operand for node `id` (a leaf's read, or the temporary of an operation).
-    fn operand(
-        &self,
-        graph: &Graph,
-        temps: &[Option<Ident>],
-        id: Id,
-    ) -> Result<TokenStream, Error> {
-        if let Some(Some(t)) = temps.get(id.index()) {
-            return Ok(quote!(#t));
-        }
-        match graph.get(id) {
-            Some(Node::Const(c)) => literal(c.value(), self.float),
-            Some(Node::Input(i)) => {
-                let name = self
-                    .program
-                    .model
-                    .inputs
-                    .get(*i as usize)
-                    .map(|d| d.name.as_str())
-                    .unwrap_or("");
-                let id = ident(name)?;
-                Ok(quote!(#id))
-            }
-            Some(Node::Param(p)) => (self.param)(*p),
-            Some(Node::Hoisted(h)) => Ok((self.hoisted)(*h)),
-            _ => Err(Error::Internal {
-                path: ".".into(),
-                message: format!("no operand for node {id}"),
-            }),
-        }
-    }
-
-    fn call1(&self, op: UnOp, a: TokenStream) -> Result<TokenStream, Error> {
-        let ty = float_ty(self.float);
-        let (libm, std) = match op {
-            UnOp::Sqrt => ("sqrt", "sqrt"),
-            UnOp::Exp => ("exp", "exp"),
-            UnOp::Log => ("log", "ln"),
-            UnOp::Sin => ("sin", "sin"),
-            UnOp::Cos => ("cos", "cos"),
-            UnOp::Tan => ("tan", "tan"),
-            UnOp::Asin => ("asin", "asin"),
-            UnOp::Acos => ("acos", "acos"),
-            UnOp::Atan => ("atan", "atan"),
-            UnOp::Sinh => ("sinh", "sinh"),
-            UnOp::Cosh => ("cosh", "cosh"),
-            UnOp::Tanh => ("tanh", "tanh"),
-            UnOp::Fabs => ("fabs", "abs"),
-            UnOp::Floor => ("floor", "floor"),
-            UnOp::Ceil => ("ceil", "ceil"),
-            op => {
-                return Err(Error::Internal {
-                    path: ".".into(),
-                    message: format!("`{}` is not a math function", op.name()),
-                })
-            }
-        };
-        Ok(match self.math {
-            Math::Libm => {
-                let f = self.libm_name(libm);
-                quote!(::libm::#f(#a))
-            }
-            Math::Std => {
-                let f = format_ident!("{}", std);
-                quote!(#ty::#f(#a))
-            }
-        })
-    }
-
     fn libm_name(&self, base: &str) -> Ident {
         match self.float {
             Float::F64 => format_ident!("{}", base),
@@ -308,81 +283,66 @@ impl Ctx<'_> {
         }
     }
 
-    fn call2(&self, libm: &str, std: &str, a: TokenStream, b: TokenStream) -> TokenStream {
+    /// A call of math function `m` on `args`.
+    fn call(&self, m: MathFn, args: &[TokenStream]) -> TokenStream {
         let ty = float_ty(self.float);
-        match self.math {
-            Math::Libm => {
-                let f = self.libm_name(libm);
-                quote!(::libm::#f(#a, #b))
+        match (self.math, m.std) {
+            (Math::Libm, _) => {
+                let f = self.libm_name(m.libm);
+                quote!(::libm::#f(#(#args),*))
             }
-            Math::Std => {
-                let f = format_ident!("{}", std);
-                quote!(#ty::#f(#a, #b))
+            (Math::Std, StdMath::Method(name)) => {
+                let f = format_ident!("{}", name);
+                quote!(#ty::#f(#(#args),*))
             }
+            (Math::Std, StdMath::Rem) => quote!(#(#args)%*),
         }
     }
 
-    /// The expression of operation node `n`.
-    fn expr(&self, graph: &Graph, temps: &[Option<Ident>], n: &Node) -> Result<TokenStream, Error> {
+    /// The expression of `op(a)`; `a_is_neg_const` when `a` is a negative constant.
+    fn unary(&self, op: UnOp, a: &TokenStream, a_is_neg_const: bool) -> Result<TokenStream, Error> {
+        let one = literal(1.0, self.float)?;
+        let zero = literal(0.0, self.float)?;
+        Ok(match op.kind() {
+            UnKind::Math(m) => self.call(m, core::slice::from_ref(a)),
+            UnKind::Arith(UnArith::Neg) if a_is_neg_const => quote!(-(#a)),
+            UnKind::Arith(UnArith::Neg) => quote!(-#a),
+            UnKind::Arith(UnArith::Sq) => quote!(#a * #a),
+            UnKind::Arith(UnArith::Twice) => quote!(#a + #a),
+            UnKind::Arith(UnArith::Inv) => quote!(#one / #a),
+            UnKind::Arith(UnArith::Sign) => {
+                let m1 = literal(-1.0, self.float)?;
+                quote!(if #a < #zero { #m1 } else if #a > #zero { #one } else { #a })
+            }
+            UnKind::Arith(UnArith::Not) => quote!(if #a == #zero { #one } else { #zero }),
+        })
+    }
+
+    /// The expression of `op(a, b)`.
+    fn binary(&self, op: BinOp, a: &TokenStream, b: &TokenStream) -> Result<TokenStream, Error> {
         let one = literal(1.0, self.float)?;
         let zero = literal(0.0, self.float)?;
         let bool01 = |cond: TokenStream| quote!(if #cond { #one } else { #zero });
-        Ok(match *n {
-            Node::Unary(op, a) => {
-                let a_is_neg_const =
-                    matches!(graph.get(a), Some(Node::Const(c)) if c.value().is_sign_negative());
-                let a = self.operand(graph, temps, a)?;
-                match op {
-                    UnOp::Neg if a_is_neg_const => quote!(-(#a)),
-                    UnOp::Neg => quote!(-#a),
-                    UnOp::Sq => quote!(#a * #a),
-                    UnOp::Twice => quote!(#a + #a),
-                    UnOp::Inv => quote!(#one / #a),
-                    UnOp::Sign => {
-                        let m1 = literal(-1.0, self.float)?;
-                        quote!(if #a < #zero { #m1 } else if #a > #zero { #one } else { #a })
-                    }
-                    UnOp::Not => bool01(quote!(#a == #zero)),
-                    op => self.call1(op, a)?,
-                }
-            }
-            Node::Binary(op, a, b) => {
-                let a = self.operand(graph, temps, a)?;
-                let b = self.operand(graph, temps, b)?;
-                match op {
-                    BinOp::Add => quote!(#a + #b),
-                    BinOp::Sub => quote!(#a - #b),
-                    BinOp::Mul => quote!(#a * #b),
-                    BinOp::Div => quote!(#a / #b),
-                    BinOp::Pow | BinOp::ConstPow => self.call2("pow", "powf", a, b),
-                    BinOp::Atan2 => self.call2("atan2", "atan2", a, b),
-                    BinOp::Fmin => self.call2("fmin", "min", a, b),
-                    BinOp::Fmax => self.call2("fmax", "max", a, b),
-                    BinOp::Fmod => match self.math {
-                        Math::Libm => self.call2("fmod", "fmod", a, b),
-                        Math::Std => quote!(#a % #b),
-                    },
-                    BinOp::Copysign => self.call2("copysign", "copysign", a, b),
-                    BinOp::Lt => bool01(quote!(#a < #b)),
-                    BinOp::Le => bool01(quote!(#a <= #b)),
-                    BinOp::Eq => bool01(quote!(#a == #b)),
-                    BinOp::Ne => bool01(quote!(#a != #b)),
-                    BinOp::And => bool01(quote!(#a != #zero && #b != #zero)),
-                    BinOp::Or => bool01(quote!(#a != #zero || #b != #zero)),
-                    BinOp::IfElseZero => quote!(if #a != #zero { #b } else { #zero }),
-                }
-            }
-            _ => {
-                return Err(Error::Internal {
-                    path: ".".into(),
-                    message: "leaf given as an operation".into(),
-                })
-            }
+        Ok(match op.kind() {
+            BinKind::Math(m) => self.call(m, &[a.clone(), b.clone()]),
+            BinKind::Arith(x) => match x {
+                BinArith::Add => quote!(#a + #b),
+                BinArith::Sub => quote!(#a - #b),
+                BinArith::Mul => quote!(#a * #b),
+                BinArith::Div => quote!(#a / #b),
+                BinArith::Lt => bool01(quote!(#a < #b)),
+                BinArith::Le => bool01(quote!(#a <= #b)),
+                BinArith::Eq => bool01(quote!(#a == #b)),
+                BinArith::Ne => bool01(quote!(#a != #b)),
+                BinArith::And => bool01(quote!(#a != #zero && #b != #zero)),
+                BinArith::Or => bool01(quote!(#a != #zero || #b != #zero)),
+                BinArith::IfElseZero => quote!(if #a != #zero { #b } else { #zero }),
+            },
         })
     }
 
     /// `sincos(a)` (libm) or `T::sin_cos(a)` (std): `(sin a, cos a)` in one call.
-    fn sincos(&self, a: TokenStream) -> TokenStream {
+    fn sincos(&self, a: &TokenStream) -> TokenStream {
         let ty = float_ty(self.float);
         match self.math {
             Math::Libm => {
@@ -393,8 +353,8 @@ impl Ctx<'_> {
         }
     }
 
-    /// `let` statements for the operations of `graph` that `roots` need, in order. Returns
-    /// the statements and, per node, the temporary that holds it.
+    /// `let` statements for the operations of `graph` that `roots` need, in order, and the
+    /// operand (a temporary, a leaf's read or a literal) of each root, in the order of `roots`.
     ///
     /// A live `sin(a)` and a live `cos(a)` of the same `a` become one
     /// `let (ts, tc) = sincos(a);` at the place of the first ([`sin_cos_pairs`]).
@@ -402,39 +362,68 @@ impl Ctx<'_> {
         &self,
         graph: &Graph,
         roots: &[Id],
-    ) -> Result<(Vec<TokenStream>, Vec<Option<Ident>>), Error> {
-        let live = crate::passes::dce::live(graph, roots.iter().copied());
+    ) -> Result<(Vec<TokenStream>, Vec<TokenStream>), Error> {
+        // Only what the roots need, so that every node below gets an operand.
+        let (graph, roots) = crate::passes::dce::extract(graph, roots);
         let ty = float_ty(self.float);
-        let mut pair_of: std::collections::HashMap<Id, (Id, Id)> = std::collections::HashMap::new();
-        for (s, c) in sin_cos_pairs(graph, &live) {
-            pair_of.insert(s, (s, c));
-            pair_of.insert(c, (s, c));
+        let mut partner: std::collections::HashMap<Id, Id> = std::collections::HashMap::new();
+        for (s, c) in sin_cos_pairs(&graph, &vec![true; graph.len()]) {
+            partner.insert(s, c);
+            partner.insert(c, s);
         }
-        let mut temps: Vec<Option<Ident>> = vec![None; graph.len()];
+        // The temporary of the second of a sincos pair, set when the first is emitted.
+        let mut pending: std::collections::HashMap<Id, Ident> = std::collections::HashMap::new();
+        let mut operands: Vec<TokenStream> = Vec::with_capacity(graph.len());
         let mut stmts = Vec::new();
         let mut k = 0usize;
-        for (id, n) in graph.iter() {
-            if n.is_leaf() || !live[id.index()] || temps[id.index()].is_some() {
-                continue;
-            }
-            if let (Some(&(s, c)), Node::Unary(_, a)) = (pair_of.get(&id), n) {
-                let a = self.operand(graph, &temps, *a)?;
-                let ts = format_ident!("{}{}", self.temp_prefix, k);
-                let tc = format_ident!("{}{}", self.temp_prefix, k + 1);
-                k += 2;
-                let call = self.sincos(a);
-                stmts.push(quote!(let (#ts, #tc): (#ty, #ty) = #call;));
-                temps[s.index()] = Some(ts);
-                temps[c.index()] = Some(tc);
-                continue;
-            }
-            let e = self.expr(graph, &temps, n)?;
+        let mut temp = || {
             let t = format_ident!("{}{}", self.temp_prefix, k);
             k += 1;
-            stmts.push(quote!(let #t: #ty = #e;));
-            temps[id.index()] = Some(t);
+            t
+        };
+        for (id, n) in graph.iter() {
+            // Children are earlier, so their operands are there.
+            let operand = match *n {
+                Node::Unary(op, a) => {
+                    if let Some(t) = pending.remove(&id) {
+                        quote!(#t)
+                    } else if let Some(&other) = partner.get(&id) {
+                        // The first of a sin/cos pair: both from one call, in the order
+                        // (sin, cos) whichever comes first.
+                        let arg = &operands[a.index()];
+                        let (ts, tc) = (temp(), temp());
+                        let call = self.sincos(arg);
+                        stmts.push(quote!(let (#ts, #tc): (#ty, #ty) = #call;));
+                        let (mine, theirs) = if op == UnOp::Sin { (ts, tc) } else { (tc, ts) };
+                        pending.insert(other, theirs);
+                        quote!(#mine)
+                    } else {
+                        let neg =
+                            matches!(graph[a], Node::Const(c) if c.value().is_sign_negative());
+                        let e = self.unary(op, &operands[a.index()], neg)?;
+                        let t = temp();
+                        stmts.push(quote!(let #t: #ty = #e;));
+                        quote!(#t)
+                    }
+                }
+                Node::Binary(op, a, b) => {
+                    let e = self.binary(op, &operands[a.index()], &operands[b.index()])?;
+                    let t = temp();
+                    stmts.push(quote!(let #t: #ty = #e;));
+                    quote!(#t)
+                }
+                Node::Const(c) => literal(c.value(), self.float)?,
+                Node::Input(i) => {
+                    let name = ident(&self.program.model.input(i).name)?;
+                    quote!(#name)
+                }
+                Node::Param(p) => (self.param)(p)?,
+                Node::Hoisted(h) => (self.hoisted)(h),
+            };
+            operands.push(operand);
         }
-        Ok((stmts, temps))
+        let roots = roots.iter().map(|r| operands[r.index()].clone()).collect();
+        Ok((stmts, roots))
     }
 }
 
@@ -513,15 +502,23 @@ fn emit_params(program: &Program, ty: &TokenStream, float: Float) -> Result<Toke
     let mut names = Vec::new();
     let mut reads = Vec::new();
     let mut checks = Vec::new();
+    let mut gets = Vec::new();
+    let mut sets = Vec::new();
     for p in &model.params {
         let id = ident(&p.name)?;
         let kind = match p.kind {
             ParamKind::Physical => "physical",
             ParamKind::Gain => "gain",
         };
+        let role = p
+            .role
+            .map(|r| format!(", role {}", r.name()))
+            .unwrap_or_default();
         let d = doc(&format!(
-            "{} [{}] ({kind}; default {:?}).",
-            p.doc, p.unit, p.default
+            "{} {} ({kind}{role}; default {:?}).",
+            esc(&p.doc),
+            unit_doc(&p.unit),
+            p.default
         ));
         fields.push(quote!(#d pub #id: #ty,));
         let v = literal(p.default, float)?;
@@ -529,6 +526,8 @@ fn emit_params(program: &Program, ty: &TokenStream, float: Float) -> Result<Toke
         let name = p.name.as_str();
         names.push(quote!(#name));
         reads.push(quote!(self.#id));
+        gets.push(quote!(#name => Some(self.#id),));
+        sets.push(quote!(#name => self.#id = value,));
         let zero = literal(0.0, float)?;
         let ok = match p.constraint {
             Constraint::Positive => quote!(self.#id.is_finite() && self.#id > #zero),
@@ -553,6 +552,34 @@ fn emit_params(program: &Program, ty: &TokenStream, float: Float) -> Result<Toke
          parameter, same names. `Params::DEFAULT` holds the JSON defaults.",
         model.name
     ));
+    let without = match &model.interface {
+        None => quote!(),
+        Some(ifc) => {
+            let zero = literal(0.0, float)?;
+            let gains = ifc
+                .integral
+                .iter()
+                .map(|&p| {
+                    let id = ident(&model.param(p).name)?;
+                    Ok(quote!(#id: #zero,))
+                })
+                .collect::<Result<Vec<_>, Error>>()?;
+            let body = if gains.is_empty() {
+                quote!(*self)
+            } else {
+                quote!(Params { #(#gains)* ..*self })
+            };
+            quote! {
+                /// These parameters with every integral gain ([`INTEGRAL_GAINS`]) set to 0:
+                /// plain IDA-PBC.
+                #[inline]
+                #[must_use]
+                pub const fn without_integral(&self) -> Params {
+                    #body
+                }
+            }
+        }
+    };
     Ok(quote! {
         #sdoc
         #[derive(Clone, Copy, Debug, PartialEq)]
@@ -583,6 +610,29 @@ fn emit_params(program: &Program, ty: &TokenStream, float: Float) -> Result<Toke
                 Params { #(#idents),* }
             }
 
+            /// The parameter of that name (as in [`Params::NAMES`]), if there is one.
+            #[inline]
+            #[must_use]
+            pub fn get(&self, name: &str) -> Option<#ty> {
+                match name {
+                    #(#gets)*
+                    _ => None,
+                }
+            }
+
+            /// Sets the parameter of that name (as in [`Params::NAMES`]); an unknown name
+            /// changes nothing.
+            #[inline]
+            pub fn set(&mut self, name: &str, value: #ty) -> Result<(), UnknownParam> {
+                match name {
+                    #(#sets)*
+                    _ => return Err(UnknownParam),
+                }
+                Ok(())
+            }
+
+            #without
+
             /// Checks every parameter against its JSON `constraint` (finite; > 0 or >= 0 where
             /// the design declares it), in the JSON order, and names the first that fails.
             #[inline]
@@ -603,12 +653,209 @@ fn emit_params(program: &Program, ty: &TokenStream, float: Float) -> Result<Toke
             pub requirement: &'static str,
         }
 
+        /// [`Params::set`] was given a name that is not in [`Params::NAMES`].
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub struct UnknownParam;
+
+        impl ::core::fmt::Display for UnknownParam {
+            fn fmt(&self, f: &mut ::core::fmt::Formatter<'_>) -> ::core::fmt::Result {
+                f.write_str("no parameter of that name")
+            }
+        }
+
         impl Default for Params {
             /// [`Params::DEFAULT`].
             #[inline]
             fn default() -> Self {
                 Params::DEFAULT
             }
+        }
+    })
+}
+
+/// The items of the standard interface outside `impl Params` and `impl Model`: `Scalar`,
+/// `STATE_LEN`, `STATE`, `GUARD`, `INTEGRAL_GAINS` (empty without roles).
+fn emit_interface_items(program: &Program, float: Float) -> Result<TokenStream, Error> {
+    let model = &program.model;
+    let Some(ifc) = &model.interface else {
+        return Ok(quote!());
+    };
+    let ty = float_ty(float);
+    let len = Literal::usize_unsuffixed(ifc.state_len());
+    let mut names = Vec::new();
+    let mut guards = Vec::new();
+    let mut rows = Vec::new();
+    for g in ifc.state() {
+        let d = model.input(g);
+        let name = d.name.as_str();
+        names.push(quote!(#name));
+        let [lo, hi] = if d.guarded {
+            match float {
+                Float::F64 => [literal(d.domain[0], float)?, literal(d.domain[1], float)?],
+                Float::F32 => [
+                    literal(f64::from(f32_inward(d.domain[0], 1)), float)?,
+                    literal(f64::from(f32_inward(d.domain[1], -1)), float)?,
+                ],
+            }
+        } else {
+            [
+                literal(f64::NEG_INFINITY, float)?,
+                literal(f64::INFINITY, float)?,
+            ]
+        };
+        guards.push(quote!([#lo, #hi]));
+        let role = d.role.map_or("", |r| r.name());
+        let guard = if d.guarded {
+            format!("guarded to \\[{:?}, {:?}\\]", d.domain[0], d.domain[1])
+        } else {
+            "not guarded".to_string()
+        };
+        rows.push(doc(&format!(
+            "- `{}` {} ({role}, {guard}): {}",
+            d.name,
+            unit_doc(&d.unit),
+            esc(&d.doc)
+        )));
+    }
+    let gains: Vec<&str> = ifc
+        .integral
+        .iter()
+        .map(|&p| model.param(p).name.as_str())
+        .collect();
+    let k = Literal::usize_unsuffixed(gains.len());
+    let zeta = model.input(ifc.zeta);
+    let zdoc = doc(&format!(
+        "The law's other input is the integral state ζ, `{}` {}: {}",
+        zeta.name,
+        unit_doc(&zeta.unit),
+        esc(&zeta.doc)
+    ));
+    let laws: Vec<String> = program
+        .functions
+        .iter()
+        .filter_map(|f| ifc.law(&f.name))
+        .map(|l| format!("[`Model::{}`]", l.method))
+        .collect();
+    let laws_doc = match laws.as_slice() {
+        [] => quote!(),
+        [one] => doc(&format!("{one} takes the state in this order.")),
+        many => doc(&format!(
+            "{} take the state in this order.",
+            many.join(" and ")
+        )),
+    };
+    let tdoc = doc(&format!(
+        "The float type of the `{}` model.",
+        program.model.name
+    ));
+    Ok(quote! {
+        #tdoc
+        pub type Scalar = #ty;
+
+        /// The length of the state: the configuration coordinates, then their rates.
+        pub const STATE_LEN: usize = #len;
+
+        /// The state's entries, by input name: the `q` inputs, then the `q_dot` inputs, in
+        /// the JSON order.
+        #laws_doc
+        ///
+        #(#rows)*
+        ///
+        #zdoc
+        pub const STATE: [&str; STATE_LEN] = [#(#names),*];
+
+        /// Per entry of [`STATE`], the closed interval outside which the law is not certified
+        /// and the controllers refuse the state: the input's `domain` if it is guarded,
+        /// `[-inf, inf]` if not.
+        pub const GUARD: [[Scalar; 2]; STATE_LEN] = [#(#guards),*];
+
+        /// The iIDA-PBC gains (the parameters of role `integral`); all of them 0 is plain
+        /// IDA-PBC ([`Params::without_integral`]).
+        pub const INTEGRAL_GAINS: [&str; #k] = [#(#gains),*];
+    })
+}
+
+/// `law_step` / `law_diag` for the law functions of `program` (empty without roles).
+fn emit_laws(program: &Program, opts: &EmitOptions) -> Result<TokenStream, Error> {
+    let model = &program.model;
+    let Some(ifc) = &model.interface else {
+        return Ok(quote!());
+    };
+    let names_taken = |n: &str| model.inputs.iter().any(|d| d.name == n);
+    // A state entry is bound to its input's name, except one named like the `zeta` argument.
+    let zeta_arg = format_ident!("zeta");
+    let binding = |g: crate::ir::InputId| -> Result<Ident, Error> {
+        let name = &model.input(g).name;
+        if name == "zeta" {
+            let mut fresh = String::from("_zeta");
+            while names_taken(&fresh) {
+                fresh.insert(0, '_');
+            }
+            ident(&fresh)
+        } else {
+            ident(name)
+        }
+    };
+    let ty = float_ty(opts.float);
+    let mut methods = Vec::new();
+    for f in &program.functions {
+        let Some(law) = ifc.law(&f.name) else {
+            continue;
+        };
+        let used = |g| law.args.contains(&LawArg::State(g));
+        let pattern = ifc
+            .state()
+            .map(|g| {
+                if used(g) {
+                    let b = binding(g)?;
+                    Ok(quote!(#b))
+                } else {
+                    Ok(quote!(_))
+                }
+            })
+            .collect::<Result<Vec<_>, Error>>()?;
+        let destructure = if ifc.state().any(used) {
+            quote!(let [#(#pattern),*] = *state;)
+        } else {
+            quote!()
+        };
+        let args = law
+            .args
+            .iter()
+            .map(|a| match *a {
+                LawArg::State(g) => {
+                    let b = binding(g)?;
+                    Ok(quote!(#b))
+                }
+                LawArg::Zeta => Ok(quote!(#zeta_arg)),
+            })
+            .collect::<Result<Vec<_>, Error>>()?;
+        let method = ident(law.method)?;
+        let callee = ident(&f.name)?;
+        let ret = return_type(f, &ty)?;
+        let d1 = doc(&format!(
+            "[`Model::{}`] on a state in the order of [`STATE`] and the integral state ζ.",
+            f.name
+        ));
+        methods.push(quote! {
+            #d1
+            #[inline]
+            #[must_use]
+            pub fn #method(&self, state: &[Scalar; STATE_LEN], #zeta_arg: Scalar) -> #ret {
+                #destructure
+                self.#callee(#(#args),*)
+            }
+        });
+    }
+    if methods.is_empty() {
+        return Ok(quote!());
+    }
+    let allow = allows();
+    Ok(quote! {
+        /// The standard interface: the law on the state array.
+        #allow
+        impl Model {
+            #(#methods)*
         }
     })
 }
@@ -626,8 +873,8 @@ fn emit_hoisted(program: &Program, opts: &EmitOptions, prefix: &str) -> Result<T
     }
     // The prelude, in f64; parameters bound to locals of their own names.
     let model = &program.model;
-    let used: Vec<u32> = {
-        let mut v: Vec<u32> = program
+    let used: Vec<ParamId> = {
+        let mut v: Vec<ParamId> = program
             .prelude
             .nodes()
             .iter()
@@ -643,12 +890,7 @@ fn emit_hoisted(program: &Program, opts: &EmitOptions, prefix: &str) -> Result<T
     let mut names = Vec::new();
     let mut converts = Vec::new();
     for &p in &used {
-        let name = model
-            .params
-            .get(p as usize)
-            .map(|d| d.name.as_str())
-            .unwrap_or("");
-        let id = ident(name)?;
+        let id = ident(&model.param(p).name)?;
         if opts.float == Float::F32 {
             converts.push(quote!(let #id: f64 = f64::from(#id);));
         }
@@ -662,16 +904,12 @@ fn emit_hoisted(program: &Program, opts: &EmitOptions, prefix: &str) -> Result<T
             #(#converts)*
         }
     };
-    let param_local = |p: u32| -> Result<TokenStream, Error> {
-        let name = model
-            .params
-            .get(p as usize)
-            .map(|d| d.name.as_str())
-            .unwrap_or("");
-        let id = ident(name)?;
+    let param_local = |p: ParamId| -> Result<TokenStream, Error> {
+        let id = ident(&model.param(p).name)?;
         Ok(quote!(#id))
     };
-    let no_hoisted = |_h: u32| quote!(::core::f64::NAN);
+    // The prelude has no hoisted leaves (it is what they are computed from).
+    let no_hoisted = |_h: Slot| quote!(::core::f64::NAN);
     let cx = Ctx {
         program,
         float: Float::F64,
@@ -680,11 +918,10 @@ fn emit_hoisted(program: &Program, opts: &EmitOptions, prefix: &str) -> Result<T
         hoisted: &no_hoisted,
         temp_prefix: prefix,
     };
-    let (stmts, temps) = cx.lets(&program.prelude, &program.hoisted)?;
+    let (stmts, values) = cx.lets(&program.prelude, &program.hoisted)?;
     let mut inits = Vec::new();
-    for (k, &id) in program.hoisted.iter().enumerate() {
+    for (k, v) in values.iter().enumerate() {
         let h = format_ident!("h{}", k);
-        let v = cx.operand(&program.prelude, &temps, id)?;
         inits.push(match opts.float {
             Float::F64 => quote!(#h: #v,),
             Float::F32 => quote!(#h: #v as f32,),
@@ -720,6 +957,13 @@ fn emit_hoisted(program: &Program, opts: &EmitOptions, prefix: &str) -> Result<T
     })
 }
 
+/// ` \[unit\]` if the output has one.
+fn unit_suffix(unit: &Option<String>) -> String {
+    unit.as_deref()
+        .map(|u| format!(" {}", unit_doc(u)))
+        .unwrap_or_default()
+}
+
 fn emit_function(
     program: &Program,
     f: &Function,
@@ -733,25 +977,22 @@ fn emit_function(
     let mut args = Vec::new();
     let mut arg_docs = Vec::new();
     for &g in &f.inputs {
-        let d = model.inputs.get(g as usize);
-        let n = d.map(|d| d.name.as_str()).unwrap_or("");
-        let id = ident(n)?;
+        let d = model.input(g);
+        let id = ident(&d.name)?;
         args.push(quote!(#id: #ty));
-        if let Some(d) = d {
-            arg_docs.push(format!("`{}` [{}]: {}", d.name, d.unit, d.doc));
-        }
+        arg_docs.push(format!(
+            "`{}` {}: {}",
+            d.name,
+            unit_doc(&d.unit),
+            esc(&d.doc)
+        ));
     }
-    let param_self = |p: u32| -> Result<TokenStream, Error> {
-        let n = model
-            .params
-            .get(p as usize)
-            .map(|d| d.name.as_str())
-            .unwrap_or("");
-        let id = ident(n)?;
+    let param_self = |p: ParamId| -> Result<TokenStream, Error> {
+        let id = ident(&model.param(p).name)?;
         Ok(quote!(self.params.#id))
     };
-    let hoisted_self = |h: u32| {
-        let id = format_ident!("h{}", h);
+    let hoisted_self = |h: Slot| {
+        let id = format_ident!("h{}", h.index());
         quote!(self.h.#id)
     };
     let cx = Ctx {
@@ -767,15 +1008,13 @@ fn emit_function(
         .iter()
         .flat_map(|o| o.nodes.iter().copied())
         .collect();
-    let (stmts, temps) = cx.lets(&f.graph, &roots)?;
+    let (stmts, entries) = cx.lets(&f.graph, &roots)?;
     let mut values = Vec::new();
+    let mut rest = entries.as_slice();
     for o in &f.outputs {
-        let entries = o
-            .nodes
-            .iter()
-            .map(|&id| cx.operand(&f.graph, &temps, id))
-            .collect::<Result<Vec<_>, _>>()?;
-        values.push(shape_value(o.rows, o.cols, &entries));
+        let (mine, tail) = rest.split_at(o.nodes.len().min(rest.len()));
+        rest = tail;
+        values.push(shape_value(o.rows, o.cols, mine));
     }
     let ret = return_type(f, &ty)?;
     let body_ret = match f.outputs.as_slice() {
@@ -797,13 +1036,21 @@ fn emit_function(
     let shapes: Vec<String> = f
         .outputs
         .iter()
-        .map(|o| format!("`{}` ({}×{})", o.name, o.rows, o.cols))
+        .map(|o| {
+            format!(
+                "`{}` ({}×{}){}",
+                o.name,
+                o.rows,
+                o.cols,
+                unit_suffix(&o.unit)
+            )
+        })
         .collect();
-    let d1 = doc(&f.doc);
+    let d1 = doc(&esc(&f.doc));
     let d2 = doc("");
     let d3 = doc(&format!(
         "Paper: {}. Role: {}. Returns {}.",
-        f.equation,
+        esc(&f.equation),
         f.role.name(),
         shapes.join(", ")
     ));
@@ -832,13 +1079,20 @@ fn emit_function(
             .map(|o| {
                 let id = ident(&o.name)?;
                 let t = shape_ty(o.rows, o.cols, &ty);
-                let d = doc(&format!("`{}`, {}×{}.", o.name, o.rows, o.cols));
+                let d = doc(&format!(
+                    "`{}`, {}×{}{}.",
+                    o.name,
+                    o.rows,
+                    o.cols,
+                    unit_suffix(&o.unit)
+                ));
                 Ok(quote!(#d pub #id: #t,))
             })
             .collect::<Result<Vec<_>, Error>>()?;
         let sd = doc(&format!(
             "The outputs of [`Model::{}`] ({}).",
-            f.name, f.equation
+            f.name,
+            esc(&f.equation)
         ));
         quote! {
             #sd
@@ -857,6 +1111,7 @@ pub fn emit_tokens(program: &Program, opts: &EmitOptions) -> Result<TokenStream,
     let ty = float_ty(opts.float);
     let prefix = temp_prefix(program);
     let params = emit_params(program, &ty, opts.float)?;
+    let interface = emit_interface_items(program, opts.float)?;
     let hoisted = emit_hoisted(program, opts, &prefix)?;
     let mut methods = Vec::new();
     let mut structs = Vec::new();
@@ -865,15 +1120,28 @@ pub fn emit_tokens(program: &Program, opts: &EmitOptions) -> Result<TokenStream,
         methods.push(m);
         structs.push(s);
     }
+    let laws = emit_laws(program, opts)?;
     let allow = allows();
+    let options = if program.model.options.is_empty() {
+        String::new()
+    } else {
+        let kv: Vec<String> = program
+            .model
+            .options
+            .iter()
+            .map(|(k, v)| format!("{} = {}", esc(k), esc(v)))
+            .collect();
+        format!(" Design options: {}.", kv.join(", "))
+    };
     let mdoc = doc(&format!(
         "The `{}` model with its parameters set: holds the parameters and the {} hoisted \
-         values, and evaluates each function of the JSON by a method of the same name.",
+         values, and evaluates each function of the JSON by a method of the same name.{options}",
         program.model.name,
         program.hoisted.len()
     ));
     Ok(quote! {
         #params
+        #interface
         #hoisted
 
         #mdoc
@@ -916,6 +1184,8 @@ pub fn emit_tokens(program: &Program, opts: &EmitOptions) -> Result<TokenStream,
             #(#methods)*
         }
 
+        #laws
+
         #(#structs)*
     })
 }
@@ -939,6 +1209,7 @@ pub fn header(program: &Program, opts: &EmitOptions) -> String {
 /// The generated code as a formatted file: the header, then `prettyplease`'s rendering.
 pub fn emit_file(program: &Program, opts: &EmitOptions) -> Result<String, Error> {
     let tokens = emit_tokens(program, opts)?;
+    // The other `Internal`, an external check of our own output: syn refusing the tokens.
     let file: syn::File = syn::parse2(tokens).map_err(|e| Error::Internal {
         path: ".".into(),
         message: format!("generated tokens do not parse: {e}"),

@@ -47,8 +47,8 @@ pub enum Error {
         /// What the file says.
         found: String,
     },
-    /// `version` is not `1`.
-    #[error("{path}: unknown version {found}, this reader knows only version 1")]
+    /// `version` is not `2` (version 1 included: there is no silent upgrade).
+    #[error("{path}: unknown version {found}, this reader knows only version 2")]
     UnknownVersion {
         /// JSON path (`version`).
         path: String,
@@ -166,6 +166,79 @@ pub enum Error {
         /// The input.
         name: String,
     },
+    /// An input `domain` whose lower bound is above its upper bound.
+    #[error("{path}: the domain of input {name:?} is empty: {lo} > {hi}")]
+    EmptyDomain {
+        /// JSON path of the domain (`inputs[i].domain`).
+        path: String,
+        /// The input.
+        name: String,
+        /// The lower bound.
+        lo: f64Display,
+        /// The upper bound.
+        hi: f64Display,
+    },
+    /// Some inputs have a `role` and others not: roles go on every input or on none.
+    #[error(
+        "{path}: input {name:?} has no role, but {first} declares one (roles go on every input or on none)"
+    )]
+    MixedRoles {
+        /// JSON path of the input without a role.
+        path: String,
+        /// The input.
+        name: String,
+        /// JSON path of the first role.
+        first: String,
+    },
+    /// A role set with the wrong number of inputs of one role: `q` needs n ≥ 1 inputs,
+    /// `q_dot` exactly n, `zeta` exactly one, `d` at most one.
+    #[error("{path}: {found} input(s) of role {role:?}, expected {expected}")]
+    RoleCount {
+        /// JSON path of the first input too many (`inputs[i].role`), or `inputs` when too few.
+        path: String,
+        /// The role.
+        role: &'static str,
+        /// How many inputs have it.
+        found: usize,
+        /// How many it needs.
+        expected: String,
+    },
+    /// `"guarded": true` on an input that is not a `q` or `q_dot` input.
+    #[error("{path}: input {name:?} (role {role}) is guarded, but only a q or q_dot input can be")]
+    GuardedInput {
+        /// JSON path of `guarded`.
+        path: String,
+        /// The input.
+        name: String,
+        /// Its role (`none` without one).
+        role: &'static str,
+    },
+    /// A parameter of role `integral` that cannot be one: its constraint excludes 0, or the
+    /// model has no roles (so no integral state).
+    #[error("{path}: parameter {name:?} cannot have role \"integral\": {reason}")]
+    IntegralGain {
+        /// JSON path of the parameter's `role`.
+        path: String,
+        /// The parameter.
+        name: String,
+        /// Why.
+        reason: &'static str,
+    },
+    /// A law function (`iida_step`, `iida_diag`) of a model with roles declares an input
+    /// that is neither in the state (`q`, `q_dot`) nor `zeta`.
+    #[error(
+        "{path}: {function} takes input {name:?} of role {role}, but a law takes only the state (q, q_dot) and zeta"
+    )]
+    LawInput {
+        /// JSON path of the entry in the function's `inputs`.
+        path: String,
+        /// The function.
+        function: &'static str,
+        /// The input.
+        name: String,
+        /// Its role.
+        role: &'static str,
+    },
     /// A `const` (or a parameter default or domain bound) that is NaN or infinite.
     #[error("{path}: non-finite number {value}")]
     NonFiniteConstant {
@@ -226,7 +299,8 @@ pub enum Error {
         /// Given.
         found: usize,
     },
-    /// A bug in this crate: generated tokens that do not parse as Rust. Please report.
+    /// A bug in this crate, caught by an external check: generated tokens that `syn` does not
+    /// parse, or a float literal that `proc-macro2` does not lex. Please report.
     #[error("{path}: internal error: {message}")]
     Internal {
         /// Where (a function's JSON path, or `.`).
@@ -274,6 +348,12 @@ impl Error {
             | Error::UnknownName { path, .. }
             | Error::UndeclaredInput { path, .. }
             | Error::InputOrder { path, .. }
+            | Error::EmptyDomain { path, .. }
+            | Error::MixedRoles { path, .. }
+            | Error::RoleCount { path, .. }
+            | Error::GuardedInput { path, .. }
+            | Error::IntegralGain { path, .. }
+            | Error::LawInput { path, .. }
             | Error::NonFiniteConstant { path, .. }
             | Error::DefaultOutOfRange { path, .. }
             | Error::ShapeMismatch { path, .. }

@@ -123,7 +123,7 @@ pub fn eval(f: &Function, inputs: &[f64], params: &[f64]) -> Result<Vec<Vec<f64>
         .nodes()
         .iter()
         .filter_map(|n| match n {
-            Node::Param(p) => Some(*p as usize + 1),
+            Node::Param(p) => Some(p.index() + 1),
             _ => None,
         })
         .max()
@@ -143,7 +143,7 @@ pub fn eval(f: &Function, inputs: &[f64], params: &[f64]) -> Result<Vec<Vec<f64>
             .and_then(|i| inputs.get(i))
             .copied()
             .unwrap_or(f64::NAN),
-        Node::Param(p) => params.get(p as usize).copied().unwrap_or(f64::NAN),
+        Node::Param(p) => params.get(p.index()).copied().unwrap_or(f64::NAN),
         _ => f64::NAN,
     });
     Ok(f.outputs
@@ -165,7 +165,7 @@ pub fn eval_hoisted(program: &Program, params: &[f64]) -> Result<Vec<f64>, Error
     }
     let vals = eval_graph(&program.prelude, |l| match *l {
         Node::Const(c) => c.value(),
-        Node::Param(p) => params.get(p as usize).copied().unwrap_or(f64::NAN),
+        Node::Param(p) => params.get(p.index()).copied().unwrap_or(f64::NAN),
         _ => f64::NAN,
     });
     Ok(program.hoisted.iter().map(|id| vals[id.index()]).collect())
@@ -196,8 +196,8 @@ pub fn eval_program(
             .and_then(|i| inputs.get(i))
             .copied()
             .unwrap_or(f64::NAN),
-        Node::Param(p) => params.get(p as usize).copied().unwrap_or(f64::NAN),
-        Node::Hoisted(h) => hoisted.get(h as usize).copied().unwrap_or(f64::NAN),
+        Node::Param(p) => params.get(p.index()).copied().unwrap_or(f64::NAN),
+        Node::Hoisted(h) => hoisted.get(h.index()).copied().unwrap_or(f64::NAN),
         _ => f64::NAN,
     });
     Ok(f.outputs

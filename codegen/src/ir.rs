@@ -4,8 +4,18 @@
 //! (the shape of egg's `RecExpr`). Nodes are named by [`Id`], a typed index that only a
 //! [`Graph`] hands out, so a well-formed graph is well-formed by construction: [`Graph::push`]
 //! refuses a node whose children are not already in the graph.
+//!
+//! The leaves name the model's inputs and parameters and the hoisted values by typed indices
+//! too ([`InputId`], [`ParamId`], [`Slot`]), in the style of `cranelift-entity`: only a
+//! [`Model`] hands out input and parameter ids ([`Model::input_ids`], [`Model::input_id`], …)
+//! and only hoisting hands out slots, so a lookup by id ([`Model::input`], [`Model::param`],
+//! [`crate::Program::slot`]) cannot miss and has no error path. (An id used with another model
+//! than the one that made it is a caller's bug, like an [`Id`] of another graph.)
 
 use core::fmt;
+use std::collections::BTreeMap;
+
+use crate::interface::{self, Interface};
 
 /// A typed index of a node in one [`Graph`].
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
@@ -24,6 +34,53 @@ impl fmt::Display for Id {
         write!(f, "%{}", self.0)
     }
 }
+
+/// Defines a typed index that only this crate constructs.
+macro_rules! entity {
+    ($(#[$m:meta])* $name:ident, $prefix:literal) => {
+        $(#[$m])*
+        #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
+        pub struct $name(u32);
+
+        impl $name {
+            /// The position in the list this id indexes.
+            #[inline]
+            pub fn index(self) -> usize {
+                self.0 as usize
+            }
+
+            /// The id of position `i`. Crate-private: ids are handed out by the model (or by
+            /// hoisting), which checked that `i` fits `u32` and is in range.
+            #[inline]
+            pub(crate) fn new(i: usize) -> Self {
+                $name(i as u32)
+            }
+        }
+
+        impl fmt::Display for $name {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                write!(f, concat!($prefix, "{}"), self.0)
+            }
+        }
+    };
+}
+
+entity!(
+    /// A state input of a [`Model`]: an index into [`Model::inputs`], handed out by the model.
+    InputId,
+    "input"
+);
+entity!(
+    /// A parameter of a [`Model`]: an index into [`Model::params`], handed out by the model.
+    ParamId,
+    "param"
+);
+entity!(
+    /// A hoisted value: an index into [`crate::Program::hoisted`] (the generated field
+    /// `h<k>`), handed out by [`crate::passes::hoist`].
+    Slot,
+    "h"
+);
 
 /// A constant, compared and hashed by its bits (so `0.0` and `-0.0` are different constants,
 /// as they must be).
@@ -53,177 +110,166 @@ impl Const {
     }
 }
 
-/// Unary operations (graph-format.md, table "Nodes").
-#[allow(missing_docs)]
-#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug, PartialOrd, Ord)]
-pub enum UnOp {
-    Neg,
-    Sq,
-    Twice,
-    Inv,
-    Sqrt,
-    Exp,
-    Log,
-    Sin,
-    Cos,
-    Tan,
-    Asin,
-    Acos,
-    Atan,
-    Sinh,
-    Cosh,
-    Tanh,
-    Fabs,
-    Sign,
-    Floor,
-    Ceil,
-    Not,
+/// A math function that an op calls: its name in the `libm` crate and its form in `std`.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub struct MathFn {
+    /// The `libm` function of `f64` (`sqrt`; the `f32` one adds `f`: `sqrtf`).
+    pub libm: &'static str,
+    /// What `std` calls it.
+    pub std: StdMath,
 }
 
-/// Binary operations (graph-format.md, table "Nodes").
-#[allow(missing_docs)]
-#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug, PartialOrd, Ord)]
-pub enum BinOp {
-    Add,
-    Sub,
-    Mul,
-    Div,
-    Pow,
-    ConstPow,
-    Atan2,
-    Fmin,
-    Fmax,
-    Fmod,
-    Copysign,
-    Lt,
-    Le,
-    Eq,
-    Ne,
-    And,
-    Or,
-    IfElseZero,
+/// A math function in `std`.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum StdMath {
+    /// The inherent method of `f64`/`f32` of that name (`sqrt`, `ln`, `abs`, `powf`, …).
+    Method(&'static str),
+    /// The `%` operator (C's `fmod`: `std` has no method of that name).
+    Rem,
 }
 
-impl UnOp {
-    /// Every unary op.
-    pub const ALL: [UnOp; 21] = [
-        UnOp::Neg,
-        UnOp::Sq,
-        UnOp::Twice,
-        UnOp::Inv,
-        UnOp::Sqrt,
-        UnOp::Exp,
-        UnOp::Log,
-        UnOp::Sin,
-        UnOp::Cos,
-        UnOp::Tan,
-        UnOp::Asin,
-        UnOp::Acos,
-        UnOp::Atan,
-        UnOp::Sinh,
-        UnOp::Cosh,
-        UnOp::Tanh,
-        UnOp::Fabs,
-        UnOp::Sign,
-        UnOp::Floor,
-        UnOp::Ceil,
-        UnOp::Not,
-    ];
-
-    /// The JSON (CasADi) name.
-    pub fn name(self) -> &'static str {
-        match self {
-            UnOp::Neg => "neg",
-            UnOp::Sq => "sq",
-            UnOp::Twice => "twice",
-            UnOp::Inv => "inv",
-            UnOp::Sqrt => "sqrt",
-            UnOp::Exp => "exp",
-            UnOp::Log => "log",
-            UnOp::Sin => "sin",
-            UnOp::Cos => "cos",
-            UnOp::Tan => "tan",
-            UnOp::Asin => "asin",
-            UnOp::Acos => "acos",
-            UnOp::Atan => "atan",
-            UnOp::Sinh => "sinh",
-            UnOp::Cosh => "cosh",
-            UnOp::Tanh => "tanh",
-            UnOp::Fabs => "fabs",
-            UnOp::Sign => "sign",
-            UnOp::Floor => "floor",
-            UnOp::Ceil => "ceil",
-            UnOp::Not => "not",
+/// The op table: one row per op, from which the enums, `ALL`, `name`, `from_name`, `kind`
+/// and `is_call` all come. A row is `Variant = "json name", kind, "doc";` with `kind` either
+/// `arith` (an operator or a comparison, emitted inline) or `math("libm", std)` (a call;
+/// `std` is the name of the inherent method, or `rem` for the `%` operator).
+macro_rules! op_table {
+    (
+        $(#[$m:meta])*
+        enum $Op:ident, kind $Kind:ident, arith $Arith:ident, arity $arity:literal {
+            $( $V:ident = $name:literal, $k:ident $(($libm:literal, $std:tt))?, $doc:literal; )*
         }
-    }
+    ) => {
+        $(#[$m])*
+        #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug, PartialOrd, Ord)]
+        pub enum $Op {
+            $( #[doc = concat!("`", $name, "`: ", $doc)] $V, )*
+        }
 
-    /// The op of that JSON name.
-    pub fn from_name(s: &str) -> Option<UnOp> {
-        UnOp::ALL.iter().copied().find(|op| op.name() == s)
-    }
+        op_table!(@arith $Op $Arith [] $( ($V $k $name) )*);
 
-    /// True for ops that call a math function (`libm`/`std`) rather than an arithmetic
-    /// operator or a comparison.
-    pub fn is_call(self) -> bool {
-        !matches!(
-            self,
-            UnOp::Neg | UnOp::Sq | UnOp::Twice | UnOp::Inv | UnOp::Sign | UnOp::Not
-        )
+        /// What emitting an op takes: inline arithmetic, or a call of a math function.
+        #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+        pub enum $Kind {
+            /// An operator or comparison.
+            Arith($Arith),
+            /// A call.
+            Math(MathFn),
+        }
+
+        impl $Op {
+            /// Every op of this arity, in the order of the table of graph-format.md.
+            pub const ALL: [$Op; [$(stringify!($V)),*].len()] = [$($Op::$V),*];
+
+            /// The number of arguments.
+            pub const ARITY: usize = $arity;
+
+            /// The JSON (CasADi) name.
+            pub fn name(self) -> &'static str {
+                match self {
+                    $( $Op::$V => $name, )*
+                }
+            }
+
+            /// The op of that JSON name.
+            pub fn from_name(s: &str) -> Option<$Op> {
+                match s {
+                    $( $name => Some($Op::$V), )*
+                    _ => None,
+                }
+            }
+
+            /// Inline arithmetic or a math-function call.
+            pub fn kind(self) -> $Kind {
+                match self {
+                    $( $Op::$V => op_table!(@kind $Kind $Arith $V $k $(($libm, $std))?), )*
+                }
+            }
+
+            /// True for ops that call a math function (`libm`/`std`) rather than an
+            /// arithmetic operator or a comparison.
+            pub fn is_call(self) -> bool {
+                matches!(self.kind(), $Kind::Math(_))
+            }
+        }
+    };
+    // The `arith` rows, as their own enum (a tt-muncher: filter the rows by kind).
+    (@arith $Op:ident $Arith:ident [$($acc:tt)*]) => {
+        #[doc = concat!("The [`", stringify!($Op), "`]s that are inline arithmetic.")]
+        #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+        pub enum $Arith { $($acc)* }
+    };
+    (@arith $Op:ident $Arith:ident [$($acc:tt)*] ($V:ident arith $name:literal) $($rest:tt)*) => {
+        op_table!(@arith $Op $Arith [$($acc)* #[doc = concat!("`", $name, "`")] $V,] $($rest)*);
+    };
+    (@arith $Op:ident $Arith:ident [$($acc:tt)*] ($V:ident math $name:literal) $($rest:tt)*) => {
+        op_table!(@arith $Op $Arith [$($acc)*] $($rest)*);
+    };
+    (@kind $Kind:ident $Arith:ident $V:ident arith) => {
+        $Kind::Arith($Arith::$V)
+    };
+    (@kind $Kind:ident $Arith:ident $V:ident math ($libm:literal, $std:tt)) => {
+        $Kind::Math(MathFn { libm: $libm, std: op_table!(@std $std) })
+    };
+    (@std rem) => {
+        StdMath::Rem
+    };
+    (@std $s:literal) => {
+        StdMath::Method($s)
+    };
+}
+
+op_table! {
+    /// Unary operations (graph-format.md, table "Nodes").
+    enum UnOp, kind UnKind, arith UnArith, arity 1 {
+        Neg = "neg", arith, "−a";
+        Sq = "sq", arith, "a·a";
+        Twice = "twice", arith, "2a (a + a)";
+        Inv = "inv", arith, "1/a";
+        Sqrt = "sqrt", math("sqrt", "sqrt"), "√a";
+        Exp = "exp", math("exp", "exp"), "eᵃ";
+        Log = "log", math("log", "ln"), "natural logarithm";
+        Sin = "sin", math("sin", "sin"), "sine";
+        Cos = "cos", math("cos", "cos"), "cosine";
+        Tan = "tan", math("tan", "tan"), "tangent";
+        Asin = "asin", math("asin", "asin"), "arc sine";
+        Acos = "acos", math("acos", "acos"), "arc cosine";
+        Atan = "atan", math("atan", "atan"), "arc tangent";
+        Sinh = "sinh", math("sinh", "sinh"), "hyperbolic sine";
+        Cosh = "cosh", math("cosh", "cosh"), "hyperbolic cosine";
+        Tanh = "tanh", math("tanh", "tanh"), "hyperbolic tangent";
+        Fabs = "fabs", math("fabs", "abs"), "|a|";
+        Sign = "sign", arith, "−1, 0 or 1 (±0 and NaN pass through)";
+        Floor = "floor", math("floor", "floor"), "⌊a⌋";
+        Ceil = "ceil", math("ceil", "ceil"), "⌈a⌉";
+        Not = "not", arith, "1 if a = 0, else 0";
+    }
+}
+
+op_table! {
+    /// Binary operations (graph-format.md, table "Nodes").
+    enum BinOp, kind BinKind, arith BinArith, arity 2 {
+        Add = "add", arith, "a + b";
+        Sub = "sub", arith, "a − b";
+        Mul = "mul", arith, "a·b";
+        Div = "div", arith, "a/b";
+        Pow = "pow", math("pow", "powf"), "aᵇ";
+        ConstPow = "constpow", math("pow", "powf"), "aᵇ, b a `const` node";
+        Atan2 = "atan2", math("atan2", "atan2"), "atan2(a, b)";
+        Fmin = "fmin", math("fmin", "min"), "the smaller";
+        Fmax = "fmax", math("fmax", "max"), "the larger";
+        Fmod = "fmod", math("fmod", rem), "C's fmod (truncated remainder)";
+        Copysign = "copysign", math("copysign", "copysign"), "|a| with the sign of b";
+        Lt = "lt", arith, "1 if a < b, else 0";
+        Le = "le", arith, "1 if a ≤ b, else 0";
+        Eq = "eq", arith, "1 if a = b, else 0";
+        Ne = "ne", arith, "1 if a ≠ b, else 0";
+        And = "and", arith, "1 if a ≠ 0 and b ≠ 0, else 0";
+        Or = "or", arith, "1 if a ≠ 0 or b ≠ 0, else 0";
+        IfElseZero = "if_else_zero", arith, "b if a ≠ 0, else 0";
     }
 }
 
 impl BinOp {
-    /// Every binary op.
-    pub const ALL: [BinOp; 18] = [
-        BinOp::Add,
-        BinOp::Sub,
-        BinOp::Mul,
-        BinOp::Div,
-        BinOp::Pow,
-        BinOp::ConstPow,
-        BinOp::Atan2,
-        BinOp::Fmin,
-        BinOp::Fmax,
-        BinOp::Fmod,
-        BinOp::Copysign,
-        BinOp::Lt,
-        BinOp::Le,
-        BinOp::Eq,
-        BinOp::Ne,
-        BinOp::And,
-        BinOp::Or,
-        BinOp::IfElseZero,
-    ];
-
-    /// The JSON (CasADi) name.
-    pub fn name(self) -> &'static str {
-        match self {
-            BinOp::Add => "add",
-            BinOp::Sub => "sub",
-            BinOp::Mul => "mul",
-            BinOp::Div => "div",
-            BinOp::Pow => "pow",
-            BinOp::ConstPow => "constpow",
-            BinOp::Atan2 => "atan2",
-            BinOp::Fmin => "fmin",
-            BinOp::Fmax => "fmax",
-            BinOp::Fmod => "fmod",
-            BinOp::Copysign => "copysign",
-            BinOp::Lt => "lt",
-            BinOp::Le => "le",
-            BinOp::Eq => "eq",
-            BinOp::Ne => "ne",
-            BinOp::And => "and",
-            BinOp::Or => "or",
-            BinOp::IfElseZero => "if_else_zero",
-        }
-    }
-
-    /// The op of that JSON name.
-    pub fn from_name(s: &str) -> Option<BinOp> {
-        BinOp::ALL.iter().copied().find(|op| op.name() == s)
-    }
-
     /// True when `a op b` and `b op a` are the same IEEE value for every `a`, `b`
     /// (NaN payloads aside). `fmin`/`fmax` are left out: on `(-0, +0)` either may be returned.
     pub fn is_commutative(self) -> bool {
@@ -232,19 +278,31 @@ impl BinOp {
             BinOp::Add | BinOp::Mul | BinOp::Eq | BinOp::Ne | BinOp::And | BinOp::Or
         )
     }
+}
 
-    /// True for ops that call a math function (`libm`/`std`).
-    pub fn is_call(self) -> bool {
-        matches!(
-            self,
-            BinOp::Pow
-                | BinOp::ConstPow
-                | BinOp::Atan2
-                | BinOp::Fmin
-                | BinOp::Fmax
-                | BinOp::Fmod
-                | BinOp::Copysign
-        )
+/// An op of either arity, looked up by its JSON name.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum Op {
+    /// A unary op.
+    Unary(UnOp),
+    /// A binary op.
+    Binary(BinOp),
+}
+
+impl Op {
+    /// The op of that JSON name (`const`, `input` and `param` are leaves, not ops).
+    pub fn from_name(s: &str) -> Option<Op> {
+        UnOp::from_name(s)
+            .map(Op::Unary)
+            .or_else(|| BinOp::from_name(s).map(Op::Binary))
+    }
+
+    /// The number of arguments.
+    pub fn arity(self) -> usize {
+        match self {
+            Op::Unary(_) => UnOp::ARITY,
+            Op::Binary(_) => BinOp::ARITY,
+        }
     }
 }
 
@@ -254,12 +312,12 @@ impl BinOp {
 pub enum Node {
     /// A constant.
     Const(Const),
-    /// The model's state input of this index (into [`Model::inputs`]).
-    Input(u32),
-    /// The model's parameter of this index (into [`Model::params`]).
-    Param(u32),
-    /// A hoisted, parameter-only value of this slot (into [`crate::Program::hoisted`]).
-    Hoisted(u32),
+    /// A state input of the model.
+    Input(InputId),
+    /// A parameter of the model.
+    Param(ParamId),
+    /// A hoisted, parameter-only value (after [`crate::passes::hoist`] only).
+    Hoisted(Slot),
     /// A unary operation.
     Unary(UnOp, Id),
     /// A binary operation.
@@ -405,6 +463,55 @@ impl core::ops::Index<Id> for Graph {
     }
 }
 
+/// What a state input is, for the standard interface (graph-format.md, "Roles").
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum InputRole {
+    /// A configuration coordinate (`q`).
+    Q,
+    /// The rate of a configuration coordinate (`q_dot`), in the order of the `q` inputs.
+    QDot,
+    /// The iIDA-PBC integral state ζ (`zeta`).
+    Zeta,
+    /// The constant matched disturbance (`d`).
+    D,
+}
+
+impl InputRole {
+    /// Every input role.
+    pub const ALL: [InputRole; 4] = [InputRole::Q, InputRole::QDot, InputRole::Zeta, InputRole::D];
+
+    /// The JSON name ([`interface::role`]).
+    pub fn name(self) -> &'static str {
+        match self {
+            InputRole::Q => interface::role::Q,
+            InputRole::QDot => interface::role::Q_DOT,
+            InputRole::Zeta => interface::role::ZETA,
+            InputRole::D => interface::role::D,
+        }
+    }
+
+    /// True for the roles of the state vector (`q` and `q_dot`).
+    pub fn is_state(self) -> bool {
+        matches!(self, InputRole::Q | InputRole::QDot)
+    }
+}
+
+/// What a parameter is, for the standard interface.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum ParamRole {
+    /// An iIDA-PBC gain (c1, c2, c3): all of them 0 is plain IDA-PBC.
+    Integral,
+}
+
+impl ParamRole {
+    /// The JSON name ([`interface::role::INTEGRAL`]).
+    pub fn name(self) -> &'static str {
+        match self {
+            ParamRole::Integral => interface::role::INTEGRAL,
+        }
+    }
+}
+
 /// A state input (top-level `inputs`).
 #[derive(Clone, PartialEq, Debug)]
 pub struct InputDecl {
@@ -414,8 +521,13 @@ pub struct InputDecl {
     pub unit: String,
     /// One-line description.
     pub doc: String,
-    /// The closed interval the checks sample.
+    /// The closed interval the checks sample (`domain[0] <= domain[1]`).
     pub domain: [f64; 2],
+    /// Its role, if the model declares roles (on every input or on none).
+    pub role: Option<InputRole>,
+    /// The law is certified only inside `domain`, and the controllers refuse a state outside
+    /// it (only a `q` or `q_dot` input can be guarded).
+    pub guarded: bool,
 }
 
 /// `physical` or `gain`.
@@ -442,6 +554,8 @@ pub struct ParamDecl {
     pub kind: ParamKind,
     /// The admissible values, which `Params::validate` and `idapbc verify` enforce.
     pub constraint: Constraint,
+    /// Its role, if any.
+    pub role: Option<ParamRole>,
 }
 
 /// A parameter's admissible range (the JSON `constraint`; absent means [`Constraint::Any`]).
@@ -501,15 +615,6 @@ impl Role {
     }
 }
 
-/// The paper's convention or the first-principles one (spec, section 1).
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-pub enum Convention {
-    /// `J/r`, `B/r`, `kt/R`: the paper's, the default.
-    Paper,
-    /// `J/r²`, `B/r²`, `kt/(R r)`.
-    FirstPrinciples,
-}
-
 /// One output of a function: a `rows`×`cols` matrix of nodes, row-major.
 #[derive(Clone, PartialEq, Eq, Debug)]
 pub struct Output {
@@ -521,6 +626,8 @@ pub struct Output {
     pub cols: u32,
     /// `rows*cols` nodes, row-major.
     pub nodes: Vec<Id>,
+    /// Unit, free text, if the JSON gives one.
+    pub unit: Option<String>,
 }
 
 /// A function: a self-contained graph with declared state inputs and named outputs.
@@ -534,8 +641,8 @@ pub struct Function {
     pub equation: String,
     /// Its role.
     pub role: Role,
-    /// The declared state inputs, as indices into [`Model::inputs`], in their order.
-    pub inputs: Vec<u32>,
+    /// The declared state inputs, in the model's order.
+    pub inputs: Vec<InputId>,
     /// The outputs, in order.
     pub outputs: Vec<Output>,
     /// The graph.
@@ -552,9 +659,9 @@ impl Function {
         format!("functions[{}]", self.json_index)
     }
 
-    /// The position of model input `global` among this function's inputs.
-    pub fn input_position(&self, global: u32) -> Option<usize> {
-        self.inputs.iter().position(|&g| g == global)
+    /// The position of model input `input` among this function's inputs, if it declares it.
+    pub fn input_position(&self, input: InputId) -> Option<usize> {
+        self.inputs.iter().position(|&g| g == input)
     }
 }
 
@@ -576,18 +683,20 @@ pub struct Generator {
 pub struct Model {
     /// The model's name (`uips`).
     pub name: String,
-    /// The convention.
-    pub convention: Convention,
+    /// The design's model options (`{"convention": "paper"}`; may be empty).
+    pub options: BTreeMap<String, String>,
     /// Where the equations come from.
     pub spec: Option<String>,
     /// Who wrote the file.
     pub generator: Generator,
-    /// State inputs, in canonical order.
+    /// State inputs, in canonical order. Indexed by [`InputId`] ([`Model::input`]).
     pub inputs: Vec<InputDecl>,
-    /// Parameters.
+    /// Parameters. Indexed by [`ParamId`] ([`Model::param`]).
     pub params: Vec<ParamDecl>,
     /// Functions.
     pub functions: Vec<Function>,
+    /// The standard interface, when the inputs declare roles (see [`crate::interface`]).
+    pub interface: Option<Interface>,
     /// Lower-case hex SHA-256 of the JSON bytes.
     pub sha256: String,
 }
@@ -602,16 +711,130 @@ impl Model {
     pub fn default_params(&self) -> Vec<f64> {
         self.params.iter().map(|p| p.default).collect()
     }
+
+    /// The declaration of input `id` (an id this model handed out).
+    #[inline]
+    pub fn input(&self, id: InputId) -> &InputDecl {
+        &self.inputs[id.index()]
+    }
+
+    /// The declaration of parameter `id` (an id this model handed out).
+    #[inline]
+    pub fn param(&self, id: ParamId) -> &ParamDecl {
+        &self.params[id.index()]
+    }
+
+    /// The ids of the inputs, in order, with their declarations.
+    pub fn input_ids(&self) -> impl Iterator<Item = (InputId, &InputDecl)> {
+        // `parse` refuses more than u32::MAX inputs, so every position fits an id.
+        self.inputs
+            .iter()
+            .enumerate()
+            .map(|(i, d)| (InputId::new(i), d))
+    }
+
+    /// The ids of the parameters, in order, with their declarations.
+    pub fn param_ids(&self) -> impl Iterator<Item = (ParamId, &ParamDecl)> {
+        self.params
+            .iter()
+            .enumerate()
+            .map(|(i, d)| (ParamId::new(i), d))
+    }
+
+    /// The input of that name.
+    pub fn input_id(&self, name: &str) -> Option<InputId> {
+        self.input_ids()
+            .find(|(_, d)| d.name == name)
+            .map(|(id, _)| id)
+    }
+
+    /// The parameter of that name.
+    pub fn param_id(&self, name: &str) -> Option<ParamId> {
+        self.param_ids()
+            .find(|(_, d)| d.name == name)
+            .map(|(id, _)| id)
+    }
 }
 
 impl Graph {
-    /// Appends a node whose children a pass has just taken from this graph. Passes never
-    /// produce more than twice the nodes of a validated graph, so the length fits.
+    /// Appends a node whose children are already in this graph (a pass has just taken them
+    /// from it, or the boundary has just checked them), without checking again. The length
+    /// fits `u32`: the boundary refuses larger functions, and passes never produce more than
+    /// twice the nodes of a validated graph.
     #[inline]
     pub(crate) fn push_trusted(&mut self, node: Node) -> Id {
         debug_assert!(node.children().all(|c| c.index() < self.nodes.len()));
         let id = Id(self.nodes.len() as u32);
         self.nodes.push(node);
         id
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{BinKind, BinOp, Op, StdMath, UnKind, UnOp};
+
+    #[test]
+    fn the_op_table_round_trips_and_has_unique_names() {
+        let mut names = std::collections::BTreeSet::new();
+        for op in UnOp::ALL {
+            assert_eq!(UnOp::from_name(op.name()), Some(op));
+            assert_eq!(Op::from_name(op.name()), Some(Op::Unary(op)));
+            assert!(names.insert(op.name()), "{} twice", op.name());
+        }
+        for op in BinOp::ALL {
+            assert_eq!(BinOp::from_name(op.name()), Some(op));
+            assert_eq!(Op::from_name(op.name()), Some(Op::Binary(op)));
+            assert!(names.insert(op.name()), "{} twice", op.name());
+        }
+        assert_eq!((UnOp::ALL.len(), BinOp::ALL.len()), (21, 18));
+        for leaf in ["const", "input", "param", "cosine", ""] {
+            assert_eq!(Op::from_name(leaf), None);
+        }
+        assert_eq!(Op::from_name("sin").map(Op::arity), Some(1));
+        assert_eq!(Op::from_name("atan2").map(Op::arity), Some(2));
+    }
+
+    #[test]
+    fn calls_are_the_math_functions_and_their_names_are_identifiers() {
+        let ident = |s: &str| syn::parse_str::<proc_macro2::Ident>(s).is_ok();
+        let un_calls: Vec<&str> = UnOp::ALL
+            .iter()
+            .filter(|o| o.is_call())
+            .map(|o| o.name())
+            .collect();
+        assert_eq!(
+            un_calls,
+            [
+                "sqrt", "exp", "log", "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh",
+                "tanh", "fabs", "floor", "ceil"
+            ]
+        );
+        let bin_calls: Vec<&str> = BinOp::ALL
+            .iter()
+            .filter(|o| o.is_call())
+            .map(|o| o.name())
+            .collect();
+        assert_eq!(
+            bin_calls,
+            ["pow", "constpow", "atan2", "fmin", "fmax", "fmod", "copysign"]
+        );
+        let maths = UnOp::ALL
+            .iter()
+            .filter_map(|o| match o.kind() {
+                UnKind::Math(m) => Some(m),
+                UnKind::Arith(_) => None,
+            })
+            .chain(BinOp::ALL.iter().filter_map(|o| match o.kind() {
+                BinKind::Math(m) => Some(m),
+                BinKind::Arith(_) => None,
+            }));
+        for m in maths {
+            assert!(ident(m.libm) && ident(&format!("{}f", m.libm)), "{m:?}");
+            match m.std {
+                StdMath::Method(s) => assert!(ident(s), "{m:?}"),
+                StdMath::Rem => assert_eq!(m.libm, "fmod"),
+            }
+        }
     }
 }

@@ -1,4 +1,4 @@
-//! JSON expression graphs (the `idapbc-graph` format, version 1, `docs/graph-format.md`) to
+//! JSON expression graphs (the `idapbc-graph` format, version 2, `docs/graph-format.md`) to
 //! allocation-free, `no_std` Rust.
 //!
 //! # Pipeline
@@ -9,8 +9,13 @@
 //! ```
 //!
 //! * [`schema`], the boundary: serde types that mirror the JSON schema, checked into the IR
-//!   with a named [`Error`] and a JSON path for every mistake.
-//! * [`ir`]: flat node lists with typed indices, children first.
+//!   with a named [`Error`] and a JSON path for every mistake (roles included:
+//!   [`interface`]).
+//! * [`ir`]: flat node lists with typed indices, children first; inputs, parameters and
+//!   hoisted values by typed ids ([`InputId`], [`ParamId`], [`Slot`]) that only the model
+//!   (or hoisting) hands out, so that looking one up cannot fail.
+//! * [`interface`]: the standard names (`iida_step`, `iida_diag`, `dv_dzeta`, `predictions`,
+//!   the roles) and the resolved roles of a model ([`Interface`]).
 //! * [`passes`]: [`passes::cse`], [`passes::fold`], [`passes::identities`] (exact in IEEE
 //!   arithmetic unless asked otherwise), [`passes::dce`], [`passes::hoist`].
 //! * [`interp`]: an f64 interpreter of the IR ([`eval`]).
@@ -30,8 +35,13 @@
 //!     pub const NAMES: [&str; N];                 // the names, in JSON order
 //!     pub const fn to_array(&self) -> [T; N];
 //!     pub const fn from_array(a: [T; N]) -> Params;
+//!     pub fn get(&self, name: &str) -> Option<T>; // by name (as in NAMES); None if unknown
+//!     pub fn set(&mut self, name: &str, value: T) -> Result<(), UnknownParam>;
+//!     pub fn validate(&self) -> Result<(), InvalidParam>;  // every JSON `constraint`
 //! }
 //! impl Default for Params                         // Params::DEFAULT
+//! pub struct InvalidParam { pub name: &'static str, pub value: T, pub requirement: &'static str }
+//! pub struct UnknownParam;                        // Display: "no parameter of that name"
 //! pub struct Model { /* the parameters and the hoisted values */ }
 //! impl Model {
 //!     pub fn new(params: &Params) -> Model;       // computes the hoisted values, once
@@ -40,17 +50,44 @@
 //!     // one method per JSON function, its declared `inputs` as scalars:
 //!     pub fn g_d(&self, theta: T) -> T;                     // one 1×1 output: a scalar
 //!     pub fn grad(&self, x: T, theta: T) -> [T; 2];         // one n×1 output: [T; n]
-//!     pub fn M_d(&self, theta: T) -> [[T; 2]; 2];           // one r×c output: [[T; c]; r]
+//!     pub fn M_d(&self, theta: T) -> [[T; c]; r];           // one r×c output: [[T; c]; r]
 //!     pub fn iida_step(&self, …) -> iida_stepOut;           // several outputs: a struct
 //! }
 //! impl Default for Model                          // Model::new(&Params::DEFAULT)
 //! pub struct iida_stepOut { pub u1: T, … }        // `<Name>Out`, one field per output
 //! ```
 //!
+//! ## The standard interface
+//!
+//! When the model's inputs declare roles (graph-format.md, "Roles": n ≥ 1 `q` inputs,
+//! n `q_dot`, one `zeta`, at most one `d`), also:
+//!
+//! ```text
+//! pub type Scalar = T;
+//! pub const STATE_LEN: usize = 2n;
+//! pub const STATE: [&str; STATE_LEN];             // the q inputs, then the q_dot inputs (JSON order)
+//! pub const GUARD: [[Scalar; 2]; STATE_LEN];      // a guarded input's domain; [-inf, inf] otherwise
+//! pub const INTEGRAL_GAINS: [&str; K];            // the parameters of role `integral`
+//! impl Params {
+//!     pub const fn without_integral(&self) -> Params;   // those set to 0: plain IDA-PBC
+//! }
+//! impl Model {                                    // for each of iida_step, iida_diag emitted:
+//!     pub fn law_step(&self, state: &[Scalar; STATE_LEN], zeta: Scalar) -> iida_stepOut;
+//!     pub fn law_diag(&self, state: &[Scalar; STATE_LEN], zeta: Scalar) -> iida_diagOut;
+//! }
+//! ```
+//!
+//! `law_step` destructures `state` (`let [x, theta, x_dot, theta_dot] = *state;`, `_` for an
+//! entry the function does not read) and calls `iida_step` with its declared inputs, in its
+//! order, ζ from the argument: no indexing, so no panic. With [`Float::F32`], a `GUARD` bound
+//! that has no exact f32 is rounded inward (the guard never admits a value outside the
+//! domain). The names are in [`interface`].
+//!
 //! `T` is `f64` or `f32` ([`Float`]). Names keep the JSON's case (`R`, `K_v_hat`, `M_d`);
 //! the generated items allow `non_snake_case`. The names `Params`, `Model`, `Hoisted`
-//! (private) and `<Name>Out` are taken, as are the method names `new`, `params`,
-//! `set_params` and `default` (a JSON function may not use them).
+//! (private), `InvalidParam`, `UnknownParam`, `Scalar`, `STATE_LEN`, `STATE`, `GUARD`,
+//! `INTEGRAL_GAINS` and `<Name>Out` are taken, as are the method names `new`, `params`,
+//! `set_params`, `default`, `law_step` and `law_diag` (a JSON function may not use them).
 //!
 //! With [`Float::F32`], parameters, constants and the per-step arithmetic are `f32`, but the
 //! hoisted values are computed in `f64` from the `f32` parameters and then rounded to `f32`
@@ -62,6 +99,7 @@
 
 pub mod emit;
 pub mod error;
+pub mod interface;
 pub mod interp;
 pub mod ir;
 pub mod passes;
@@ -70,8 +108,9 @@ pub mod schema;
 
 pub use emit::{emit_file, emit_tokens, EmitOptions, Float, Math, GENERATOR_VERSION};
 pub use error::Error;
+pub use interface::Interface;
 pub use interp::{eval, eval_hoisted, eval_program};
-pub use ir::{Function, Graph, Id, Model, Node};
+pub use ir::{Function, Graph, Id, InputId, Model, Node, ParamId, Slot};
 pub use passes::{optimize, Identities, PassOptions};
 pub use render::{render, render_program};
 pub use schema::parse;
@@ -85,10 +124,19 @@ pub struct Program {
     pub optimized: Vec<Function>,
     /// The parameter-only nodes of all selected functions (see [`passes::hoist`]).
     pub prelude: Graph,
-    /// The hoisted values: slot `k` (the generated field `h<k>`) holds `prelude[hoisted[k]]`.
+    /// The hoisted values: slot `k` (the generated field `h<k>`) holds `prelude[hoisted[k]]`
+    /// ([`Program::slot`]).
     pub hoisted: Vec<Id>,
     /// The per-step graphs of the selected functions (same order as `optimized`).
     pub functions: Vec<Function>,
+}
+
+impl Program {
+    /// The prelude node that hoisted value `slot` holds (a slot of this program's hoisting).
+    #[inline]
+    pub fn slot(&self, slot: Slot) -> Id {
+        self.hoisted[slot.index()]
+    }
 }
 
 /// What [`compile`] does.
@@ -194,8 +242,8 @@ pub fn op_count(program: &Program, name: &str) -> Option<OpCount> {
         .graph
         .nodes()
         .iter()
-        .filter_map(|n| match n {
-            Node::Hoisted(h) => program.hoisted.get(*h as usize).copied(),
+        .filter_map(|n| match *n {
+            Node::Hoisted(h) => Some(program.slot(h)),
             _ => None,
         })
         .collect();

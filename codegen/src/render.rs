@@ -38,15 +38,9 @@ struct Expr {
 fn leaf_text(model: &Model, n: &Node) -> String {
     match *n {
         Node::Const(c) => format!("{:?}", c.value()),
-        Node::Input(i) => model
-            .inputs
-            .get(i as usize)
-            .map_or_else(|| format!("input{i}"), |d| d.name.clone()),
-        Node::Param(p) => model
-            .params
-            .get(p as usize)
-            .map_or_else(|| format!("param{p}"), |d| d.name.clone()),
-        Node::Hoisted(h) => format!("h{h}"),
+        Node::Input(i) => model.input(i).name.clone(),
+        Node::Param(p) => model.param(p).name.clone(),
+        Node::Hoisted(h) => h.to_string(),
         _ => String::new(),
     }
 }
@@ -197,7 +191,7 @@ fn signature(model: &Model, f: &Function) -> String {
     let inputs: Vec<&str> = f
         .inputs
         .iter()
-        .filter_map(|&g| model.inputs.get(g as usize).map(|d| d.name.as_str()))
+        .map(|&g| model.input(g).name.as_str())
         .collect();
     format!("{}({})  [{}]", f.name, inputs.join(", "), f.equation)
 }

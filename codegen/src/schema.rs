@@ -6,16 +6,19 @@
 //! graph-format.md, so that every mistake gets a named [`Error`] and a JSON path rather than
 //! serde's "data did not match any variant".
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 
 use serde::Deserialize;
 use sha2::{Digest, Sha256};
 
 use crate::error::{f64Display, Error};
 use crate::ir::{
-    BinOp, Const, Constraint, Convention, Function, Generator, Graph, InputDecl, Model, Node,
-    Output, ParamDecl, ParamKind, Role, UnOp,
+    BinOp, Const, Constraint, Function, Generator, Graph, Id, InputDecl, InputId, InputRole, Model,
+    Node, Op, Output, ParamDecl, ParamId, ParamKind, ParamRole, Role,
 };
+
+/// The one version of the format this reader knows.
+pub const VERSION: u64 = 2;
 
 /// A `T` that must be written as a JSON object. serde's derived structs also accept an array
 /// of their fields in order; the schema does not, so neither does this reader.
@@ -54,7 +57,7 @@ struct RawFile {
     #[allow(dead_code)]
     version: serde_json::Number,
     model: String,
-    convention: RawConvention,
+    options: RawOptions,
     #[serde(default)]
     spec: Option<String>,
     generator: Obj<RawGenerator>,
@@ -63,12 +66,32 @@ struct RawFile {
     functions: Vec<Obj<RawFunction>>,
 }
 
-#[derive(Deserialize, Debug, Clone, Copy)]
-enum RawConvention {
-    #[serde(rename = "paper")]
-    Paper,
-    #[serde(rename = "first-principles")]
-    FirstPrinciples,
+/// `options`: an object of strings, read in order and with any repeated key, so that a
+/// repeated key is refused by name instead of silently replaced.
+#[derive(Debug)]
+struct RawOptions(Vec<(String, String)>);
+
+impl<'de> Deserialize<'de> for RawOptions {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = RawOptions;
+            fn expecting(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+                f.write_str("an object of strings")
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<RawOptions, A::Error> {
+                let mut v = Vec::new();
+                while let Some(entry) = map.next_entry::<String, String>()? {
+                    v.push(entry);
+                }
+                Ok(RawOptions(v))
+            }
+        }
+        d.deserialize_map(V)
+    }
 }
 
 #[derive(Deserialize, Debug)]
@@ -87,6 +110,29 @@ struct RawInput {
     unit: String,
     doc: String,
     domain: [f64; 2],
+    #[serde(default)]
+    role: Option<RawInputRole>,
+    #[serde(default)]
+    guarded: bool,
+}
+
+// The names are those of `interface::role` (a unit test checks that they agree).
+#[derive(Deserialize, Debug, Clone, Copy)]
+enum RawInputRole {
+    #[serde(rename = "q")]
+    Q,
+    #[serde(rename = "q_dot")]
+    QDot,
+    #[serde(rename = "zeta")]
+    Zeta,
+    #[serde(rename = "d")]
+    D,
+}
+
+#[derive(Deserialize, Debug, Clone, Copy)]
+enum RawParamRole {
+    #[serde(rename = "integral")]
+    Integral,
 }
 
 #[derive(Deserialize, Debug)]
@@ -99,6 +145,8 @@ struct RawParam {
     kind: RawKind,
     #[serde(default)]
     constraint: RawConstraint,
+    #[serde(default)]
+    role: Option<RawParamRole>,
 }
 
 #[derive(Deserialize, Debug, Clone, Copy, Default)]
@@ -150,6 +198,8 @@ struct RawOutput {
     name: String,
     shape: [u64; 2],
     nodes: Vec<u64>,
+    #[serde(default)]
+    unit: Option<String>,
 }
 
 /// Any node: `op` and, by op, `args`, `name` or `value`.
@@ -175,7 +225,14 @@ const KEYWORDS: &[&str] = &[
 ];
 
 /// Method names of the generated `Model` that a function may not take.
-pub(crate) const RESERVED_FUNCTION_NAMES: &[&str] = &["new", "params", "set_params", "default"];
+pub(crate) const RESERVED_FUNCTION_NAMES: &[&str] = &[
+    "new",
+    "params",
+    "set_params",
+    "default",
+    crate::interface::LAW_STEP,
+    crate::interface::LAW_DIAG,
+];
 
 /// Checks `[A-Za-z_][A-Za-z0-9_]*`, not a keyword.
 pub(crate) fn check_ident(name: &str, path: &str) -> Result<(), Error> {
@@ -257,7 +314,7 @@ pub fn parse(bytes: &[u8]) -> Result<Model, Error> {
         }
     }
     match header.version {
-        Some(v) if v.as_u64() == Some(1) => {}
+        Some(v) if v.as_u64() == Some(VERSION) => {}
         Some(v) => {
             return Err(Error::UnknownVersion {
                 path: "version".into(),
@@ -370,6 +427,18 @@ fn serde_message(e: &serde_json::Error) -> String {
 fn validate(raw: RawFile, sha256: String) -> Result<Model, Error> {
     check_ident(&raw.model, "model")?;
 
+    let mut options = BTreeMap::new();
+    for (k, v) in &raw.options.0 {
+        let path = format!("options.{k}");
+        if options.insert(k.clone(), v.clone()).is_some() {
+            return Err(Error::DuplicateName {
+                first: path.clone(),
+                path,
+                name: k.clone(),
+            });
+        }
+    }
+
     // Inputs and parameters share one name space.
     let mut names: HashMap<&str, String> = HashMap::new();
     let mut inputs = Vec::with_capacity(raw.inputs.len());
@@ -386,11 +455,27 @@ fn validate(raw: RawFile, sha256: String) -> Result<Model, Error> {
         for (j, &d) in inp.domain.iter().enumerate() {
             check_finite(d, || format!("inputs[{i}].domain[{j}]"))?;
         }
+        let [lo, hi] = inp.domain;
+        if lo > hi {
+            return Err(Error::EmptyDomain {
+                path: format!("inputs[{i}].domain"),
+                name: inp.name.clone(),
+                lo: f64Display(lo),
+                hi: f64Display(hi),
+            });
+        }
         inputs.push(InputDecl {
             name: inp.name.clone(),
             unit: inp.unit.clone(),
             doc: inp.doc.clone(),
             domain: inp.domain,
+            role: inp.role.map(|r| match r {
+                RawInputRole::Q => InputRole::Q,
+                RawInputRole::QDot => InputRole::QDot,
+                RawInputRole::Zeta => InputRole::Zeta,
+                RawInputRole::D => InputRole::D,
+            }),
+            guarded: inp.guarded,
         });
     }
     let mut params = Vec::with_capacity(raw.parameters.len());
@@ -428,23 +513,27 @@ fn validate(raw: RawFile, sha256: String) -> Result<Model, Error> {
                 RawKind::Gain => ParamKind::Gain,
             },
             constraint,
+            role: p.role.map(|r| match r {
+                RawParamRole::Integral => ParamRole::Integral,
+            }),
         });
     }
+    // From here on every input and parameter position fits an id.
     u32::try_from(inputs.len().max(params.len())).map_err(|_| Error::TooLarge {
         path: ".".into(),
         len: inputs.len().max(params.len()),
     })?;
-    let input_index: HashMap<&str, u32> = raw
+    let input_index: HashMap<&str, InputId> = raw
         .inputs
         .iter()
         .enumerate()
-        .map(|(i, inp)| (inp.name.as_str(), i as u32))
+        .map(|(i, inp)| (inp.name.as_str(), InputId::new(i)))
         .collect();
-    let param_index: HashMap<&str, u32> = raw
+    let param_index: HashMap<&str, ParamId> = raw
         .parameters
         .iter()
         .enumerate()
-        .map(|(i, p)| (p.name.as_str(), i as u32))
+        .map(|(i, p)| (p.name.as_str(), ParamId::new(i)))
         .collect();
 
     let mut fnames: HashMap<&str, String> = HashMap::new();
@@ -469,12 +558,11 @@ fn validate(raw: RawFile, sha256: String) -> Result<Model, Error> {
         functions.push(validate_function(fi, f, &input_index, &param_index)?);
     }
 
+    let interface = crate::interface::resolve(&inputs, &params, &functions)?;
+
     Ok(Model {
         name: raw.model,
-        convention: match raw.convention {
-            RawConvention::Paper => Convention::Paper,
-            RawConvention::FirstPrinciples => Convention::FirstPrinciples,
-        },
+        options,
         spec: raw.spec,
         generator: Generator {
             name: raw.generator.0.name,
@@ -485,6 +573,7 @@ fn validate(raw: RawFile, sha256: String) -> Result<Model, Error> {
         inputs,
         params,
         functions,
+        interface,
         sha256,
     })
 }
@@ -492,13 +581,13 @@ fn validate(raw: RawFile, sha256: String) -> Result<Model, Error> {
 fn validate_function(
     fi: usize,
     f: &RawFunction,
-    input_index: &HashMap<&str, u32>,
-    param_index: &HashMap<&str, u32>,
+    input_index: &HashMap<&str, InputId>,
+    param_index: &HashMap<&str, ParamId>,
 ) -> Result<Function, Error> {
     let fp = format!("functions[{fi}]");
 
     // Declared inputs: known, unique, in the top-level order.
-    let mut declared: Vec<u32> = Vec::with_capacity(f.inputs.len());
+    let mut declared: Vec<InputId> = Vec::with_capacity(f.inputs.len());
     for (k, name) in f.inputs.iter().enumerate() {
         let path = format!("{fp}.inputs[{k}]");
         let Some(&gi) = input_index.get(name.as_str()) else {
@@ -531,24 +620,20 @@ fn validate_function(
             len,
         });
     }
+    // JSON node `i` becomes graph node `i`: `graph.id(i)` is its id once it is pushed.
     let mut graph = Graph::new();
-    let mut ids = Vec::with_capacity(len);
     for (ni, n) in f.nodes.iter().enumerate() {
         let np = format!("{fp}.nodes[{ni}]");
         let cx = NodeCtx {
             len,
             graph: &graph,
-            ids: &ids,
             declared: &declared,
             input_index,
             param_index,
         };
         let node = validate_node(&np, ni, n, &cx)?;
-        let id = graph.push(node).map_err(|_| Error::Internal {
-            path: np.clone(),
-            message: "node refused by the graph".into(),
-        })?;
-        ids.push(id);
+        // Its arguments are ids of this graph (`NodeCtx::arg`), and the length fits u32.
+        graph.push_trusted(node);
     }
 
     let mut outputs = Vec::with_capacity(f.outputs.len());
@@ -572,12 +657,20 @@ fn validate_function(
         }
         let [rows, cols] = o.shape;
         let expected = rows.saturating_mul(cols);
-        let shape_ok = rows >= 1
-            && cols >= 1
-            && u32::try_from(rows).is_ok()
-            && u32::try_from(cols).is_ok()
-            && u32::try_from(expected).is_ok();
-        if !shape_ok {
+        let (Ok(r32), Ok(c32), Ok(_)) = (
+            u32::try_from(rows),
+            u32::try_from(cols),
+            u32::try_from(expected),
+        ) else {
+            return Err(Error::ShapeMismatch {
+                path: format!("{op}.shape"),
+                rows,
+                cols,
+                expected,
+                found: o.nodes.len(),
+            });
+        };
+        if rows == 0 || cols == 0 {
             return Err(Error::ShapeMismatch {
                 path: format!("{op}.shape"),
                 rows,
@@ -599,7 +692,7 @@ fn validate_function(
         for (k, &ix) in o.nodes.iter().enumerate() {
             let id = usize::try_from(ix)
                 .ok()
-                .and_then(|i| ids.get(i).copied())
+                .and_then(|i| graph.id(i))
                 .ok_or_else(|| Error::OutOfRange {
                     path: format!("{op}.nodes[{k}]"),
                     index: ix,
@@ -609,9 +702,10 @@ fn validate_function(
         }
         outputs.push(Output {
             name: o.name.clone(),
-            rows: rows as u32,
-            cols: cols as u32,
+            rows: r32,
+            cols: c32,
             nodes: onodes,
+            unit: o.unit.clone(),
         });
     }
 
@@ -637,11 +731,39 @@ fn validate_function(
 struct NodeCtx<'a> {
     /// The number of nodes of the function.
     len: usize,
+    /// The nodes before this one.
     graph: &'a Graph,
-    ids: &'a [crate::ir::Id],
-    declared: &'a [u32],
-    input_index: &'a HashMap<&'a str, u32>,
-    param_index: &'a HashMap<&'a str, u32>,
+    declared: &'a [InputId],
+    input_index: &'a HashMap<&'a str, InputId>,
+    param_index: &'a HashMap<&'a str, ParamId>,
+}
+
+impl NodeCtx<'_> {
+    /// The id of argument `k`, JSON index `ix`, of a node: an earlier node of the graph.
+    fn arg(&self, np: &str, ni: usize, k: usize, ix: u64) -> Result<Id, Error> {
+        let path = format!("{np}.args[{k}]");
+        match usize::try_from(ix) {
+            // The graph holds exactly the nodes before this one.
+            Ok(i) => match self.graph.id(i) {
+                Some(id) => Ok(id),
+                None if i < self.len => Err(Error::ForwardReference {
+                    path,
+                    index: ix,
+                    node: ni,
+                }),
+                None => Err(Error::OutOfRange {
+                    path,
+                    index: ix,
+                    len: self.len,
+                }),
+            },
+            Err(_) => Err(Error::OutOfRange {
+                path,
+                index: ix,
+                len: self.len,
+            }),
+        }
+    }
 }
 
 fn validate_node(np: &str, ni: usize, n: &RawNode, cx: &NodeCtx<'_>) -> Result<Node, Error> {
@@ -655,25 +777,6 @@ fn validate_node(np: &str, ni: usize, n: &RawNode, cx: &NodeCtx<'_>) -> Result<N
         path: format!("{np}.{field}"),
         op: op.to_string(),
         field,
-    };
-    let arg = |k: usize, ix: u64| -> Result<crate::ir::Id, Error> {
-        let path = format!("{np}.args[{k}]");
-        match usize::try_from(ix) {
-            Ok(i) if i < ni => cx.ids.get(i).copied().ok_or(Error::Internal {
-                path,
-                message: "argument id missing".into(),
-            }),
-            Ok(i) if i < cx.len => Err(Error::ForwardReference {
-                path,
-                index: ix,
-                node: ni,
-            }),
-            _ => Err(Error::OutOfRange {
-                path,
-                index: ix,
-                len: cx.len,
-            }),
-        }
     };
     match op {
         "const" => {
@@ -723,14 +826,12 @@ fn validate_node(np: &str, ni: usize, n: &RawNode, cx: &NodeCtx<'_>) -> Result<N
             }
         }
         _ => {
-            let un = UnOp::from_name(op);
-            let bin = BinOp::from_name(op);
-            if un.is_none() && bin.is_none() {
+            let Some(kind) = Op::from_name(op) else {
                 return Err(Error::UnknownOp {
                     path: format!("{np}.op"),
                     op: op.to_string(),
                 });
-            }
+            };
             if n.name.is_some() {
                 return Err(unexpected("name"));
             }
@@ -738,19 +839,10 @@ fn validate_node(np: &str, ni: usize, n: &RawNode, cx: &NodeCtx<'_>) -> Result<N
                 return Err(unexpected("value"));
             }
             let args = n.args.as_deref().ok_or_else(|| missing("args"))?;
-            let expected = if un.is_some() { 1 } else { 2 };
-            if args.len() != expected {
-                return Err(Error::WrongArity {
-                    path: format!("{np}.args"),
-                    op: op.to_string(),
-                    expected,
-                    found: args.len(),
-                });
-            }
-            match (un, bin, args) {
-                (Some(u), _, &[x]) => Ok(Node::Unary(u, arg(0, x)?)),
-                (None, Some(b), &[x, y]) => {
-                    let (x, y) = (arg(0, x)?, arg(1, y)?);
+            match (kind, args) {
+                (Op::Unary(u), &[x]) => Ok(Node::Unary(u, cx.arg(np, ni, 0, x)?)),
+                (Op::Binary(b), &[x, y]) => {
+                    let (x, y) = (cx.arg(np, ni, 0, x)?, cx.arg(np, ni, 1, y)?);
                     if b == BinOp::ConstPow && !matches!(cx.graph.get(y), Some(Node::Const(_))) {
                         return Err(Error::ConstPowExponent {
                             path: format!("{np}.args[1]"),
@@ -758,11 +850,38 @@ fn validate_node(np: &str, ni: usize, n: &RawNode, cx: &NodeCtx<'_>) -> Result<N
                     }
                     Ok(Node::Binary(b, x, y))
                 }
-                _ => Err(Error::Internal {
-                    path: np.to_string(),
-                    message: "arity".into(),
+                (kind, _) => Err(Error::WrongArity {
+                    path: format!("{np}.args"),
+                    op: op.to_string(),
+                    expected: kind.arity(),
+                    found: args.len(),
                 }),
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{RawInputRole, RawParamRole};
+    use crate::ir::{InputRole, ParamRole};
+
+    /// The serde names of the roles are the names of `interface::role`.
+    #[test]
+    fn role_names_agree_with_the_interface_module() {
+        for (raw, role) in [
+            (RawInputRole::Q, InputRole::Q),
+            (RawInputRole::QDot, InputRole::QDot),
+            (RawInputRole::Zeta, InputRole::Zeta),
+            (RawInputRole::D, InputRole::D),
+        ] {
+            let json = format!("\"{}\"", role.name());
+            let back: RawInputRole = serde_json::from_str(&json).unwrap();
+            assert_eq!(format!("{back:?}"), format!("{raw:?}"));
+        }
+        let json = format!("\"{}\"", ParamRole::Integral.name());
+        let back: RawParamRole = serde_json::from_str(&json).unwrap();
+        assert!(matches!(back, RawParamRole::Integral));
+        assert_eq!(InputRole::ALL.len(), 4);
     }
 }

@@ -5,6 +5,7 @@ use idapbc_codegen::{generate, CompileOptions, EmitOptions, Float, Math, Options
 use serde_json::{json, Value};
 
 const TINY: &str = include_str!("fixtures/tiny.json");
+const INTERFACE: &str = include_str!("fixtures/interface.json");
 
 struct Rng(u64);
 
@@ -238,4 +239,95 @@ fn hostile_values_never_panic() {
     v["parameters"][0]["default"] = json!(1e300);
     let bytes = serde_json::to_vec(&v).unwrap();
     assert_eq!(run_all(&bytes, &opts), opts.len());
+}
+
+/// Mutations of the roles of interface.json: roles, `guarded`, parameter roles and the law
+/// functions' names and inputs, alone and together; every outcome is a model or a named error.
+#[test]
+fn role_mutations_never_panic() {
+    let opts = all_options();
+    let mut rng = Rng(0x0011_2233);
+    let base: Value = serde_json::from_str(INTERFACE).unwrap();
+    let roles = [
+        json!("q"),
+        json!("q_dot"),
+        json!("zeta"),
+        json!("d"),
+        json!("other"),
+        json!(null),
+        json!(1),
+    ];
+    let names = ["x", "theta", "x_dot", "theta_dot", "z", "d"];
+    let mut accepted = 0;
+    let mut refused = 0;
+    for round in 0..400 {
+        let mut v = base.clone();
+        for _ in 0..1 + rng.below(3) {
+            match rng.below(6) {
+                0 => {
+                    let i = rng.below(6);
+                    let r = roles[rng.below(roles.len())].clone();
+                    if r.is_null() {
+                        v["inputs"][i].as_object_mut().unwrap().remove("role");
+                    } else {
+                        v["inputs"][i]["role"] = r;
+                    }
+                }
+                1 => {
+                    let i = rng.below(6);
+                    v["inputs"][i]["guarded"] = json!(rng.below(2) == 0);
+                }
+                2 => {
+                    let p = rng.below(4);
+                    let c = ["positive", "nonnegative", "any"][rng.below(3)];
+                    v["parameters"][p]["role"] = json!("integral");
+                    v["parameters"][p]["constraint"] = json!(c);
+                }
+                3 => {
+                    let fi = rng.below(3);
+                    let n = ["iida_step", "iida_diag", "predictions", "law_step", "other"]
+                        [rng.below(5)];
+                    v["functions"][fi]["name"] = json!(n);
+                }
+                4 => {
+                    // A law function's inputs: a random subsequence of the model's.
+                    let fi = rng.below(2);
+                    let mask = rng.below(64);
+                    let ins: Vec<&str> = names
+                        .iter()
+                        .enumerate()
+                        .filter(|(k, _)| mask & (1 << k) != 0)
+                        .map(|(_, n)| *n)
+                        .collect();
+                    v["functions"][fi]["inputs"] = json!(ins);
+                }
+                _ => {
+                    let i = rng.below(6);
+                    let (a, b) = (rng.below(5) as f64 - 2.0, rng.below(5) as f64 - 2.0);
+                    v["inputs"][i]["domain"] = json!([a, b]);
+                }
+            }
+        }
+        let bytes = serde_json::to_vec(&v).unwrap();
+        let which = if round % 20 == 0 {
+            &opts[..]
+        } else {
+            &opts[..1]
+        };
+        let ok = run_all(&bytes, which);
+        // What the boundary accepts, the back end compiles and emits.
+        if idapbc_codegen::parse(&bytes).is_ok() {
+            assert_eq!(ok, which.len(), "parsed but did not generate");
+        }
+        if ok > 0 {
+            accepted += 1;
+        } else {
+            refused += 1;
+        }
+    }
+    // Both outcomes are reached.
+    assert!(
+        accepted > 20 && refused > 20,
+        "{accepted} accepted, {refused} refused"
+    );
 }

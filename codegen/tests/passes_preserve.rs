@@ -1,9 +1,20 @@
 //! Property tests: every pass, and the whole pipeline with hoisting, preserves every output
 //! value bit for bit (NaN equal to NaN), on random graphs and on the real model.
 
-use idapbc_codegen::ir::{BinOp, Const, Function, Graph, Node, Output, Role, UnOp};
+use idapbc_codegen::ir::{
+    BinOp, Const, Function, Graph, InputId, Node, Output, ParamId, Role, UnOp,
+};
 use idapbc_codegen::passes::{cse, dce, fold, hoist, identities, Identities};
-use idapbc_codegen::{compile, eval, eval_program, parse, CompileOptions, PassOptions};
+use idapbc_codegen::{compile, eval, eval_program, parse, CompileOptions, Model, PassOptions};
+
+/// The model whose ids the random graphs use (two inputs `x`, `theta`; parameters `k`, `l`,
+/// `K_v`, of which the graphs read the first two): ids come from a model, never from thin air.
+fn ids() -> (Model, [InputId; 2], [ParamId; 2]) {
+    let m = parse(include_bytes!("fixtures/tiny.json")).unwrap();
+    let i = [m.input_id("x").unwrap(), m.input_id("theta").unwrap()];
+    let p = [m.param_id("k").unwrap(), m.param_id("l").unwrap()];
+    (m, i, p)
+}
 
 /// xorshift64*: deterministic, no dependency.
 struct Rng(u64);
@@ -43,11 +54,12 @@ fn same(a: f64, b: f64) -> bool {
 /// A random function of two inputs and two parameters, biased towards the shapes the
 /// identities look for (constants 0, -0, 1, -1, negations, squares).
 fn random_function(rng: &mut Rng, size: usize) -> Function {
+    let (_, [x, theta], [k, l]) = ids();
     let mut g = Graph::new();
-    g.push(Node::Input(0)).unwrap();
-    g.push(Node::Input(1)).unwrap();
-    g.push(Node::Param(0)).unwrap();
-    g.push(Node::Param(1)).unwrap();
+    g.push(Node::Input(x)).unwrap();
+    g.push(Node::Input(theta)).unwrap();
+    g.push(Node::Param(k)).unwrap();
+    g.push(Node::Param(l)).unwrap();
     while g.len() < size {
         let n = g.len();
         let pick = |rng: &mut Rng| g.id(rng.below(n)).unwrap();
@@ -85,12 +97,13 @@ fn random_function(rng: &mut Rng, size: usize) -> Function {
         doc: String::new(),
         equation: String::new(),
         role: Role::Check,
-        inputs: vec![0, 1],
+        inputs: vec![x, theta],
         outputs: vec![Output {
             name: "o".into(),
             rows: 4,
             cols: 1,
             nodes: outs,
+            unit: None,
         }],
         json_nodes: g.len(),
         graph: g,
@@ -189,6 +202,7 @@ fn eval_prelude(h: &hoist::Hoisted, params: &[f64]) -> Vec<f64> {
             rows: h.slots.len().max(1) as u32,
             cols: 1,
             nodes: h.slots.clone(),
+            unit: None,
         }],
         json_nodes: h.prelude.len(),
         graph: h.prelude.clone(),
@@ -203,8 +217,8 @@ fn eval_step(step: &Function, inputs: &[f64], params: &[f64], hoisted: &[f64]) -
         let v = match *n {
             Node::Const(c) => c.value(),
             Node::Input(i) => inputs[step.input_position(i).unwrap()],
-            Node::Param(p) => params[p as usize],
-            Node::Hoisted(h) => hoisted[h as usize],
+            Node::Param(p) => params[p.index()],
+            Node::Hoisted(h) => hoisted[h.index()],
             Node::Unary(op, a) => idapbc_codegen::interp::apply_unary(op, vals[a.index()]),
             Node::Binary(op, a, b) => {
                 idapbc_codegen::interp::apply_binary(op, vals[a.index()], vals[b.index()])
@@ -218,28 +232,76 @@ fn eval_step(step: &Function, inputs: &[f64], params: &[f64], hoisted: &[f64]) -
         .collect()
 }
 
+/// Every real model file (`controller/model/*.json`).
+fn real_models() -> Vec<String> {
+    let dir = format!("{}/../controller/model", env!("CARGO_MANIFEST_DIR"));
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.unwrap().path();
+            (p.extension()? == "json")
+                .then(|| p.file_stem().unwrap().to_string_lossy().into_owned())
+        })
+        .collect();
+    v.sort();
+    v
+}
+
 #[test]
-fn the_compiled_real_model_evaluates_like_the_json() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../controller/model/uips.json");
-    let model = parse(&std::fs::read(path).unwrap()).unwrap();
-    let program = compile(&model, &CompileOptions::default()).unwrap();
-    let params = model.default_params();
-    let mut rng = Rng(7);
-    for (k, f) in model.functions.iter().enumerate() {
-        for _ in 0..50 {
-            let inputs: Vec<f64> = f
-                .inputs
-                .iter()
-                .map(|&g| {
-                    let [lo, hi] = model.inputs[g as usize].domain;
-                    lo + (hi - lo) * rng.unit()
-                })
-                .collect();
-            let a = eval(f, &inputs, &params).unwrap();
-            let b = eval_program(&program, k, &inputs, &params).unwrap();
-            for (x, y) in a.iter().flatten().zip(b.iter().flatten()) {
-                assert!(same(*x, *y), "{}: {x} vs {y} at {inputs:?}", f.name);
+fn the_compiled_real_models_evaluate_like_the_json() {
+    for name in real_models() {
+        let path = format!(
+            "{}/../controller/model/{name}.json",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let model = parse(&std::fs::read(path).unwrap()).unwrap();
+        let program = compile(&model, &CompileOptions::default()).unwrap();
+        let params = model.default_params();
+        let mut rng = Rng(7);
+        for (k, f) in model.functions.iter().enumerate() {
+            for _ in 0..50 {
+                let inputs: Vec<f64> = f
+                    .inputs
+                    .iter()
+                    .map(|&g| {
+                        let [lo, hi] = model.input(g).domain;
+                        lo + (hi - lo) * rng.unit()
+                    })
+                    .collect();
+                let a = eval(f, &inputs, &params).unwrap();
+                let b = eval_program(&program, k, &inputs, &params).unwrap();
+                for (x, y) in a.iter().flatten().zip(b.iter().flatten()) {
+                    assert!(same(*x, *y), "{name} {}: {x} vs {y} at {inputs:?}", f.name);
+                }
             }
         }
+    }
+}
+
+#[test]
+fn hoisted_slots_are_typed_in_prelude_order_and_all_used() {
+    for name in real_models() {
+        let path = format!(
+            "{}/../controller/model/{name}.json",
+            env!("CARGO_MANIFEST_DIR")
+        );
+        let model = parse(&std::fs::read(path).unwrap()).unwrap();
+        let program = compile(&model, &CompileOptions::default()).unwrap();
+        // Slot k holds a prelude operation; the slots follow the prelude order.
+        assert!(program.hoisted.windows(2).all(|w| w[0] < w[1]), "{name}");
+        for &id in &program.hoisted {
+            assert!(!program.prelude[id].is_leaf(), "{name}: a stored leaf");
+        }
+        // Every slot is read by some per-step graph, and every read names a slot.
+        let mut read = vec![false; program.hoisted.len()];
+        for f in &program.functions {
+            for n in f.graph.nodes() {
+                if let Node::Hoisted(s) = *n {
+                    read[s.index()] = true;
+                    assert_eq!(program.slot(s), program.hoisted[s.index()]);
+                }
+            }
+        }
+        assert!(read.iter().all(|&r| r), "{name}: a slot nobody reads");
     }
 }

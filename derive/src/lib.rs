@@ -11,8 +11,10 @@
 //!
 //! The path is relative to the `CARGO_MANIFEST_DIR` of the crate that uses the macro (an
 //! absolute path is taken as it is). The expansion is the generated API documented in
-//! `idapbc_codegen` (`Params`, `Model`, one method per JSON function, `<Name>Out` structs),
-//! plus `const _: &[u8] = include_bytes!("<absolute path>");`, which makes cargo rebuild the
+//! `idapbc_codegen` (`Params` with `get`/`set`, `Model`, one method per JSON function,
+//! `<Name>Out` structs, and, for a model whose inputs declare roles, the standard interface:
+//! `STATE`, `GUARD`, `INTEGRAL_GAINS`, `Params::without_integral`, `Model::law_step` and
+//! `Model::law_diag`), plus `const _: &[u8] = include_bytes!("<absolute path>");`, which makes cargo rebuild the
 //! crate whenever the JSON changes. The crate needs `libm` as a dependency (unless
 //! `math = std`).
 //!
@@ -34,7 +36,8 @@
 //! # Errors
 //!
 //! Every problem is a compile error, never a proc-macro panic: a file that cannot be read or
-//! is not a valid model (pointing at the path, with the JSON path of the problem), an unknown
+//! is not a valid model (pointing at the path, with the JSON path of the problem; malformed
+//! roles included, `derive/tests/ui/fail_roles.rs`), an unknown
 //! option or value, an unknown or repeated function in `functions` (pointing at the name), a
 //! `params` list that does not match the JSON (pointing at the first wrong name, or at the
 //! list when names are missing).

@@ -9,13 +9,18 @@
 //! * refuse, after a successful parse, to compile or emit (the boundary must have caught
 //!   anything the back end cannot handle);
 //! * emit code that `syn` does not parse (`emit_file` checks it; we check again);
+//! * leave out the standard interface of a model with roles (`STATE`, and `law_step` /
+//!   `law_diag` for each law function the model has);
 //! * change a value: with the default passes (exact identities), the hoisted program must
 //!   evaluate bit for bit like the graph as parsed (NaN equal to NaN), at the parameter
 //!   defaults and a few inputs per function.
 //!
 //! [`graph_json`] turns arbitrary bytes into a (nearly always) valid graph file, so that the
-//! structured target spends its time in the passes and the emitter instead of in the parser.
+//! structured target spends its time in the passes and the emitter instead of in the parser;
+//! one file in three has roles (with `guarded` inputs, integral gains and the law functions),
+//! so that the standard interface is emitted too.
 
+use idapbc_codegen::interface;
 use idapbc_codegen::ir::{BinOp, UnOp};
 use idapbc_codegen::{
     compile, emit_file, eval, eval_program, parse, CompileOptions, EmitOptions, Error, Float,
@@ -101,6 +106,24 @@ pub fn check_bytes(data: &[u8]) {
             panic!("emitted code does not parse: {e}");
         }
     }
+    // The standard interface, when the model has roles.
+    if let Some(ifc) = &model.interface {
+        assert!(
+            code.contains("pub const STATE: [&str; STATE_LEN]"),
+            "a model with roles without STATE"
+        );
+        for law in &ifc.laws {
+            let sig = format!("pub fn {}(", law.method);
+            assert!(
+                code.contains(&sig),
+                "no {} for {}",
+                law.method,
+                law.function
+            );
+        }
+    } else {
+        assert!(!code.contains("pub const STATE:"), "STATE without roles");
+    }
 }
 
 fn check_values(model: &idapbc_codegen::Model, program: &idapbc_codegen::Program) {
@@ -118,7 +141,7 @@ fn check_values(model: &idapbc_codegen::Model, program: &idapbc_codegen::Program
                 .inputs
                 .iter()
                 .enumerate()
-                .map(|(i, &g)| p(i, model.inputs[g as usize].domain))
+                .map(|(i, &g)| p(i, model.input(g).domain))
                 .collect();
             let a = eval(f, &inputs, &params).expect("eval of a parsed function");
             let b = eval_program(program, k, &inputs, &params).expect("eval of the program");
@@ -192,36 +215,75 @@ impl Bytes<'_> {
     }
 }
 
-const INPUTS: [&str; 4] = ["x", "theta", "x_dot", "t1"];
+/// Input names; `zeta` and `state` clash with the arguments of the generated `law_step`, `t1`
+/// with the emitter's temporaries.
+const INPUTS: [&str; 6] = ["x", "theta", "x_dot", "t1", "zeta", "state"];
 const PARAMS: [&str; 5] = ["k", "l", "K_v", "t0", "h0"];
 
-/// A graph file built from `data`: up to 4 inputs, 5 parameters, 3 functions of up to 96
-/// nodes each, every op of the table, shapes up to 3×3. Valid by construction, except that
-/// a final flag byte may apply one of a few mutations (to keep the error paths covered too).
+/// A graph file built from `data`: up to 6 inputs, 5 parameters, 3 functions of up to 96
+/// nodes each, every op of the table, shapes up to 3×3; one in three with roles (n = 1 or 2
+/// coordinates, their rates, ζ and maybe d; some state inputs guarded, some parameters
+/// integral gains, the first two functions possibly `iida_step` and `iida_diag`). Valid by
+/// construction, except that a final flag byte may apply one of a few mutations (to keep the
+/// error paths covered too).
 pub fn graph_json(data: &[u8]) -> Vec<u8> {
     let mut b = Bytes(data);
-    let n_in = 1 + b.below(INPUTS.len());
+    let with_roles = b.below(3) == 0;
+    // With roles: q = the first n inputs, q_dot the next n, then zeta, then maybe d.
+    let (n_in, n_q) = if with_roles {
+        let n = 1 + b.below(2);
+        (2 * n + 1 + b.below(2), n)
+    } else {
+        (1 + b.below(INPUTS.len()), 0)
+    };
+    let role_of = |i: usize| match i {
+        _ if i < n_q => "q",
+        _ if i < 2 * n_q => "q_dot",
+        _ if i == 2 * n_q => "zeta",
+        _ => "d",
+    };
     let n_par = b.below(PARAMS.len() + 1);
     let inputs: Vec<Value> = INPUTS[..n_in]
         .iter()
-        .map(|n| json!({ "name": n, "unit": "1", "doc": "in", "domain": [-1.0, 1.5] }))
+        .enumerate()
+        .map(|(i, n)| {
+            let mut v = json!({ "name": n, "unit": "1", "doc": "in", "domain": [-1.0, 1.5] });
+            if with_roles {
+                v["role"] = json!(role_of(i));
+                if i < 2 * n_q && b.below(3) == 0 {
+                    v["guarded"] = json!(true);
+                }
+            }
+            v
+        })
         .collect();
     let params: Vec<Value> = PARAMS[..n_par]
         .iter()
         .map(|n| {
             let d = b.f64();
-            json!({ "name": n, "unit": "1", "doc": "p", "default": d, "kind": "gain",
-                    "constraint": "any" })
+            let mut v = json!({ "name": n, "unit": "1", "doc": "p", "default": d, "kind": "gain",
+                                "constraint": "any" });
+            if with_roles && b.below(2) == 0 {
+                v["role"] = json!("integral");
+            }
+            v
         })
         .collect();
     let n_fn = 1 + b.below(3);
     let mut functions = Vec::new();
     for fi in 0..n_fn {
         let mask = b.byte();
+        // With roles, the first two functions may be the laws, which do not read d.
+        let name = match fi {
+            0 if with_roles && b.below(2) == 0 => interface::STEP.to_string(),
+            1 if with_roles && b.below(2) == 0 => interface::DIAG.to_string(),
+            _ => format!("f{fi}"),
+        };
+        let is_law = name == interface::STEP || name == interface::DIAG;
         let declared: Vec<&str> = INPUTS[..n_in]
             .iter()
             .enumerate()
-            .filter(|(i, _)| mask & (1 << i) != 0)
+            .filter(|(i, _)| mask & (1 << i) != 0 && !(is_law && role_of(*i) == "d"))
             .map(|(_, n)| *n)
             .collect();
         let mut nodes: Vec<Value> = Vec::new();
@@ -274,26 +336,44 @@ pub fn graph_json(data: &[u8]) -> Vec<u8> {
                 let (r, c) = (1 + b.below(3), 1 + b.below(3));
                 // Bias towards the last nodes, which use the most of the graph.
                 let ids: Vec<usize> = (0..r * c).map(|_| len - 1 - b.below(len.min(8))).collect();
-                json!({ "name": format!("o{oi}"), "shape": [r, c], "nodes": ids })
+                let mut o = json!({ "name": format!("o{oi}"), "shape": [r, c], "nodes": ids });
+                if b.below(4) == 0 {
+                    o["unit"] = json!("V");
+                }
+                o
             })
             .collect();
         functions.push(json!({
-            "name": format!("f{fi}"), "doc": "fuzz", "equation": "(0)", "role": "model",
+            "name": name, "doc": "fuzz", "equation": "(0)", "role": "model",
             "inputs": declared, "outputs": outputs, "nodes": nodes,
         }));
     }
+    let options = if b.below(2) == 0 {
+        json!({})
+    } else {
+        json!({ "convention": "paper" })
+    };
     let mut file = json!({
-        "format": "idapbc-graph", "version": 1, "model": "fuzz", "convention": "paper",
+        "format": "idapbc-graph", "version": 2, "model": "fuzz", "options": options,
         "generator": { "name": "fuzz", "version": "0", "casadi": "none", "script_sha256": "0" },
         "inputs": inputs, "parameters": params, "functions": functions,
     });
     // One optional mutation, chosen by the next byte (most values: none).
     let f0 = &mut file["functions"][0];
     match b.byte() {
+        245 => file["inputs"][0]["domain"] = json!([1.0, -1.0]),
+        246 => file["inputs"][n_in - 1]["guarded"] = json!(true),
+        247 => file["inputs"][0]["role"] = json!("zeta"),
+        248 => {
+            if let Some(o) = file["inputs"][n_in - 1].as_object_mut() {
+                o.remove("role");
+            }
+        }
+        249 => file["inputs"][0]["role"] = json!("d"),
         250 => f0["nodes"][0]["args"] = json!([0]),
         251 => f0["outputs"][0]["nodes"][0] = json!(100_000),
         252 => f0["nodes"][0]["op"] = json!("bogus"),
-        253 => file["version"] = json!(2),
+        253 => file["version"] = json!(1),
         254 => file["functions"][0]["name"] = json!("new"),
         255 => file["functions"][0]["inputs"] = json!(["x", "x"]),
         _ => {}

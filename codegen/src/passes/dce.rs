@@ -21,6 +21,27 @@ pub fn run(f: &Function) -> Function {
     with_graph(f, graph, |id| map[id.index()].unwrap_or(id))
 }
 
+/// The nodes of `graph` that `roots` need, in their order, and the roots' ids in the new
+/// graph (same order as `roots`).
+pub fn extract(graph: &Graph, roots: &[Id]) -> (Graph, Vec<Id>) {
+    let live = live(graph, roots.iter().copied());
+    let mut out = Graph::new();
+    let mut map: Vec<Option<Id>> = vec![None; graph.len()];
+    for (id, n) in graph.iter() {
+        if live[id.index()] {
+            // A live node's children are live, hence already mapped.
+            let node = n.map_children(|c| map[c.index()].unwrap_or(c));
+            map[id.index()] = Some(out.push_trusted(node));
+        }
+    }
+    // Roots are live, hence mapped.
+    let roots = roots
+        .iter()
+        .map(|r| map.get(r.index()).copied().flatten().unwrap_or(*r))
+        .collect();
+    (out, roots)
+}
+
 /// Marks the nodes reachable from `roots`.
 pub fn live(graph: &Graph, roots: impl IntoIterator<Item = Id>) -> Vec<bool> {
     let mut live = vec![false; graph.len()];

@@ -12,8 +12,8 @@
 
 use std::collections::HashMap;
 
-use crate::ir::{Function, Graph, Id, Node};
-use crate::passes::{dce, with_graph, HashCons};
+use crate::ir::{Function, Graph, Id, Node, Slot};
+use crate::passes::{dce, with_outputs, HashCons};
 
 /// The result of hoisting a set of functions.
 #[derive(Clone, PartialEq, Debug)]
@@ -27,125 +27,147 @@ pub struct Hoisted {
     pub functions: Vec<Function>,
 }
 
+/// What a node of a function is, as hoisting sees it.
+#[derive(Clone, Copy)]
+enum Seen {
+    /// Parameter-only: this node of the shared parameter-only graph.
+    Param(Id),
+    /// State-dependent: this node of the function's per-step graph.
+    Step(Id),
+}
+
+/// The slots handed out so far, in the order first read: a parameter-only operation gets one
+/// the first time a per-step node or an output reads it.
+#[derive(Default)]
+struct Slots {
+    of: HashMap<Id, Slot>,
+    node: Vec<Id>,
+}
+
+impl Slots {
+    fn get(&mut self, p: Id) -> Slot {
+        let node = &mut self.node;
+        *self.of.entry(p).or_insert_with(|| {
+            node.push(p);
+            Slot::new(node.len() - 1)
+        })
+    }
+}
+
+/// Parameter-only node `p` as the per-step graph reads it: a parameter or constant directly,
+/// an operation through its slot.
+fn read(pre: &HashCons, hc: &mut HashCons, slots: &mut Slots, p: Id) -> Id {
+    let n = pre.graph[p];
+    if n.is_leaf() {
+        hc.add(n)
+    } else {
+        hc.add(Node::Hoisted(slots.get(p)))
+    }
+}
+
 /// Hoists the parameter-only nodes out of `functions`.
 pub fn run(functions: &[Function]) -> Hoisted {
     let mut pre = HashCons::default();
-    // Per function: for each node, Some(prelude id) if parameter-only.
-    let mut pre_ids: Vec<Vec<Option<Id>>> = Vec::with_capacity(functions.len());
-    let mut frontier: Vec<Id> = Vec::new();
+    let mut slots = Slots::default();
+    let mut steps = Vec::with_capacity(functions.len());
     for f in functions {
-        let mut ids: Vec<Option<Id>> = Vec::with_capacity(f.graph.len());
+        let mut hc = HashCons::default();
+        let mut seen: Vec<Seen> = Vec::with_capacity(f.graph.len());
         for n in f.graph.nodes() {
-            let p = match *n {
-                Node::Input(_) | Node::Hoisted(_) => None,
-                Node::Const(_) | Node::Param(_) => Some(pre.add(*n)),
-                Node::Unary(op, a) => ids[a.index()].map(|a| pre.add(Node::Unary(op, a))),
-                Node::Binary(op, a, b) => match (ids[a.index()], ids[b.index()]) {
-                    (Some(a), Some(b)) => Some(pre.add(Node::Binary(op, a, b))),
-                    _ => None,
+            // Children are earlier, so already seen.
+            let s = match *n {
+                Node::Input(_) | Node::Hoisted(_) => Seen::Step(hc.add(*n)),
+                Node::Const(_) | Node::Param(_) => Seen::Param(pre.add(*n)),
+                Node::Unary(op, a) => match seen[a.index()] {
+                    Seen::Param(a) => Seen::Param(pre.add(Node::Unary(op, a))),
+                    Seen::Step(a) => Seen::Step(hc.add(Node::Unary(op, a))),
+                },
+                Node::Binary(op, a, b) => match (seen[a.index()], seen[b.index()]) {
+                    (Seen::Param(a), Seen::Param(b)) => {
+                        Seen::Param(pre.add(Node::Binary(op, a, b)))
+                    }
+                    (a, b) => {
+                        let mut step = |s| match s {
+                            Seen::Step(s) => s,
+                            Seen::Param(p) => read(&pre, &mut hc, &mut slots, p),
+                        };
+                        let (a, b) = (step(a), step(b));
+                        Seen::Step(hc.add(Node::Binary(op, a, b)))
+                    }
                 },
             };
-            ids.push(p);
+            seen.push(s);
         }
-        // The frontier: parameter-only operations read by a state-dependent node or an output.
-        let mut reads = |id: Id| {
-            if let Some(p) = ids[id.index()] {
-                if !pre.graph[p].is_leaf() {
-                    frontier.push(p);
-                }
-            }
-        };
-        for (i, n) in f.graph.nodes().iter().enumerate() {
-            if ids[i].is_none() {
-                n.children().for_each(&mut reads);
-            }
-        }
-        f.outputs
+        let outputs = f
+            .outputs
             .iter()
-            .flat_map(|o| o.nodes.iter().copied())
-            .for_each(&mut reads);
-        pre_ids.push(ids);
+            .map(|o| {
+                o.nodes
+                    .iter()
+                    .map(|id| match seen[id.index()] {
+                        Seen::Step(s) => s,
+                        Seen::Param(p) => read(&pre, &mut hc, &mut slots, p),
+                    })
+                    .collect()
+            })
+            .collect();
+        steps.push(with_outputs(f, hc.graph, outputs));
     }
 
-    // Keep only the prelude nodes the frontier needs, and number the slots in prelude order.
-    let live = dce::live(&pre.graph, frontier.iter().copied());
+    // Keep only the parameter-only nodes the slots need, in their order, and renumber the
+    // slots in that (prelude) order.
+    let live = dce::live(&pre.graph, slots.node.iter().copied());
     let mut prelude = Graph::new();
     let mut remap: Vec<Option<Id>> = vec![None; pre.graph.len()];
+    // (slot as handed out, its prelude node), in prelude order: one per slot, since every
+    // slot's node is live and visited once.
+    let mut stored: Vec<(Slot, Id)> = Vec::with_capacity(slots.node.len());
     for (id, n) in pre.graph.iter() {
         if live[id.index()] {
+            // A live node's children are live, hence already mapped.
             let node = n.map_children(|c| remap[c.index()].unwrap_or(c));
-            remap[id.index()] = Some(prelude.push_trusted(node));
+            let q = prelude.push_trusted(node);
+            remap[id.index()] = Some(q);
+            if let Some(&k) = slots.of.get(&id) {
+                stored.push((k, q));
+            }
         }
     }
-    let mut slots: Vec<Id> = frontier.iter().filter_map(|p| remap[p.index()]).collect();
-    slots.sort_unstable();
-    slots.dedup();
-    let slot_of: HashMap<Id, u32> = slots
+    debug_assert_eq!(stored.len(), slots.node.len());
+    let mut renumber: Vec<(Slot, Slot)> = stored
         .iter()
         .enumerate()
-        .map(|(k, &p)| (p, k as u32))
+        .map(|(new, &(old, _))| (old, Slot::new(new)))
         .collect();
-
-    // The per-step graphs.
-    let mut steps = Vec::with_capacity(functions.len());
-    for (f, ids) in functions.iter().zip(&pre_ids) {
-        let mut hc = HashCons::default();
-        let mut map: Vec<Option<Id>> = vec![None; f.graph.len()];
-        // A parameter-only node as seen from the per-step graph: a leaf.
-        let leaf = |hc: &mut HashCons, p: Id| -> Id {
-            let n = &pre.graph[p];
-            if n.is_leaf() {
-                hc.add(*n)
-            } else {
-                let k = remap[p.index()]
-                    .and_then(|q| slot_of.get(&q))
-                    .copied()
-                    .unwrap_or(u32::MAX);
-                hc.add(Node::Hoisted(k))
+    renumber.sort_unstable();
+    // `renumber[old]` is now (old, new).
+    let functions = steps
+        .into_iter()
+        .map(|mut f| {
+            // One node for one node, so the ids (and the outputs) stay.
+            let mut g = Graph::new();
+            for n in f.graph.nodes() {
+                g.push_trusted(match *n {
+                    Node::Hoisted(old) => Node::Hoisted(renumber[old.index()].1),
+                    other => other,
+                });
             }
-        };
-        for (i, n) in f.graph.nodes().iter().enumerate() {
-            if ids[i].is_some() {
-                continue;
-            }
-            let node = match *n {
-                Node::Input(_) | Node::Hoisted(_) => *n,
-                _ => n.map_children(|c| match (map[c.index()], ids[c.index()]) {
-                    (Some(s), _) => s,
-                    (None, Some(p)) => {
-                        let s = leaf(&mut hc, p);
-                        map[c.index()] = Some(s);
-                        s
-                    }
-                    // Unreachable: a child is either state-dependent or parameter-only.
-                    (None, None) => c,
-                }),
-            };
-            map[i] = Some(hc.add(node));
-        }
-        for o in &f.outputs {
-            for &id in &o.nodes {
-                if map[id.index()].is_none() {
-                    if let Some(p) = ids[id.index()] {
-                        map[id.index()] = Some(leaf(&mut hc, p));
-                    }
-                }
-            }
-        }
-        steps.push(with_graph(f, hc.graph, |id| map[id.index()].unwrap_or(id)));
-    }
+            f.graph = g;
+            f
+        })
+        .collect();
 
     Hoisted {
         prelude,
-        slots,
-        functions: steps,
+        slots: stored.into_iter().map(|(_, q)| q).collect(),
+        functions,
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::run;
-    use crate::ir::{BinOp, Node, UnOp};
+    use crate::ir::{BinOp, Node, ParamId, Slot, UnOp};
     use crate::passes::testutil::B;
 
     #[test]
@@ -166,9 +188,9 @@ mod tests {
         assert_eq!(h.prelude.op_count(), 2);
         let step = &h.functions[0];
         assert_eq!(step.graph.op_count(), 3, "cos, mul, add");
-        assert!(step.graph.nodes().contains(&Node::Hoisted(0)));
+        assert!(step.graph.nodes().contains(&Node::Hoisted(Slot::new(0))));
         assert!(
-            step.graph.nodes().contains(&Node::Param(0)),
+            step.graph.nodes().contains(&Node::Param(ParamId::new(0))),
             "k is read directly"
         );
     }
@@ -194,6 +216,42 @@ mod tests {
         // l*k once, and sqrt(l*k): two slots, two prelude operations.
         assert_eq!(h.slots.len(), 2);
         assert_eq!(h.prelude.op_count(), 2);
+    }
+
+    #[test]
+    fn slots_are_numbered_in_prelude_order_not_in_the_order_read() {
+        // kl = k*l comes first in the prelude, but x*(k+l) reads k+l first.
+        let mut b = B::default();
+        let k = b.param(0);
+        let l = b.param(1);
+        let kl = b.bin(BinOp::Mul, k, l);
+        let ks = b.bin(BinOp::Add, k, l);
+        let x = b.input(0);
+        let s1 = b.bin(BinOp::Mul, x, ks);
+        let s2 = b.bin(BinOp::Sub, x, kl);
+        let f = b.finish(1, &[s1, s2]);
+        let h = run(&[f]);
+        assert_eq!(h.slots.len(), 2);
+        assert!(h.slots[0] < h.slots[1], "slots in prelude order");
+        assert!(matches!(
+            h.prelude[h.slots[0]],
+            Node::Binary(BinOp::Mul, _, _)
+        ));
+        assert!(matches!(
+            h.prelude[h.slots[1]],
+            Node::Binary(BinOp::Add, _, _)
+        ));
+        // The per-step graph reads the renumbered slots: x * h1, x - h0.
+        let step = &h.functions[0];
+        let [a, b] = [step.outputs[0].nodes[0], step.outputs[0].nodes[1]];
+        let Node::Binary(BinOp::Mul, _, ha) = step.graph[a] else {
+            panic!("{:?}", step.graph[a])
+        };
+        let Node::Binary(BinOp::Sub, _, hb) = step.graph[b] else {
+            panic!("{:?}", step.graph[b])
+        };
+        assert_eq!(step.graph[ha], Node::Hoisted(Slot::new(1)));
+        assert_eq!(step.graph[hb], Node::Hoisted(Slot::new(0)));
     }
 
     #[test]

@@ -130,14 +130,26 @@ pub(crate) fn rebuild(f: &Function, mut step: impl FnMut(&mut Graph, Node) -> Id
 
 /// `f` with a new graph and its outputs mapped by `map`.
 pub(crate) fn with_graph(f: &Function, graph: Graph, map: impl Fn(Id) -> Id) -> Function {
+    let nodes = f
+        .outputs
+        .iter()
+        .map(|o| o.nodes.iter().map(|&id| map(id)).collect())
+        .collect();
+    with_outputs(f, graph, nodes)
+}
+
+/// `f` with a new graph, and `nodes[k]` as the nodes of its output `k`.
+pub(crate) fn with_outputs(f: &Function, graph: Graph, nodes: Vec<Vec<Id>>) -> Function {
     let outputs = f
         .outputs
         .iter()
-        .map(|o| crate::ir::Output {
+        .zip(nodes)
+        .map(|(o, nodes)| crate::ir::Output {
             name: o.name.clone(),
             rows: o.rows,
             cols: o.cols,
-            nodes: o.nodes.iter().map(|&id| map(id)).collect(),
+            nodes,
+            unit: o.unit.clone(),
         })
         .collect();
     Function {
@@ -156,7 +168,9 @@ pub(crate) fn with_graph(f: &Function, graph: Graph, map: impl Fn(Id) -> Id) -> 
 /// Helpers for the passes' unit tests.
 #[cfg(test)]
 pub(crate) mod testutil {
-    use crate::ir::{BinOp, Const, Function, Graph, Id, Node, Output, Role, UnOp};
+    use crate::ir::{
+        BinOp, Const, Function, Graph, Id, InputId, Node, Output, ParamId, Role, UnOp,
+    };
 
     /// A builder of small test functions; inputs are model inputs 0, 1, …; params 0, 1, ….
     #[derive(Default)]
@@ -165,11 +179,11 @@ pub(crate) mod testutil {
     }
 
     impl B {
-        pub fn input(&mut self, i: u32) -> Id {
-            self.g.push(Node::Input(i)).unwrap()
+        pub fn input(&mut self, i: usize) -> Id {
+            self.g.push(Node::Input(InputId::new(i))).unwrap()
         }
-        pub fn param(&mut self, p: u32) -> Id {
-            self.g.push(Node::Param(p)).unwrap()
+        pub fn param(&mut self, p: usize) -> Id {
+            self.g.push(Node::Param(ParamId::new(p))).unwrap()
         }
         pub fn c(&mut self, v: f64) -> Id {
             self.g.push(Node::Const(Const::new(v))).unwrap()
@@ -181,18 +195,19 @@ pub(crate) mod testutil {
             self.g.push(Node::Binary(op, a, b)).unwrap()
         }
         /// A function with `n_inputs` inputs and one 1×k output of `outs`.
-        pub fn finish(self, n_inputs: u32, outs: &[Id]) -> Function {
+        pub fn finish(self, n_inputs: usize, outs: &[Id]) -> Function {
             Function {
                 name: "f".into(),
                 doc: String::new(),
                 equation: String::new(),
                 role: Role::Model,
-                inputs: (0..n_inputs).collect(),
+                inputs: (0..n_inputs).map(InputId::new).collect(),
                 outputs: vec![Output {
                     name: "out".into(),
                     rows: 1,
                     cols: outs.len() as u32,
                     nodes: outs.to_vec(),
+                    unit: None,
                 }],
                 json_nodes: self.g.len(),
                 graph: self.g,

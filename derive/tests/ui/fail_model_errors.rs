@@ -3,7 +3,7 @@
 // docs/errors.md).
 
 mod version {
-    idapbc_derive::model!("tests/fixtures/version2.json");
+    idapbc_derive::model!("tests/fixtures/version1.json");
 }
 
 mod nan {

@@ -22,6 +22,16 @@ fn main() {
     assert!(pair.a.is_sign_negative() && !pair.b.is_sign_negative());
     let g: [[f64; 3]; 1] = m.gains();
     assert_eq!(g[0][0], 2.5);
+    // Parameters by name.
+    let mut q = p;
+    assert_eq!(q.get("K_v"), Some(0.1));
+    assert_eq!(q.get("k_v"), None, "names are case-sensitive");
+    assert_eq!(q.set("l", 2.0), Ok(()));
+    assert_eq!(q.l, 2.0);
+    let e: Result<(), tiny::UnknownParam> = q.set("theta", 1.0);
+    assert_eq!(e, Err(tiny::UnknownParam));
+    assert_eq!(q, Params { l: 2.0, ..p }, "a refused set changes nothing");
+    assert_eq!(tiny::UnknownParam.to_string(), "no parameter of that name");
     let mut m2 = Model::default();
     m2.set_params(&Params { k: 1.0, ..p });
     assert_eq!(m2.scale(0.0), 1.0);
