@@ -9,7 +9,7 @@
 //! Without Python, casadi or a C compiler at build time, [`SKIP`] says why and the
 //! constructors return `Err(SKIP)`.
 
-use controller::model::f64::Params;
+use controller::systems::uips::f64::Params;
 
 mod gen {
     include!(concat!(env!("OUT_DIR"), "/casadi_gen.rs"));

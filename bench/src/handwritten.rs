@@ -1,11 +1,11 @@
-//! The iIDA-PBC law written by hand from `shared/spec/uips-iida-pbc.md`, with nalgebra's
+//! The iIDA-PBC law written by hand from `docs/math/uips.md`, with nalgebra's
 //! `Matrix2`/`Vector2`, an inverse and matrix products: the way a user would write it first.
 //! It is a benchmark baseline, not part of the product (which runs the generated code).
 //!
 //! Everything is computed at every call from the parameters, as such a first version does:
 //! no hoisting, no fusing beyond what the formulas share by name.
 
-use controller::model::f64::Params;
+use controller::systems::uips::f64::Params;
 use nalgebra::{Matrix2, Vector2};
 
 /// `(v, ζ̇, u1, H_d)` of one iIDA-PBC step at `(x, θ, ẋ, θ̇, ζ)`: (10), (17), (24), (25), (37).

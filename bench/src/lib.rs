@@ -3,7 +3,7 @@
 //!
 //! | name | what |
 //! |---|---|
-//! | `generated_f64_libm`, `generated_f32_libm` | the product: `controller::model::{f64,f32}::Model::iida_step` |
+//! | `generated_f64_libm`, `generated_f32_libm` | the product: `controller::systems::uips::{f64,f32}::Model::iida_step` |
 //! | `generated_f64_std`, `generated_f32_std` | the same JSON expanded with `math = std` ([`gen_std`]) |
 //! | `generated_f64_recip`, `generated_f32_recip` | the same JSON with the opt-in, inexact `reciprocals` pass ([`gen_fast`]) |
 //! | `nalgebra_f64` | [`handwritten::iida_step`], the law written by hand from the spec |
@@ -93,9 +93,9 @@ pub fn states_f32(n: usize) -> Vec<[f32; 5]> {
 /// agreement test share. f32 ones take the f64 state rounded and return their outputs as f64.
 pub struct Impls {
     /// The product, f64, libm.
-    pub gen_f64: controller::model::f64::Model,
+    pub gen_f64: controller::systems::uips::f64::Model,
     /// The product, f32, libm.
-    pub gen_f32: controller::model::f32::Model,
+    pub gen_f32: controller::systems::uips::f32::Model,
     /// `math = std`, f64.
     pub std_f64: gen_std::f64::Model,
     /// `math = std`, f32.
@@ -105,7 +105,7 @@ pub struct Impls {
     /// `reciprocals`, f32.
     pub fast_f32: gen_fast::f32::Model,
     /// The parameters, for the hand-written law.
-    pub params: controller::model::f64::Params,
+    pub params: controller::systems::uips::f64::Params,
     /// CasADi's C, or why not.
     pub casadi: Result<casadi::Casadi, &'static str>,
     /// CasADi's C, hoisted, or why not.
@@ -129,10 +129,12 @@ impl Impls {
     /// All of them with the JSON defaults (the paper's simulation values, CS2 case 5 gains).
     #[must_use]
     pub fn new() -> Impls {
-        let params = controller::model::f64::Params::DEFAULT;
+        let params = controller::systems::uips::f64::Params::DEFAULT;
         Impls {
-            gen_f64: controller::model::f64::Model::new(&params),
-            gen_f32: controller::model::f32::Model::new(&controller::model::f32::Params::DEFAULT),
+            gen_f64: controller::systems::uips::f64::Model::new(&params),
+            gen_f32: controller::systems::uips::f32::Model::new(
+                &controller::systems::uips::f32::Params::DEFAULT,
+            ),
             std_f64: gen_std::f64::Model::new(&gen_std::f64::Params::DEFAULT),
             std_f32: gen_std::f32::Model::new(&gen_std::f32::Params::DEFAULT),
             fast_f64: gen_fast::f64::Model::new(&gen_fast::f64::Params::DEFAULT),

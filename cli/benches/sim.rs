@@ -1,6 +1,6 @@
 //! Simulation benchmarks: one CS2 case (30 s, 1 ms output; target ≤ 5 ms) and the whole
-//! `idapbc reproduce` (27 runs, CSVs, figures, report; target ≤ 2 s wall), both with the
-//! generated controller on the plant.
+//! `idapbc reproduce` (every shipped run, CSVs, figures, report), both with the generated
+//! controller on the plant.
 //!
 //! `cargo bench -p idapbc --bench sim`
 
@@ -9,15 +9,15 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use idapbc::reproduce_cmd;
-use idapbc::simulate_cmd::{load_scenario, run_case, Variant};
+use idapbc_experiment::{load_scenario, run_variant_case, Variant};
 
 fn cs2_case(c: &mut Criterion) {
-    let sc = load_scenario("cs2").expect("scenarios/cs2.toml");
+    let sc = load_scenario("cs2").expect("the shipped cs2");
     let v = Variant::new("cs2", sc, None).expect("cs2 settings");
     let case = v.scenario.case(3).expect("case 3");
     c.bench_function("cs2 case 3, 30 s, 1 ms output (Dopri5, continuous)", |b| {
         b.iter(|| {
-            let t = run_case(black_box(&v.config), black_box(case)).expect("simulation");
+            let t = run_variant_case(black_box(&v), black_box(case)).expect("simulation");
             assert_eq!(t.len(), 30_001);
             t
         })
@@ -32,7 +32,15 @@ fn reproduce(c: &mut Criterion) {
         .measurement_time(Duration::from_secs(20))
         .warm_up_time(Duration::from_secs(2));
     g.bench_function("all scenarios and cases, CSVs, SVGs, report.md", |b| {
-        b.iter(|| reproduce_cmd::reproduce(black_box(&plan), &out, false).expect("reproduce"))
+        b.iter(|| {
+            reproduce_cmd::reproduce(
+                black_box(&plan),
+                &out,
+                reproduce_cmd::DEFAULT_CSV_EVERY,
+                false,
+            )
+            .expect("reproduce")
+        })
     });
     g.finish();
     let _ = std::fs::remove_dir_all(&out);

@@ -7,7 +7,7 @@
 //! function). Without `--out` it goes to standard output.
 
 use std::io::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use idapbc_codegen::{
@@ -15,20 +15,34 @@ use idapbc_codegen::{
 };
 pub use idapbc_codegen::{Float, Math};
 
+/// `idapbc codegen`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The model JSON.
+    #[arg(long, default_value = "controller/model/uips.json")]
+    pub model: PathBuf,
+    /// Float type of the generated code: f64 or f32.
+    #[arg(long, default_value = "f64")]
+    pub float: Float,
+    /// Math functions through `libm` (no_std) or `std`.
+    #[arg(long, default_value = "libm")]
+    pub math: Math,
+    /// Output file; standard output if omitted.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
 /// The generated file for `model`, and a one-line summary of it.
 pub fn generate(model: &Path, float: Float, math: Math) -> Result<(String, String)> {
     let bytes = std::fs::read(model).with_context(|| format!("cannot read {}", model.display()))?;
     let parsed = parse(&bytes).map_err(|e| with_file(model, e))?;
     let program = compile(&parsed, &CompileOptions::default()).map_err(|e| with_file(model, e))?;
     let src = emit_file(&program, &EmitOptions { float, math }).map_err(|e| with_file(model, e))?;
-    let step = program
-        .functions
-        .iter()
-        .find(|f| f.name == "iida_step")
-        .and_then(|f| op_count(&program, &f.name))
+    let step_fn = idapbc_codegen::interface::STEP;
+    let step = op_count(&program, step_fn)
         .map(|c| {
             format!(
-                ", iida_step: {} ops per step ({} in the JSON)",
+                ", {step_fn}: {} ops per step ({} in the JSON)",
                 c.step_ops, c.json_nodes
             )
         })
@@ -49,7 +63,12 @@ fn with_file(model: &Path, e: CodegenError) -> anyhow::Error {
 
 /// Generates the standalone file for `model` and writes it to `out` (replacing it only once
 /// the whole file is written), or to standard output.
-pub fn run(model: &Path, float: Float, math: Math, out: Option<&Path>) -> Result<()> {
+pub fn run(args: &Args) -> Result<()> {
+    write(&args.model, args.float, args.math, args.out.as_deref())
+}
+
+/// [`run`] with its arguments spelt out.
+pub fn write(model: &Path, float: Float, math: Math, out: Option<&Path>) -> Result<()> {
     let (src, summary) = generate(model, float, math)?;
     match out {
         None => {
@@ -84,7 +103,7 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("idapbc-codegen-cmd-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let out = dir.join("model.rs");
-        run(&uips(), Float::F32, Math::Libm, Some(&out)).unwrap();
+        write(&uips(), Float::F32, Math::Libm, Some(&out)).unwrap();
         let written = std::fs::read_to_string(&out).unwrap();
         let (src, summary) = generate(&uips(), Float::F32, Math::Libm).unwrap();
         assert_eq!(written, src);
@@ -98,12 +117,12 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("idapbc-codegen-bad-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let bad = dir.join("bad.json");
-        std::fs::write(&bad, br#"{"format": "idapbc-graph", "version": 2}"#).unwrap();
-        let e = run(&bad, Float::F64, Math::Libm, None)
+        std::fs::write(&bad, br#"{"format": "idapbc-graph", "version": 9}"#).unwrap();
+        let e = write(&bad, Float::F64, Math::Libm, None)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("version: unknown version 2"), "{e}");
-        let e = run(&dir.join("missing.json"), Float::F64, Math::Libm, None).unwrap_err();
+        assert!(e.contains("version: unknown version 9"), "{e}");
+        let e = write(&dir.join("missing.json"), Float::F64, Math::Libm, None).unwrap_err();
         assert!(format!("{e:#}").contains("cannot read"));
         std::fs::remove_dir_all(&dir).unwrap();
     }

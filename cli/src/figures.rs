@@ -1,5 +1,6 @@
-//! SVG figures in the spirit of the paper's Figs. 5–13: for one scenario, x, θ, ζ, u1 and the
-//! voltage over time, every case overlaid, a legend, axis labels with units.
+//! SVG figures in the spirit of the paper's Figs. 5–13: for one scenario, the configuration
+//! coordinates, ζ, u1 and the voltage over time, every case overlaid, a legend, axis labels
+//! with the model file's units.
 //!
 //! Only plotters' SVG backend: text is written as SVG `<text>` elements, so no font files
 //! are needed (the viewer picks a sans-serif font). Long runs are decimated to a min/max
@@ -11,16 +12,29 @@ use anyhow::{anyhow, bail, Result};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use plant::Trajectory;
+use idapbc_experiment::{System, Trajectory};
 
-/// The panels: trajectory column, axis label with unit.
-pub const PANELS: [(&str, &str); 5] = [
-    ("x", "x [m]"),
-    ("theta", "θ [rad]"),
-    ("zeta", "ζ [m/s]"),
-    ("u1", "u1 [m/s²]"),
-    ("v", "v (commanded) [V]"),
-];
+use crate::output::{symbol, unit};
+
+/// The panels of a system's figures: trajectory column and axis label with its unit.
+pub fn panels(system: &System) -> Vec<(String, String)> {
+    let mut p: Vec<(String, String)> = system.state[..2]
+        .iter()
+        .map(|q| {
+            (
+                q.to_string(),
+                format!("{} [{}]", symbol(q), unit(system.unit(q))),
+            )
+        })
+        .collect();
+    p.push(("zeta".into(), format!("ζ [{}]", unit(system.unit("zeta")))));
+    p.push(("u1".into(), format!("u1 [{}]", unit(system.unit("u1")))));
+    p.push((
+        "v".into(),
+        format!("v (commanded) [{}]", unit(system.unit("v"))),
+    ));
+    p
+}
 
 /// Tableau 10: distinguishable, and readable by most colour-blind viewers.
 const PALETTE: [(u8, u8, u8); 10] = [
@@ -156,7 +170,12 @@ fn legend_columns(lines: &[Line]) -> usize {
 }
 
 /// Writes the figure of one scenario to `path`.
-pub fn scenario_figure(path: &Path, title: &str, lines: &[Line]) -> Result<()> {
+pub fn scenario_figure(
+    path: &Path,
+    title: &str,
+    panels: &[(String, String)],
+    lines: &[Line],
+) -> Result<()> {
     if lines.is_empty() {
         bail!("{title}: nothing to plot");
     }
@@ -170,7 +189,7 @@ pub fn scenario_figure(path: &Path, title: &str, lines: &[Line]) -> Result<()> {
     let cols = legend_columns(lines);
     let rows = lines.len().div_ceil(cols) as u32;
     let header = 44 + 24 * rows;
-    let height = header + PANEL_H * PANELS.len() as u32;
+    let height = header + PANEL_H * panels.len() as u32;
     let root = SVGBackend::new(path, (WIDTH, height)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let (top, body) = root.split_vertically(header);
@@ -203,9 +222,10 @@ pub fn scenario_figure(path: &Path, title: &str, lines: &[Line]) -> Result<()> {
             .pos(Pos::new(HPos::Left, VPos::Center));
         top.draw_text(&l.label, &text, (x + 40, y)).map_err(err)?;
     }
-    let panels = body.split_evenly((PANELS.len(), 1));
+    let areas = body.split_evenly((panels.len(), 1));
     let buckets = (WIDTH as usize).saturating_sub(100);
-    for (area, (col, ylabel)) in panels.iter().zip(PANELS) {
+    for (area, (col, ylabel)) in areas.iter().zip(panels) {
+        let (col, ylabel) = (col.as_str(), ylabel.as_str());
         let (lo, hi) = y_range(lines, col)?;
         let mut chart = ChartBuilder::on(area)
             .margin_left(10)

@@ -1,9 +1,11 @@
-//! The library behind the `idapbc` command, so that workspace tests can drive it.
+//! The library behind the `idapbc` command: one module per command (its `Args` and `run`),
+//! the figures and the report. The simulations, scenarios and metrics are
+//! `idapbc-experiment`'s; this crate parses arguments, prints, and writes files.
 
 pub mod codegen_cmd;
 pub mod design_cmd;
 pub mod figures;
-pub mod glue;
+pub mod output;
 pub mod report;
 pub mod reproduce_cmd;
 pub mod simulate_cmd;

@@ -1,6 +1,6 @@
-//! `idapbc`: the command line of the toolchain (see README.md and ARCHITECTURE.md).
+//! `idapbc`: the command line of the toolchain. Only argument parsing and dispatch: the work
+//! is in the library (`idapbc::*_cmd`, on top of `idapbc-experiment`).
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -11,7 +11,7 @@ use idapbc::{codegen_cmd, design_cmd, reproduce_cmd, simulate_cmd, verify_cmd};
 #[command(
     name = "idapbc",
     version,
-    about = "IDA-PBC / iIDA-PBC toolchain for the UIPS cart-pole"
+    about = "IDA-PBC / iIDA-PBC toolchain for 2-DOF, one-actuator underactuated systems"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -21,106 +21,30 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run the CasADi design script: build, check the matching residuals, write the JSON.
-    Design {
-        /// Model name known to the design script.
-        #[arg(long, default_value = "uips")]
-        model: String,
-        /// `paper` (the spec's default) or `first-principles`.
-        #[arg(long, default_value = "paper")]
-        convention: String,
-        /// Where to write the JSON.
-        #[arg(long, default_value = "controller/model/uips.json")]
-        out: PathBuf,
-    },
+    Design(design_cmd::Args),
     /// Write the generated model code as a standalone Rust file (needs only `core` and `libm`).
-    Codegen {
-        /// The model JSON.
-        #[arg(long, default_value = "controller/model/uips.json")]
-        model: PathBuf,
-        /// Float type of the generated code: f64 or f32.
-        #[arg(long, default_value = "f64")]
-        float: codegen_cmd::Float,
-        /// Math functions through `libm` (no_std) or `std`.
-        #[arg(long, default_value = "libm")]
-        math: codegen_cmd::Math,
-        /// Output file; standard output if omitted.
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
+    Codegen(codegen_cmd::Args),
     /// Check the matching conditions of a model numerically: one row per residual.
-    Verify {
-        /// The model JSON.
-        #[arg(long, default_value = "controller/model/uips.json")]
-        model: PathBuf,
-        /// A TOML table `name = value` overriding the JSON's parameter defaults.
-        #[arg(long)]
-        params: Option<PathBuf>,
-        /// Points of the domain to evaluate each residual at.
-        #[arg(long, default_value_t = 4096)]
-        points: usize,
-        /// Seed of the point generator (printed, so a run can be repeated).
-        #[arg(long, default_value_t = 20250612)]
-        seed: u64,
-    },
+    Verify(verify_cmd::Args),
     /// Simulate one scenario with the generated controller: a CSV per case and a summary.
-    Simulate {
-        /// A scenario name (`scenarios/<name>.toml`, e.g. `cs2`) or a TOML file path.
-        scenario: String,
-        /// Only this case (its `compare_to` partner is run too, for the metrics).
-        #[arg(long)]
-        case: Option<u32>,
-        /// Where to write `<scenario>-case<N>.csv`.
-        #[arg(long, default_value = "out")]
-        out: PathBuf,
-        /// Replace the scenario's actuator preset.
-        #[arg(long, value_enum)]
-        actuator: Option<simulate_cmd::ActuatorChoice>,
-        /// `text` (a table, then the JSON summary) or `json` (the JSON only).
-        #[arg(long, value_enum, default_value = "text")]
-        format: simulate_cmd::Format,
-    },
-    /// Run every case study of the paper: CSVs, SVG figures and report.md.
-    Reproduce {
-        /// Output directory.
-        #[arg(long, default_value = "out")]
-        out: PathBuf,
-    },
+    Simulate(simulate_cmd::Args),
+    /// Run every shipped case study: CSVs, SVG figures and report.md.
+    Reproduce(reproduce_cmd::Args),
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Design {
-            model,
-            convention,
-            out,
-        } => design_cmd::run(&model, &convention, &out),
-        Command::Codegen {
-            model,
-            float,
-            math,
-            out,
-        } => codegen_cmd::run(&model, float, math, out.as_deref()).map(|()| ExitCode::SUCCESS),
-        Command::Verify {
-            model,
-            params,
-            points,
-            seed,
-        } => verify_cmd::run(&model, params.as_deref(), points, seed).map(|ok| {
+    let result = match Cli::parse().command {
+        Command::Design(a) => design_cmd::run(&a),
+        Command::Codegen(a) => codegen_cmd::run(&a).map(|()| ExitCode::SUCCESS),
+        Command::Verify(a) => verify_cmd::run(&a).map(|ok| {
             if ok {
                 ExitCode::SUCCESS
             } else {
                 ExitCode::FAILURE
             }
         }),
-        Command::Simulate {
-            scenario,
-            case,
-            out,
-            actuator,
-            format,
-        } => simulate_cmd::run(&scenario, case, &out, actuator, format).map(|()| ExitCode::SUCCESS),
-        Command::Reproduce { out } => reproduce_cmd::run(&out).map(|()| ExitCode::SUCCESS),
+        Command::Simulate(a) => simulate_cmd::run(&a).map(|()| ExitCode::SUCCESS),
+        Command::Reproduce(a) => reproduce_cmd::run(&a).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

@@ -1,22 +1,17 @@
-//! `report.md` of `idapbc reproduce`: the predictions of (21) and Remark 6 beside the simulated
-//! values, the metric tables of the paper (NMAE, NRMSE as plain fractions), the residual
-//! oscillation amplitudes, the actuator comparison of EXP, and the figures by relative path.
+//! `report.md` of `idapbc reproduce`, for every system: the predicted equilibria (the model
+//! file's `predictions`: the system's closed form for plain IDA-PBC, Remark 6 for iIDA-PBC)
+//! beside the simulated values, the metric tables of the paper (NMAE, NRMSE as plain
+//! fractions), settling, overshoot, the residual oscillation amplitudes, the comparison of a
+//! scenario run with several actuators, and the figures by relative path.
 //!
 //! Deterministic: the same runs give the same bytes (no dates, no timings).
 
 use std::fmt::Write as _;
 
-use plant::ControlMode;
+use idapbc_experiment::summary::{fmt, fmt_num, CaseSummary, Num, Summary, SET_POINT};
+use idapbc_experiment::{ControlMode, System, Variant};
 
-use crate::simulate_cmd::{fmt, fmt_num, CaseSummary, Num, Summary, Variant};
-
-fn signal_name(s: &str) -> &str {
-    match s {
-        "theta" => "θ",
-        "zeta" => "ζ",
-        other => other,
-    }
-}
+use crate::output::{symbol, unit};
 
 fn cell(n: Option<&Num>) -> String {
     n.map(fmt_num).unwrap_or_else(|| "—".into())
@@ -31,7 +26,7 @@ fn row(o: &mut String, cells: &[String]) {
     let _ = writeln!(o, "| {} |", cells.join(" | "));
 }
 
-fn header(o: &mut String, cells: &[&str]) {
+fn header(o: &mut String, cells: &[String]) {
     let _ = writeln!(o, "| {} |", cells.join(" | "));
     let _ = writeln!(
         o,
@@ -44,19 +39,18 @@ fn uses_mean(s: &Summary) -> bool {
     s.actuator != "ideal"
 }
 
+/// `name [unit]` for a table header.
+fn with_unit(system: &System, name: &str, shown: &str) -> String {
+    format!("{shown} [{}]", unit(system.unit(name)))
+}
+
 /// Which value a prediction is compared with: the final one, or for a non-ideal actuator (which
 /// keeps oscillating) the mean over the steady-state window.
 fn simulated(s: &Summary, c: &CaseSummary, sig: &str) -> Option<f64> {
     if uses_mean(s) {
         c.steady_state.get(sig).and_then(Num::value)
     } else {
-        Some(match sig {
-            "x" => c.finals.x,
-            "theta" => c.finals.theta,
-            "zeta" => c.finals.zeta,
-            "u1" => c.finals.u1,
-            _ => return None,
-        })
+        c.finals.get(sig).copied()
     }
 }
 
@@ -64,19 +58,20 @@ fn opt(v: Option<f64>) -> String {
     v.map(fmt).unwrap_or_else(|| "—".into())
 }
 
-fn predictions(o: &mut String, summaries: &[Summary]) {
-    let _ = writeln!(o, "## Predictions of (21) and Remark 6\n");
+fn predictions(o: &mut String, system: &System, group: &[(&Variant, &Summary)]) {
+    let q = [system.state[0], system.state[1]];
+    let _ = writeln!(o, "### Predicted and simulated equilibria\n");
     let _ = writeln!(
         o,
-        "Predicted by the generated code's `predictions` function (from the design script): with a \
-         constant matched disturbance d, plain IDA-PBC settles at x* = 2 g_d(0) d/(P k), θ* = 0 (21); \
-         iIDA-PBC returns to x = θ = 0 with ζ* = d/(c1 c3) (Remark 6); in every case u1 → u* = g_d(0) d. \
-         A voltage offset v_d is d = −(kt/R) v_d. The simulated value is the one at t = T with an ideal \
-         actuator, and the mean over the scenario's steady-state window with the rig's (it keeps \
-         oscillating).\n"
+        "Predicted by the model file's `predictions` function (from the design script): with a \
+         constant matched disturbance d, plain IDA-PBC settles at the system's shifted \
+         equilibrium, iIDA-PBC returns to q* with ζ* = d/(c1 c3) (Remark 6); in every case \
+         u1 → u* = g_d(q*) d and the voltage → v*. A voltage offset v_d is d = −k v_d. The \
+         simulated value is the one at t = T with an ideal actuator, and the mean over the \
+         scenario's steady-state window otherwise (it keeps oscillating).\n"
     );
     let mut any = false;
-    for s in summaries {
+    for (_, s) in group {
         if s.cases.iter().all(|c| c.predictions.is_none()) {
             continue;
         }
@@ -96,91 +91,84 @@ fn predictions(o: &mut String, summaries: &[Summary]) {
             "**{}** ({} actuator; simulated: {at})\n",
             s.scenario, s.actuator
         );
-        header(
-            o,
-            &[
-                "case",
-                "label",
-                "d",
-                "x* [m]",
-                "x [m]",
-                "θ [rad]",
-                "ζ* [m/s]",
-                "ζ [m/s]",
-                "u* [m/s²]",
-                "u1 [m/s²]",
-            ],
-        );
+        let mut cols = vec!["case".to_string(), "label".into(), "d".into()];
+        for n in q {
+            cols.push(with_unit(system, n, &format!("{}*", symbol(n))));
+            cols.push(with_unit(system, n, &symbol(n)));
+        }
+        cols.push(with_unit(system, "zeta", "ζ*"));
+        cols.push(with_unit(system, "zeta", "ζ"));
+        cols.push(with_unit(system, "u1", "u*"));
+        cols.push(with_unit(system, "u1", "u1"));
+        cols.push(with_unit(system, "v", "v*"));
+        cols.push(with_unit(system, "v", "v"));
+        header(o, &cols);
         for c in &s.cases {
             let Some(p) = &c.predictions else { continue };
-            row(
-                o,
-                &[
-                    c.case.to_string(),
-                    esc(&c.label),
-                    fmt(p.d),
-                    fmt(p.x),
-                    opt(simulated(s, c, "x")),
-                    opt(simulated(s, c, "theta")),
-                    opt(p.zeta),
-                    opt(simulated(s, c, "zeta")),
-                    fmt(p.u1),
-                    opt(simulated(s, c, "u1")),
-                ],
-            );
+            let mut cells = vec![c.case.to_string(), esc(&c.label), fmt(p.d)];
+            for n in q {
+                cells.push(opt(p.q.get(n).copied()));
+                cells.push(opt(simulated(s, c, n)));
+            }
+            cells.push(opt(p.zeta));
+            cells.push(opt(simulated(s, c, "zeta")));
+            cells.push(fmt(p.u1));
+            cells.push(opt(simulated(s, c, "u1")));
+            cells.push(fmt(p.v));
+            cells.push(opt(simulated(s, c, "v")));
+            row(o, &cells);
         }
         let _ = writeln!(o);
     }
     if !any {
-        let _ = writeln!(o, "No scenario has a constant disturbance.\n");
+        let _ = writeln!(
+            o,
+            "No scenario of this system has a constant disturbance.\n"
+        );
     }
 }
 
-fn metrics_table(o: &mut String, s: &Summary) {
-    let signals: Vec<String> = {
-        let mut v: Vec<String> = Vec::new();
-        for c in &s.cases {
-            for m in &c.metrics {
-                if !v.contains(&m.signal) {
-                    v.push(m.signal.clone());
-                }
+fn metrics_table(o: &mut String, system: &System, s: &Summary) {
+    let q = [system.state[0], system.state[1]];
+    let mut signals: Vec<String> = Vec::new();
+    for c in &s.cases {
+        for m in &c.metrics {
+            if !signals.contains(&m.signal) {
+                signals.push(m.signal.clone());
             }
         }
-        v
-    };
+    }
     let mut cols: Vec<String> = vec!["case".into(), "label".into(), "reference".into()];
     for sig in &signals {
-        cols.push(format!("NMAE {}", signal_name(sig)));
-        cols.push(format!("NRMSE {}", signal_name(sig)));
+        cols.push(format!("NMAE {}", symbol(sig)));
+        cols.push(format!("NRMSE {}", symbol(sig)));
     }
     let after = s
         .cases
         .iter()
         .any(|c| c.settling_after_disturbance.is_some());
-    for c in ["t_s x [s]", "t_s θ [s]"] {
-        cols.push(c.into());
+    for n in q {
+        cols.push(format!("t_s {} [s]", symbol(n)));
     }
     if after {
-        cols.push("t_s,d x [s]".into());
-        cols.push("t_s,d θ [s]".into());
+        for n in q {
+            cols.push(format!("t_s,d {} [s]", symbol(n)));
+        }
     }
-    for c in ["overshoot x [m]", "max \\|v\\| [V]"] {
-        cols.push(c.into());
-    }
-    let refs: Vec<&str> = cols.iter().map(String::as_str).collect();
-    header(o, &refs);
+    cols.push(with_unit(
+        system,
+        q[0],
+        &format!("overshoot {}", symbol(q[0])),
+    ));
+    cols.push(with_unit(system, "v", "max \\|v\\|"));
+    header(o, &cols);
     // With partners (CS3), the table is of the compared runs; the partners' own are in summary.json.
-    let paired = s.cases.iter().any(|c| {
-        c.metrics
-            .first()
-            .is_some_and(|m| m.reference != "set point 0")
-    });
+    let paired = s
+        .cases
+        .iter()
+        .any(|c| c.metrics.first().is_some_and(|m| m.reference != SET_POINT));
     for c in &s.cases {
-        if paired
-            && c.metrics
-                .first()
-                .is_some_and(|m| m.reference == "set point 0")
-        {
+        if paired && c.metrics.first().is_some_and(|m| m.reference == SET_POINT) {
             continue;
         }
         let reference = c
@@ -194,148 +182,181 @@ fn metrics_table(o: &mut String, s: &Summary) {
             cells.push(cell(m.map(|m| &m.nmae)));
             cells.push(cell(m.map(|m| &m.nrmse)));
         }
-        cells.push(cell(c.settling_time.get("x")));
-        cells.push(cell(c.settling_time.get("theta")));
+        for n in q {
+            cells.push(cell(c.settling_time.get(n)));
+        }
         if after {
             let a = c.settling_after_disturbance.as_ref();
-            cells.push(cell(a.and_then(|a| a.get("x"))));
-            cells.push(cell(a.and_then(|a| a.get("theta"))));
+            for n in q {
+                cells.push(cell(a.and_then(|a| a.get(n))));
+            }
         }
-        cells.push(cell(c.overshoot.get("x").map(|o| &o.absolute)));
+        cells.push(cell(c.overshoot.get(q[0]).map(|o| &o.absolute)));
         cells.push(fmt(c.max_abs_v));
         row(o, &cells);
     }
     let _ = writeln!(o);
 }
 
-fn amplitude_table(o: &mut String, s: &Summary, window: f64) {
+fn amplitude_table(o: &mut String, system: &System, s: &Summary, window: f64) {
+    let q = [system.state[0], system.state[1]];
     let _ = writeln!(
         o,
         "Residual oscillation amplitude, (max − min)/2 over the last {} s:\n",
         fmt(window)
     );
-    header(
-        o,
-        &[
-            "case",
-            "label",
-            "c1",
-            "c2",
-            "c3",
-            "x [m]",
-            "θ [rad]",
-            "ζ [m/s]",
-            "u1 [m/s²]",
-        ],
-    );
+    let integral = system.integral_gains();
+    let mut cols = vec!["case".to_string(), "label".into()];
+    cols.extend(integral.iter().map(|g| g.to_string()));
+    for n in q {
+        cols.push(with_unit(system, n, &symbol(n)));
+    }
+    cols.push(with_unit(system, "zeta", "ζ"));
+    cols.push(with_unit(system, "u1", "u1"));
+    header(o, &cols);
     for c in &s.cases {
         let a = c.oscillation_amplitude.as_ref();
-        let g = |k: &str| c.gains.get(k).copied().map(fmt).unwrap_or_default();
-        row(
-            o,
-            &[
-                c.case.to_string(),
-                esc(&c.label),
-                g("c1"),
-                g("c2"),
-                g("c3"),
-                cell(a.and_then(|a| a.get("x"))),
-                cell(a.and_then(|a| a.get("theta"))),
-                cell(a.and_then(|a| a.get("zeta"))),
-                cell(a.and_then(|a| a.get("u1"))),
-            ],
-        );
+        let mut cells = vec![c.case.to_string(), esc(&c.label)];
+        for g in &integral {
+            cells.push(c.gains.get(g).copied().map(fmt).unwrap_or_default());
+        }
+        for n in [q[0], q[1], "zeta", "u1"] {
+            cells.push(cell(a.and_then(|a| a.get(n))));
+        }
+        row(o, &cells);
     }
     let _ = writeln!(o);
 }
 
 /// Variants of one scenario file with different actuators, side by side (EXP).
-fn actuator_comparison(o: &mut String, group: &[(&Variant, &Summary)]) {
+fn actuator_comparison(o: &mut String, system: &System, group: &[(&Variant, &Summary)]) {
+    let q = [system.state[0], system.state[1]];
     let base = &group[0].0.scenario;
-    let _ = writeln!(o, "## {}: ideal and rig actuator\n", base.name);
+    let _ = writeln!(o, "### {}: the actuators side by side\n", base.name);
     let w = base.metrics.steady_state_window;
     let _ = writeln!(
         o,
-        "The same cases with each actuator. x̄, θ̄: mean over the last {} s; amplitude: (max − min)/2 \
+        "The same cases with each actuator. Means over the last {} s; amplitude: (max − min)/2 \
          over the last {} s (— when the scenario sets no window).\n",
         fmt(w),
-        base.metrics.oscillation_window.map(fmt).unwrap_or_else(|| "—".into())
+        base.metrics
+            .oscillation_window
+            .map(fmt)
+            .unwrap_or_else(|| "—".into())
     );
-    header(
-        o,
-        &[
-            "case",
-            "label",
-            "actuator",
-            "x̄ [m]",
-            "θ̄ [rad]",
-            "x* [m]",
-            "amplitude x [m]",
-            "amplitude θ [rad]",
-            "max \\|v\\| [V]",
-            "max \\|v_motor\\| [V]",
-        ],
-    );
+    let mut cols = vec!["case".to_string(), "label".into(), "actuator".into()];
+    for n in q {
+        cols.push(with_unit(system, n, &format!("mean {}", symbol(n))));
+    }
+    cols.push(with_unit(system, q[0], &format!("{}*", symbol(q[0]))));
+    for n in q {
+        cols.push(with_unit(system, n, &format!("amplitude {}", symbol(n))));
+    }
+    cols.push(with_unit(system, "v", "max \\|v\\|"));
+    cols.push(with_unit(system, "v", "max \\|v_motor\\|"));
+    header(o, &cols);
     for c in &base.cases {
         for (_, s) in group {
             let Some(cs) = s.cases.iter().find(|k| k.case == c.number) else {
                 continue;
             };
             let a = cs.oscillation_amplitude.as_ref();
-            row(
-                o,
-                &[
-                    c.number.to_string(),
-                    esc(&c.label),
-                    s.actuator.clone(),
-                    cell(cs.steady_state.get("x")),
-                    cell(cs.steady_state.get("theta")),
-                    opt(cs.predictions.as_ref().map(|p| p.x)),
-                    cell(a.and_then(|a| a.get("x"))),
-                    cell(a.and_then(|a| a.get("theta"))),
-                    fmt(cs.max_abs_v),
-                    fmt(cs.max_abs_v_motor),
-                ],
-            );
+            let mut cells = vec![c.number.to_string(), esc(&c.label), s.actuator.clone()];
+            for n in q {
+                cells.push(cell(cs.steady_state.get(n)));
+            }
+            cells.push(opt(cs
+                .predictions
+                .as_ref()
+                .and_then(|p| p.q.get(q[0]).copied())));
+            for n in q {
+                cells.push(cell(a.and_then(|a| a.get(n))));
+            }
+            cells.push(fmt(cs.max_abs_v));
+            cells.push(fmt(cs.max_abs_v_motor));
+            row(o, &cells);
         }
     }
     let _ = writeln!(o);
 }
 
+fn variant_section(o: &mut String, system: &System, v: &Variant, s: &Summary) {
+    let _ = writeln!(
+        o,
+        "<a id=\"{}\"></a>\n\n### {}: {}\n",
+        v.name, v.name, v.description
+    );
+    let control = match v.config.mode {
+        ControlMode::Continuous => {
+            "continuous control (the law inside the ODE right-hand side)".to_string()
+        }
+        ControlMode::Sampled { fs } => {
+            format!("sampled control at {} Hz (zero-order hold)", fmt(fs))
+        }
+    };
+    let _ = writeln!(
+        o,
+        "{} actuator, {control}, {} s.\n",
+        s.actuator,
+        fmt(s.duration)
+    );
+    if !v.scenario.notes.trim().is_empty() {
+        let _ = writeln!(o, "{}\n", v.scenario.notes.trim());
+    }
+    let _ = writeln!(o, "![{} trajectories](figures/{}.svg)\n", v.name, v.name);
+    let partner = s
+        .cases
+        .iter()
+        .any(|c| c.metrics.first().is_some_and(|m| m.reference != SET_POINT));
+    let q: Vec<String> = system.state[..2].iter().map(|n| symbol(n)).collect();
+    if partner {
+        let _ = writeln!(
+            o,
+            "Metrics of each run against its partner (`compare_to`; same colour, dashed in the figure):\n"
+        );
+    } else {
+        let _ = writeln!(
+            o,
+            "Metrics of {} against the set point q*:\n",
+            q.join(" and ")
+        );
+    }
+    metrics_table(o, system, s);
+    if let Some(w) = v.scenario.metrics.oscillation_window {
+        amplitude_table(o, system, s, w);
+    }
+}
+
 /// The whole report; figures are at `figures/<variant>.svg`, CSVs beside the report.
 pub fn render(plan: &[Variant], summaries: &[Summary]) -> String {
     let mut o = String::new();
-    let _ = writeln!(o, "# The paper's case studies, reproduced\n");
+    let _ = writeln!(o, "# The case studies, reproduced\n");
     let _ = writeln!(
         o,
-        "Made by `idapbc reproduce`. The controller is the generated iIDA-PBC (IDA-PBC when \
-         c1 = c2 = c3 = 0) of `controller/model/uips.json`, running on the scenario's own plant \
-         parameters; the plant is the independent model (9) of the `plant` crate. Each case's \
-         trajectory is in `<scenario>-case<N>.csv` beside this file (a row every output step, \
-         0 to T inclusive), every number below is also in `summary.json`. NMAE and NRMSE are plain \
-         fractions, normalised by the range of the signal under test (spec section 5). Settling \
-         time t_s: of the initial transient (up to the disturbance onset, if any), into a band of \
-         the scenario's `settling_band` times the largest deviation around the steady state before \
-         the onset; t_s,d: the same for the response to the disturbance, counted from its onset \
-         (— when not settled). Overshoot: of the initial transient, past that steady state.\n"
+        "Made by `idapbc reproduce`. In every run the controller is the generated iIDA-PBC \
+         (IDA-PBC when its integral gains are 0) of `controller/model/<system>.json`, on its \
+         nominal parameters (the scenario's plant parameters and the case's gains); the plant is \
+         the independent, hand-written model of the `plant` crate. Each case's trajectory is in \
+         `<scenario>-case<N>.csv` beside this file, every number below is also in \
+         `summary.json`. NMAE and NRMSE are plain fractions, normalised by the range of the \
+         signal under test. Settling time t_s: of the initial transient (up to the disturbance \
+         onset, if any), into a band of the scenario's `settling_band` times the largest \
+         deviation around the steady state before the onset; t_s,d: the same for the response \
+         to the disturbance, counted from its onset (— when not settled). Overshoot: of the \
+         initial transient, past that steady state.\n"
     );
     let _ = writeln!(
         o,
-        "Not printed in the paper, so assumed (spec section 5): CS4's c3 list {{0.1, 1, 10}}; \
-         EXP's K_v = K̂_v = 25 and c2 = 0.2, its 1 kHz sampled control, and the rig parameters other \
-         than M, J, kt, R (the simulation values).\n"
+        "| scenario | system | description | actuator | control | T [s] | cases |"
     );
-    let _ = writeln!(
-        o,
-        "| scenario | description | actuator | control | T [s] | cases |"
-    );
-    let _ = writeln!(o, "|---|---|---|---|---|---|");
+    let _ = writeln!(o, "|---|---|---|---|---|---|---|");
     for (v, s) in plan.iter().zip(summaries) {
         let _ = writeln!(
             o,
-            "| [{}](#{}) | {} | {} | {} | {} | {} |",
+            "| [{}](#{}) | {} | {} | {} | {} | {} | {} |",
             v.name,
             v.name,
+            v.system.name,
             esc(&v.description),
             s.actuator,
             s.control,
@@ -344,58 +365,39 @@ pub fn render(plan: &[Variant], summaries: &[Summary]) -> String {
         );
     }
     let _ = writeln!(o);
-    predictions(&mut o, summaries);
-
-    let mut done_groups: Vec<&str> = Vec::new();
-    for (i, (v, s)) in plan.iter().zip(summaries).enumerate() {
-        let _ = writeln!(
-            o,
-            "<a id=\"{}\"></a>\n\n## {}: {}\n",
-            v.name, v.name, v.description
-        );
-        let control = match v.config.mode {
-            ControlMode::Continuous => {
-                "continuous control (the law inside the ODE right-hand side)".to_string()
-            }
-            ControlMode::Sampled { fs } => {
-                format!("sampled control at {} Hz (zero-order hold)", fmt(fs))
-            }
-        };
-        let _ = writeln!(
-            o,
-            "{} actuator, {control}, {} s.\n",
-            s.actuator,
-            fmt(s.duration)
-        );
-        let _ = writeln!(o, "![{} trajectories](figures/{}.svg)\n", v.name, v.name);
-        let partner = s.cases.iter().any(|c| {
-            c.metrics
-                .first()
-                .is_some_and(|m| m.reference != "set point 0")
-        });
-        if partner {
-            let _ = writeln!(
-                o,
-                "Metrics of each run against its partner (`compare_to`; same colour, dashed in the figure):\n"
-            );
-        } else {
-            let _ = writeln!(o, "Metrics of x and θ against the set point 0:\n");
+    let mut systems: Vec<&'static System> = Vec::new();
+    for v in plan {
+        if !systems.iter().any(|s| std::ptr::eq(*s, v.system)) {
+            systems.push(v.system);
         }
-        metrics_table(&mut o, s);
-        if let Some(w) = v.scenario.metrics.oscillation_window {
-            amplitude_table(&mut o, s, w);
-        }
-        // After the last variant of a scenario file run with several actuators: the comparison.
-        let base = v.scenario.name.as_str();
+    }
+    for system in systems {
         let group: Vec<(&Variant, &Summary)> = plan
             .iter()
             .zip(summaries)
-            .filter(|(w, _)| w.scenario.name == base)
+            .filter(|(v, _)| std::ptr::eq(v.system, system))
             .collect();
-        let last_of_group = plan.iter().skip(i + 1).all(|w| w.scenario.name != base);
-        if group.len() > 1 && last_of_group && !done_groups.contains(&base) {
-            done_groups.push(base);
-            actuator_comparison(&mut o, &group);
+        let spec = system.model().spec.clone().unwrap_or_default();
+        let _ = writeln!(o, "## System `{}` ({spec})\n", system.name);
+        predictions(&mut o, system, &group);
+        let mut done: Vec<&str> = Vec::new();
+        for (i, (v, s)) in group.iter().enumerate() {
+            variant_section(&mut o, system, v, s);
+            // After the last variant of a scenario file run with several actuators: the comparison.
+            let base = v.scenario.name.as_str();
+            let same: Vec<(&Variant, &Summary)> = group
+                .iter()
+                .filter(|(w, _)| w.scenario.name == base)
+                .copied()
+                .collect();
+            let last = group
+                .iter()
+                .skip(i + 1)
+                .all(|(w, _)| w.scenario.name != base);
+            if same.len() > 1 && last && !done.contains(&base) {
+                done.push(base);
+                actuator_comparison(&mut o, system, &same);
+            }
         }
     }
     o

@@ -1,43 +1,49 @@
-//! `idapbc reproduce`: every case study of the paper (spec section 5), with CSVs, SVG figures
-//! and `report.md`.
+//! `idapbc reproduce`: every shipped case study of every system, with CSVs, SVG figures and
+//! `report.md`.
 //!
-//! EXP runs twice, with the rig actuator of its scenario file and with an ideal one (the
-//! predictions of (21) and Remark 6 hold only for the latter). Every (scenario, case) is an
-//! independent job; jobs run on up to two threads and results are put back in their order, so
-//! the output is the same whatever the scheduling.
+//! The plan is the shipped scenarios whose `[reproduce]` table includes them, each also run
+//! with the actuators it lists (EXP with an ideal one, where the predictions hold). Every
+//! (variant, case) is an independent job; jobs run in parallel (rayon) and results are put
+//! back in their order, so the output is the same whatever the scheduling.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
+use idapbc_experiment::summary::{summary, Summary};
+use idapbc_experiment::{
+    load_scenario, run_variant_case, shipped_names, Case, Trajectory, Variant,
+};
 use indicatif::{ProgressBar, ProgressStyle};
-use plant::{Case, SimConfig, Trajectory};
+use rayon::prelude::*;
 
 use crate::figures::{self, Line};
+use crate::output::{print_out, write_csv};
 use crate::report;
-use crate::simulate_cmd::{self, ActuatorChoice, Summary, Variant};
 
-/// The paper's scenarios, in the report's order.
-pub const SCENARIOS: [&str; 5] = ["cs1", "cs2", "cs3", "cs4", "exp"];
+/// The CSV row step of `reproduce` by default: every 10th output step (10 ms for the shipped
+/// 1 ms grids). The numbers of the report are computed on the full grid either way.
+pub const DEFAULT_CSV_EVERY: usize = 10;
 
-/// The default plan: `scenarios/cs1..cs4.toml` and `exp.toml`, EXP with both actuators.
+/// `idapbc reproduce`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Output directory.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    /// Write every output step to the CSVs (about 150 MB) instead of every 10th.
+    #[arg(long)]
+    pub full_rate: bool,
+}
+
+/// The default plan: every shipped scenario that `[reproduce]` includes, and its variants.
 pub fn default_plan() -> Result<Vec<Variant>> {
     let mut plan = Vec::new();
-    for name in SCENARIOS {
-        let sc = simulate_cmd::load_scenario(name)?;
-        let own = sc.actuator.actuator();
-        let base = Variant::new(&sc.name.clone(), sc.clone(), None)?;
-        plan.push(base);
-        if name == "exp" {
-            // The other actuator(s): the paper's rig, and the ideal one of the predictions.
-            for choice in [ActuatorChoice::Rig, ActuatorChoice::Ideal] {
-                if own != choice.actuator() && !(choice == ActuatorChoice::Ideal && own.is_ideal())
-                {
-                    let vname = format!("{}-{}", sc.name, choice.name());
-                    plan.push(Variant::new(&vname, sc.clone(), Some(choice))?);
-                }
-            }
+    for name in shipped_names() {
+        let sc = load_scenario(name)?;
+        if sc.reproduce.include {
+            plan.extend(Variant::all_of(&sc)?);
         }
     }
     Ok(plan)
@@ -50,13 +56,6 @@ pub struct Output {
     pub figures: Vec<PathBuf>,
     pub csvs: Vec<PathBuf>,
     pub summaries: Vec<Summary>,
-}
-
-/// One run of a plan's case: which variant, which case.
-struct Job<'a> {
-    variant: usize,
-    config: &'a SimConfig,
-    case: &'a Case,
 }
 
 /// The colours and dash of the lines of a scenario: a case and the `compare_to` partner it is
@@ -95,26 +94,18 @@ pub fn lines<'a>(v: &Variant, trajs: &'a BTreeMap<u32, Trajectory>) -> Vec<Line<
         .collect()
 }
 
-/// Runs a plan into `out`: CSVs, `figures/<variant>.svg`, `summary.json`, `report.md`.
-pub fn reproduce(plan: &[Variant], out: &Path, progress: bool) -> Result<Output> {
+/// Runs a plan into `out`: CSVs (every `csv_every`-th row), `figures/<variant>.svg`,
+/// `summary.json`, `report.md`.
+pub fn reproduce(plan: &[Variant], out: &Path, csv_every: usize, progress: bool) -> Result<Output> {
     std::fs::create_dir_all(out.join("figures"))
         .with_context(|| format!("cannot create {}", out.join("figures").display()))?;
-    let mut jobs: Vec<Job> = Vec::new();
-    for (vi, v) in plan.iter().enumerate() {
-        for case in &v.scenario.cases {
-            jobs.push(Job {
-                variant: vi,
-                config: &v.config,
-                case,
-            });
-        }
-    }
-    // Longest runs first, for a better split over the threads (the results keep their order).
-    let mut order: Vec<usize> = (0..jobs.len()).collect();
-    order.sort_by(|&a, &b| jobs[b].config.duration.total_cmp(&jobs[a].config.duration));
-
+    let jobs: Vec<(usize, &Case)> = plan
+        .iter()
+        .enumerate()
+        .flat_map(|(vi, v)| v.scenario.cases.iter().map(move |c| (vi, c)))
+        .collect();
     let bar = if progress {
-        ProgressBar::new(order.len() as u64)
+        ProgressBar::new(jobs.len() as u64)
     } else {
         ProgressBar::hidden()
     };
@@ -123,50 +114,54 @@ pub fn reproduce(plan: &[Variant], out: &Path, progress: bool) -> Result<Output>
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
-    let threads = simulate_cmd::default_threads();
     // Each job simulates and writes its CSV, so that the writing overlaps the other runs.
-    let results = simulate_cmd::parallel_map(order.len(), threads, &|k| {
-        let job = &jobs[order[k]];
-        let v = &plan[job.variant];
-        let r = simulate_cmd::run_case(job.config, job.case)
-            .and_then(|t| {
-                let name = v.csv_name(job.case.number);
-                let path = simulate_cmd::write_csv(out, &name, &t)?;
+    let results: Vec<Result<(Trajectory, String, PathBuf)>> = jobs
+        .par_iter()
+        .map(|&(vi, case)| {
+            let v = &plan[vi];
+            let r = run_variant_case(v, case).and_then(|t| {
+                let name = v.csv_name(case.number);
+                let path = write_csv(out, &name, &t, csv_every)?;
                 Ok((t, name, path))
-            })
-            .with_context(|| format!("scenario {}", v.name));
-        bar.set_message(format!("{} case {}", v.name, job.case.number));
-        bar.inc(1);
-        r
-    });
+            });
+            bar.set_message(format!("{} case {}", v.name, case.number));
+            bar.inc(1);
+            r
+        })
+        .collect();
     bar.finish_and_clear();
 
     let mut trajs: Vec<BTreeMap<u32, Trajectory>> = plan.iter().map(|_| BTreeMap::new()).collect();
     let mut names: Vec<BTreeMap<u32, String>> = plan.iter().map(|_| BTreeMap::new()).collect();
     let mut csvs = Vec::new();
-    for (k, r) in order.iter().zip(results) {
-        let job = &jobs[*k];
+    for (&(vi, case), r) in jobs.iter().zip(results) {
         let (t, name, path) = r?;
-        trajs[job.variant].insert(job.case.number, t);
-        names[job.variant].insert(job.case.number, name);
+        trajs[vi].insert(case.number, t);
+        names[vi].insert(case.number, name);
         csvs.push(path);
     }
     csvs.sort();
 
-    let figs: Vec<PathBuf> = simulate_cmd::parallel_map(plan.len(), threads, &|i| {
-        let v = &plan[i];
-        let fig = out.join("figures").join(format!("{}.svg", v.name));
-        let title = format!("{}: {}", v.name, v.description);
-        figures::scenario_figure(&fig, &title, &lines(v, &trajs[i]))
+    let figs: Vec<PathBuf> = plan
+        .par_iter()
+        .enumerate()
+        .map(|(i, v)| {
+            let fig = out.join("figures").join(format!("{}.svg", v.name));
+            let title = format!("{}: {}", v.name, v.description);
+            figures::scenario_figure(
+                &fig,
+                &title,
+                &figures::panels(v.system),
+                &lines(v, &trajs[i]),
+            )
             .with_context(|| format!("figure of {}", v.name))?;
-        Ok::<_, anyhow::Error>(fig)
-    })
-    .into_iter()
-    .collect::<Result<_>>()?;
+            Ok::<_, anyhow::Error>(fig)
+        })
+        .collect::<Result<_>>()?;
     let mut summaries = Vec::new();
     for (i, v) in plan.iter().enumerate() {
         let cases: Vec<u32> = v.scenario.cases.iter().map(|c| c.number).collect();
-        summaries.push(simulate_cmd::summary(v, &cases, &trajs[i], &|n| {
+        summaries.push(summary(v, &cases, &trajs[i], &|n| {
             names[i].get(&n).cloned()
         })?);
     }
@@ -187,16 +182,22 @@ pub fn reproduce(plan: &[Variant], out: &Path, progress: bool) -> Result<Output>
 }
 
 /// The `idapbc reproduce` command.
-pub fn run(out: &Path) -> Result<()> {
+pub fn run(args: &Args) -> Result<()> {
     let plan = default_plan()?;
     let t0 = Instant::now();
-    let o = reproduce(&plan, out, true)?;
-    simulate_cmd::print_out(&format!(
-        "idapbc reproduce: {} scenario variants, {} runs in {:.2} s: {} CSVs, {} figures, {}\n",
+    let every = if args.full_rate { 1 } else { DEFAULT_CSV_EVERY };
+    let o = reproduce(&plan, &args.out, every, true)?;
+    print_out(&format!(
+        "idapbc reproduce: {} scenario variants, {} runs in {:.2} s: {} CSVs ({}), {} figures, {}\n",
         plan.len(),
         o.csvs.len(),
         t0.elapsed().as_secs_f64(),
         o.csvs.len(),
+        if every == 1 {
+            "every output step".to_string()
+        } else {
+            format!("every {every}th output step; --full-rate for all")
+        },
         o.figures.len(),
         o.report.display()
     ))

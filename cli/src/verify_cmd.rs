@@ -1,17 +1,35 @@
 //! `idapbc verify`: the matching conditions, checked numerically before a design is trusted.
 //!
 //! Every function with role `residual` in the JSON (the kinetic PDE (14), the potential
-//! PDE (15), the inertia ODE, the matching of (12) with (16)) is evaluated by codegen's IR
+//! PDE (15), an inertia ODE, the matching of (12) with (16)) is evaluated by codegen's IR
 //! interpreter, without compiling anything, at a deterministic spread of points of the
-//! inputs' declared domains. Also checked: M_d > 0 at every point, and that q* = 0 is a
-//! strict minimum of Ω_d (`equilibrium_check`).
+//! inputs' declared domains. Also checked: M_d > 0 at every point, and that q* is a strict
+//! minimum of V_d (`equilibrium_check`). Nothing here knows a system.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, bail, Context, Result};
+use idapbc_codegen::interface;
 use idapbc_codegen::ir::{Function, Model, Role};
+
+/// `idapbc verify`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The model JSON.
+    #[arg(long, default_value = "controller/model/uips.json")]
+    pub model: PathBuf,
+    /// A TOML table `name = value` overriding the JSON's parameter defaults.
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// Points of the domain to evaluate each residual at.
+    #[arg(long, default_value_t = 4096)]
+    pub points: usize,
+    /// Seed of the point generator (printed, so a run can be repeated).
+    #[arg(long, default_value_t = 20250612)]
+    pub seed: u64,
+}
 
 /// Relative residual above which a check fails (the design script uses the same bound).
 pub const REL_TOL: f64 = 1e-9;
@@ -84,23 +102,22 @@ impl SplitMix {
     }
 }
 
-/// `points` points of every input's domain; the first ones put θ at its edges and at 0.
+/// `points` points of every input's domain; the first three put every guarded input at its
+/// two edges and at the middle, where the law is closest to singular.
 pub fn sample(model: &Model, points: usize, seed: u64) -> Vec<Vec<f64>> {
     let mut rng = SplitMix(seed);
-    let theta = model.inputs.iter().position(|i| i.name == "theta");
     (0..points)
         .map(|k| {
             model
                 .inputs
                 .iter()
-                .enumerate()
-                .map(|(i, d)| {
+                .map(|d| {
                     let [lo, hi] = d.domain;
                     let u = rng.next_f64();
-                    match (Some(i) == theta, k) {
+                    match (d.guarded, k) {
                         (true, 0) => lo,
                         (true, 1) => hi,
-                        (true, 2) => 0.0,
+                        (true, 2) => 0.5 * (lo + hi),
                         _ => lo + (hi - lo) * u,
                     }
                 })
@@ -157,14 +174,14 @@ pub fn check_param_rules(model: &Model, values: &[f64]) -> Result<()> {
 }
 
 fn eval(f: &Function, pt: &[f64], params: &[f64]) -> Result<Vec<Vec<f64>>> {
-    let args: Vec<f64> = f.inputs.iter().map(|&i| pt[i as usize]).collect();
+    let args: Vec<f64> = f.inputs.iter().map(|&i| pt[i.index()]).collect();
     idapbc_codegen::interp::eval(f, &args, params).map_err(|e| anyhow!("{}: {e}", f.name))
 }
 
 fn point_of(model: &Model, f: &Function, pt: &[f64]) -> Vec<(String, f64)> {
     f.inputs
         .iter()
-        .map(|&i| (model.inputs[i as usize].name.clone(), pt[i as usize]))
+        .map(|&i| (model.inputs[i.index()].name.clone(), pt[i.index()]))
         .collect()
 }
 
@@ -209,11 +226,11 @@ pub fn verify(model: &Model, params: &[f64], points: usize, seed: u64) -> Result
         row.pass = row.max_rel <= REL_TOL;
         rows.push(row);
     }
-    if let Some(f) = model.function("M_d") {
+    if let Some(f) = model.function(interface::M_D) {
         rows.push(inertia_pd(model, f, &pts, params)?);
     }
-    if let Some(f) = model.function("equilibrium_check") {
-        rows.push(equilibrium(f, params)?);
+    if let Some(f) = model.function(interface::EQUILIBRIUM) {
+        rows.push(equilibrium(model, f, params)?);
     }
     Ok(Report { seed, points, rows })
 }
@@ -251,26 +268,52 @@ fn inertia_pd(model: &Model, f: &Function, pts: &[Vec<f64>], params: &[f64]) -> 
     Ok(row)
 }
 
-/// ∇Ω_d(0) = 0 and ∇²Ω_d(0) > 0 (spec section 3).
-fn equilibrium(f: &Function, params: &[f64]) -> Result<Row> {
+/// The design's equilibrium q*, by the names of the configuration inputs, from the model's
+/// `predictions` (`x_iida`); empty if the model has none.
+fn q_star(model: &Model, params: &[f64]) -> Vec<(String, f64)> {
+    let Some(f) = model.function(interface::PREDICTIONS) else {
+        return Vec::new();
+    };
+    let Some(k) = f.outputs.iter().position(|o| o.name == "x_iida") else {
+        return Vec::new();
+    };
+    let Ok(out) = idapbc_codegen::interp::eval(f, &[0.0], params) else {
+        return Vec::new();
+    };
+    model
+        .inputs
+        .iter()
+        .filter(|i| i.role == Some(idapbc_codegen::ir::InputRole::Q))
+        .zip(&out[k])
+        .map(|(i, v)| (i.name.clone(), *v))
+        .collect()
+}
+
+/// ∇V_d(q*) = 0 and ∇²V_d(q*) > 0.
+fn equilibrium(model: &Model, f: &Function, params: &[f64]) -> Result<Row> {
     let out =
         idapbc_codegen::interp::eval(f, &[], params).map_err(|e| anyhow!("{}: {e}", f.name))?;
     let (grad, h) = (&out[0], &out[1]);
     let scale = h.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
     let gmax = grad.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let pd = h[0] > 0.0 && h[0] * h[3] - h[1] * h[2] > 0.0;
+    let pd = h.len() == 4 && h[0] > 0.0 && h[0] * h[3] - h[1] * h[2] > 0.0;
     Ok(Row {
         name: f.name.clone(),
         equation: f.equation.clone(),
         max_abs: gmax,
         max_rel: gmax / scale,
-        worst: vec![("x".into(), 0.0), ("theta".into(), 0.0)],
+        worst: q_star(model, params),
         pass: pd && gmax / scale <= REL_TOL && grad.iter().all(|g| g.is_finite()),
     })
 }
 
 /// The `idapbc verify` command.
-pub fn run(
+pub fn run(args: &Args) -> Result<bool> {
+    check(&args.model, args.params.as_deref(), args.points, args.seed)
+}
+
+/// [`run`] with its arguments spelt out: prints the table, and whether every check passed.
+pub fn check(
     model_path: &Path,
     params_path: Option<&Path>,
     points: usize,

@@ -23,60 +23,56 @@ impl fmt::Display for ParamError {
     }
 }
 
-/// Which measured or internal quantity an error is about.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Quantity {
-    X,
-    Theta,
-    XDot,
-    ThetaDot,
-    Zeta,
-    Dt,
-    Voltage,
-    ZetaDot,
-}
-
-impl Quantity {
-    pub fn name(self) -> &'static str {
-        match self {
-            Quantity::X => "x",
-            Quantity::Theta => "theta",
-            Quantity::XDot => "x_dot",
-            Quantity::ThetaDot => "theta_dot",
-            Quantity::Zeta => "zeta",
-            Quantity::Dt => "dt",
-            Quantity::Voltage => "v",
-            Quantity::ZetaDot => "zeta_dot",
-        }
-    }
+/// The names of the quantities a step error can be about besides the model's state inputs.
+pub mod names {
+    /// The iIDA-PBC integral state ζ (25).
+    pub const ZETA: &str = "zeta";
+    /// The voltage of the actuator map.
+    pub const VOLTAGE: &str = "v";
+    /// ζ̇ (25).
+    pub const ZETA_DOT: &str = "zeta_dot";
 }
 
 /// Why a step produced no voltage. The controller's state is left as it was.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum StepError {
-    /// A measurement (or ζ) is NaN or infinite.
-    NonFiniteInput { quantity: Quantity, value: f64 },
-    /// |θ| ≥ θ_max: M_d loses rank at ±π/2, the law is undefined there (Remark 3).
-    OutOfDomain { theta: f64, theta_max: f64 },
+    /// A measurement (or ζ) is NaN or infinite. `name` is a state input's or `zeta`.
+    NonFiniteInput { name: &'static str, value: f64 },
+    /// A guarded state input is outside the closed interval the design is certified on
+    /// (the cart-pole's θ: M_d loses rank at ±π/2, Remark 3).
+    OutOfDomain {
+        name: &'static str,
+        value: f64,
+        lo: f64,
+        hi: f64,
+    },
     /// The time step is not finite and positive.
     BadTimeStep { dt: f64 },
-    /// The law evaluated to NaN or infinity (e.g. huge momenta overflowed).
-    NonFiniteOutput { quantity: Quantity, value: f64 },
+    /// The law evaluated to NaN or infinity (e.g. huge momenta overflowed). `name` is `v`,
+    /// `zeta_dot` or `zeta`.
+    NonFiniteOutput { name: &'static str, value: f64 },
 }
 
 impl fmt::Display for StepError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
-            StepError::NonFiniteInput { quantity, value } => {
-                write!(f, "non-finite input {} = {}", quantity.name(), value)
+            StepError::NonFiniteInput { name, value } => {
+                write!(f, "non-finite input {name} = {value}")
             }
-            StepError::OutOfDomain { theta, theta_max } => write!(
+            StepError::OutOfDomain {
+                name,
+                value,
+                lo,
+                hi,
+            } => write!(
                 f,
-                "theta = {theta} rad is outside the law's domain |theta| < {theta_max} (M_d is singular at ±pi/2)"
+                "{name} = {value} is outside the law's certified domain [{lo}, {hi}]"
             ),
-            StepError::BadTimeStep { dt } => write!(f, "time step dt = {dt} s must be finite and > 0"),
-            StepError::NonFiniteOutput { quantity, value } => {
-                write!(f, "the law produced a non-finite {} = {}", quantity.name(), value)
+            StepError::BadTimeStep { dt } => {
+                write!(f, "time step dt = {dt} s must be finite and > 0")
+            }
+            StepError::NonFiniteOutput { name, value } => {
+                write!(f, "the law produced a non-finite {name} = {value}")
             }
         }
     }

@@ -1,61 +1,18 @@
 //! The controllers: [`IdaPbc`] (13)-(17) and [`IIdaPbc`] (24)-(37).
 
-use crate::error::{ParamError, Quantity, StepError};
+use crate::error::{names, ParamError, StepError};
 use crate::law::{Diagnostics, Law, Raw};
 use crate::real::Real;
 
-/// A measured state (x, θ, ẋ, θ̇) in SI units: m, rad, m/s, rad/s.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct State<T> {
-    pub x: T,
-    pub theta: T,
-    pub x_dot: T,
-    pub theta_dot: T,
-}
-
-impl<T: Real> State<T> {
-    pub fn new(x: T, theta: T, x_dot: T, theta_dot: T) -> Self {
-        State {
-            x,
-            theta,
-            x_dot,
-            theta_dot,
-        }
-    }
-    fn array(&self) -> [T; 4] {
-        [self.x, self.theta, self.x_dot, self.theta_dot]
-    }
-}
-
-/// What the controllers need besides the parameters.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// What the controllers need besides the parameters and the model's guard.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Config<T> {
-    /// Steps with |θ| ≥ θ_max are refused. Must be in (0, π/2): M_d loses rank at ±π/2 (Remark 3).
-    pub theta_max: T,
     /// Saturate the voltage at ±v_max; `None` applies it unsaturated.
     pub v_max: Option<T>,
 }
 
-impl<T: Real> Default for Config<T> {
-    /// θ_max = 1.5 rad, the domain the design is checked on; no saturation.
-    fn default() -> Self {
-        Config {
-            theta_max: T::from_f64(1.5),
-            v_max: None,
-        }
-    }
-}
-
 impl<T: Real> Config<T> {
     fn validate(&self) -> Result<(), ParamError> {
-        let tm = self.theta_max.to_f64();
-        if !(tm.is_finite() && tm > 0.0 && tm < core::f64::consts::FRAC_PI_2) {
-            return Err(ParamError {
-                name: "theta_max",
-                value: tm,
-                requirement: "in (0, pi/2)",
-            });
-        }
         if let Some(v) = self.v_max {
             let v = v.to_f64();
             if !(v.is_finite() && v > 0.0) {
@@ -98,43 +55,41 @@ pub struct Step<T> {
     pub h_d: T,
 }
 
-fn check_state<T: Real>(s: &State<T>, zeta: T, theta_max: T) -> Result<(), StepError> {
-    let named = [
-        (Quantity::X, s.x),
-        (Quantity::Theta, s.theta),
-        (Quantity::XDot, s.x_dot),
-        (Quantity::ThetaDot, s.theta_dot),
-        (Quantity::Zeta, zeta),
-    ];
-    for (quantity, v) in named {
+/// Every state input and ζ finite, every guarded input inside the certified domain.
+fn check_state<M: Law>(s: &M::State, zeta: M::T) -> Result<(), StepError> {
+    for ((&v, &name), &[lo, hi]) in s.as_ref().iter().zip(M::STATE).zip(M::GUARD) {
         if !v.is_finite() {
             return Err(StepError::NonFiniteInput {
-                quantity,
+                name,
                 value: v.to_f64(),
             });
         }
+        if !(lo <= v && v <= hi) {
+            return Err(StepError::OutOfDomain {
+                name,
+                value: v.to_f64(),
+                lo: lo.to_f64(),
+                hi: hi.to_f64(),
+            });
+        }
     }
-    if !(s.theta.abs() < theta_max) {
-        return Err(StepError::OutOfDomain {
-            theta: s.theta.to_f64(),
-            theta_max: theta_max.to_f64(),
+    if !zeta.is_finite() {
+        return Err(StepError::NonFiniteInput {
+            name: names::ZETA,
+            value: zeta.to_f64(),
         });
     }
     Ok(())
 }
 
 fn check_output<T: Real>(r: &Raw<T>) -> Result<(), StepError> {
-    if !r.v.is_finite() {
-        return Err(StepError::NonFiniteOutput {
-            quantity: Quantity::Voltage,
-            value: r.v.to_f64(),
-        });
-    }
-    if !r.zeta_dot.is_finite() {
-        return Err(StepError::NonFiniteOutput {
-            quantity: Quantity::ZetaDot,
-            value: r.zeta_dot.to_f64(),
-        });
+    for (name, v) in [(names::VOLTAGE, r.v), (names::ZETA_DOT, r.zeta_dot)] {
+        if !v.is_finite() {
+            return Err(StepError::NonFiniteOutput {
+                name,
+                value: v.to_f64(),
+            });
+        }
     }
     Ok(())
 }
@@ -155,7 +110,8 @@ pub struct IdaPbc<M: Law> {
 }
 
 impl<M: Law> IdaPbc<M> {
-    /// Builds the law; c1, c2, c3 of `params` are ignored (set to 0). Hoisting happens here.
+    /// Builds the law; the integral gains of `params` are ignored (set to 0). Hoisting happens
+    /// here.
     pub fn new(params: &M::Params, config: Config<M::T>) -> Result<Self, ParamError> {
         let p = M::without_integral(params);
         M::validate(&p)?;
@@ -167,9 +123,9 @@ impl<M: Law> IdaPbc<M> {
     }
 
     /// The continuous-time law at a measured state.
-    pub fn eval(&self, s: &State<M::T>) -> Result<Output<M::T>, StepError> {
-        check_state(s, M::T::ZERO, self.config.theta_max)?;
-        let r = self.model.step(s.array(), M::T::ZERO);
+    pub fn eval(&self, s: &M::State) -> Result<Output<M::T>, StepError> {
+        check_state::<M>(s, M::T::ZERO)?;
+        let r = self.model.step(s, M::T::ZERO);
         check_output(&r)?;
         Ok(Output {
             v: r.v,
@@ -180,7 +136,7 @@ impl<M: Law> IdaPbc<M> {
     }
 
     /// The voltage to apply now, saturated if configured.
-    pub fn step(&self, s: &State<M::T>) -> Result<Step<M::T>, StepError> {
+    pub fn step(&self, s: &M::State) -> Result<Step<M::T>, StepError> {
         let o = self.eval(s)?;
         let (v, saturated) = saturate(o.v, self.config.v_max);
         Ok(Step {
@@ -194,9 +150,9 @@ impl<M: Law> IdaPbc<M> {
     }
 
     /// u_es, u_di, H_d at a state (u = 0, ε = 0), for logging.
-    pub fn diagnostics(&self, s: &State<M::T>) -> Result<Diagnostics<M::T>, StepError> {
-        check_state(s, M::T::ZERO, self.config.theta_max)?;
-        Ok(self.model.diag(s.array(), M::T::ZERO))
+    pub fn diagnostics(&self, s: &M::State) -> Result<Diagnostics<M::T>, StepError> {
+        check_state::<M>(s, M::T::ZERO)?;
+        Ok(self.model.diag(s, M::T::ZERO))
     }
 }
 
@@ -232,9 +188,9 @@ impl<M: Law> IIdaPbc<M> {
     }
 
     /// The continuous-time law at a measured state and a given ζ: v (10) with u1 (37), and ζ̇ (25).
-    pub fn eval(&self, s: &State<M::T>, zeta: M::T) -> Result<Output<M::T>, StepError> {
-        check_state(s, zeta, self.config.theta_max)?;
-        let r = self.model.step(s.array(), zeta);
+    pub fn eval(&self, s: &M::State, zeta: M::T) -> Result<Output<M::T>, StepError> {
+        check_state::<M>(s, zeta)?;
+        let r = self.model.step(s, zeta);
         check_output(&r)?;
         Ok(Output {
             v: r.v,
@@ -249,7 +205,7 @@ impl<M: Law> IIdaPbc<M> {
     /// With saturation on, ζ is held while the voltage is saturated and integrating
     /// would push it further out (conditional integration, anti-windup). On error
     /// nothing changes.
-    pub fn step(&mut self, s: &State<M::T>, dt: M::T) -> Result<Step<M::T>, StepError> {
+    pub fn step(&mut self, s: &M::State, dt: M::T) -> Result<Step<M::T>, StepError> {
         let dtf = dt.to_f64();
         if !(dtf.is_finite() && dtf > 0.0) {
             return Err(StepError::BadTimeStep { dt: dtf });
@@ -265,7 +221,7 @@ impl<M: Law> IIdaPbc<M> {
             let next = zeta + dt * o.zeta_dot;
             if !next.is_finite() {
                 return Err(StepError::NonFiniteOutput {
-                    quantity: Quantity::Zeta,
+                    name: names::ZETA,
                     value: next.to_f64(),
                 });
             }
@@ -282,9 +238,9 @@ impl<M: Law> IIdaPbc<M> {
     }
 
     /// u_es, u_di, u, H_d and ε at a state with the current ζ, for logging.
-    pub fn diagnostics(&self, s: &State<M::T>) -> Result<Diagnostics<M::T>, StepError> {
-        check_state(s, self.zeta, self.config.theta_max)?;
-        Ok(self.model.diag(s.array(), self.zeta))
+    pub fn diagnostics(&self, s: &M::State) -> Result<Diagnostics<M::T>, StepError> {
+        check_state::<M>(s, self.zeta)?;
+        Ok(self.model.diag(s, self.zeta))
     }
 
     /// The integral state ζ.
@@ -297,7 +253,7 @@ impl<M: Law> IIdaPbc<M> {
         self.zeta = zeta;
     }
 
-    /// ∂v/∂ζ = c1 c3 g_d / g1 (hoisted).
+    /// ∂v/∂ζ (hoisted; for the cart-pole c1 c3 g_d / g1).
     pub fn dv_dzeta(&self) -> M::T {
         self.dv_dzeta
     }

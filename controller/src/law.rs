@@ -1,10 +1,13 @@
-//! The one place that touches the generated API: [`Law`] adapts the f64 and
-//! f32 models of [`crate::model`] to the controllers, which are written once.
+//! [`Law`]: what the controllers need of a generated model, and [`impl_law!`](crate::impl_law),
+//! which implements it for any model with the standard interface of `idapbc_codegen` (the
+//! only place that touches the generated API).
+
+use core::fmt::Debug;
 
 use crate::error::ParamError;
 use crate::real::Real;
 
-/// One evaluation of the fused per-step function `iida_step` (10), (17), (25), (37).
+/// One evaluation of the fused per-step function `iida_step`: v, ζ̇ (25), u1 (37), H_d (17).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Raw<T> {
     pub v: T,
@@ -23,53 +26,90 @@ pub struct Diagnostics<T> {
     pub eps: T,
 }
 
-/// A generated model the controllers can run on.
+/// A generated model the controllers can run on. The state's size, names and guard are the
+/// model's: `State` is `[T; STATE.len()]`, in the order of [`Law::STATE`].
 pub trait Law: Sized {
     type T: Real;
-    type Params: Clone;
+    type Params: Clone + Debug;
+    type State: Copy + Debug + PartialEq + Default + AsRef<[Self::T]> + AsMut<[Self::T]>;
+    /// The state inputs, in order: the configuration coordinates, then their rates.
+    const STATE: &'static [&'static str];
+    /// The closed interval of each state input inside which the law is certified (the
+    /// design's domain of a guarded input; ±∞ for the others).
+    const GUARD: &'static [[Self::T; 2]];
+    /// The parameter names, in the JSON's order.
+    const PARAMS: &'static [&'static str];
     /// Checks every parameter against the constraint the design script declares for it
-    /// (generated `Params::validate`): k, P > 0; K_v, K̂_v ≥ 0; c1, c2, c3 ≥ 0; masses,
-    /// lengths, g, r, R, kt > 0; frictions and J ≥ 0; everything finite.
+    /// (generated `Params::validate`).
     fn validate(p: &Self::Params) -> Result<(), ParamError>;
-    /// The same parameters with c1 = c2 = c3 = 0: plain IDA-PBC (spec section 4).
+    /// The same parameters with the integral gains (c1, c2, c3) zero: plain IDA-PBC.
     fn without_integral(p: &Self::Params) -> Self::Params;
+    /// The JSON's defaults.
+    fn default_params() -> Self::Params;
+    /// The parameter of that name, if the model has one.
+    fn param(p: &Self::Params, name: &str) -> Option<Self::T>;
+    /// Sets the parameter of that name; false if the model has none.
+    fn set_param(p: &mut Self::Params, name: &str, value: Self::T) -> bool;
     fn build(p: &Self::Params) -> Self;
-    fn step(&self, s: [Self::T; 4], zeta: Self::T) -> Raw<Self::T>;
-    fn diag(&self, s: [Self::T; 4], zeta: Self::T) -> Diagnostics<Self::T>;
+    fn step(&self, s: &Self::State, zeta: Self::T) -> Raw<Self::T>;
+    fn diag(&self, s: &Self::State, zeta: Self::T) -> Diagnostics<Self::T>;
     /// ∂v/∂ζ, parameter-only (hoisted): its sign tells anti-windup which way ζ pushes v.
     fn dv_dzeta(&self) -> Self::T;
 }
 
+/// Implements [`Law`] for the generated `Model` of the module it is invoked in, through the
+/// standard interface the code generator emits (`Scalar`, `STATE`, `STATE_LEN`, `GUARD`,
+/// `Params::{NAMES, validate, without_integral, get, set}`, `Model::{law_step, law_diag,
+/// dv_dzeta}`). Invoke it right after `idapbc_derive::model!`, or beside an `include!` or
+/// `mod` of a standalone file from `idapbc codegen`:
+///
+/// ```ignore
+/// mod uips_f32;            // idapbc codegen --float f32
+/// mod law { use super::uips_f32::*; controller::impl_law!(); }
+/// ```
+#[macro_export]
 macro_rules! impl_law {
-    ($t:ty, $m:path) => {
-        impl Law for $m {
-            type T = $t;
-            type Params = <$m as ModelParams>::P;
+    () => {
+        impl $crate::Law for Model {
+            type T = Scalar;
+            type Params = Params;
+            type State = [Scalar; STATE_LEN];
+            const STATE: &'static [&'static str] = &STATE;
+            const GUARD: &'static [[Scalar; 2]] = &GUARD;
+            const PARAMS: &'static [&'static str] = &Params::NAMES;
 
-            fn validate(p: &Self::Params) -> Result<(), ParamError> {
-                p.validate().map_err(|e| ParamError {
+            fn validate(p: &Params) -> ::core::result::Result<(), $crate::ParamError> {
+                p.validate().map_err(|e| $crate::ParamError {
                     name: e.name,
-                    value: e.value as f64,
+                    value: $crate::Real::to_f64(e.value),
                     requirement: e.requirement,
                 })
             }
 
-            fn without_integral(p: &Self::Params) -> Self::Params {
-                let mut q = p.clone();
-                q.c1 = 0.0;
-                q.c2 = 0.0;
-                q.c3 = 0.0;
-                q
+            fn without_integral(p: &Params) -> Params {
+                p.without_integral()
             }
 
-            fn build(p: &Self::Params) -> Self {
-                <$m>::new(p)
+            fn default_params() -> Params {
+                Params::DEFAULT
+            }
+
+            fn param(p: &Params, name: &str) -> ::core::option::Option<Scalar> {
+                p.get(name)
+            }
+
+            fn set_param(p: &mut Params, name: &str, value: Scalar) -> bool {
+                p.set(name, value).is_ok()
+            }
+
+            fn build(p: &Params) -> Self {
+                Model::new(p)
             }
 
             #[inline]
-            fn step(&self, s: [$t; 4], zeta: $t) -> Raw<$t> {
-                let o = self.iida_step(s[0], s[1], s[2], s[3], zeta);
-                Raw {
+            fn step(&self, s: &[Scalar; STATE_LEN], zeta: Scalar) -> $crate::Raw<Scalar> {
+                let o = self.law_step(s, zeta);
+                $crate::Raw {
                     v: o.v,
                     zeta_dot: o.zeta_dot,
                     u1: o.u1,
@@ -78,9 +118,9 @@ macro_rules! impl_law {
             }
 
             #[inline]
-            fn diag(&self, s: [$t; 4], zeta: $t) -> Diagnostics<$t> {
-                let o = self.iida_diag(s[0], s[1], s[2], s[3], zeta);
-                Diagnostics {
+            fn diag(&self, s: &[Scalar; STATE_LEN], zeta: Scalar) -> $crate::Diagnostics<Scalar> {
+                let o = self.law_diag(s, zeta);
+                $crate::Diagnostics {
                     u_es: o.u_es,
                     u_di: o.u_di,
                     u_c: o.u_c,
@@ -90,23 +130,23 @@ macro_rules! impl_law {
             }
 
             #[inline]
-            fn dv_dzeta(&self) -> $t {
-                <$m>::dv_dzeta(self)
+            fn dv_dzeta(&self) -> Scalar {
+                Model::dv_dzeta(self)
             }
         }
     };
 }
 
-/// Ties each generated `Model` to its `Params`.
-pub trait ModelParams {
-    type P: Clone;
+/// The model's defaults with `values` set by name (no field-by-field glue); the error is the
+/// first name the model does not have.
+pub fn params_by_name<'a, M: Law>(
+    values: impl IntoIterator<Item = (&'a str, M::T)>,
+) -> Result<M::Params, &'a str> {
+    let mut p = M::default_params();
+    for (name, v) in values {
+        if !M::set_param(&mut p, name, v) {
+            return Err(name);
+        }
+    }
+    Ok(p)
 }
-impl ModelParams for crate::model::f64::Model {
-    type P = crate::model::f64::Params;
-}
-impl ModelParams for crate::model::f32::Model {
-    type P = crate::model::f32::Params;
-}
-
-impl_law!(f64, crate::model::f64::Model);
-impl_law!(f32, crate::model::f32::Model);

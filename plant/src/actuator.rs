@@ -1,5 +1,5 @@
-//! Motor drive nonlinearities between the commanded and the motor voltage
-//! (spec §5, EXP: 12 V supply, no motion below about 2 V).
+//! Motor drive nonlinearities between the commanded and the motor voltage: the supply's
+//! saturation and a dead zone (the cart-pole rig's motor does not move below about 2 V).
 
 use serde::{Deserialize, Serialize};
 
@@ -33,14 +33,6 @@ impl Actuator {
         Self {
             v_max: None,
             v_dz: None,
-        }
-    }
-
-    /// The paper's rig (spec §5): 12 V supply, 2 V dead zone.
-    pub const fn rig() -> Self {
-        Self {
-            v_max: Some(12.0),
-            v_dz: Some(2.0),
         }
     }
 
@@ -102,9 +94,14 @@ impl Actuator {
 mod tests {
     use super::*;
 
+    const RIG: Actuator = Actuator {
+        v_max: Some(12.0),
+        v_dz: Some(2.0),
+    };
+
     #[test]
     fn rig_saturates_and_zeroes_the_band() {
-        let a = Actuator::rig();
+        let a = RIG;
         assert_eq!(a.apply(30.0), 12.0);
         assert_eq!(a.apply(-30.0), -12.0);
         assert_eq!(a.apply(1.999), 0.0);
@@ -120,7 +117,7 @@ mod tests {
         let a = Actuator::ideal();
         assert!(a.is_ideal());
         assert_eq!(a.apply(123.4), 123.4);
-        assert!(Actuator::rig().validate().is_ok());
+        assert!(RIG.validate().is_ok());
         let bad = Actuator {
             v_max: Some(1.0),
             v_dz: Some(2.0),

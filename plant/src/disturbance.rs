@@ -1,8 +1,10 @@
-//! Matched disturbance profiles `d(t)` of (9) (spec §1, §5).
+//! Matched disturbance profiles `d(t)`, and voltage offsets at the motor terminals
+//! (docs/math/general.md section 1: `ṗ = … + G (u − g_d d)`).
 
 use serde::{Deserialize, Serialize};
 
-/// A disturbance profile. `d` enters (9) as `ẍ = … − g_d d`.
+/// A disturbance profile. `d` enters the plant as `ṗ = … − G g_d d` (the cart-pole's (9):
+/// `ẍ = … − g_d d`).
 ///
 /// All profiles are 0 for `t < t0` and switch on at `t ≥ t0`.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
@@ -27,7 +29,7 @@ pub enum Disturbance {
     },
     /// A motor voltage offset `v_d` (V) from `t0` (EXP). It is added to the
     /// commanded voltage before the actuator model; with an ideal actuator it
-    /// is the matched disturbance `d = −k_in v_d` (spec §1), which is what the
+    /// is the matched disturbance `d = −k_in v_d` (docs/math/uips.md §1), which is what the
     /// trajectory logs in its `d` column.
     VoltageOffset { v_d: f64, t0: f64 },
 }
@@ -81,9 +83,9 @@ impl Disturbance {
         }
     }
 
-    /// The force-like matched disturbance `d(t)` that enters (9) directly
-    /// (0 for [`Disturbance::VoltageOffset`], which enters via the motor).
-    pub fn force(&self, t: f64) -> f64 {
+    /// The matched disturbance `d(t)` that enters the plant directly (a force or a torque;
+    /// 0 for [`Disturbance::VoltageOffset`], which enters through the motor).
+    pub fn matched(&self, t: f64) -> f64 {
         match *self {
             Self::Step { d, t0 } if t >= t0 => d,
             Self::Sine {
@@ -104,10 +106,10 @@ impl Disturbance {
         }
     }
 
-    /// The equivalent matched disturbance `d(t)`, for logging: the force-like
-    /// part plus `−k_in v_d(t)` (spec §1).
+    /// The equivalent matched disturbance `d(t)`, for logging: the matched part plus
+    /// `−k v_d(t)`, with `k` the plant's voltage-to-disturbance gain.
     pub fn equivalent_d(&self, t: f64, input_gain: f64) -> f64 {
-        self.force(t) - input_gain * self.voltage_offset(t)
+        self.matched(t) - input_gain * self.voltage_offset(t)
     }
 }
 
@@ -118,8 +120,8 @@ mod tests {
     #[test]
     fn profiles_switch_on_at_t0() {
         let s = Disturbance::Step { d: 0.1, t0: 15.0 };
-        assert_eq!(s.force(14.999), 0.0);
-        assert_eq!(s.force(15.0), 0.1);
+        assert_eq!(s.matched(14.999), 0.0);
+        assert_eq!(s.matched(15.0), 0.1);
         assert_eq!(s.voltage_offset(20.0), 0.0);
         let w = Disturbance::Sine {
             amplitude: 0.2,
@@ -127,13 +129,13 @@ mod tests {
             t0: 15.0,
             phase: 0.0,
         };
-        assert_eq!(w.force(14.9), 0.0);
-        assert_eq!(w.force(16.0), 0.2 * 32f64.sin());
+        assert_eq!(w.matched(14.9), 0.0);
+        assert_eq!(w.matched(16.0), 0.2 * 32f64.sin());
         let v = Disturbance::VoltageOffset {
             v_d: -2.0,
             t0: 15.0,
         };
-        assert_eq!(v.force(20.0), 0.0);
+        assert_eq!(v.matched(20.0), 0.0);
         assert_eq!(v.voltage_offset(20.0), -2.0);
         assert_eq!(v.voltage_offset(10.0), 0.0);
         assert_eq!(v.equivalent_d(20.0, 0.5), 1.0);

@@ -1,200 +1,261 @@
-//! The UIPS model (9), written from the spec §1 independently of the
-//! controller crates.
-//!
-//! Both conventions share one structure. With an effective drive inertia
-//! `J_e`, drive damping `B_e`, back-EMF damping `k_emf` and input gain `k_in`:
-//!
-//! ```text
-//! Δ   = M + J_e + m sin²θ
-//! b_x = b1 + B_e + k_emf
-//! f1  = ( −m l θ̇² sinθ − b_x ẋ + cosθ (m g l sinθ − b2 θ̇)/l ) / Δ
-//! g1  = k_in / Δ
-//! f2  = ( (M + m + J_e)(m g l sinθ − b2 θ̇)/(m l) − m l θ̇² sinθ cosθ − b_x ẋ cosθ ) / (l Δ)
-//! g2  = (cosθ / l) g1,     g_d = 1/Δ
-//! ```
-//!
-//! * Paper (9): `J_e = J/r`, `B_e = B/r`, `k_emf = kt²/(R r)`, `k_in = kt/R`.
-//! * First principles: the motor torque `kt i`, `i = (v − kt ẋ/r)/R`, acts on
-//!   the cart through the pulley as the force `kt i / r`; the rotor's inertia
-//!   and viscous torque reflect as `J/r²` and `B/r²`. So `J_e = J/r²`,
-//!   `B_e = B/r²`, `k_emf = kt²/(R r²)`, `k_in = kt/(R r)`; nothing else
-//!   changes. The matched disturbance `d` is still a force on the cart.
-//!
-//! The identity `f2 − (cosθ/l) f1 = (g/l) sinθ − (b2/(m l²)) θ̇` holds for any
-//! `J_e, B_e, k_emf` (the pendulum equation does not see the drive), so it
-//! holds in both conventions; the tests check both.
+//! What every plant model is to the rest of the toolchain: [`PlantModel`], built by a
+//! system's [`Family`] from a [`PlantSpec`] (a preset, per-name overrides, options), and driven
+//! through an actuator and a disturbance by [`Drive`].
 
-use crate::params::{Convention, ParamError, PlantParams};
+use std::collections::BTreeMap;
+use std::fmt;
 
-/// Plant state `(x, θ, ẋ, θ̇)` (spec §1).
+use serde::{Deserialize, Serialize};
+
+use crate::actuator::Actuator;
+use crate::disturbance::Disturbance;
+
+/// A 2-DOF state `(q1, q2, q̇1, q̇2)`, in the order of the system's [`PlantModel::state_names`]
+/// (which is the generated law's `STATE` order).
 pub type State = [f64; 4];
 
-/// The terms of (9) at one state.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ModelTerms {
-    pub delta: f64,
-    pub f1: f64,
-    pub g1: f64,
-    pub f2: f64,
-    pub g2: f64,
-    pub g_d: f64,
+/// One system's plant, written by hand from its spec: it checks the generated controller,
+/// so it shares no code with it.
+pub trait PlantModel: Send + Sync + fmt::Debug {
+    /// The state names, in [`State`] order.
+    fn state_names(&self) -> [&'static str; 4];
+
+    /// q̈ for the voltage `v` at the motor terminals and the matched disturbance `d`.
+    fn accel(&self, s: &State, v: f64, d: f64) -> [f64; 2];
+
+    /// The gain `k` of a voltage offset at the terminals as a matched disturbance:
+    /// `v_d` acts as `d = −k v_d` (`kt/R` for the cart-pole's paper convention).
+    fn voltage_to_d(&self) -> f64;
+
+    /// What one revolution of an encoder on each configuration coordinate measures: 2π for
+    /// an angle, the pulley's circumference for the cart.
+    fn per_rev(&self) -> [f64; 2];
+
+    /// The physical parameters, by the names the design script gives them (a controller's
+    /// nominal model is built from these).
+    fn params(&self) -> Vec<(&'static str, f64)>;
+
+    /// `d/dt (q, q̇)`.
+    fn derivative(&self, s: &State, v: f64, d: f64) -> State {
+        let a = self.accel(s, v, d);
+        [s[2], s[3], a[0], a[1]]
+    }
 }
 
-/// A validated plant: parameters plus convention.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Plant {
-    params: PlantParams,
-    convention: Convention,
-    /// `J_e`, `B_e + b1 + k_emf = b_x`, `k_in` (module doc).
-    j_e: f64,
-    b_x: f64,
-    k_in: f64,
+/// `[plant]` of a scenario: a preset, overrides by parameter name, and the system's own
+/// options (the cart-pole's `convention`). Every name is checked by the system's [`Family`].
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct PlantSpec {
+    /// A preset of the system ([`Family::presets`]); the first one if absent.
+    #[serde(default)]
+    pub preset: Option<String>,
+    /// Parameter values that replace the preset's, by name.
+    #[serde(default)]
+    pub overrides: BTreeMap<String, f64>,
+    /// Anything else: the system's options, as text.
+    #[serde(flatten)]
+    pub options: BTreeMap<String, toml::Value>,
 }
 
-impl Plant {
-    pub fn new(params: PlantParams, convention: Convention) -> Result<Self, ParamError> {
-        params.validate()?;
-        let p = &params;
-        let (j_e, b_e, k_emf, k_in) = match convention {
-            Convention::Paper => (p.J / p.r, p.B / p.r, p.kt * p.kt / (p.R * p.r), p.kt / p.R),
-            Convention::FirstPrinciples => {
-                let r2 = p.r * p.r;
-                (
-                    p.J / r2,
-                    p.B / r2,
-                    p.kt * p.kt / (p.R * r2),
-                    p.kt / (p.R * p.r),
-                )
+/// A plant that cannot be built from its spec, or a physical parameter out of range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlantError {
+    #[error("{system}: unknown preset {preset:?}; presets: {known}")]
+    UnknownPreset {
+        system: &'static str,
+        preset: String,
+        known: String,
+    },
+    #[error("{system}: unknown parameter {name:?} in overrides; parameters: {known}")]
+    UnknownParam {
+        system: &'static str,
+        name: String,
+        known: String,
+    },
+    #[error("{system}: unknown or bad plant option {key} = {value}; options: {known}")]
+    BadOption {
+        system: &'static str,
+        key: String,
+        value: String,
+        known: String,
+    },
+    #[error("parameter {name} is not finite ({value})")]
+    NonFinite { name: &'static str, value: f64 },
+    #[error("parameter {name} must be > 0, got {value}")]
+    NotPositive { name: &'static str, value: f64 },
+    #[error("parameter {name} must be >= 0, got {value}")]
+    Negative { name: &'static str, value: f64 },
+}
+
+/// Whether a physical parameter may be zero.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Range {
+    /// Finite and > 0 (masses, lengths, resistances).
+    Positive,
+    /// Finite and ≥ 0 (frictions).
+    Nonnegative,
+}
+
+/// Checks named values against their ranges; names the first bad one.
+pub fn check_params(values: &[(&'static str, f64, Range)]) -> Result<(), PlantError> {
+    for &(name, value, range) in values {
+        if !value.is_finite() {
+            return Err(PlantError::NonFinite { name, value });
+        }
+        match range {
+            Range::Positive if value <= 0.0 => return Err(PlantError::NotPositive { name, value }),
+            Range::Nonnegative if value < 0.0 => return Err(PlantError::Negative { name, value }),
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// Applies `spec.overrides` to a parameter list `(name, &mut value)`, refusing unknown names.
+pub fn apply_overrides(
+    system: &'static str,
+    fields: &mut [(&'static str, &mut f64)],
+    overrides: &BTreeMap<String, f64>,
+) -> Result<(), PlantError> {
+    for (name, &v) in overrides {
+        match fields.iter_mut().find(|(n, _)| n == name) {
+            Some((_, field)) => **field = v,
+            None => {
+                return Err(PlantError::UnknownParam {
+                    system,
+                    name: name.clone(),
+                    known: fields
+                        .iter()
+                        .map(|(n, _)| *n)
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                })
+            }
+        }
+    }
+    Ok(())
+}
+
+/// A system's plant family: its presets, how to build it from a spec, and the actuators of
+/// its rigs.
+#[derive(Clone, Copy)]
+pub struct Family {
+    /// The system's name, as in the design script's registry (`uips`).
+    pub name: &'static str,
+    /// The parameter presets; the first is the default.
+    pub presets: &'static [&'static str],
+    /// Builds (and validates) the plant.
+    pub build: fn(&PlantSpec) -> Result<Box<dyn PlantModel>, PlantError>,
+    /// Named actuators of this system's rigs, besides `ideal`.
+    pub actuators: &'static [(&'static str, Actuator)],
+}
+
+impl fmt::Debug for Family {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Family")
+            .field("name", &self.name)
+            .field("presets", &self.presets)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Family {
+    /// The actuator of that name: `ideal` or one of [`Family::actuators`].
+    pub fn actuator(&self, name: &str) -> Option<Actuator> {
+        if name == "ideal" {
+            return Some(Actuator::ideal());
+        }
+        self.actuators
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, a)| *a)
+    }
+
+    /// The names [`Family::actuator`] accepts.
+    pub fn actuator_names(&self) -> Vec<&'static str> {
+        std::iter::once("ideal")
+            .chain(self.actuators.iter().map(|(n, _)| *n))
+            .collect()
+    }
+
+    /// The preset a spec names, checked; the default when it names none.
+    pub fn preset<'a>(&self, spec: &'a PlantSpec) -> Result<&'a str, PlantError>
+    where
+        'static: 'a,
+    {
+        match spec.preset.as_deref() {
+            None => Ok(self.presets[0]),
+            Some(p) if self.presets.contains(&p) => Ok(p),
+            Some(p) => Err(PlantError::UnknownPreset {
+                system: self.name,
+                preset: p.to_string(),
+                known: self.presets.join(", "),
+            }),
+        }
+    }
+
+    /// The spec's options, refusing any key not in `allowed` (with its allowed values).
+    pub fn options<'a>(
+        &self,
+        spec: &'a PlantSpec,
+        allowed: &[(&str, &[&str])],
+    ) -> Result<BTreeMap<&'a str, &'a str>, PlantError> {
+        let known = || {
+            if allowed.is_empty() {
+                "none".to_string()
+            } else {
+                allowed
+                    .iter()
+                    .map(|(k, v)| format!("{k} ({})", v.join(", ")))
+                    .collect::<Vec<_>>()
+                    .join("; ")
             }
         };
-        Ok(Self {
-            params,
-            convention,
-            j_e,
-            b_x: p.b1 + b_e + k_emf,
-            k_in,
-        })
-    }
-
-    pub fn params(&self) -> &PlantParams {
-        &self.params
-    }
-
-    pub fn convention(&self) -> Convention {
-        self.convention
-    }
-
-    /// Effective cart damping `b_x` (9).
-    pub fn b_x(&self) -> f64 {
-        self.b_x
-    }
-
-    /// Voltage-to-force gain: `kt/R` (paper) or `kt/(R r)` (first principles).
-    pub fn input_gain(&self) -> f64 {
-        self.k_in
-    }
-
-    /// A motor voltage offset `v_d` is the matched disturbance `d = −k_in v_d`
-    /// (spec §1): `g1 (v + v_d) = g1 v − g_d d`.
-    pub fn voltage_offset_to_d(&self, v_d: f64) -> f64 {
-        -self.k_in * v_d
-    }
-
-    /// `Δ, f1, g1, f2, g2, g_d` of (9) at `s = (x, θ, ẋ, θ̇)`.
-    pub fn terms(&self, s: &State) -> ModelTerms {
-        let p = &self.params;
-        let (_, th, xd, thd) = (s[0], s[1], s[2], s[3]);
-        let (sn, cs) = th.sin_cos();
-        let delta = p.M + self.j_e + p.m * sn * sn;
-        let grav = p.m * p.g * p.l * sn - p.b2 * thd;
-        let f1 = (-p.m * p.l * thd * thd * sn - self.b_x * xd + cs * grav / p.l) / delta;
-        let g1 = self.k_in / delta;
-        let f2 = ((p.M + p.m + self.j_e) * grav / (p.m * p.l)
-            - p.m * p.l * thd * thd * sn * cs
-            - self.b_x * xd * cs)
-            / (p.l * delta);
-        let g2 = cs / p.l * g1;
-        ModelTerms {
-            delta,
-            f1,
-            g1,
-            f2,
-            g2,
-            g_d: 1.0 / delta,
+        let mut out = BTreeMap::new();
+        for (key, value) in &spec.options {
+            let text = value.as_str();
+            match (allowed.iter().find(|(k, _)| k == key), text) {
+                (Some((_, values)), Some(t)) if values.contains(&t) => {
+                    out.insert(key.as_str(), t);
+                }
+                _ => {
+                    return Err(PlantError::BadOption {
+                        system: self.name,
+                        key: key.clone(),
+                        value: value.to_string(),
+                        known: known(),
+                    })
+                }
+            }
         }
-    }
-
-    /// `(ẍ, θ̈)` of (9) for motor voltage `v` and matched disturbance `d`.
-    pub fn accel(&self, s: &State, v: f64, d: f64) -> (f64, f64) {
-        let t = self.terms(s);
-        let cs = s[1].cos();
-        (
-            t.f1 + t.g1 * v - t.g_d * d,
-            t.f2 + t.g2 * v - cs / self.params.l * t.g_d * d,
-        )
-    }
-
-    /// `d/dt (x, θ, ẋ, θ̇)` of (9).
-    pub fn derivative(&self, s: &State, v: f64, d: f64) -> State {
-        let (xdd, thdd) = self.accel(s, v, d);
-        [s[2], s[3], xdd, thdd]
+        Ok(out)
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+/// A plant driven by a commanded voltage: the voltage offset of the disturbance is added,
+/// the actuator model maps the sum to the motor voltage, and the matched part of the
+/// disturbance enters the plant directly.
+pub struct Drive<'a> {
+    pub plant: &'a dyn PlantModel,
+    pub disturbance: &'a Disturbance,
+    pub actuator: &'a Actuator,
+}
 
-    #[test]
-    #[allow(clippy::approx_constant)] // 3.14 is the spec's printed u1, not π
-    fn paper_gd0_matches_spec_prediction() {
-        // spec §5 CS2: u1 → g_d(0) d ≈ 3.14 with d = 0.1, x* ≈ 0.1256 with P k = 50.
-        let plant = Plant::new(PlantParams::paper(), Convention::Paper).unwrap();
-        let gd0 = plant.terms(&[0.0; 4]).g_d;
-        let spec_u1 = 3.14;
-        assert!(
-            (gd0 * 0.1 - spec_u1).abs() < 0.005,
-            "g_d(0) d = {}",
-            gd0 * 0.1
-        );
-        assert!((2.0 * gd0 * 0.1 / 50.0 - 0.1256).abs() < 5e-5);
+impl Drive<'_> {
+    /// The voltage at the motor terminals for the commanded `v` at time `t`.
+    pub fn motor_voltage(&self, t: f64, v: f64) -> f64 {
+        self.actuator.apply(v + self.disturbance.voltage_offset(t))
     }
 
-    #[test]
-    fn upright_rest_with_zero_input_is_an_equilibrium() {
-        for conv in [Convention::Paper, Convention::FirstPrinciples] {
-            let plant = Plant::new(PlantParams::paper(), conv).unwrap();
-            let ds = plant.derivative(&[0.3, 0.0, 0.0, 0.0], 0.0, 0.0);
-            assert_eq!(ds, [0.0; 4]);
-        }
+    /// `d/dt (q, q̇)` at time `t` for the commanded voltage `v`.
+    pub fn derivative(&self, t: f64, s: &State, v: f64) -> State {
+        self.plant
+            .derivative(s, self.motor_voltage(t, v), self.disturbance.matched(t))
     }
 
-    #[test]
-    fn voltage_offset_is_the_matched_disturbance() {
-        // g1 (v + v_d) must equal g1 v − g_d d with d = −k_in v_d (spec §1).
-        for conv in [Convention::Paper, Convention::FirstPrinciples] {
-            let plant = Plant::new(PlantParams::rig(), conv).unwrap();
-            let s = [0.02, 0.2, -0.3, 0.7];
-            let (v, v_d) = (1.3, -2.0);
-            let a = plant.accel(&s, v + v_d, 0.0);
-            let b = plant.accel(&s, v, plant.voltage_offset_to_d(v_d));
-            assert!((a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12);
-        }
-        let plant = Plant::new(PlantParams::paper(), Convention::Paper).unwrap();
-        let p = PlantParams::paper();
-        assert_eq!(plant.voltage_offset_to_d(-2.0), 2.0 * p.kt / p.R);
-    }
-
-    #[test]
-    fn conventions_differ_by_the_documented_factors() {
-        let p = PlantParams::paper();
-        let a = Plant::new(p, Convention::Paper).unwrap();
-        let b = Plant::new(p, Convention::FirstPrinciples).unwrap();
-        assert!((a.input_gain() / b.input_gain() - p.r).abs() < 1e-15);
-        let s = [0.0; 4];
-        let (da, db) = (a.terms(&s).delta, b.terms(&s).delta);
-        assert!((da - (p.M + p.J / p.r)).abs() < 1e-15);
-        assert!((db - (p.M + p.J / (p.r * p.r))).abs() < 1e-12);
-        assert!((a.b_x() - (p.b1 + p.B / p.r + p.kt * p.kt / (p.R * p.r))).abs() < 1e-12);
+    /// The matched disturbance the plant sees at `t`, a voltage offset included as
+    /// `−k v_d` (what a trajectory logs as `d`).
+    pub fn equivalent_d(&self, t: f64) -> f64 {
+        self.disturbance.equivalent_d(t, self.plant.voltage_to_d())
     }
 }

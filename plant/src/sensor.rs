@@ -1,31 +1,24 @@
-//! Measurement model: encoder quantisation and seeded Gaussian noise.
-//! Only used with a sampled-data controller (see `sim`).
+//! Measurement model: encoder quantisation and seeded Gaussian noise, for any 2-DOF state.
+//! Only used with a sampled-data controller (see the experiment crate).
 
-use crate::model::State;
-use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
 
-/// What the controller sees of `(x, θ, ẋ, θ̇)`. Ideal by default.
+use crate::model::State;
+
+/// What the controller sees of `(q1, q2, q̇1, q̇2)`. Ideal by default.
 ///
-/// * `θ`: an encoder of `theta_counts_per_rev` counts per revolution,
-///   resolution `2π / counts` rad.
-/// * `x`: an encoder of `x_counts_per_rev` on the motor shaft; through the
-///   pulley of radius `r` its resolution is `2π r / counts` m.
+/// * `q_i`: an encoder of `counts_per_rev[i]` counts per revolution; what a revolution
+///   measures is the plant's [`per_rev`](crate::PlantModel::per_rev) (2π for an angle, the
+///   pulley's circumference for a cart), so the resolution is `per_rev[i] / counts`.
 /// * Quantisation rounds to the nearest count (zero-mean error, ±half a count).
 /// * Rates are not quantised (no velocity estimator is modelled).
 /// * Noise: `noise_std[i]` (SI units) of zero-mean Gaussian noise added to
 ///   channel `i` after quantisation. Sample `k` of channel `i` is a pure
 ///   function of `(seed, i, k)`, so runs are reproducible bit for bit.
-#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Sensor {
-    #[serde(default)]
-    pub theta_counts_per_rev: Option<u32>,
-    #[serde(default)]
-    pub x_counts_per_rev: Option<u32>,
-    #[serde(default)]
+    pub counts_per_rev: [Option<u32>; 2],
     pub noise_std: [f64; 4],
-    #[serde(default)]
     pub seed: u64,
 }
 
@@ -42,15 +35,14 @@ impl Sensor {
     /// Exact measurement.
     pub const fn ideal() -> Self {
         Self {
-            theta_counts_per_rev: None,
-            x_counts_per_rev: None,
+            counts_per_rev: [None; 2],
             noise_std: [0.0; 4],
             seed: 0,
         }
     }
 
     pub fn validate(&self) -> Result<(), SensorError> {
-        if self.theta_counts_per_rev == Some(0) || self.x_counts_per_rev == Some(0) {
+        if self.counts_per_rev.contains(&Some(0)) {
             return Err(SensorError::ZeroCounts);
         }
         for (channel, &value) in self.noise_std.iter().enumerate() {
@@ -62,28 +54,21 @@ impl Sensor {
     }
 
     pub fn is_ideal(&self) -> bool {
-        self.theta_counts_per_rev.is_none()
-            && self.x_counts_per_rev.is_none()
-            && self.noise_std.iter().all(|&s| s == 0.0)
+        self.counts_per_rev.iter().all(Option::is_none) && self.noise_std.iter().all(|&s| s == 0.0)
     }
 
-    /// Resolutions `(x (m), θ (rad))`, `None` where not quantised.
-    pub fn resolution(&self, r: f64) -> (Option<f64>, Option<f64>) {
-        (
-            self.x_counts_per_rev.map(|n| TAU * r / f64::from(n)),
-            self.theta_counts_per_rev.map(|n| TAU / f64::from(n)),
-        )
+    /// The resolution of each configuration coordinate, `None` where not quantised.
+    pub fn resolution(&self, per_rev: [f64; 2]) -> [Option<f64>; 2] {
+        [0, 1].map(|i| self.counts_per_rev[i].map(|n| per_rev[i] / f64::from(n)))
     }
 
-    /// The measurement of `s` at sample `k`; `r` is the pulley radius.
-    pub fn measure(&self, s: &State, r: f64, k: u64) -> State {
+    /// The measurement of `s` at sample `k`, for a plant whose encoders measure `per_rev`.
+    pub fn measure(&self, s: &State, per_rev: [f64; 2], k: u64) -> State {
         let mut m = *s;
-        let (rx, rth) = self.resolution(r);
-        if let Some(q) = rx {
-            m[0] = (m[0] / q).round() * q;
-        }
-        if let Some(q) = rth {
-            m[1] = (m[1] / q).round() * q;
+        for (i, q) in self.resolution(per_rev).into_iter().enumerate() {
+            if let Some(q) = q {
+                m[i] = (m[i] / q).round() * q;
+            }
         }
         for (i, mi) in m.iter_mut().enumerate() {
             let sd = self.noise_std[i];
@@ -124,6 +109,7 @@ pub(crate) fn gaussian(seed: u64, channel: u64, k: u64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::TAU;
 
     #[test]
     fn gaussian_moments_and_determinism() {
@@ -151,16 +137,16 @@ mod tests {
     #[test]
     fn quantisation_rounds_to_counts() {
         let s = Sensor {
-            theta_counts_per_rev: Some(4096),
-            x_counts_per_rev: Some(1000),
+            counts_per_rev: [Some(1000), Some(4096)],
             ..Sensor::ideal()
         };
         let r = 0.019099;
-        let (qx, qth) = s.resolution(r);
+        let per_rev = [TAU * r, TAU];
+        let [qx, qth] = s.resolution(per_rev);
         let (qx, qth) = (qx.unwrap(), qth.unwrap());
         assert!((qth - TAU / 4096.0).abs() < 1e-18);
         assert!((qx - TAU * r / 1000.0).abs() < 1e-18);
-        let m = s.measure(&[0.1, 0.3, 0.25, -0.5], r, 0);
+        let m = s.measure(&[0.1, 0.3, 0.25, -0.5], per_rev, 0);
         assert!((m[0] - 0.1).abs() <= qx / 2.0 && m[0] != 0.1);
         assert!((m[1] - 0.3).abs() <= qth / 2.0);
         assert!(((m[1] / qth).round() - m[1] / qth).abs() < 1e-9);
@@ -174,7 +160,7 @@ mod tests {
             seed: 3,
             ..Sensor::ideal()
         };
-        let m = s.measure(&[0.1, 0.2, 0.3, 0.4], 0.02, 5);
+        let m = s.measure(&[0.1, 0.2, 0.3, 0.4], [0.02, TAU], 5);
         assert_eq!(m[0], 0.1);
         assert_ne!(m[1], 0.2);
         assert!((m[1] - 0.2).abs() < 6e-3);

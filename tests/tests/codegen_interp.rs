@@ -1,9 +1,12 @@
 //! The generated f64 code (math through libm) returns exactly, bit for bit, what the IR
 //! interpreter returns on the unoptimized JSON graph: the passes are exact, hoisting computes
 //! the same operations in the same precision, and the emitter writes the same operations.
-//! The f32 twin agrees to f32 accuracy on the well-conditioned quantities.
+//! For every system, through the standard interface (`law_step`, `law_diag`, `dv_dzeta`); for
+//! the cart-pole also function by function. The f32 twin agrees to f32 accuracy on the
+//! cart-pole's well-conditioned quantities.
 
-use controller::model::{f32 as m32, f64 as m64};
+use controller::systems::uips::{f32 as m32, f64 as m64};
+use controller::Law;
 use idapbc_codegen::parse;
 
 fn model() -> idapbc_codegen::Model {
@@ -65,7 +68,7 @@ fn generated_f64_equals_the_interpreter_bit_for_bit() {
                 m.M_d_inv(x, th).into_iter().flatten().collect(),
                 ev("M_d_inv", &q),
             ),
-            ("Omega_d", vec![m.Omega_d(x, th)], ev("Omega_d", &q)),
+            ("V_d", vec![m.V_d(x, th)], ev("V_d", &q)),
             ("g_d", vec![m.g_d(x, th)], ev("g_d", &q)),
             ("H_d", vec![m.H_d(x, th, xd, thd)], ev("H_d", &qp)),
             (
@@ -129,4 +132,96 @@ fn generated_f32_agrees_to_f32_accuracy() {
             assert!(rel(h, m32.H_d(xf, thf, xdf, thdf)) < 1e-4, "H_d at {s:?}");
         }
     }
+}
+
+fn same_or_both_nan(got: &[f64], want: &[f64], what: &str) {
+    assert_eq!(got.len(), want.len(), "{what}");
+    for (g, w) in got.iter().zip(want) {
+        assert!(same(*g, *w), "{what}: generated {g:e}, interpreter {w:e}");
+    }
+}
+
+/// Points of every state input's domain (the model file's), on a small Halton set, the
+/// guarded inputs also at their edges.
+fn domain_points(json: &idapbc_codegen::Model, names: &[&str]) -> Vec<[f64; 5]> {
+    let dom = |n: &str| json.inputs.iter().find(|i| i.name == n).unwrap().domain;
+    let halton = |mut i: u64, b: u64| {
+        let (mut f, mut r) = (1.0, 0.0);
+        while i > 0 {
+            f /= b as f64;
+            r += f * (i % b) as f64;
+            i /= b;
+        }
+        r
+    };
+    let doms: Vec<[f64; 2]> = names
+        .iter()
+        .chain(["zeta"].iter())
+        .map(|n| dom(n))
+        .collect();
+    (1..=400u64)
+        .map(|k| {
+            let mut p = [0.0; 5];
+            for (j, (v, [lo, hi])) in p.iter_mut().zip(&doms).enumerate() {
+                let u = match k {
+                    1 => 0.0,
+                    2 => 1.0,
+                    _ => halton(k, [2, 3, 5, 7, 11][j]),
+                };
+                *v = lo + (hi - lo) * u;
+            }
+            p
+        })
+        .collect()
+}
+
+/// law_step, law_diag and dv_dzeta of a model against the interpreter on its JSON.
+fn law_bit_for_bit<M: Law<T = f64, State = [f64; 4]>>(bytes: &[u8]) {
+    let json = parse(bytes).unwrap();
+    let p = M::default_params();
+    let params: Vec<f64> = M::PARAMS.iter().map(|n| M::param(&p, n).unwrap()).collect();
+    assert_eq!(params, json.default_params());
+    let m = M::build(&p);
+    let ev = |name: &str, inputs: &[f64]| -> Vec<f64> {
+        json.eval(name, inputs, &params)
+            .unwrap()
+            .into_iter()
+            .flatten()
+            .collect()
+    };
+    for pt in domain_points(&json, M::STATE) {
+        let s = [pt[0], pt[1], pt[2], pt[3]];
+        let r = m.step(&s, pt[4]);
+        same_or_both_nan(
+            &[r.v, r.zeta_dot, r.u1, r.h_d],
+            &ev(idapbc_codegen::interface::STEP, &pt),
+            "law_step",
+        );
+        let d = m.diag(&s, pt[4]);
+        same_or_both_nan(
+            &[d.u_es, d.u_di, d.u_c, d.h_d, d.eps],
+            &ev(idapbc_codegen::interface::DIAG, &pt),
+            "law_diag",
+        );
+    }
+    same_or_both_nan(
+        &[m.dv_dzeta()],
+        &ev(idapbc_codegen::interface::DV_DZETA, &[]),
+        "dv_dzeta",
+    );
+}
+
+macro_rules! per_system {
+    ($($name:ident),*) => {$(
+        #[test]
+        fn $name() {
+            use controller::systems::$name::{f64, MODEL_JSON};
+            law_bit_for_bit::<f64::Model>(MODEL_JSON);
+        }
+    )*};
+}
+
+mod law {
+    use super::law_bit_for_bit;
+    controller::with_systems!(per_system);
 }

@@ -1,6 +1,6 @@
-//! The standalone file that `idapbc codegen` writes needs nothing but `core` and `libm`: it is
-//! compiled here in a throwaway `#![no_std]`, `#![forbid(unsafe_code)]`, `#![deny(warnings)]`
-//! crate, offline (`cargo build --offline`), against the `libm` version of the workspace's
+//! The standalone files that `idapbc codegen` writes, for every system, need nothing but
+//! `core` and `libm`: they are compiled here in one throwaway `#![no_std]`,
+//! `#![forbid(unsafe_code)]`, `#![deny(warnings)]` crate, offline (`cargo build --offline`), against the `libm` version of the workspace's
 //! Cargo.lock, which cargo's registry cache holds since the workspace was built.
 
 use std::path::{Path, PathBuf};
@@ -34,25 +34,40 @@ fn libm_version() -> String {
     panic!("no libm in Cargo.lock");
 }
 
+/// The registered systems' names.
+macro_rules! names {
+    ($($name:ident),*) => { [$(stringify!($name)),*] };
+}
+
 #[test]
-fn standalone_file_builds_in_a_no_std_crate() {
-    let model = workspace().join("controller/model/uips.json");
+fn standalone_files_build_in_a_no_std_crate() {
     let dir = std::env::temp_dir().join(format!("idapbc-codegen-nostd-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(dir.join("src")).unwrap();
-    for (name, float) in [("model64", Float::F64), ("model32", Float::F32)] {
-        let src = generate_from_path(
-            &model,
-            &Options {
-                emit: EmitOptions {
-                    float,
-                    math: Math::Libm,
+    let mut lib = String::from("#![no_std]\n#![forbid(unsafe_code)]\n#![deny(warnings)]\n");
+    for system in controller::with_systems!(names) {
+        let model = workspace().join(format!("controller/model/{system}.json"));
+        for (suffix, float, ty) in [("64", Float::F64, "f64"), ("32", Float::F32, "f32")] {
+            let src = generate_from_path(
+                &model,
+                &Options {
+                    emit: EmitOptions {
+                        float,
+                        math: Math::Libm,
+                    },
+                    ..Options::default()
                 },
-                ..Options::default()
-            },
-        )
-        .unwrap();
-        std::fs::write(dir.join("src").join(format!("{name}.rs")), src).unwrap();
+            )
+            .unwrap();
+            let name = format!("{system}{suffix}");
+            std::fs::write(dir.join("src").join(format!("{name}.rs")), src).unwrap();
+            // The standard interface is what a firmware calls.
+            lib.push_str(&format!(
+                "pub mod {name};\n\
+                 pub fn step_{name}(m: &{name}::Model, s: &[{ty}; {name}::STATE_LEN], z: {ty}) -> {ty} {{\n\
+                     m.law_step(s, z).v\n}}\n"
+            ));
+        }
     }
     std::fs::write(
         dir.join("Cargo.toml"),
@@ -63,16 +78,7 @@ fn standalone_file_builds_in_a_no_std_crate() {
         ),
     )
     .unwrap();
-    std::fs::write(
-        dir.join("src/lib.rs"),
-        "#![no_std]\n#![forbid(unsafe_code)]\n#![deny(warnings)]\n\
-         pub mod model64;\npub mod model32;\n\
-         pub fn step64(m: &model64::Model, s: [f64; 5]) -> f64 {\n\
-             m.iida_step(s[0], s[1], s[2], s[3], s[4]).v\n}\n\
-         pub fn step32(m: &model32::Model, s: [f32; 5]) -> f32 {\n\
-             m.iida_step(s[0], s[1], s[2], s[3], s[4]).v\n}\n",
-    )
-    .unwrap();
+    std::fs::write(dir.join("src/lib.rs"), lib).unwrap();
     let out = Command::new(cargo())
         .args(["build", "--offline", "--quiet"])
         .current_dir(&dir)

@@ -194,9 +194,9 @@ fn to_json(spec: &Spec) -> Value {
         .collect();
     json!({
         "format": "idapbc-graph",
-        "version": 1,
+        "version": 2,
         "model": "random",
-        "convention": "paper",
+        "options": {},
         "spec": "tests/tests/codegen_robust.rs",
         "generator": { "name": "proptest", "version": "0", "casadi": "none",
                        "script_sha256": "0" },
@@ -279,7 +279,7 @@ proptest! {
             for (k, f) in model.functions.iter().enumerate() {
                 for (inputs, params) in &points {
                     let params = &params[..model.params.len()];
-                    let args: Vec<f64> = f.inputs.iter().map(|&g| inputs[g as usize]).collect();
+                    let args: Vec<f64> = f.inputs.iter().map(|&g| inputs[g.index()]).collect();
                     let want = eval(f, &args, params).unwrap();
                     let got = eval_program(&program, k, &args, params).unwrap();
                     prop_assert_eq!(want.len(), got.len());
@@ -322,7 +322,7 @@ enum Mutation {
     NonFiniteDecl { which: usize, token: &'static str },
     /// Two functions, an input and a parameter, or two outputs of one function, named alike.
     DuplicateName { kind: usize, f: usize },
-    /// `version` other than 1.
+    /// `version` other than 2.
     Version(Value),
     /// `format` other than "idapbc-graph".
     Format(String),
@@ -350,9 +350,10 @@ fn mutation() -> impl Strategy<Value = Mutation> {
         (0..4usize, any::<usize>()).prop_map(|(kind, f)| Mutation::DuplicateName { kind, f }),
         select(vec![
             json!(0),
-            json!(2),
-            json!(1.5),
-            json!("1"),
+            json!(1),
+            json!(3),
+            json!(2.5),
+            json!("2"),
             json!(-1),
             json!([1])
         ])

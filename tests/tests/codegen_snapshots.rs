@@ -43,7 +43,7 @@ fn generated_uips_f32() {
 fn rendering_of_the_design_quantities() {
     let p = program();
     let mut out = String::new();
-    for name in ["M_d", "Omega_d", "J2", "u_es"] {
+    for name in ["M_d", "V_d", "J2", "u_es"] {
         let f = p.optimized.iter().find(|f| f.name == name).unwrap();
         out.push_str(&render(&p.model, f));
         out.push('\n');

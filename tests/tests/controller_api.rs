@@ -1,16 +1,24 @@
-//! The controllers' contract: validation by name, the domain guard, no NaN voltage,
-//! saturation with anti-windup, and the f32 twin.
+//! The controllers' contract, on the cart-pole: validation by name, the domain guard (the
+//! model's certified domain), no NaN voltage, saturation with anti-windup, and the f32 twin.
 
-use controller::model::{f32 as m32, f64::Params};
-use controller::{f32 as c32, f64 as c64, Config, ParamError, Quantity, State, StepError};
+use controller::systems::uips::{f32 as m32, f64 as m64};
+use controller::{params_by_name, Config, IIdaPbc, Law, ParamError, StepError};
 
-fn state(x: f64, th: f64, xd: f64, thd: f64) -> State<f64> {
-    State::new(x, th, xd, thd)
+use m64::Params;
+
+mod c64 {
+    pub type IIdaPbc = controller::IIdaPbc<super::m64::Model>;
+    pub type IdaPbc = controller::IdaPbc<super::m64::Model>;
+}
+
+fn state(x: f64, th: f64, xd: f64, thd: f64) -> [f64; 4] {
+    [x, th, xd, thd]
 }
 
 #[test]
 fn each_rule_is_refused_by_the_parameters_name() {
-    let cases: [(&str, fn(&mut Params)); 9] = [
+    type Spoil = fn(&mut Params);
+    let cases: [(&str, Spoil); 9] = [
         ("k", |p| p.k = 0.0),
         ("k", |p| p.k = -1.0),
         ("P", |p| p.P = 0.0),
@@ -53,61 +61,52 @@ fn plain_ida_pbc_ignores_the_integral_gains() {
 
 #[test]
 fn config_is_validated() {
-    let bad = Config {
-        theta_max: 1.6,
-        v_max: None,
-    };
+    for v in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+        let bad = Config { v_max: Some(v) };
+        assert_eq!(
+            c64::IIdaPbc::new(&Params::DEFAULT, bad).unwrap_err().name,
+            "v_max"
+        );
+    }
+}
+
+#[test]
+fn parameters_by_name_are_checked_against_the_models_names() {
+    let p = params_by_name::<m64::Model>([("k", 2.0), ("c1", 0.5)]).unwrap();
+    assert_eq!((p.k, p.c1, p.P), (2.0, 0.5, Params::DEFAULT.P));
     assert_eq!(
-        c64::IIdaPbc::new(&Params::DEFAULT, bad).unwrap_err().name,
-        "theta_max"
+        params_by_name::<m64::Model>([("kk", 2.0)]).unwrap_err(),
+        "kk"
     );
-    let bad = Config {
-        theta_max: 1.2,
-        v_max: Some(0.0),
-    };
-    assert_eq!(
-        c64::IIdaPbc::new(&Params::DEFAULT, bad).unwrap_err().name,
-        "v_max"
-    );
+    assert_eq!(m64::Model::PARAMS, Params::NAMES);
+    assert_eq!(<m64::Model as Law>::param(&p, "k"), Some(2.0));
+    assert_eq!(<m64::Model as Law>::param(&p, "nope"), None);
+    assert_eq!(m64::Model::STATE, ["x", "theta", "x_dot", "theta_dot"]);
 }
 
 #[test]
 fn out_of_domain_and_non_finite_inputs_are_errors_and_change_nothing() {
-    let mut c = c64::IIdaPbc::new(
-        &Params::DEFAULT,
-        Config {
-            theta_max: 1.2,
-            v_max: None,
-        },
-    )
-    .unwrap();
+    let mut c = c64::IIdaPbc::new(&Params::DEFAULT, Config { v_max: None }).unwrap();
     c.step(&state(0.1, 0.3, 0.0, 0.0), 1e-3).unwrap();
     let zeta = c.zeta();
-    let e = c.step(&state(0.0, 1.2, 0.0, 0.0), 1e-3).unwrap_err();
+    // The guard is the certified domain |θ| ≤ 1.5 of the model file, edges included.
+    assert_eq!(m64::Model::GUARD[1], [-1.5, 1.5]);
+    assert!(c.eval(&state(0.0, 1.5, 0.0, 0.0), 0.0).is_ok());
+    let e = c.step(&state(0.0, 1.5000001, 0.0, 0.0), 1e-3).unwrap_err();
     assert!(
-        matches!(e, StepError::OutOfDomain { theta, theta_max } if theta == 1.2 && theta_max == 1.2)
+        matches!(e, StepError::OutOfDomain { name: "theta", value, lo, hi } if value == 1.5000001 && lo == -1.5 && hi == 1.5)
     );
     assert!(e.to_string().contains("domain"));
+    // x is not guarded: the law is defined for any cart position.
+    assert!(c.eval(&state(25.0, 0.1, 0.0, 0.0), 0.0).is_ok());
     let e = c.step(&state(0.0, -2.0, 0.0, 0.0), 1e-3).unwrap_err();
     assert!(matches!(e, StepError::OutOfDomain { .. }));
     let e = c.step(&state(0.0, f64::NAN, 0.0, 0.0), 1e-3).unwrap_err();
-    assert!(matches!(
-        e,
-        StepError::NonFiniteInput {
-            quantity: Quantity::Theta,
-            ..
-        }
-    ));
+    assert!(matches!(e, StepError::NonFiniteInput { name: "theta", .. }));
     let e = c
         .step(&state(0.0, 0.1, f64::INFINITY, 0.0), 1e-3)
         .unwrap_err();
-    assert!(matches!(
-        e,
-        StepError::NonFiniteInput {
-            quantity: Quantity::XDot,
-            ..
-        }
-    ));
+    assert!(matches!(e, StepError::NonFiniteInput { name: "x_dot", .. }));
     let e = c.step(&state(0.0, 0.1, 0.0, 0.0), 0.0).unwrap_err();
     assert!(matches!(e, StepError::BadTimeStep { .. }));
     let e = c.step(&state(0.0, 0.1, 0.0, 0.0), f64::NAN).unwrap_err();
@@ -131,10 +130,7 @@ fn huge_momenta_give_an_error_or_a_finite_voltage_never_nan() {
 #[test]
 fn saturation_clamps_and_anti_windup_holds_zeta() {
     let p = Params::DEFAULT;
-    let cfg = Config {
-        theta_max: 1.5,
-        v_max: Some(1.0),
-    };
+    let cfg = Config { v_max: Some(1.0) };
     let mut c = c64::IIdaPbc::new(&p, cfg).unwrap();
     let free = c64::IIdaPbc::new(&p, Config::default()).unwrap();
     assert!(c.dv_dzeta() > 0.0);
@@ -175,14 +171,7 @@ fn anti_windup_holds_zeta_when_it_would_push_further() {
     for i in 0..200 {
         let th = -1.0 + i as f64 * 0.01;
         let s = state(0.3, th, 0.5, -1.0);
-        let mut c = c64::IIdaPbc::new(
-            &p,
-            Config {
-                theta_max: 1.5,
-                v_max: Some(0.5),
-            },
-        )
-        .unwrap();
+        let mut c = c64::IIdaPbc::new(&p, Config { v_max: Some(0.5) }).unwrap();
         let o = c.eval(&s, 0.0).unwrap();
         let step = c.step(&s, 1e-3).unwrap();
         if step.saturated && (o.v > 0.0) == (c.dv_dzeta() * o.zeta_dot > 0.0) {
@@ -210,9 +199,9 @@ fn diagnostics_add_up_to_u1() {
 #[test]
 fn f32_twin_follows_f64() {
     let c = c64::IIdaPbc::new(&Params::DEFAULT, Config::default()).unwrap();
-    let c32 = c32::IIdaPbc::new(&m32::Params::DEFAULT, Config::default()).unwrap();
+    let c32 = IIdaPbc::<m32::Model>::new(&m32::Params::DEFAULT, Config::default()).unwrap();
     let o = c.eval(&state(0.1, 0.3, 0.2, -0.4), 0.5).unwrap();
-    let o32 = c32.eval(&State::new(0.1f32, 0.3, 0.2, -0.4), 0.5).unwrap();
+    let o32 = c32.eval(&[0.1f32, 0.3, 0.2, -0.4], 0.5).unwrap();
     assert!(
         ((o32.v as f64) - o.v).abs() <= 1e-4 * o.v.abs(),
         "{} vs {}",

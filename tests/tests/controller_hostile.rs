@@ -1,7 +1,7 @@
-//! The controllers under hostile measurements (issue "Robustness"): a million random states,
-//! drawn to include NaN, ±inf, |θ| ≥ π/2 (and θ just inside a θ_max a hair below π/2, where
-//! M_d is nearly singular), huge and subnormal momenta, signed zeros, hostile ζ and time
-//! steps. Every step must give either a finite voltage, within ±v_max when saturation is
+//! The controllers of every system under hostile measurements (issue "Robustness"): a million
+//! random states per system, drawn to include NaN, ±inf, guarded coordinates at, just inside
+//! and beyond their certified domain (the cart-pole's θ also at and past ±π/2, where M_d is
+//! singular), huge and subnormal momenta, signed zeros, hostile ζ and time steps. Every step must give either a finite voltage, within ±v_max when saturation is
 //! configured, with every other output finite too, or an explicit `StepError` of the kind
 //! the input calls for, and a failed step must change nothing. Zero NaN outputs.
 //!
@@ -12,8 +12,7 @@
 //! logging, is a positive definite energy and overflows to +inf for absurd states
 //! (|x| ~ 1e154); it is never NaN, and the voltage is finite then.
 
-use controller::model::{f32 as m32, f64 as m64};
-use controller::{f32 as c32, f64 as c64, Config, Quantity, State, Step, StepError};
+use controller::{Config, IIdaPbc, IdaPbc, Law, Step, StepError};
 
 /// The number of random states (each is run through six controller configurations).
 const CASES: u64 = 1_000_000;
@@ -41,6 +40,8 @@ impl Rng {
 }
 
 const HALF_PI: f64 = std::f64::consts::FRAC_PI_2;
+
+use controller::Real as _;
 
 const SPECIAL: [f64; 16] = [
     f64::NAN,
@@ -76,20 +77,35 @@ fn channel(rng: &mut Rng, typical: f64) -> f64 {
     }
 }
 
-/// θ: ordinary, near or past ±π/2, exactly at limits, or special.
-fn theta(rng: &mut Rng) -> f64 {
-    let s = if rng.below(2) == 0 { 1.0 } else { -1.0 };
+/// A guarded coordinate with certified domain [lo, hi]: ordinary, at or just inside an edge,
+/// just or far beyond it, past ±π/2, or special.
+fn guarded(rng: &mut Rng, lo: f64, hi: f64) -> f64 {
+    let edge = if rng.below(2) == 0 { lo } else { hi };
+    let out = edge.signum();
     match rng.below(12) {
         0 => SPECIAL[rng.below(SPECIAL.len() as u64) as usize],
-        // Just inside π/2 (inside the near-singular controller's θ_max, outside the others').
-        1 => s * (HALF_PI - 10f64.powf(-3.0 - 12.0 * rng.unit())),
-        2 => s * HALF_PI,
-        // Beyond: up to a few turns, or huge.
-        3 => s * (HALF_PI + 10.0 * rng.unit()),
-        4 => s * 10f64.powf(300.0 * rng.unit()),
-        5 => s * [1.5, 1.2, 1.5707, 1.5706999999999998][rng.below(4) as usize],
-        _ => rng.sym(1.6),
+        1 => edge - out * 10f64.powf(-3.0 - 12.0 * rng.unit()),
+        2 => edge,
+        3 => edge + out * 10f64.powf(-15.0 + 14.0 * rng.unit()),
+        4 => out * (HALF_PI + 10.0 * rng.unit()),
+        5 => out * 10f64.powf(300.0 * rng.unit()),
+        _ => lo + (hi - lo) * (1.1 * rng.unit() - 0.05),
     }
+}
+
+/// A state for a model: guarded inputs by [`guarded`], the others by [`channel`] on their
+/// design domain's scale.
+fn state<M: Law>(rng: &mut Rng, domain: &[[f64; 2]]) -> [f64; 4] {
+    let mut s = [0.0; 4];
+    for (i, v) in s.iter_mut().enumerate() {
+        let [lo, hi] = M::GUARD[i].map(|b| b.to_f64());
+        *v = if lo.is_finite() {
+            guarded(rng, lo, hi)
+        } else {
+            channel(rng, domain[i][1].abs().max(domain[i][0].abs()))
+        };
+    }
+    s
 }
 
 fn dt(rng: &mut Rng) -> f64 {
@@ -140,18 +156,24 @@ fn expected_refusal(
     s: [f64; 4],
     zeta: f64,
     dt: Option<f64>,
-    theta_max: f64,
+    guard: &[[f64; 2]],
 ) -> Option<&'static str> {
     if let Some(dt) = dt {
         if !(dt.is_finite() && dt > 0.0) {
             return Some("BadTimeStep");
         }
     }
-    if s.iter().chain([&zeta]).any(|v| !v.is_finite()) {
-        return Some("NonFiniteInput");
+    // The state in order: an input is checked for finiteness, then against its guard.
+    for (v, [lo, hi]) in s.iter().zip(guard) {
+        if !v.is_finite() {
+            return Some("NonFiniteInput");
+        }
+        if !(*lo <= *v && *v <= *hi) {
+            return Some("OutOfDomain");
+        }
     }
-    if !(s[1].abs() < theta_max) {
-        return Some("OutOfDomain");
+    if !zeta.is_finite() {
+        return Some("NonFiniteInput");
     }
     None
 }
@@ -165,10 +187,11 @@ fn check(
     s: [f64; 4],
     zeta: f64,
     dt: Option<f64>,
-    theta_max: f64,
+    names: &[&str],
+    guard: &[[f64; 2]],
     v_max: Option<f64>,
 ) {
-    let expected = expected_refusal(s, zeta, dt, theta_max);
+    let expected = expected_refusal(s, zeta, dt, guard);
     match r {
         Ok(step) => {
             assert!(
@@ -212,22 +235,21 @@ fn check(
             assert!(!e.to_string().is_empty());
             match (e, expected) {
                 (StepError::BadTimeStep { .. }, Some("BadTimeStep")) => tally.bad_time_step += 1,
-                (StepError::NonFiniteInput { quantity, value }, Some("NonFiniteInput")) => {
+                (StepError::NonFiniteInput { name, value }, Some("NonFiniteInput")) => {
                     assert!(!value.is_finite(), "{what}: {e}");
-                    let named = match quantity {
-                        Quantity::X => s[0],
-                        Quantity::Theta => s[1],
-                        Quantity::XDot => s[2],
-                        Quantity::ThetaDot => s[3],
-                        Quantity::Zeta => zeta,
-                        q => panic!("{what}: NonFiniteInput of {q:?}"),
+                    let named = match names.iter().position(|n| *n == name) {
+                        Some(i) => s[i],
+                        None if name == controller::names::ZETA => zeta,
+                        None => panic!("{what}: NonFiniteInput of {name}"),
                     };
-                    assert!(!named.is_finite(), "{what}: {e} but {quantity:?} = {named}");
+                    assert!(!named.is_finite(), "{what}: {e} but {name} = {named}");
                     tally.non_finite_input += 1;
                 }
-                (StepError::OutOfDomain { theta, theta_max: tm }, Some("OutOfDomain")) => {
-                    assert_eq!(theta.to_bits(), s[1].to_bits());
-                    assert_eq!(tm, theta_max);
+                (StepError::OutOfDomain { name, value, lo, hi }, Some("OutOfDomain")) => {
+                    let i = names.iter().position(|n| *n == name).expect("a state input");
+                    assert_eq!(value.to_bits(), s[i].to_bits());
+                    assert_eq!([lo, hi], guard[i]);
+                    assert!(!(lo <= value && value <= hi));
                     tally.out_of_domain += 1;
                 }
                 (StepError::NonFiniteOutput { value, .. }, None) => {
@@ -238,15 +260,6 @@ fn check(
             }
         }
     }
-}
-
-fn widen(s: &State<f32>) -> [f64; 4] {
-    [
-        s.x as f64,
-        s.theta as f64,
-        s.x_dot as f64,
-        s.theta_dot as f64,
-    ]
 }
 
 fn step32(s: Step<f32>) -> Step<f64> {
@@ -260,62 +273,63 @@ fn step32(s: Step<f32>) -> Step<f64> {
     }
 }
 
-#[test]
-fn a_million_hostile_states_give_a_bounded_finite_voltage_or_a_named_error() {
-    let p64 = m64::Params::DEFAULT;
-    let p32 = m32::Params::DEFAULT;
-    let sat = Config {
-        theta_max: 1.5,
-        v_max: Some(12.0),
-    };
-    let near_singular = Config {
-        theta_max: 1.5707,
-        v_max: Some(6.0),
-    };
-    let free = Config {
-        theta_max: 1.5,
-        v_max: None,
-    };
+/// The guard of a model in f64.
+fn guard64<M: Law>() -> Vec<[f64; 2]> {
+    M::GUARD.iter().map(|g| g.map(|b| b.to_f64())).collect()
+}
+
+/// The design domain of every state input, from the model file.
+fn domains(json: &[u8], names: &[&str]) -> Vec<[f64; 2]> {
+    let m = idapbc_codegen::parse(json).unwrap();
+    names
+        .iter()
+        .map(|n| m.inputs.iter().find(|i| i.name == *n).unwrap().domain)
+        .collect()
+}
+
+fn hostile_states<M64, M32>(json: &[u8], seed: u64)
+where
+    M64: Law<T = f64, State = [f64; 4]>,
+    M32: Law<T = f32, State = [f32; 4]>,
+{
+    let (p64, p32) = (M64::default_params(), M32::default_params());
+    let dom = domains(json, M64::STATE);
+    let (g64, g32) = (guard64::<M64>(), guard64::<M32>());
+    let sat = Config { v_max: Some(12.0) };
+    let tight = Config { v_max: Some(6.0) };
+    let free = Config { v_max: None };
     let sat32 = Config {
-        theta_max: 1.5f32,
         v_max: Some(12.0f32),
     };
-    let mut iida_sat = c64::IIdaPbc::new(&p64, sat).unwrap();
-    let mut iida_free = c64::IIdaPbc::new(&p64, free).unwrap();
-    let mut iida_edge = c64::IIdaPbc::new(&p64, near_singular).unwrap();
-    let ida_sat = c64::IdaPbc::new(&p64, sat).unwrap();
-    let ida_free = c64::IdaPbc::new(&p64, free).unwrap();
-    let mut iida32 = c32::IIdaPbc::new(&p32, sat32).unwrap();
+    let mut iida_sat = IIdaPbc::<M64>::new(&p64, sat).unwrap();
+    let mut iida_free = IIdaPbc::<M64>::new(&p64, free).unwrap();
+    let mut iida_tight = IIdaPbc::<M64>::new(&p64, tight).unwrap();
+    let ida_sat = IdaPbc::<M64>::new(&p64, sat).unwrap();
+    let ida_free = IdaPbc::<M64>::new(&p64, free).unwrap();
+    let mut iida32 = IIdaPbc::<M32>::new(&p32, sat32).unwrap();
 
-    let mut rng = Rng(0x1DA_9BC0_2026);
+    let mut rng = Rng(seed);
     let mut tally = Tally::default();
     let mut per = [(); 6].map(|()| Tally::default());
     for _ in 0..CASES {
-        let s = [
-            channel(&mut rng, 2.0),
-            theta(&mut rng),
-            channel(&mut rng, 3.0),
-            channel(&mut rng, 8.0),
-        ];
-        let st = State::new(s[0], s[1], s[2], s[3]);
+        let s = state::<M64>(&mut rng, &dom);
         let h = dt(&mut rng);
         if let Some(z) = zeta(&mut rng) {
             iida_sat.reset(z);
             iida_free.reset(z);
-            iida_edge.reset(z);
+            iida_tight.reset(z);
             iida32.reset(z as f32);
         }
-
         for (k, (c, cfg)) in [
             (&mut iida_sat, sat),
             (&mut iida_free, free),
-            (&mut iida_edge, near_singular),
+            (&mut iida_tight, tight),
         ]
         .into_iter()
         .enumerate()
         {
             let z0 = c.zeta();
-            let r = c.step(&st, h);
+            let r = c.step(&s, h);
             if r.is_err() {
                 assert_eq!(c.zeta().to_bits(), z0.to_bits(), "a failed step moved zeta");
             } else {
@@ -328,7 +342,8 @@ fn a_million_hostile_states_give_a_bounded_finite_voltage_or_a_named_error() {
                 s,
                 z0,
                 Some(h),
-                cfg.theta_max,
+                M64::STATE,
+                &g64,
                 cfg.v_max,
             );
             // Keep ζ from drifting off over a million steps: reset it when it is large.
@@ -339,28 +354,30 @@ fn a_million_hostile_states_give_a_bounded_finite_voltage_or_a_named_error() {
         check(
             &mut per[3],
             "IdaPbc<f64> saturated",
-            ida_sat.step(&st),
+            ida_sat.step(&s),
             s,
             0.0,
             None,
-            sat.theta_max,
+            M64::STATE,
+            &g64,
             sat.v_max,
         );
         check(
             &mut per[4],
             "IdaPbc<f64>",
-            ida_free.step(&st),
+            ida_free.step(&s),
             s,
             0.0,
             None,
-            free.theta_max,
+            M64::STATE,
+            &g64,
             free.v_max,
         );
 
         // The f32 twin, on the same state rounded to f32 (huge values become ±inf).
-        let st32 = State::new(s[0] as f32, s[1] as f32, s[2] as f32, s[3] as f32);
+        let s32 = s.map(|v| v as f32);
         let z0 = iida32.zeta();
-        let r = iida32.step(&st32, h as f32).map(step32);
+        let r = iida32.step(&s32, h as f32).map(step32);
         if r.is_err() {
             assert_eq!(
                 iida32.zeta().to_bits(),
@@ -372,10 +389,11 @@ fn a_million_hostile_states_give_a_bounded_finite_voltage_or_a_named_error() {
             &mut per[5],
             "IIdaPbc<f32>",
             r,
-            widen(&st32),
+            s32.map(f64::from),
             z0 as f64,
             Some(h as f32 as f64),
-            1.5f32 as f64,
+            M32::STATE,
+            &g32,
             Some(12.0),
         );
         if iida32.zeta().abs() > 1e6 {
@@ -399,18 +417,13 @@ fn a_million_hostile_states_give_a_bounded_finite_voltage_or_a_named_error() {
     assert!(tally.non_finite_output > 100, "{tally:?}");
 }
 
-#[test]
-fn eval_and_diagnostics_of_hostile_states_are_errors_or_finite() {
-    // The continuous-time interface (what the simulation calls) and the diagnostics.
-    let c = c64::IIdaPbc::new(&m64::Params::DEFAULT, Config::default()).unwrap();
+/// The continuous-time interface (what the simulation calls) and the diagnostics.
+fn hostile_eval<M: Law<T = f64, State = [f64; 4]>>(json: &[u8]) {
+    let c = IIdaPbc::<M>::new(&M::default_params(), Config::default()).unwrap();
+    let dom = domains(json, M::STATE);
     let mut rng = Rng(7);
     for _ in 0..50_000 {
-        let s = State::new(
-            channel(&mut rng, 2.0),
-            theta(&mut rng),
-            channel(&mut rng, 3.0),
-            channel(&mut rng, 8.0),
-        );
+        let s = state::<M>(&mut rng, &dom);
         let z = zeta(&mut rng).unwrap_or(0.0);
         match c.eval(&s, z) {
             Ok(o) => assert!(
@@ -430,3 +443,23 @@ fn eval_and_diagnostics_of_hostile_states_are_errors_or_finite() {
         }
     }
 }
+
+macro_rules! per_system {
+    ($($name:ident),*) => {$(
+        mod $name {
+            use controller::systems::$name::{f32, f64, MODEL_JSON};
+
+            #[test]
+            fn a_million_hostile_states_give_a_bounded_finite_voltage_or_a_named_error() {
+                super::hostile_states::<f64::Model, f32::Model>(MODEL_JSON, 0x1DA_9BC0_2026);
+            }
+
+            #[test]
+            fn eval_and_diagnostics_of_hostile_states_are_errors_or_finite() {
+                super::hostile_eval::<f64::Model>(MODEL_JSON);
+            }
+        }
+    )*};
+}
+
+controller::with_systems!(per_system);

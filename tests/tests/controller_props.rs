@@ -1,7 +1,9 @@
-//! Properties of the generated controller against hand-written evaluations of the spec.
+//! Properties of the cart-pole's generated controller against hand-written evaluations of
+//! docs/math/uips.md.
 
-use controller::model::f64::{Model, Params};
+use controller::systems::uips::f64::{Model, Params};
 use nalgebra::{Matrix2, Vector2};
+use plant::PlantModel;
 use proptest::prelude::*;
 
 /// The spec's formulas (sections 1, 3, 4), written out by hand, for the property tests only.
@@ -122,9 +124,9 @@ proptest! {
         let p = Params { b2: 0.0, k, P: pp, K_v: kv, c1: 0.0, c2: 0.0, c3: 0.0, ..Params::DEFAULT };
         let m = Model::new(&p);
         let v = m.voltage(x, th, xd, thd, 0.0);
-        let pl = plant::PlantParams { b2: 0.0, ..plant::PlantParams::paper() };
-        let plant = plant::Plant::new(pl, plant::Convention::Paper).unwrap();
-        let (xdd, thdd) = plant.accel(&[x, th, xd, thd], v, 0.0);
+        let pl = plant::systems::uips::UipsParams { b2: 0.0, ..plant::systems::uips::UipsParams::paper() };
+        let plant = plant::systems::uips::Uips::new(pl, plant::systems::uips::Convention::Paper).unwrap();
+        let [xdd, thdd] = plant.accel(&[x, th, xd, thd], v, 0.0);
         let grad = m.grad_H_d(x, th, xd, thd);
         let rate = [xd, thd, xdd, thdd];
         let dhd: f64 = grad.iter().zip(rate).map(|(g, r)| g * r).sum();

@@ -1,7 +1,6 @@
 //! docs/errors.md catalogues every error the tools can return. This test reads the error types
-//! from the sources with `syn`, so it cannot go stale: every public `enum …Error` (and
-//! `controller::Quantity`, which the step errors name) of codegen, controller, plant, derive
-//! and cli must have each of its variants in the catalogue as `` `crate::path::Enum::Variant` ``,
+//! from the sources with `syn`, so it cannot go stale: every public `enum …Error` of codegen,
+//! controller, plant, experiment, derive and cli must have each of its variants in the catalogue as `` `crate::path::Enum::Variant` ``,
 //! every public `struct …Error` as `` `crate::path::Struct` ``, and every Python exception
 //! class of the design script as `` `Name` ``. Conversely, every `### \`…\`` heading of the
 //! catalogue must name something that exists.
@@ -14,16 +13,17 @@ fn root() -> PathBuf {
 }
 
 /// (directory, crate name as written in Rust paths).
-const CRATES: [(&str, &str); 5] = [
+const CRATES: [(&str, &str); 6] = [
     ("codegen", "idapbc_codegen"),
     ("controller", "controller"),
     ("plant", "plant"),
+    ("experiment", "idapbc_experiment"),
     ("derive", "idapbc_derive"),
     ("cli", "idapbc"),
 ];
 
 /// Types that are not named `…Error` but belong in the catalogue.
-const ALSO: [&str; 1] = ["Quantity"];
+const ALSO: [&str; 0] = [];
 
 fn rs_files(dir: &Path, out: &mut Vec<PathBuf>) {
     let mut entries: Vec<_> = std::fs::read_dir(dir)
@@ -203,12 +203,12 @@ fn every_error_variant_is_in_the_catalogue() {
         "idapbc_codegen::Error",
         "controller::StepError",
         "controller::ParamError",
-        "controller::Quantity",
-        "plant::SimError",
-        "plant::ScenarioError",
+        "idapbc_experiment::SimError",
+        "idapbc_experiment::ScenarioError",
+        "idapbc_experiment::LawError",
         "plant::IntegrateError",
-        "plant::metrics::MetricError",
-        "plant::ParamError",
+        "idapbc_experiment::metrics::MetricError",
+        "plant::PlantError",
         "plant::ActuatorError",
         "plant::SensorError",
         "plant::DisturbanceError",

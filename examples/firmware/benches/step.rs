@@ -12,8 +12,8 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use idapbc_firmware::uips_f32::{Model, Params};
-use idapbc_firmware::{Config, ControlLoopF32, Counts};
+use idapbc_firmware::systems::uips_f32::{Model, Params};
+use idapbc_firmware::{Config, ControlLoop, Counts};
 
 fn path(n: usize, cfg: &Config) -> Vec<Counts> {
     (0..n)
@@ -21,20 +21,22 @@ fn path(n: usize, cfg: &Config) -> Vec<Counts> {
             let t = k as f64 / 1000.0;
             let theta = 0.3 * (2.0 * t).cos();
             let x = 0.1 * (1.3 * t).sin();
-            Counts {
-                x: (x / cfg.x_per_count).round() as i32,
-                theta: (theta / cfg.theta_per_count).round() as i32,
-            }
+            [
+                (x / cfg.per_count[0]).round() as i32,
+                (theta / cfg.per_count[1]).round() as i32,
+            ]
         })
         .collect()
 }
 
 fn bench(c: &mut Criterion) {
-    let cfg = Config::rig(1000.0);
+    // The cart-pole rig: 4096 counts/rev, x behind the r = 0.019099 m pulley, 12 V.
+    let tau = std::f64::consts::TAU;
+    let cfg = Config::from_encoders(1000.0, [4096, 4096], [tau * 0.019099, tau], 12.0);
     let counts = path(4096, &cfg);
     let mut g = c.benchmark_group("firmware");
 
-    let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &cfg).expect("valid");
+    let mut ctl = ControlLoop::<Model>::new(&Params::DEFAULT, &cfg).expect("valid");
     let mut k = 0usize;
     g.bench_function("control_loop_f32", |b| {
         b.iter(|| {
@@ -51,8 +53,8 @@ fn bench(c: &mut Criterion) {
     let states: Vec<[f32; 5]> = counts
         .iter()
         .map(|c| {
-            let x = c.x as f32 * cfg.x_per_count as f32;
-            let th = c.theta as f32 * cfg.theta_per_count as f32;
+            let x = c[0] as f32 * cfg.per_count[0] as f32;
+            let th = c[1] as f32 * cfg.per_count[1] as f32;
             [x, th, 0.2 * x, -0.5 * th, 0.1]
         })
         .collect();
@@ -65,8 +67,8 @@ fn bench(c: &mut Criterion) {
         })
     });
 
-    let p64 = controller::model::f64::Params::default();
-    let m64 = controller::model::f64::Model::new(&p64);
+    let p64 = controller::systems::uips::f64::Params::default();
+    let m64 = controller::systems::uips::f64::Model::new(&p64);
     let mut k = 0usize;
     g.bench_function("iida_step_f64", |b| {
         b.iter(|| {

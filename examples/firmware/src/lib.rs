@@ -1,27 +1,28 @@
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
-//! Example firmware for the UIPS cart-pole: the generated f32 iIDA-PBC on encoder counts, at
-//! a fixed rate, with no heap and no panic. See `docs/firmware.md`.
+//! Example firmware for any generated 2-DOF model: the f32 iIDA-PBC on encoder counts, at a
+//! fixed rate, with no heap and no panic. See `docs/firmware.md`.
 //!
-//! * [`uips_f32`] is the standalone file that `idapbc codegen --float f32` writes, checked in
-//!   and kept equal to a fresh generation by `tests/drift.rs`.
-//! * [`ControlLoop`] turns encoder counts into a saturated voltage (and a PWM duty): positions
-//!   from the counts, rates from a filtered difference ([`velocity`]), one iIDA-PBC step of
-//!   [`controller::IIdaPbc`] (saturation with conditional-integration anti-windup on ζ, the
-//!   domain guard |θ| < θ_max, non-finite checks) on the generated model, every error a
-//!   [`Status`], never a panic.
-//! * A board provides two traits: [`Sensors`] (read the two encoders) and [`Actuator`] (apply a
+//! * [`systems`] holds the standalone files that `idapbc codegen --float f32` writes, one per
+//!   system ([`systems::uips_f32`] for the cart-pole), checked in and kept equal to a fresh
+//!   generation by `tests/drift.rs`.
+//! * [`ControlLoop`] turns encoder counts into a saturated voltage (and a PWM duty): the
+//!   configuration coordinates from the counts, their rates from a filtered difference
+//!   ([`velocity`]), one iIDA-PBC step of [`controller::IIdaPbc`] (saturation with
+//!   conditional-integration anti-windup on ζ, the model's domain guard, non-finite checks) on
+//!   the generated model, every error a [`Status`], never a panic.
+//! * A board provides two traits: [`Sensors`] (read the encoders) and [`Actuator`] (apply a
 //!   [`Command`]), and calls [`ControlLoop::tick`] from a timer at [`Config::rate_hz`].
 //!
 //! ```
-//! use idapbc_firmware::{uips_f32::Params, Actuator, Command, Config, ControlLoopF32, Counts,
-//!                       SensorFault, Sensors};
+//! use idapbc_firmware::systems::uips_f32::{Model, Params};
+//! use idapbc_firmware::{Actuator, Command, Config, ControlLoop, Counts, SensorFault, Sensors};
 //!
 //! struct Encoders { x: i32, theta: i32 }
 //! impl Sensors for Encoders {
 //!     fn read(&mut self) -> Result<Counts, SensorFault> {
-//!         Ok(Counts { x: self.x, theta: self.theta })   // a board reads its timers here
+//!         Ok([self.x, self.theta])                      // a board reads its timers here
 //!     }
 //! }
 //! struct Pwm { duty: f32 }
@@ -31,7 +32,10 @@
 //!     }
 //! }
 //!
-//! let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &Config::rig(1000.0)).unwrap();
+//! // 4096 counts/rev on both encoders, x behind the r = 0.019099 m pulley, 12 V.
+//! let r = 0.019099;
+//! let cfg = Config::from_encoders(1000.0, [4096, 4096], [core::f64::consts::TAU * r, core::f64::consts::TAU], 12.0);
+//! let mut ctl = ControlLoop::<Model>::new(&Params::DEFAULT, &cfg).unwrap();
 //! let (mut enc, mut pwm) = (Encoders { x: 0, theta: 100 }, Pwm { duty: 0.0 });
 //! let status = ctl.tick(&mut enc, &mut pwm);              // once per timer interrupt
 //! assert!(!status.is_fault() && pwm.duty.abs() <= 1.0);
@@ -40,20 +44,12 @@
 #[cfg(feature = "std")]
 extern crate std;
 
-/// The generated model (`idapbc codegen --model controller/model/uips.json --float f32
-/// --math libm`). Do not edit: `tests/drift.rs` fails on any difference from a fresh generation.
-#[rustfmt::skip]
-// rustdoc reads the generated docs' units (`[m]`, `[1]`) as intra-doc links.
-#[allow(missing_docs, rustdoc::broken_intra_doc_links, clippy::all, clippy::pedantic)]
-pub mod uips_f32;
-
-mod law;
+pub mod systems;
 pub mod velocity;
 
-use core::f64::consts::{FRAC_PI_2, TAU};
 use core::fmt;
 
-pub use controller::{Law, ParamError, Real, State, Step, StepError};
+pub use controller::{Law, ParamError, Real, Step, StepError};
 use velocity::VelocityFilter;
 
 /// The float types a [`ControlLoop`] runs in: f32 (the firmware) and f64 (its twin, for
@@ -78,15 +74,10 @@ impl Float for f64 {
     }
 }
 
-/// One sample of the two encoders, in counts from the reference pose: x = 0 at the track's
-/// centre, θ = 0 upright, positive in the directions of the model (spec section 1).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub struct Counts {
-    /// Cart position encoder (on the motor shaft, or a linear encoder).
-    pub x: i32,
-    /// Pendulum angle encoder.
-    pub theta: i32,
-}
+/// One sample of the encoders on the two configuration coordinates, in the model's `STATE`
+/// order (the cart-pole: `[x, theta]`), in counts from the reference pose (the design's q*,
+/// e.g. θ = 0 upright), positive in the directions of the model.
+pub type Counts = [i32; 2];
 
 /// The sensors could not be read (a board-defined failure: encoder error flag, bus error).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -94,7 +85,7 @@ pub struct SensorFault;
 
 /// The board's encoders. Called once per control period, from [`ControlLoop::tick`].
 pub trait Sensors {
-    /// Both encoder counts of this sample, latched as close together in time as the hardware
+    /// The encoder counts of this sample, latched as close together in time as the hardware
     /// allows.
     fn read(&mut self) -> Result<Counts, SensorFault>;
 }
@@ -111,7 +102,8 @@ pub trait Actuator<T> {
 /// [`ControlLoop::reset`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Fault {
-    /// |θ| ≥ θ_max: the pendulum has fallen out of the law's domain (Remark 3).
+    /// A guarded coordinate left the law's certified domain (the cart-pole: the pendulum has
+    /// fallen, Remark 3).
     OutOfDomain,
     /// A measurement, a rate estimate or ζ is NaN or infinite.
     NonFiniteInput,
@@ -155,7 +147,7 @@ impl Status {
 impl fmt::Display for Fault {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
-            Fault::OutOfDomain => "pendulum angle outside the law's domain |theta| < theta_max",
+            Fault::OutOfDomain => "a guarded coordinate left the law's certified domain",
             Fault::NonFiniteInput => "non-finite measurement, rate estimate or zeta",
             Fault::NonFiniteOutput => "the law produced a non-finite voltage or zeta",
             Fault::Sensor => "the encoders could not be read",
@@ -196,15 +188,14 @@ impl<T: Real> Command<T> {
 }
 
 /// Everything the loop needs besides the model's parameters. Read once, at
-/// [`ControlLoop::new`] (in f64; nothing of it is f64 per step).
+/// [`ControlLoop::new`] (in f64; nothing of it is f64 per step). The law's domain guard is the
+/// model's (its certified domain), not a setting.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Config {
     /// The control rate (Hz): [`ControlLoop::tick`] is called every `1/rate_hz` s.
     pub rate_hz: f64,
-    /// Cart position per x count (m).
-    pub x_per_count: f64,
-    /// Pendulum angle per θ count (rad).
-    pub theta_per_count: f64,
+    /// Each configuration coordinate per count (m or rad), in `STATE` order.
+    pub per_count: [f64; 2],
     /// Cut-off of the rate filters (Hz), below the Nyquist rate `rate_hz / 2`
     /// (see [`velocity`]).
     pub velocity_cutoff_hz: f64,
@@ -212,41 +203,28 @@ pub struct Config {
     pub v_max: f64,
     /// The H-bridge supply (V): `duty = volts / v_supply`.
     pub v_supply: f64,
-    /// The domain guard (rad), in (0, π/2): |θ| ≥ θ_max stops the loop with
-    /// [`Fault::OutOfDomain`].
-    pub theta_max: f64,
 }
 
 impl Config {
     /// The rate filters' default cut-off (Hz). See `docs/firmware.md` for how it was chosen.
     pub const DEFAULT_VELOCITY_CUTOFF_HZ: f64 = 50.0;
 
-    /// Encoders of `theta_counts_per_rev` on the pendulum and `x_counts_per_rev` on the motor
-    /// shaft (through the pulley of radius `pulley_radius` m), a 12 V supply and saturation,
-    /// θ_max = 1.5 rad, the default cut-off.
+    /// Encoders of `counts_per_rev` on the two configuration coordinates, where one revolution
+    /// measures `per_rev` (2π for an angle, the pulley's circumference for a cart), a supply of
+    /// `v_supply` volts that is also the saturation, the default cut-off.
     pub fn from_encoders(
         rate_hz: f64,
-        theta_counts_per_rev: u32,
-        x_counts_per_rev: u32,
-        pulley_radius: f64,
+        counts_per_rev: [u32; 2],
+        per_rev: [f64; 2],
+        v_supply: f64,
     ) -> Config {
         Config {
             rate_hz,
-            x_per_count: TAU * pulley_radius / f64::from(x_counts_per_rev),
-            theta_per_count: TAU / f64::from(theta_counts_per_rev),
+            per_count: [0, 1].map(|i| per_rev[i] / f64::from(counts_per_rev[i])),
             velocity_cutoff_hz: Self::DEFAULT_VELOCITY_CUTOFF_HZ.min(0.4 * rate_hz),
-            v_max: 12.0,
-            v_supply: 12.0,
-            theta_max: 1.5,
+            v_max: v_supply,
+            v_supply,
         }
-    }
-
-    /// The paper's rig as far as it is known (spec section 5): a 12 V supply; the paper prints
-    /// no encoder resolution, so 4096 counts/rev on the pendulum (1.53 mrad per count) and,
-    /// assumed, the same encoder on the motor shaft behind the r = 0.019099 m pulley (29.3 µm
-    /// per x count).
-    pub fn rig(rate_hz: f64) -> Config {
-        Self::from_encoders(rate_hz, 4096, 4096, 0.019099)
     }
 
     /// The control period `1/rate_hz` (s).
@@ -268,8 +246,8 @@ impl Config {
             }
         };
         positive("rate_hz", self.rate_hz)?;
-        positive("x_per_count", self.x_per_count)?;
-        positive("theta_per_count", self.theta_per_count)?;
+        positive("per_count[0]", self.per_count[0])?;
+        positive("per_count[1]", self.per_count[1])?;
         positive("velocity_cutoff_hz", self.velocity_cutoff_hz)?;
         positive("v_max", self.v_max)?;
         positive("v_supply", self.v_supply)?;
@@ -287,44 +265,33 @@ impl Config {
                 requirement: "at most v_supply",
             });
         }
-        if !(self.theta_max > 0.0 && self.theta_max < FRAC_PI_2) {
-            return Err(ParamError {
-                name: "theta_max",
-                value: self.theta_max,
-                requirement: "in (0, pi/2)",
-            });
-        }
         Ok(())
     }
 }
 
 /// The firmware's control loop: encoder counts in, a saturated voltage out, once per period.
 ///
-/// `L` is the generated model: [`uips_f32::Model`] on the target (the default), or any other
-/// [`controller::Law`] (the tests run `controller::model::f64::Model` as the f64 twin).
+/// `L` is the generated model: a standalone f32 file of [`systems`] on the target, or any
+/// other [`controller::Law`] of a 2-DOF model (the tests run `controller`'s f64 models as the
+/// f64 twins).
 ///
-/// Per period ([`ControlLoop::step`]): x = n_x · q_x and θ = n_θ · q_θ from the counts; ẋ, θ̇
-/// from the [`velocity`] filters; then one [`controller::IIdaPbc::step`] with dt = 1/rate:
-/// v from ζ_k, ζ_{k+1} = ζ_k + dt ζ̇_k unless the voltage is saturated and integrating would
-/// push it further out (conditional integration). A failed step leaves ζ as it was, latches
-/// the [`Fault`] and outputs 0 V from then on; the rate filters keep tracking the counts.
+/// Per period ([`ControlLoop::step`]): q_i = n_i · per_count_i from the counts; q̇_i from the
+/// [`velocity`] filters; then one [`controller::IIdaPbc::step`] with dt = 1/rate: v from ζ_k,
+/// ζ_{k+1} = ζ_k + dt ζ̇_k unless the voltage is saturated and integrating would push it
+/// further out (conditional integration). A failed step leaves ζ as it was, latches the
+/// [`Fault`] and outputs 0 V from then on; the rate filters keep tracking the counts.
 #[derive(Clone, Debug)]
-pub struct ControlLoop<L: Law = uips_f32::Model> {
+pub struct ControlLoop<L: Law> {
     law: controller::IIdaPbc<L>,
-    x_per_count: L::T,
-    theta_per_count: L::T,
+    per_count: [L::T; 2],
     dt: L::T,
     inv_supply: L::T,
-    x_rate: VelocityFilter<L::T>,
-    theta_rate: VelocityFilter<L::T>,
-    state: State<L::T>,
+    rates: [VelocityFilter<L::T>; 2],
+    state: L::State,
     last: Option<Step<L::T>>,
     fault: Option<Fault>,
     last_error: Option<StepError>,
 }
-
-/// The firmware's loop, on the f32 generated file.
-pub type ControlLoopF32 = ControlLoop<uips_f32::Model>;
 
 fn fault_of(e: &StepError) -> Fault {
     match e {
@@ -341,28 +308,34 @@ where
     L::T: Float,
 {
     /// Validates `params` (the generated `Params::validate`) and `config`, hoists the
-    /// parameter-only values, and starts at rest with ζ = 0.
+    /// parameter-only values, and starts at rest with ζ = 0. The model must be a 2-DOF one
+    /// (four state inputs).
     pub fn new(params: &L::Params, config: &Config) -> Result<Self, ParamError> {
         config.validate()?;
+        if L::STATE.len() != 4 {
+            return Err(ParamError {
+                name: "STATE_LEN",
+                value: L::STATE.len() as f64,
+                requirement: "4: the loop reads two encoders (a 2-DOF model)",
+            });
+        }
         let t = |v: f64| L::T::from_f64(v);
         let law = controller::IIdaPbc::new(
             params,
             controller::Config {
-                theta_max: t(config.theta_max),
                 v_max: Some(t(config.v_max)),
             },
         )?;
         let dt = config.dt();
-        let zero = L::T::ZERO;
+        let filter =
+            |i: usize| VelocityFilter::new(config.per_count[i], dt, config.velocity_cutoff_hz);
         Ok(ControlLoop {
             law,
-            x_per_count: t(config.x_per_count),
-            theta_per_count: t(config.theta_per_count),
+            per_count: config.per_count.map(t),
             dt: t(dt),
             inv_supply: t(1.0 / config.v_supply),
-            x_rate: VelocityFilter::new(config.x_per_count, dt, config.velocity_cutoff_hz),
-            theta_rate: VelocityFilter::new(config.theta_per_count, dt, config.velocity_cutoff_hz),
-            state: State::new(zero, zero, zero, zero),
+            rates: [filter(0), filter(1)],
+            state: L::State::default(),
             last: None,
             fault: None,
             last_error: None,
@@ -371,11 +344,17 @@ where
 
     /// One control period on counts already read: the command to apply until the next one.
     pub fn step(&mut self, counts: Counts) -> Command<L::T> {
-        let x = L::T::from_i32(counts.x) * self.x_per_count;
-        let theta = L::T::from_i32(counts.theta) * self.theta_per_count;
-        let x_dot = self.x_rate.update(counts.x);
-        let theta_dot = self.theta_rate.update(counts.theta);
-        self.state = State::new(x, theta, x_dot, theta_dot);
+        let s = self.state.as_mut();
+        for (i, (&n, rate)) in counts.iter().zip(&mut self.rates).enumerate() {
+            // The state has four entries (checked at construction): q_i, then q̇_i at i + 2.
+            if let Some(q) = s.get_mut(i) {
+                *q = L::T::from_i32(n) * self.per_count[i];
+            }
+            let r = rate.update(n);
+            if let Some(q_dot) = s.get_mut(i + 2) {
+                *q_dot = r;
+            }
+        }
         if let Some(f) = self.fault {
             return Command::off(f);
         }
@@ -421,19 +400,20 @@ where
         command.status
     }
 
-    /// Restarts: ζ = 0, rate filters from rest, fault cleared. Call it with the pendulum held
-    /// upright and still.
+    /// Restarts: ζ = 0, rate filters from rest, fault cleared. Call it with the system held
+    /// at its reference pose and still.
     pub fn reset(&mut self) {
         self.law.reset(L::T::ZERO);
-        self.x_rate.reset();
-        self.theta_rate.reset();
+        for r in &mut self.rates {
+            r.reset();
+        }
         self.last = None;
         self.fault = None;
         self.last_error = None;
     }
 
-    /// The state the law saw at the last period: x, θ from the counts, ẋ, θ̇ estimated.
-    pub fn state(&self) -> State<L::T> {
+    /// The state the law saw at the last period: q from the counts, q̇ estimated.
+    pub fn state(&self) -> L::State {
         self.state
     }
 

@@ -1,5 +1,7 @@
 //! Every function of the checked-in f32 file against its f64 twin (the same JSON through the
-//! same codegen, in f64: `controller::model::f64`), over the design domain of the JSON.
+//! same codegen, in f64: `controller::systems::uips::f64`), over the design domain of the JSON.
+//! (`law_accuracy.rs` checks the law's outputs for every system; this checks every function of
+//! the cart-pole's file.)
 //!
 //! Both are evaluated at the same points and with the same parameters: the inputs and the
 //! parameters are rounded to f32 first and the f64 twin gets those values exactly, so the
@@ -24,8 +26,8 @@
 
 use std::collections::BTreeMap;
 
-use controller::model::f64 as m64;
-use idapbc_firmware::uips_f32 as m32;
+use controller::systems::uips::f64 as m64;
+use idapbc_firmware::systems::uips_f32 as m32;
 
 /// Relative floor of the scale, as a fraction of the entry's median magnitude.
 const FLOOR: f64 = 1e-2;
@@ -67,7 +69,8 @@ macro_rules! flat_struct {
 }
 flat_struct!(iida_stepOut: v, zeta_dot, u1, H_d);
 flat_struct!(iida_diagOut: u_es, u_di, u_c, H_d, eps);
-flat_struct!(predictionsOut: x_star, zeta_star, u_star);
+flat_struct!(predictionsOut: x_ida, x_iida, zeta_star, u_star, v_star);
+flat_struct!(plantOut: f, g, g_dist);
 flat_struct!(res_kineticOut: residual, scale);
 flat_struct!(res_potentialOut: residual, scale);
 flat_struct!(res_inertiaOut: residual, scale);
@@ -94,10 +97,12 @@ fn evaluate(a: &m32::Model, b: &m64::Model, p: &Point) -> Vec<(&'static str, Vec
     f!(g1(x, th; x6, th6));
     f!(f2(x, th, xd, thd; x6, th6, xd6, thd6));
     f!(g2(x, th; x6, th6));
+    f!(plant(x, th, xd, thd; x6, th6, xd6, thd6));
     f!(g_d(x, th; x6, th6));
+    f!(M(x, th; x6, th6));
     f!(M_d(x, th; x6, th6));
     f!(M_d_inv(x, th; x6, th6));
-    f!(Omega_d(x, th; x6, th6));
+    f!(V_d(x, th; x6, th6));
     f!(H_d(x, th, xd, thd; x6, th6, xd6, thd6));
     f!(grad_H_d(x, th, xd, thd; x6, th6, xd6, thd6));
     f!(J2(x, th, xd, thd; x6, th6, xd6, thd6));
@@ -111,7 +116,7 @@ fn evaluate(a: &m32::Model, b: &m64::Model, p: &Point) -> Vec<(&'static str, Vec
     f!(iida_diag(x, th, xd, thd, z; x6, th6, xd6, thd6, z6));
     f!(dv_dzeta(;));
     f!(predictions(d; d6));
-    f!(res_kinetic(x, th, xd, thd; x6, th6, xd6, thd6));
+    f!(res_kinetic(x, th; x6, th6));
     f!(res_potential(x, th; x6, th6));
     f!(res_inertia(x, th; x6, th6));
     f!(res_matching(x, th, xd, thd; x6, th6, xd6, thd6));

@@ -1,22 +1,31 @@
 //! The firmware's [`ControlLoop`] on its own: the same numbers as the `controller` crate's f32
 //! law, the rate filters, saturation, faults and validation.
 
-use idapbc_firmware::uips_f32::Params;
+use std::f64::consts::TAU;
+
+use idapbc_firmware::systems::uips_f32::{Model, Params};
 use idapbc_firmware::velocity::VelocityFilter;
 use idapbc_firmware::{
-    Actuator, Command, Config, ControlLoopF32, Counts, Fault, SensorFault, Sensors, State, Status,
-    StepError,
+    Actuator, Command, Config, ControlLoop, Counts, Fault, SensorFault, Sensors, Status, StepError,
 };
 
+type ControlLoopF32 = ControlLoop<Model>;
+
+/// The cart-pole rig: 4096 counts/rev on θ and on the motor shaft behind the r = 0.019099 m
+/// pulley, 12 V.
+fn rig(rate_hz: f64) -> Config {
+    Config::from_encoders(rate_hz, [4096, 4096], [TAU * 0.019099, TAU], 12.0)
+}
+
 fn cfg() -> Config {
-    Config::rig(1000.0)
+    rig(1000.0)
 }
 
 fn counts_at(c: &Config, x: f64, theta: f64) -> Counts {
-    Counts {
-        x: (x / c.x_per_count).round() as i32,
-        theta: (theta / c.theta_per_count).round() as i32,
-    }
+    [
+        (x / c.per_count[0]).round() as i32,
+        (theta / c.per_count[1]).round() as i32,
+    ]
 }
 
 /// A swing through the domain, fast enough to saturate at the start.
@@ -35,16 +44,16 @@ fn path(c: &Config, n: usize) -> Vec<Counts> {
 
 #[test]
 fn same_numbers_as_the_controller_crates_f32_law() {
-    // The checked-in standalone file (through src/law.rs) and the f32 model that `controller`
+    // The checked-in standalone file (through impl_law!) and the f32 model that `controller`
     // expands at compile time come from the same JSON and codegen: bit for bit the same steps.
     let c = cfg();
     let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &c).unwrap();
-    let p = controller::model::f32::Params::from_array(Params::DEFAULT.to_array());
+    let p = controller::systems::uips::f32::Params::from_array(Params::DEFAULT.to_array());
     let cc = controller::Config {
-        theta_max: c.theta_max as f32,
         v_max: Some(c.v_max as f32),
     };
-    let mut reference = controller::f32::IIdaPbc::new(&p, cc).unwrap();
+    let mut reference =
+        controller::IIdaPbc::<controller::systems::uips::f32::Model>::new(&p, cc).unwrap();
     let (mut saturated, mut held) = (0, 0);
     for counts in path(&c, 3000) {
         let zeta_before = ctl.zeta();
@@ -68,10 +77,7 @@ fn same_numbers_as_the_controller_crates_f32_law() {
     );
     // x and θ are exactly the counts times the resolution.
     let last = *path(&c, 3000).last().unwrap();
-    assert_eq!(
-        ctl.state().theta,
-        last.theta as f32 * c.theta_per_count as f32
-    );
+    assert_eq!(ctl.state()[1], last[1] as f32 * c.per_count[1] as f32);
 }
 
 #[test]
@@ -141,7 +147,7 @@ fn out_of_domain_latches_zero_volts_until_reset() {
     let again = ctl.step(counts_at(&c, 0.0, 0.1));
     assert_eq!(again.status, Status::Fault(Fault::OutOfDomain));
     assert_eq!(again.volts, 0.0);
-    assert!(ctl.state().theta_dot < 0.0);
+    assert!(ctl.state()[3] < 0.0);
     ctl.reset();
     assert_eq!(ctl.fault(), None);
     assert!(!ctl.step(counts_at(&c, 0.0, 0.1)).status.is_fault());
@@ -214,19 +220,12 @@ fn configuration_and_parameters_are_validated_with_names() {
     );
     assert_eq!(
         name(Config {
-            theta_per_count: -1.0,
+            per_count: [1e-4, -1.0],
             ..c
         }),
-        "theta_per_count"
+        "per_count[1]"
     );
     assert_eq!(name(Config { v_max: 13.0, ..c }), "v_max");
-    assert_eq!(
-        name(Config {
-            theta_max: 1.6,
-            ..c
-        }),
-        "theta_max"
-    );
     let e = ControlLoopF32::new(
         &Params {
             k: 0.0,
@@ -238,13 +237,17 @@ fn configuration_and_parameters_are_validated_with_names() {
     assert_eq!((e.name, e.requirement), ("k", "finite and > 0"));
     // The defaults: 50 Hz, and never above 0.4 f_s.
     assert_eq!(
-        Config::rig(1000.0).velocity_cutoff_hz,
+        rig(1000.0).velocity_cutoff_hz,
         Config::DEFAULT_VELOCITY_CUTOFF_HZ
     );
-    assert_eq!(Config::rig(100.0).velocity_cutoff_hz, 40.0);
-    assert!(
-        (Config::rig(1000.0).x_per_count - 2.0 * std::f64::consts::PI * 0.019099 / 4096.0).abs()
-            < 1e-15
+    assert_eq!(rig(100.0).velocity_cutoff_hz, 40.0);
+    assert!((rig(1000.0).per_count[0] - TAU * 0.019099 / 4096.0).abs() < 1e-15);
+    // The guard is the model's certified domain: |θ| ≤ 1.5 (no loop setting widens it).
+    let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &c).unwrap();
+    assert!(!ctl.step(counts_at(&c, 0.0, 1.49)).status.is_fault());
+    assert_eq!(
+        ctl.step(counts_at(&c, 0.0, 1.51)).status,
+        Status::Fault(Fault::OutOfDomain)
     );
 }
 
@@ -268,13 +271,7 @@ fn extreme_counts_never_panic_and_never_give_a_bad_voltage() {
         for &b in &extremes {
             for &d in &extremes {
                 let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &c).unwrap();
-                for counts in [
-                    Counts { x: a, theta: b },
-                    Counts {
-                        x: a.wrapping_add(d),
-                        theta: b.wrapping_sub(d),
-                    },
-                ] {
+                for counts in [[a, b], [a.wrapping_add(d), b.wrapping_sub(d)]] {
                     let cmd = ctl.step(counts);
                     assert!(
                         cmd.volts.is_finite() && cmd.volts.abs() <= 12.0,
@@ -295,15 +292,11 @@ fn the_state_is_what_the_law_saw() {
     let c = cfg();
     let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &c).unwrap();
     ctl.step(counts_at(&c, 0.01, 0.02));
-    let s: State<f32> = ctl.state();
-    assert_eq!(
-        (s.x_dot, s.theta_dot),
-        (0.0, 0.0),
-        "at rest on the first sample"
-    );
+    let s: [f32; 4] = ctl.state();
+    assert_eq!((s[2], s[3]), (0.0, 0.0), "at rest on the first sample");
     assert!(
-        (f64::from(s.x) - 0.01).abs() <= c.x_per_count
-            && (f64::from(s.theta) - 0.02).abs() <= c.theta_per_count
+        (f64::from(s[0]) - 0.01).abs() <= c.per_count[0]
+            && (f64::from(s[1]) - 0.02).abs() <= c.per_count[1]
     );
     assert_eq!(ctl.dt(), 1e-3);
     assert!(ctl.law().diagnostics(&s).is_ok());

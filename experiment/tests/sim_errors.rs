@@ -1,9 +1,21 @@
 //! Simulation failures with toy controllers (no control law needed): a controller out of its
 //! domain, a diverging closed loop and a NaN voltage each stop the run with a named error, the
 //! time and the state. The closed-loop runs with the real generated controller are in
-//! `tests/tests/case_studies.rs` (the plant holds no copy of the control law).
+//! `tests/tests/case_studies.rs`.
 
-use plant::*;
+use std::sync::Arc;
+
+use idapbc_experiment::*;
+use plant::{PlantSpec, State};
+
+/// The paper's cart-pole from the spec's initial state (0.1, 0.3, 0, 0).
+fn config(duration: f64) -> SimConfig {
+    let plant = (plant::systems::uips::FAMILY.build)(&PlantSpec::default()).unwrap();
+    SimConfig {
+        initial_state: [0.1, 0.3, 0.0, 0.0],
+        ..SimConfig::new(Arc::from(plant), duration)
+    }
+}
 
 /// Open loop (v = 0) with a domain limit like the controller's |θ| < θ_max.
 struct Limited {
@@ -24,7 +36,7 @@ impl ContinuousController for Limited {
 
 #[test]
 fn falling_pendulum_stops_with_the_controller_error_time_and_state() {
-    let mut cfg = SimConfig::new(5.0);
+    let mut cfg = config(5.0);
     for mode in [ControlMode::Continuous, ControlMode::Sampled { fs: 1000.0 }] {
         cfg.mode = mode;
         let err = simulate(&cfg, &mut Limited { theta_max: 1.0 }).unwrap_err();
@@ -68,7 +80,7 @@ impl ContinuousController for Explosive {
 
 #[test]
 fn diverging_closed_loop_stops_with_time_and_state() {
-    let mut cfg = SimConfig::new(1.0);
+    let mut cfg = config(1.0);
     cfg.initial_state = [0.0, 0.0, 1.0, 0.0];
     let err = simulate(&cfg, &mut Explosive).unwrap_err();
     match err {
@@ -93,7 +105,7 @@ fn nan_from_the_controller_is_an_error_not_a_value() {
             })
         }
     }
-    let mut cfg = SimConfig::new(1.0);
+    let mut cfg = config(1.0);
     cfg.initial_state = [0.0; 4];
     for mode in [ControlMode::Continuous, ControlMode::Sampled { fs: 100.0 }] {
         cfg.mode = mode;

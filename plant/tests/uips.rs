@@ -1,8 +1,9 @@
-//! (9) checked two ways at ≥ 1000 seeded random states per convention: the
+//! The cart-pole's (9) checked two ways at ≥ 1000 seeded random states per convention: the
 //! spec's identity, and an independent solve of the Lagrangian mass-matrix
 //! system.
 
-use plant::{Convention, Plant, PlantParams};
+use plant::systems::uips::{Convention, Uips, UipsParams};
+use plant::PlantModel;
 use std::f64::consts::PI;
 
 /// xorshift64*: a seeded, dependency-free stream for test states.
@@ -27,8 +28,8 @@ impl Rng {
 
 const N: usize = 5000;
 
-fn identity_residual(plant: &Plant, s: &[f64; 4]) -> (f64, f64) {
-    let p = plant.params();
+fn identity_residual(plant: &Uips, s: &[f64; 4]) -> (f64, f64) {
+    let p = plant.uips_params();
     let t = plant.terms(s);
     let lhs = t.f2 - s[1].cos() / p.l * t.f1;
     let rhs = p.g / p.l * s[1].sin() - p.b2 / (p.m * p.l * p.l) * s[3];
@@ -39,9 +40,9 @@ fn identity_residual(plant: &Plant, s: &[f64; 4]) -> (f64, f64) {
 #[test]
 fn identity_holds_in_both_conventions() {
     // The identity does not involve the drive, so it holds in both.
-    for params in [PlantParams::paper(), PlantParams::rig()] {
+    for params in [UipsParams::paper(), UipsParams::rig()] {
         for conv in [Convention::Paper, Convention::FirstPrinciples] {
-            let plant = Plant::new(params, conv).unwrap();
+            let plant = Uips::new(params, conv).unwrap();
             let mut rng = Rng(0x1234_5678_9abc_def1);
             let mut worst: f64 = 0.0;
             for _ in 0..N {
@@ -61,9 +62,9 @@ fn identity_holds_in_both_conventions() {
 fn identity_detects_a_wrong_f2() {
     // Sensitivity: f2 of one convention with f1 of the other breaks the
     // identity by far more than the tolerance above, so the test can fail.
-    let p = PlantParams::paper();
-    let a = Plant::new(p, Convention::Paper).unwrap();
-    let b = Plant::new(p, Convention::FirstPrinciples).unwrap();
+    let p = UipsParams::paper();
+    let a = Uips::new(p, Convention::Paper).unwrap();
+    let b = Uips::new(p, Convention::FirstPrinciples).unwrap();
     let mut rng = Rng(99);
     let mut broken = 0;
     for _ in 0..N {
@@ -79,7 +80,7 @@ fn identity_detects_a_wrong_f2() {
 
 /// Cart: `(M + J_e + m) ẍ − m l cosθ θ̈ = k_in v − d − b_x ẋ − m l sinθ θ̇²`;
 /// pendulum: `m l² θ̈ − m l cosθ ẍ = m g l sinθ − b2 θ̇`. Solved by Cramer.
-fn lagrange_accel(p: &PlantParams, conv: Convention, s: &[f64; 4], v: f64, d: f64) -> (f64, f64) {
+fn lagrange_accel(p: &UipsParams, conv: Convention, s: &[f64; 4], v: f64, d: f64) -> (f64, f64) {
     let (j_e, b_e, k_emf, k_in) = match conv {
         Convention::Paper => (p.J / p.r, p.B / p.r, p.kt * p.kt / (p.R * p.r), p.kt / p.R),
         Convention::FirstPrinciples => {
@@ -104,15 +105,15 @@ fn lagrange_accel(p: &PlantParams, conv: Convention, s: &[f64; 4], v: f64, d: f6
 
 #[test]
 fn accelerations_match_an_independent_lagrangian_solve() {
-    for params in [PlantParams::paper(), PlantParams::rig()] {
+    for params in [UipsParams::paper(), UipsParams::rig()] {
         for conv in [Convention::Paper, Convention::FirstPrinciples] {
-            let plant = Plant::new(params, conv).unwrap();
+            let plant = Uips::new(params, conv).unwrap();
             let mut rng = Rng(0xfeed_beef);
             for _ in 0..N {
                 let s = rng.state();
                 let v = rng.uniform(-12.0, 12.0);
                 let d = rng.uniform(-0.5, 0.5);
-                let (xa, ta) = plant.accel(&s, v, d);
+                let [xa, ta] = plant.accel(&s, v, d);
                 let (xb, tb) = lagrange_accel(&params, conv, &s, v, d);
                 assert!(
                     (xa - xb).abs() <= 1e-10 * (1.0 + xb.abs()),

@@ -1,23 +1,24 @@
-//! Closed-loop simulation of (9) with a controller, continuous or sampled.
+//! The closed loop: a plant of the `plant` crate with a controller, continuous or sampled.
 //!
-//! * Continuous (default, as in the paper, spec §5): the controller is
-//!   evaluated inside the ODE right-hand side and `ζ` is integrated with the
-//!   plant as a fifth state, `ζ̇` from (25).
-//! * Sampled: at `t_k = k/f_s` the controller sees a measurement (sensor
-//!   model) and returns a voltage, held (zero-order hold) until `t_{k+1}`.
+//! * Continuous (default, as in the paper, docs/math/uips.md section 5): the controller is
+//!   evaluated inside the ODE right-hand side and `ζ` is integrated with the plant as a
+//!   fifth state, `ζ̇` from (25).
+//! * Sampled: at `t_k = k/f_s` the controller sees a measurement (sensor model) and returns
+//!   a voltage, held (zero-order hold) until `t_{k+1}`; the controller owns its `ζ`.
 //!
-//! The commanded voltage `v` plus any voltage offset goes through the
-//! actuator model to give the motor voltage; `d(t)` enters (9) directly.
+//! The commanded voltage `v` plus any voltage offset goes through the actuator model to
+//! give the motor voltage; the matched disturbance `d(t)` enters the plant directly
+//! ([`plant::Drive`]).
 
-use crate::actuator::{Actuator, ActuatorError};
-use crate::disturbance::{Disturbance, DisturbanceError};
-use crate::integrate::{ConfigError, IntegrateError, IntegratorConfig, Method, OdeSystem, Solver};
-use crate::model::{Plant, State};
-use crate::params::{Convention, ParamError, PlantParams};
-use crate::sensor::{Sensor, SensorError};
+use std::sync::Arc;
+
+use plant::{
+    Actuator, ActuatorError, ConfigError, Disturbance, DisturbanceError, Drive, IntegrateError,
+    IntegratorConfig, Method, OdeSystem, PlantModel, Sensor, SensorError, Solver, State,
+};
 use serde::{Deserialize, Serialize};
-use std::io::{self, Write};
-use std::path::Path;
+
+use crate::trajectory::Trajectory;
 
 /// What a continuous-time controller returns at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -126,11 +127,11 @@ pub enum ControlMode {
 }
 
 /// Everything a run needs besides the controller.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct SimConfig {
-    pub params: PlantParams,
-    pub convention: Convention,
-    /// `(x, θ, ẋ, θ̇)` at `t = 0`.
+    /// The plant that is simulated (a controller's nominal model may differ).
+    pub plant: Arc<dyn PlantModel>,
+    /// `(q, q̇)` at `t = 0`.
     pub initial_state: State,
     pub zeta0: f64,
     /// `T` (s); the output runs from 0 to `T` inclusive.
@@ -145,13 +146,12 @@ pub struct SimConfig {
 }
 
 impl SimConfig {
-    /// Paper parameters and convention, spec §5 initial state, ζ(0) = 0,
-    /// no disturbance, ideal actuator and sensor, continuous control.
-    pub fn new(duration: f64) -> Self {
+    /// `plant` from `(q, q̇) = 0`, ζ(0) = 0, no disturbance, ideal actuator and sensor,
+    /// continuous control, the default integrator, a 1 ms output step.
+    pub fn new(plant: Arc<dyn PlantModel>, duration: f64) -> Self {
         Self {
-            params: PlantParams::paper(),
-            convention: Convention::Paper,
-            initial_state: [0.1, 0.3, 0.0, 0.0],
+            plant,
+            initial_state: [0.0; 4],
             zeta0: 0.0,
             duration,
             output_dt: 1e-3,
@@ -163,13 +163,8 @@ impl SimConfig {
         }
     }
 
-    pub fn plant(&self) -> Result<Plant, SimError> {
-        Ok(Plant::new(self.params, self.convention)?)
-    }
-
-    /// Checks every part; returns the plant and the number of output rows.
-    pub fn validate(&self) -> Result<(Plant, usize), SimError> {
-        let plant = self.plant()?;
+    /// Checks every part; returns the number of output rows.
+    pub fn validate(&self) -> Result<usize, SimError> {
         self.disturbance.validate()?;
         self.actuator.validate()?;
         self.sensor.validate()?;
@@ -209,7 +204,7 @@ impl SimConfig {
             }
             _ => {}
         }
-        Ok((plant, n as usize + 1))
+        Ok(n as usize + 1)
     }
 
     /// Output times `0, dt, …, T`, computed as `i / rate` when `1/dt` is a
@@ -234,11 +229,9 @@ impl SimConfig {
 }
 
 /// Why a run did not complete. Failures during the run name the time, the
-/// plant state `(x, θ, ẋ, θ̇)` and `ζ`.
+/// plant state `(q, q̇)` and `ζ`.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimError {
-    #[error(transparent)]
-    Params(#[from] ParamError),
     #[error(transparent)]
     Disturbance(#[from] DisturbanceError),
     #[error(transparent)]
@@ -370,25 +363,7 @@ fn sim_err<const N: usize>(e: IntegrateError<RhsError, N>, zeta: f64) -> SimErro
     }
 }
 
-/// Commanded voltage → motor voltage → `d/dt (x, θ, ẋ, θ̇)` of (9).
-struct Drive<'a> {
-    plant: &'a Plant,
-    dist: &'a Disturbance,
-    act: &'a Actuator,
-}
-
-impl Drive<'_> {
-    fn motor_voltage(&self, t: f64, v: f64) -> f64 {
-        self.act.apply(v + self.dist.voltage_offset(t))
-    }
-
-    fn derivative(&self, t: f64, s: &State, v: f64) -> State {
-        self.plant
-            .derivative(s, self.motor_voltage(t, v), self.dist.force(t))
-    }
-}
-
-/// (9) with the controller in the loop: `y = (x, θ, ẋ, θ̇, ζ)`.
+/// The plant with the controller in the loop: `y = (q, q̇, ζ)`.
 struct ContinuousLoop<'a, C> {
     drive: Drive<'a>,
     ctrl: &'a mut C,
@@ -414,7 +389,7 @@ impl<C: ContinuousController> OdeSystem<5> for ContinuousLoop<'_, C> {
     }
 }
 
-/// (9) with a held voltage.
+/// The plant with a held voltage.
 struct HeldLoop<'a> {
     drive: Drive<'a>,
     v: f64,
@@ -427,134 +402,12 @@ impl OdeSystem<4> for HeldLoop<'_> {
     }
 }
 
-/// Rows every `output_dt` from 0 to `T`: `t,x,theta,x_dot,theta_dot,zeta,u1,v,d`.
-///
-/// `v` is the commanded voltage; `v_motor` (not in the CSV) is what the
-/// motor got after the voltage offset and the actuator model. `d` is the
-/// equivalent matched disturbance (a voltage offset logged as `−k_in v_d`).
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Trajectory {
-    pub t: Vec<f64>,
-    pub x: Vec<f64>,
-    pub theta: Vec<f64>,
-    pub x_dot: Vec<f64>,
-    pub theta_dot: Vec<f64>,
-    pub zeta: Vec<f64>,
-    pub u1: Vec<f64>,
-    pub v: Vec<f64>,
-    pub d: Vec<f64>,
-    pub v_motor: Vec<f64>,
-}
-
-/// The CSV header, in column order.
-pub const CSV_HEADER: &str = "t,x,theta,x_dot,theta_dot,zeta,u1,v,d";
-
-/// Shortest round-trip decimal, scientific only for tiny or huge values.
-fn fmt_num(v: f64) -> String {
-    let a = v.abs();
-    if v == 0.0 || (1e-4..1e15).contains(&a) || !v.is_finite() {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
+fn drive(cfg: &SimConfig) -> Drive<'_> {
+    Drive {
+        plant: &*cfg.plant,
+        disturbance: &cfg.disturbance,
+        actuator: &cfg.actuator,
     }
-}
-
-impl Trajectory {
-    fn with_capacity(n: usize) -> Self {
-        let v = || Vec::with_capacity(n);
-        Self {
-            t: v(),
-            x: v(),
-            theta: v(),
-            x_dot: v(),
-            theta_dot: v(),
-            zeta: v(),
-            u1: v(),
-            v: v(),
-            d: v(),
-            v_motor: v(),
-        }
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn push(&mut self, t: f64, s: &State, zeta: f64, u1: f64, v: f64, d: f64, v_motor: f64) {
-        self.t.push(t);
-        self.x.push(s[0]);
-        self.theta.push(s[1]);
-        self.x_dot.push(s[2]);
-        self.theta_dot.push(s[3]);
-        self.zeta.push(zeta);
-        self.u1.push(u1);
-        self.v.push(v);
-        self.d.push(d);
-        self.v_motor.push(v_motor);
-    }
-
-    pub fn len(&self) -> usize {
-        self.t.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.t.is_empty()
-    }
-
-    /// A column by its CSV name (or `v_motor`).
-    pub fn column(&self, name: &str) -> Option<&[f64]> {
-        Some(match name {
-            "t" => &self.t,
-            "x" => &self.x,
-            "theta" => &self.theta,
-            "x_dot" => &self.x_dot,
-            "theta_dot" => &self.theta_dot,
-            "zeta" => &self.zeta,
-            "u1" => &self.u1,
-            "v" => &self.v,
-            "d" => &self.d,
-            "v_motor" => &self.v_motor,
-            _ => return None,
-        })
-    }
-
-    /// The plant state at row `i`.
-    pub fn state(&self, i: usize) -> Option<State> {
-        Some([
-            *self.x.get(i)?,
-            *self.theta.get(i)?,
-            *self.x_dot.get(i)?,
-            *self.theta_dot.get(i)?,
-        ])
-    }
-
-    /// Writes the CSV with header [`CSV_HEADER`].
-    pub fn write_csv<W: Write>(&self, w: W) -> io::Result<()> {
-        write_csv(self, w)
-    }
-
-    pub fn write_csv_file(&self, path: impl AsRef<Path>) -> io::Result<()> {
-        let f = std::fs::File::create(path)?;
-        write_csv(self, io::BufWriter::new(f))
-    }
-}
-
-/// Writes `traj` as CSV with header `t,x,theta,x_dot,theta_dot,zeta,u1,v,d`.
-pub fn write_csv<W: Write>(traj: &Trajectory, mut w: W) -> io::Result<()> {
-    writeln!(w, "{CSV_HEADER}")?;
-    for i in 0..traj.len() {
-        let row = [
-            traj.t[i],
-            traj.x[i],
-            traj.theta[i],
-            traj.x_dot[i],
-            traj.theta_dot[i],
-            traj.zeta[i],
-            traj.u1[i],
-            traj.v[i],
-            traj.d[i],
-        ];
-        let line: Vec<String> = row.iter().map(|&v| fmt_num(v)).collect();
-        writeln!(w, "{}", line.join(","))?;
-    }
-    w.flush()
 }
 
 /// Segment ends: 0, the disturbance onset if inside, `T`.
@@ -581,8 +434,8 @@ pub fn simulate<C: ContinuousController>(
     }
 }
 
-/// The controller inside the ODE right-hand side, `ζ` the fifth state
-/// (spec §5: as the paper). Needs `cfg.mode` continuous and an ideal sensor.
+/// The controller inside the ODE right-hand side, `ζ` the fifth state (as the paper).
+/// Needs `cfg.mode` continuous and an ideal sensor.
 pub fn simulate_continuous<C: ContinuousController>(
     cfg: &SimConfig,
     ctrl: &mut C,
@@ -592,7 +445,7 @@ pub fn simulate_continuous<C: ContinuousController>(
             "simulate_continuous needs mode = continuous".into(),
         ));
     }
-    let (plant, rows) = cfg.validate()?;
+    let rows = cfg.validate()?;
     let times = cfg.output_times(rows);
     let s0 = cfg.initial_state;
     let mut y = [s0[0], s0[1], s0[2], s0[3], cfg.zeta0];
@@ -608,11 +461,7 @@ pub fn simulate_continuous<C: ContinuousController>(
             oi += 1;
         }
         let mut sys = ContinuousLoop {
-            drive: Drive {
-                plant: &plant,
-                dist: &cfg.disturbance,
-                act: &cfg.actuator,
-            },
+            drive: drive(cfg),
             ctrl: &mut *ctrl,
         };
         y = solver
@@ -620,12 +469,8 @@ pub fn simulate_continuous<C: ContinuousController>(
             .map_err(|e| sim_err(e, f64::NAN))?;
     }
     // Log u1 and v at the output rows: one more controller call each.
-    let drive = Drive {
-        plant: &plant,
-        dist: &cfg.disturbance,
-        act: &cfg.actuator,
-    };
-    let mut traj = Trajectory::with_capacity(rows);
+    let drive = drive(cfg);
+    let mut traj = Trajectory::with_capacity(cfg.plant.state_names(), rows);
     for (&t, y) in times.iter().zip(&ys) {
         let (s, zeta) = split(y);
         let out = ctrl
@@ -642,8 +487,15 @@ pub fn simulate_continuous<C: ContinuousController>(
             zeta,
             what: "controller output",
         })?;
-        let d = cfg.disturbance.equivalent_d(t, plant.input_gain());
-        traj.push(t, &s, zeta, out.u1, out.v, d, drive.motor_voltage(t, out.v));
+        traj.push(
+            t,
+            &s,
+            zeta,
+            out.u1,
+            out.v,
+            drive.equivalent_d(t),
+            drive.motor_voltage(t, out.v),
+        );
     }
     Ok(traj)
 }
@@ -655,7 +507,7 @@ pub fn simulate_sampled<C: DiscreteController>(
     cfg: &SimConfig,
     ctrl: &mut C,
 ) -> Result<Trajectory, SimError> {
-    let (plant, rows) = cfg.validate()?;
+    let rows = cfg.validate()?;
     let fs = match cfg.mode {
         ControlMode::Sampled { fs } => fs,
         ControlMode::Continuous => {
@@ -669,22 +521,18 @@ pub fn simulate_sampled<C: DiscreteController>(
     let big_t = cfg.duration;
     let tol = 1e-12 * big_t.max(1.0);
     let mut solver = Solver::new(cfg.integrator)?;
-    let drive = || Drive {
-        plant: &plant,
-        dist: &cfg.disturbance,
-        act: &cfg.actuator,
-    };
+    let per_rev = cfg.plant.per_rev();
     let bps = breakpoints(cfg);
     let mut s = cfg.initial_state;
     ctrl.reset(cfg.zeta0);
     let mut zeta = cfg.zeta0;
-    let mut traj = Trajectory::with_capacity(rows);
+    let mut traj = Trajectory::with_capacity(cfg.plant.state_names(), rows);
     let mut ys: Vec<State> = Vec::new();
     let mut oi = 0;
     let mut k: u64 = 0;
     let mut tk = 0.0;
     loop {
-        let meas = cfg.sensor.measure(&s, plant.params().r, k);
+        let meas = cfg.sensor.measure(&s, per_rev, k);
         let out = ctrl
             .step(tk, meas, dt)
             .map_err(|source| SimError::Controller {
@@ -705,9 +553,16 @@ pub fn simulate_sampled<C: DiscreteController>(
         }
         zeta = out.zeta;
         let log = |traj: &mut Trajectory, t: f64, y: &State| {
-            let d = cfg.disturbance.equivalent_d(t, plant.input_gain());
-            let vm = drive().motor_voltage(t, out.v);
-            traj.push(t, y, out.zeta, out.u1, out.v, d, vm);
+            let dr = drive(cfg);
+            traj.push(
+                t,
+                y,
+                out.zeta,
+                out.u1,
+                out.v,
+                dr.equivalent_d(t),
+                dr.motor_voltage(t, out.v),
+            );
         };
         if tk >= big_t {
             // A sample at T itself: it gives the last row.
@@ -739,7 +594,7 @@ pub fn simulate_sampled<C: DiscreteController>(
             }
             ys.clear();
             let mut sys = HeldLoop {
-                drive: drive(),
+                drive: drive(cfg),
                 v: out.v,
             };
             s = solver
@@ -775,11 +630,9 @@ mod tests {
     }
 
     fn hanging_cfg(duration: f64) -> SimConfig {
-        // Start at rest hanging-up exactly: with v = 0, d = 0 nothing moves.
-        SimConfig {
-            initial_state: [0.0; 4],
-            ..SimConfig::new(duration)
-        }
+        // Start at rest upright exactly: with v = 0, d = 0 nothing moves.
+        let plant = (plant::systems::uips::FAMILY.build)(&plant::PlantSpec::default()).unwrap();
+        SimConfig::new(Arc::from(plant), duration)
     }
 
     #[test]
@@ -791,11 +644,12 @@ mod tests {
         assert_eq!(tr.t[123], 0.123);
         assert_eq!(*tr.t.last().unwrap(), 0.5);
         // ζ̇ = 1 integrated as the fifth state.
-        for (t, z) in tr.t.iter().zip(&tr.zeta) {
+        for (t, z) in tr.t.iter().zip(tr.column("zeta").unwrap()) {
             assert!((t - z).abs() < 1e-12);
         }
-        assert!(tr.x.iter().chain(&tr.theta).all(|&v| v == 0.0));
-        assert!(tr.u1.iter().all(|&u| u == 0.0));
+        let col = |n| tr.column(n).unwrap();
+        assert!(col("x").iter().chain(col("theta")).all(|&v| v == 0.0));
+        assert!(col("u1").iter().all(|&u| u == 0.0));
     }
 
     #[test]
@@ -803,7 +657,7 @@ mod tests {
         let cfg = hanging_cfg(0.002);
         let tr = simulate(&cfg, &mut Const(0.0)).unwrap();
         let mut buf = Vec::new();
-        tr.write_csv(&mut buf).unwrap();
+        tr.write_csv(&mut buf, 1).unwrap();
         let s = String::from_utf8(buf).unwrap();
         let lines: Vec<&str> = s.lines().collect();
         assert_eq!(lines[0], "t,x,theta,x_dot,theta_dot,zeta,u1,v,d");
@@ -813,8 +667,19 @@ mod tests {
             let vals: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
             assert_eq!(vals.len(), 9);
         }
-        assert_eq!(fmt_num(1.5e-7), "1.5e-7");
+        assert_eq!(crate::trajectory::fmt_num(1.5e-7), "1.5e-7");
         assert_eq!("1.5e-7".parse::<f64>().unwrap(), 1.5e-7);
+        // Every second row, and the last one always.
+        let tr = simulate(&hanging_cfg(0.005), &mut Const(0.0)).unwrap();
+        let mut buf = Vec::new();
+        tr.write_csv(&mut buf, 2).unwrap();
+        let rows: Vec<String> = String::from_utf8(buf)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().to_string())
+            .collect();
+        assert_eq!(rows, ["0", "0.002", "0.004", "0.005"]);
     }
 
     /// Returns the sample time as the voltage, to check the hold.
@@ -843,12 +708,12 @@ mod tests {
             assert_eq!(tr.len(), 1001);
             // Samples at k/fs for k = 0..=fs (the last one at T gives the last row).
             assert_eq!(c.0, fs as u32 + 1, "fs {fs}");
-            for (i, (&t, &v)) in tr.t.iter().zip(&tr.v).enumerate() {
+            for (i, (&t, &v)) in tr.t.iter().zip(tr.column("v").unwrap()).enumerate() {
                 let held = (t * fs + 1e-9).floor() / fs;
                 assert!((v - held).abs() < 1e-12, "fs {fs}, row {i}: t {t} v {v}");
             }
             // The held voltage moved the cart: the plant saw it.
-            assert!(tr.x.last().unwrap().abs() > 0.0);
+            assert!(tr.column("x").unwrap().last().unwrap().abs() > 0.0);
         }
         let cfg = hanging_cfg(1.0);
         assert!(matches!(

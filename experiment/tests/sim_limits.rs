@@ -5,7 +5,19 @@
 //! trajectory full of NaN. (The controller-side failures, a controller out of its domain and a
 //! NaN voltage, are in `sim_errors.rs`.)
 
-use plant::*;
+use std::sync::Arc;
+
+use idapbc_experiment::*;
+use plant::{Method, PlantSpec, State};
+
+/// The paper's cart-pole from the spec's initial state (0.1, 0.3, 0, 0).
+fn config(duration: f64) -> SimConfig {
+    let plant = (plant::systems::uips::FAMILY.build)(&PlantSpec::default()).unwrap();
+    SimConfig {
+        initial_state: [0.1, 0.3, 0.0, 0.0],
+        ..SimConfig::new(Arc::from(plant), duration)
+    }
+}
 
 /// A fixed voltage, ζ̇ = 0.
 struct Volts(f64);
@@ -43,7 +55,7 @@ fn names_time_and_state(e: &SimError, t: f64, state: &State) {
 #[test]
 fn step_size_underflow_names_the_time_and_the_state() {
     // A tolerance that the pendulum in motion cannot meet with steps >= h_min.
-    let mut cfg = SimConfig::new(1.0);
+    let mut cfg = config(1.0);
     cfg.initial_state = [0.0, 0.3, 0.5, -2.0];
     cfg.integrator.rtol = 1e-14;
     cfg.integrator.atol = 1e-16;
@@ -79,7 +91,7 @@ fn step_size_underflow_names_the_time_and_the_state() {
 fn a_diverging_state_stops_the_run_with_time_and_state_in_every_mode() {
     // Adaptive and fixed step, continuous control: ẋ blows up in finite time.
     for method in [Method::Dopri5, Method::Rk4] {
-        let mut cfg = SimConfig::new(1.0);
+        let mut cfg = config(1.0);
         cfg.initial_state = [0.0, 0.0, 1.0, 0.0];
         cfg.integrator.method = method;
         let e = simulate(&cfg, &mut Explosive).unwrap_err();
@@ -103,7 +115,7 @@ fn a_diverging_state_stops_the_run_with_time_and_state_in_every_mode() {
         }
     }
     // Sampled control: a huge held voltage drives the plant state to overflow within a sample.
-    let mut cfg = SimConfig::new(1.0);
+    let mut cfg = config(1.0);
     cfg.mode = ControlMode::Sampled { fs: 100.0 };
     let e = simulate(&cfg, &mut Volts(1e300)).unwrap_err();
     match &e {
@@ -122,7 +134,7 @@ fn an_exhausted_step_budget_names_the_time_and_the_state() {
         (Method::Rk4, ControlMode::Continuous),
         (Method::Rk4, ControlMode::Sampled { fs: 100.0 }),
     ] {
-        let mut cfg = SimConfig::new(1.0);
+        let mut cfg = config(1.0);
         cfg.integrator.method = method;
         cfg.integrator.max_steps = 25;
         cfg.mode = mode;
@@ -146,7 +158,7 @@ fn an_exhausted_step_budget_names_the_time_and_the_state() {
 
 #[test]
 fn hostile_configurations_are_refused_before_the_run() {
-    let base = SimConfig::new(1.0);
+    let base = config(1.0);
     let cases: Vec<(&str, SimConfig)> = vec![
         (
             "NaN initial state",
@@ -209,10 +221,12 @@ fn hostile_configurations_are_refused_before_the_run() {
         simulate(&cfg, &mut Volts(0.0)),
         Err(SimError::Integrator(_))
     ));
-    let mut cfg = base;
-    cfg.params.m = f64::NAN;
-    assert!(matches!(
-        simulate(&cfg, &mut Volts(0.0)),
-        Err(SimError::Params(_))
-    ));
+    // A bad physical parameter is refused when the plant is built, before any run.
+    let spec: PlantSpec = toml::from_str("[overrides]\nm = nan").unwrap();
+    let e = (plant::systems::uips::FAMILY.build)(&spec).unwrap_err();
+    assert!(
+        matches!(e, plant::PlantError::NonFinite { name: "m", .. }),
+        "{e}"
+    );
+    drop(base);
 }

@@ -1,12 +1,13 @@
-//! The generated M_d, M_d⁻¹, Ω_d, H_d, J_2 and g_d (controller::model::f64, expanded from
-//! controller/model/uips.json) against the spec's closed forms, typed here independently, on a
+//! The cart-pole's generated M_d, M_d⁻¹, V_d (Ω_d), H_d, J_2 and g_d
+//! (controller::systems::uips::f64, expanded from controller/model/uips.json) against the
+//! closed forms of docs/math/uips.md, typed here independently, on a
 //! grid of θ, x and p, to a relative 1e-12.
 //!
 //! "Relative" is taken against the magnitude of the quantity: for a matrix, its largest
 //! entry; for J_2, whose entries vanish with sin θ, the magnitude of a(θ)/sin θ · pᵀM_d⁻¹G
 //! (the same expression without its vanishing factor).
 
-use controller::model::f64::{Model, Params};
+use controller::systems::uips::f64::{Model, Params};
 
 const TOL: f64 = 1e-12;
 
@@ -153,10 +154,10 @@ fn omega_d() {
         let z = x - 3.0 * cf.p.l * (sec + th.tan()).ln();
         let scale = (3.0 * cf.p.g * cf.p.l / cf.p.k * (sec * sec - 1.0)).abs()
             + (cf.p.P / 2.0 * z * z).abs();
-        rel(m.Omega_d(x, th), v, scale.max(v.abs()))
+        rel(m.V_d(x, th), v, scale.max(v.abs()))
     });
-    eprintln!("Omega_d: worst relative error {w:e}");
-    assert!(w <= TOL, "Omega_d: worst relative error {w:e}");
+    eprintln!("V_d: worst relative error {w:e}");
+    assert!(w <= TOL, "V_d: worst relative error {w:e}");
 }
 
 #[test]

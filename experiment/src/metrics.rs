@@ -1,4 +1,4 @@
-//! Performance metrics of the paper's tables (spec §5, end), plus settling
+//! Performance metrics of the paper's tables (docs/math/uips.md §5, end), plus settling
 //! time, overshoot, steady-state value and oscillation amplitude.
 //!
 //! Signals are sampled on a uniform grid; every function rejects empty,
@@ -68,7 +68,7 @@ fn normaliser(y: &[f64]) -> R<f64> {
     }
 }
 
-/// NMAE = mean |y − y_ref| / (max y − min y), a plain fraction (spec §5).
+/// NMAE = mean |y − y_ref| / (max y − min y), a plain fraction (docs/math/uips.md §5).
 /// The range is that of `y`, the signal under test.
 pub fn nmae(y: &[f64], y_ref: &[f64]) -> R<f64> {
     check2(y, y_ref)?;

@@ -1,0 +1,25 @@
+//! The standalone f32 files of `idapbc codegen --float f32 --math libm`, one per system,
+//! checked in (and kept equal to a fresh generation by `tests/drift.rs`), each made a
+//! [`controller::Law`] by `controller::impl_law!` so that [`crate::ControlLoop`] runs it. Adding
+//! a system adds its file here and its name to the list below.
+
+macro_rules! standalone {
+    ($($name:ident),*) => {
+        $(
+            #[rustfmt::skip]
+            // rustdoc reads the generated docs' units (`[m]`, `[1]`) as intra-doc links.
+            #[allow(missing_docs, rustdoc::broken_intra_doc_links, clippy::all, clippy::pedantic)]
+            pub mod $name;
+        )*
+        mod laws {
+            $(
+                mod $name {
+                    use crate::systems::$name::*;
+                    controller::impl_law!();
+                }
+            )*
+        }
+    };
+}
+
+standalone!(uips_f32);

@@ -1,0 +1,34 @@
+//! The experiment layer: everything between a scenario file and a trajectory, for any
+//! registered system.
+//!
+//! * [`system`]: the registry pairing each system's plant family (`plant`), its generated f64
+//!   law (`controller`) and its model file's metadata (`idapbc_codegen`).
+//! * [`scenario`]: the TOML scenario files, checked against the system by name.
+//! * [`sim`]: the closed loop, continuous (the law inside the ODE right-hand side, ζ a state)
+//!   or sampled (zero-order hold, the controller's own ζ).
+//! * [`run`]: finding scenarios (the shipped ones are embedded), running cases in parallel.
+//! * [`trajectory`], [`metrics`], [`summary`]: the rows, the paper's metrics and the rest.
+//!
+//! The command line (`idapbc`) only parses arguments, prints and writes files on top of this.
+
+pub mod law;
+pub mod metrics;
+pub mod run;
+pub mod scenario;
+pub mod sim;
+pub mod summary;
+pub mod system;
+pub mod trajectory;
+
+pub use law::GeneratedLaw;
+pub use run::{
+    load_scenario, run_case, run_variant, run_variant_case, shipped_names, Variant, SHIPPED,
+};
+pub use scenario::{Case, Scenario, ScenarioError};
+pub use sim::{
+    simulate, simulate_continuous, simulate_sampled, ContinuousController, ControlError,
+    ControlMode, ControlOutput, DiscreteController, EulerZoh, SampleOutput, SimConfig, SimError,
+};
+pub use summary::{CaseSummary, Num, Summary};
+pub use system::{lookup, LawError, System, SYSTEMS};
+pub use trajectory::Trajectory;

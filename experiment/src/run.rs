@@ -1,0 +1,238 @@
+//! Finding scenarios (shipped ones are embedded in the binary), and running their cases:
+//! the generated controller on the independent plant, continuous or sampled, in parallel.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use anyhow::{anyhow, bail, Context, Result};
+use rayon::prelude::*;
+
+use crate::scenario::{Case, Scenario};
+use crate::sim::{simulate_continuous, simulate_sampled, ControlMode, SimConfig};
+use crate::system::System;
+use crate::trajectory::Trajectory;
+
+/// The shipped scenario files, `(path under scenarios/, contents)`, sorted by path; embedded
+/// at build time by `build.rs`, so an installed `idapbc` needs no source tree.
+pub static SHIPPED: &[(&str, &str)] = include!(concat!(env!("OUT_DIR"), "/shipped.rs"));
+
+/// The name of a shipped scenario: its file stem.
+fn stem(path: &str) -> &str {
+    let file = path.rsplit('/').next().unwrap_or(path);
+    file.strip_suffix(".toml").unwrap_or(file)
+}
+
+/// The shipped scenario names, in registry order of their systems, then by name.
+pub fn shipped_names() -> Vec<&'static str> {
+    let mut v: Vec<(usize, &str)> = SHIPPED
+        .iter()
+        .map(|(p, _)| {
+            let system = p.split('/').next().unwrap_or("");
+            let order = crate::system::SYSTEMS
+                .iter()
+                .position(|s| s.name == system)
+                .unwrap_or(usize::MAX);
+            (order, stem(p))
+        })
+        .collect();
+    v.sort();
+    v.into_iter().map(|(_, n)| n).collect()
+}
+
+/// A scenario argument: an existing file, or anything with a `/` or `.toml`, is a path;
+/// otherwise the name of a shipped scenario.
+pub fn load_scenario(arg: &str) -> Result<Scenario> {
+    if arg.trim().is_empty() {
+        bail!("empty scenario name");
+    }
+    let as_path = Path::new(arg);
+    let sc =
+        if as_path.is_file() || arg.contains('/') || arg.contains('\\') || arg.ends_with(".toml") {
+            if !as_path.is_file() {
+                bail!("scenario file {arg} does not exist");
+            }
+            Scenario::load(as_path).with_context(|| format!("scenario {arg}"))?
+        } else {
+            let (path, text) = SHIPPED
+                .iter()
+                .find(|(p, _)| stem(p) == arg)
+                .ok_or_else(|| {
+                    anyhow!(
+                        "no scenario named `{arg}`; shipped scenarios: {} (or give a .toml path)",
+                        shipped_names().join(", ")
+                    )
+                })?;
+            Scenario::from_toml_str(text)
+                .with_context(|| format!("shipped scenario scenarios/{path}"))?
+        };
+    check_name(&sc.name)?;
+    Ok(sc)
+}
+
+/// Scenario names become file names: letters, digits, `-`, `_`, `.` only.
+pub fn check_name(name: &str) -> Result<()> {
+    let ok = !name.is_empty()
+        && !name.starts_with('.')
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'));
+    if ok {
+        Ok(())
+    } else {
+        bail!("scenario name {name:?} cannot be used in a file name (letters, digits, '-', '_', '.' only)")
+    }
+}
+
+/// A scenario ready to run: its name in file names and tables, and the simulation settings.
+#[derive(Clone, Debug)]
+pub struct Variant {
+    /// `exp`, or `exp-ideal` for EXP with the actuator replaced.
+    pub name: String,
+    pub scenario: Scenario,
+    pub system: &'static System,
+    /// The scenario's description, and the actuator when it was replaced.
+    pub description: String,
+    pub config: SimConfig,
+    /// The actuator, as a word: a preset name, or `custom (...)`.
+    pub actuator: String,
+}
+
+impl Variant {
+    /// The scenario as written, or with its actuator replaced by the named preset.
+    pub fn new(name: &str, scenario: Scenario, actuator: Option<&str>) -> Result<Self> {
+        check_name(name)?;
+        let system = scenario.system()?;
+        let config = scenario
+            .sim_config_with(None, actuator)
+            .with_context(|| format!("scenario {}", scenario.name))?;
+        let own = scenario.actuator(None)?;
+        let word = match actuator {
+            Some(a) => a.to_string(),
+            None => system
+                .plant
+                .actuator_names()
+                .into_iter()
+                .find(|n| system.plant.actuator(n) == Some(own))
+                .map(str::to_string)
+                .unwrap_or_else(|| format!("custom (v_max {:?}, v_dz {:?})", own.v_max, own.v_dz)),
+        };
+        let mut description = scenario.description.clone();
+        if config.actuator != own {
+            description = format!("{description} [run with the {word} actuator instead]");
+        }
+        Ok(Variant {
+            name: name.to_owned(),
+            scenario,
+            system,
+            description,
+            config,
+            actuator: word,
+        })
+    }
+
+    /// The scenario's own variant, then one per `[reproduce] actuators` entry.
+    pub fn all_of(scenario: &Scenario) -> Result<Vec<Variant>> {
+        let mut v = vec![Variant::new(
+            &scenario.name.clone(),
+            scenario.clone(),
+            None,
+        )?];
+        for a in &scenario.reproduce.actuators {
+            v.push(Variant::new(
+                &format!("{}-{a}", scenario.name),
+                scenario.clone(),
+                Some(a),
+            )?);
+        }
+        Ok(v)
+    }
+
+    /// `<name>-case<N>.csv`.
+    pub fn csv_name(&self, case: u32) -> String {
+        format!("{}-case{case}.csv", self.name)
+    }
+
+    /// The case of that number, or an error listing the cases.
+    pub fn case(&self, n: u32) -> Result<&Case> {
+        self.scenario.case(n).ok_or_else(|| {
+            let known: Vec<String> = self
+                .scenario
+                .cases
+                .iter()
+                .map(|c| c.number.to_string())
+                .collect();
+            anyhow!(
+                "scenario {} has no case {n}; its cases are {}",
+                self.scenario.name,
+                known.join(", ")
+            )
+        })
+    }
+
+    /// The controller's parameters of a case, on the nominal plant (the scenario's own).
+    pub fn params(&self, case: &Case) -> Result<Vec<(String, f64)>> {
+        Ok(self
+            .system
+            .controller_params(&self.config.plant.params(), &case.gains)?)
+    }
+}
+
+/// One case with the generated controller on `cfg`'s plant; the controller's parameters are
+/// `params` (usually the nominal plant's and the case's gains). Continuous (the law inside
+/// the ODE right-hand side) or sampled (the controller's own firmware step, forward-Euler ζ,
+/// zero-order hold).
+pub fn run_case(
+    system: &System,
+    cfg: &SimConfig,
+    params: &[(String, f64)],
+    config: controller::Config<f64>,
+) -> Result<Trajectory> {
+    let mut law = system.law(params, config)?;
+    let traj = match cfg.mode {
+        ControlMode::Continuous => simulate_continuous(cfg, &mut law),
+        ControlMode::Sampled { .. } => simulate_sampled(cfg, &mut law),
+    };
+    Ok(traj?)
+}
+
+/// One case of a variant, with its own parameters and no saturation in the controller.
+pub fn run_variant_case(v: &Variant, case: &Case) -> Result<Trajectory> {
+    let params = v.params(case)?;
+    run_case(v.system, &v.config, &params, controller::Config::default()).with_context(|| {
+        format!(
+            "{} case {} ({}): simulation failed",
+            v.name, case.number, case.label
+        )
+    })
+}
+
+/// Runs the given cases of a variant, and the `compare_to` partners they need, in parallel
+/// (rayon). Returns the trajectories by case number; `done` is called after each run.
+pub fn run_variant(
+    v: &Variant,
+    cases: &[u32],
+    done: &(dyn Fn() + Sync),
+) -> Result<BTreeMap<u32, Trajectory>> {
+    let mut needed: Vec<u32> = cases.to_vec();
+    for n in cases {
+        if let Some(t) = v.case(*n)?.compare_to {
+            if !needed.contains(&t) {
+                needed.push(t);
+            }
+        }
+    }
+    let jobs: Vec<&Case> = needed.iter().map(|n| v.case(*n)).collect::<Result<_>>()?;
+    let results: Vec<Result<Trajectory>> = jobs
+        .par_iter()
+        .map(|c| {
+            let r = run_variant_case(v, c);
+            done();
+            r
+        })
+        .collect();
+    let mut out = BTreeMap::new();
+    for (n, r) in needed.iter().zip(results) {
+        out.insert(*n, r?);
+    }
+    Ok(out)
+}

@@ -1,0 +1,624 @@
+//! Scenario files (`scenarios/<system>/*.toml`): the system, its plant, the initial state,
+//! the disturbance, actuator, sensor, control mode, integrator, metrics, and the numbered
+//! cases, whose gains are checked by name against the system's model. Unknown keys are
+//! errors, so a typo cannot be ignored.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use plant::{Actuator, Disturbance, IntegratorConfig, PlantError, PlantSpec, Sensor};
+use serde::{Deserialize, Serialize};
+
+use crate::sim::{ControlMode, SimConfig, SimError};
+use crate::system::{self, LawError, System};
+use crate::trajectory::{LAW_COLUMNS, TIME, V_MOTOR};
+
+/// One scenario file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Short id, e.g. `cs2`; it names the CSV files.
+    pub name: String,
+    /// The registered system (`uips`, …).
+    pub system: String,
+    #[serde(default)]
+    pub description: String,
+    /// What the report should say of this scenario (assumptions, values not printed in the
+    /// source it reproduces).
+    #[serde(default)]
+    pub notes: String,
+    /// `T` (s).
+    pub duration: f64,
+    /// `(q, q̇)` at `t = 0`, in the system's state order.
+    pub initial_state: [f64; 4],
+    #[serde(default)]
+    pub zeta0: f64,
+    #[serde(default = "default_output_dt")]
+    pub output_dt: f64,
+    #[serde(default)]
+    pub plant: PlantSpec,
+    #[serde(default)]
+    pub disturbance: Disturbance,
+    #[serde(default)]
+    pub actuator: ActuatorSpec,
+    #[serde(default)]
+    pub sensor: SensorSpec,
+    #[serde(default)]
+    pub control: ControlMode,
+    #[serde(default)]
+    pub integrator: IntegratorConfig,
+    #[serde(default)]
+    pub metrics: MetricsSpec,
+    #[serde(default)]
+    pub reproduce: ReproduceSpec,
+    pub cases: Vec<Case>,
+}
+
+fn default_output_dt() -> f64 {
+    1e-3
+}
+
+/// `[actuator]`: a preset of the system (`ideal`, or a rig's, such as the cart-pole's `rig`),
+/// then `v_max` / `v_dz` overrides (`v_max = inf` or `v_dz = 0.0` switches that part off).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ActuatorSpec {
+    #[serde(default)]
+    pub preset: Option<String>,
+    pub v_max: Option<f64>,
+    pub v_dz: Option<f64>,
+}
+
+/// `[sensor]`: encoders on configuration coordinates and noise on state channels, by name.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSpec {
+    /// Counts per revolution of the encoder on a configuration coordinate, e.g. `theta = 4096`.
+    #[serde(default)]
+    pub counts_per_rev: BTreeMap<String, u32>,
+    /// Standard deviation (SI units) of Gaussian noise on a state channel.
+    #[serde(default)]
+    pub noise_std: BTreeMap<String, f64>,
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// `[metrics]`: what to report (see [`crate::metrics`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MetricsSpec {
+    /// Trajectory columns to score; the configuration coordinates if empty.
+    pub signals: Vec<String>,
+    /// Steady-state value: mean over the last this many seconds.
+    pub steady_state_window: f64,
+    /// Settling band as a fraction of the largest deviation.
+    pub settling_band: f64,
+    /// If set, report `(max − min)/2` over the last this many seconds (CS4).
+    pub oscillation_window: Option<f64>,
+}
+
+impl Default for MetricsSpec {
+    fn default() -> Self {
+        Self {
+            signals: Vec::new(),
+            steady_state_window: 1.0,
+            settling_band: 0.02,
+            oscillation_window: None,
+        }
+    }
+}
+
+/// `[reproduce]`: whether `idapbc reproduce` runs this (shipped) scenario, and with which
+/// other actuators, each as a variant `<name>-<actuator>`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ReproduceSpec {
+    pub include: bool,
+    pub actuators: Vec<String>,
+}
+
+impl Default for ReproduceSpec {
+    fn default() -> Self {
+        Self {
+            include: true,
+            actuators: Vec::new(),
+        }
+    }
+}
+
+/// One numbered case: any of the model's gains by name (the rest keep the model's
+/// defaults).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Case {
+    /// The case number (1-based).
+    pub number: u32,
+    /// Figure legend.
+    pub label: String,
+    /// Case number whose trajectory is this case's reference (CS3); without it the
+    /// reference is the design's equilibrium q*.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub compare_to: Option<u32>,
+    /// Gains by name: `k = 5.0`, `c1 = 0.2`, …
+    #[serde(flatten)]
+    pub gains: BTreeMap<String, f64>,
+}
+
+impl Case {
+    /// All the integral gains 0: plain IDA-PBC.
+    pub fn is_plain_ida_pbc(&self, system: &System) -> bool {
+        system
+            .integral_gains()
+            .iter()
+            .all(|g| self.gain(system, g) == 0.0)
+    }
+
+    /// The value of a gain in this case: its own, else the model's default.
+    pub fn gain(&self, system: &System, name: &str) -> f64 {
+        self.gains.get(name).copied().unwrap_or_else(|| {
+            system
+                .model()
+                .params
+                .iter()
+                .find(|p| p.name == name)
+                .map(|p| p.default)
+                .unwrap_or(f64::NAN)
+        })
+    }
+}
+
+/// Why a scenario cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("cannot read {path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}parse error: {source}", path.as_ref().map(|p| format!("{}: ", p.display())).unwrap_or_default())]
+    Parse {
+        path: Option<PathBuf>,
+        source: toml::de::Error,
+    },
+    #[error("scenario {name}: {source}")]
+    System { name: String, source: LawError },
+    #[error("scenario {name}: plant: {source}")]
+    Plant { name: String, source: PlantError },
+    #[error("scenario {name}: {source}")]
+    Sim { name: String, source: SimError },
+    #[error("scenario {0}: no cases")]
+    NoCases(String),
+    #[error("scenario {name}: case number {number} is used twice or is 0")]
+    BadCaseNumber { name: String, number: u32 },
+    #[error("scenario {name}, case {case}: empty label")]
+    EmptyLabel { name: String, case: u32 },
+    #[error("scenario {name}, case {case}: {source}")]
+    Gain {
+        name: String,
+        case: u32,
+        source: LawError,
+    },
+    #[error("scenario {name}, case {case}: the integral gains {gains} must be all 0 (IDA-PBC) or all > 0 (iIDA-PBC)")]
+    MixedIntegralGains {
+        name: String,
+        case: u32,
+        gains: String,
+    },
+    #[error("scenario {name}, case {case}: compare_to {target} is not another case")]
+    BadCompareTo {
+        name: String,
+        case: u32,
+        target: u32,
+    },
+    #[error("scenario {name}: initial {input} = {value} is outside the law's certified domain [{lo}, {hi}]")]
+    InitialOutOfDomain {
+        name: String,
+        input: &'static str,
+        value: f64,
+        lo: f64,
+        hi: f64,
+    },
+    #[error("scenario {name}: unknown actuator {preset:?}; {system} has {known}")]
+    UnknownActuator {
+        name: String,
+        system: &'static str,
+        preset: String,
+        known: String,
+    },
+    #[error("scenario {name}: sensor: {what}")]
+    BadSensor { name: String, what: String },
+    #[error("scenario {name}: bad metrics: {what}")]
+    BadMetrics { name: String, what: String },
+    #[error("scenario {name}: the plant's state {plant:?} is not the law's {law:?}")]
+    StateMismatch {
+        name: String,
+        plant: [&'static str; 4],
+        law: Vec<&'static str>,
+    },
+}
+
+impl Scenario {
+    /// Parses and validates TOML text.
+    pub fn from_toml_str(s: &str) -> Result<Self, ScenarioError> {
+        Self::parse(s, None)
+    }
+
+    /// Reads, parses and validates a scenario file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        Self::parse(&text, Some(path))
+    }
+
+    fn parse(text: &str, path: Option<&Path>) -> Result<Self, ScenarioError> {
+        let sc: Self = toml::from_str(text).map_err(|source| ScenarioError::Parse {
+            path: path.map(Path::to_owned),
+            source,
+        })?;
+        sc.validate()?;
+        Ok(sc)
+    }
+
+    /// The registered system.
+    pub fn system(&self) -> Result<&'static System, ScenarioError> {
+        system::lookup(&self.system).map_err(|source| ScenarioError::System {
+            name: self.name.clone(),
+            source,
+        })
+    }
+
+    /// The actuator of a preset name of this scenario's system, with the file's overrides.
+    pub fn actuator(&self, preset: Option<&str>) -> Result<Actuator, ScenarioError> {
+        let system = self.system()?;
+        let name = preset
+            .or(self.actuator.preset.as_deref())
+            .unwrap_or("ideal");
+        let mut a = system
+            .plant
+            .actuator(name)
+            .ok_or_else(|| ScenarioError::UnknownActuator {
+                name: self.name.clone(),
+                system: system.name,
+                preset: name.to_string(),
+                known: system.plant.actuator_names().join(", "),
+            })?;
+        if preset.is_none() {
+            if let Some(v) = self.actuator.v_max {
+                a.v_max = Some(v);
+            }
+            if let Some(v) = self.actuator.v_dz {
+                a.v_dz = Some(v);
+            }
+        }
+        Ok(a)
+    }
+
+    fn sensor(&self, state: [&'static str; 4]) -> Result<Sensor, ScenarioError> {
+        let bad = |what: String| ScenarioError::BadSensor {
+            name: self.name.clone(),
+            what,
+        };
+        let mut s = Sensor {
+            seed: self.sensor.seed,
+            ..Sensor::ideal()
+        };
+        for (coord, &n) in &self.sensor.counts_per_rev {
+            let i = state[..2].iter().position(|q| q == coord).ok_or_else(|| {
+                bad(format!(
+                    "counts_per_rev of {coord:?}: not a configuration coordinate ({}, {})",
+                    state[0], state[1]
+                ))
+            })?;
+            s.counts_per_rev[i] = Some(n);
+        }
+        for (channel, &sd) in &self.sensor.noise_std {
+            let i = state.iter().position(|q| q == channel).ok_or_else(|| {
+                bad(format!(
+                    "noise_std of {channel:?}: not a state ({})",
+                    state.join(", ")
+                ))
+            })?;
+            s.noise_std[i] = sd;
+        }
+        Ok(s)
+    }
+
+    /// The simulation settings shared by every case, on the scenario's own plant (or on
+    /// `plant` instead, for a perturbed one), with its actuator or the named preset.
+    pub fn sim_config_with(
+        &self,
+        plant: Option<Arc<dyn plant::PlantModel>>,
+        actuator: Option<&str>,
+    ) -> Result<SimConfig, ScenarioError> {
+        let system = self.system()?;
+        let plant = match plant {
+            Some(p) => p,
+            None => Arc::from((system.plant.build)(&self.plant).map_err(|source| {
+                ScenarioError::Plant {
+                    name: self.name.clone(),
+                    source,
+                }
+            })?),
+        };
+        let state = plant.state_names();
+        if state.as_slice() != system.state {
+            return Err(ScenarioError::StateMismatch {
+                name: self.name.clone(),
+                plant: state,
+                law: system.state.to_vec(),
+            });
+        }
+        let cfg = SimConfig {
+            sensor: self.sensor(state)?,
+            initial_state: self.initial_state,
+            zeta0: self.zeta0,
+            duration: self.duration,
+            output_dt: self.output_dt,
+            disturbance: self.disturbance,
+            actuator: self.actuator(actuator)?,
+            mode: self.control,
+            integrator: self.integrator,
+            plant,
+        };
+        cfg.validate().map_err(|source| ScenarioError::Sim {
+            name: self.name.clone(),
+            source,
+        })?;
+        Ok(cfg)
+    }
+
+    /// [`Scenario::sim_config_with`] on the scenario's plant and actuator.
+    pub fn sim_config(&self) -> Result<SimConfig, ScenarioError> {
+        self.sim_config_with(None, None)
+    }
+
+    pub fn case(&self, number: u32) -> Option<&Case> {
+        self.cases.iter().find(|c| c.number == number)
+    }
+
+    /// The signals the metrics score: the file's, or the configuration coordinates.
+    pub fn signals(&self, system: &System) -> Vec<String> {
+        if self.metrics.signals.is_empty() {
+            system.state[..2].iter().map(|s| s.to_string()).collect()
+        } else {
+            self.metrics.signals.clone()
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let name = || self.name.clone();
+        let system = self.system()?;
+        let cfg = self.sim_config()?;
+        for (i, &v) in self.initial_state.iter().enumerate() {
+            let [lo, hi] = system.guard[i];
+            if !(lo <= v && v <= hi) {
+                return Err(ScenarioError::InitialOutOfDomain {
+                    name: name(),
+                    input: system.state[i],
+                    value: v,
+                    lo,
+                    hi,
+                });
+            }
+        }
+        for a in &self.reproduce.actuators {
+            self.actuator(Some(a))?;
+        }
+        if self.cases.is_empty() {
+            return Err(ScenarioError::NoCases(name()));
+        }
+        let nominal = cfg.plant.params();
+        let integral = system.integral_gains();
+        let mut seen = BTreeSet::new();
+        for c in &self.cases {
+            if c.number == 0 || !seen.insert(c.number) {
+                return Err(ScenarioError::BadCaseNumber {
+                    name: name(),
+                    number: c.number,
+                });
+            }
+            if c.label.trim().is_empty() {
+                return Err(ScenarioError::EmptyLabel {
+                    name: name(),
+                    case: c.number,
+                });
+            }
+            system
+                .controller_params(&nominal, &c.gains)
+                .map_err(|source| ScenarioError::Gain {
+                    name: name(),
+                    case: c.number,
+                    source,
+                })?;
+            let positive = integral.iter().filter(|g| c.gain(system, g) > 0.0).count();
+            if positive != 0 && positive != integral.len() {
+                return Err(ScenarioError::MixedIntegralGains {
+                    name: name(),
+                    case: c.number,
+                    gains: integral.join(", "),
+                });
+            }
+        }
+        for c in &self.cases {
+            if let Some(target) = c.compare_to {
+                if target == c.number || !seen.contains(&target) {
+                    return Err(ScenarioError::BadCompareTo {
+                        name: name(),
+                        case: c.number,
+                        target,
+                    });
+                }
+            }
+        }
+        let m = &self.metrics;
+        let bad = |what: String| Err(ScenarioError::BadMetrics { name: name(), what });
+        let mut known: Vec<&str> = vec![TIME];
+        known.extend(system.state);
+        known.extend(LAW_COLUMNS);
+        known.push(V_MOTOR);
+        if let Some(s) = m.signals.iter().find(|s| !known.contains(&s.as_str())) {
+            return bad(format!(
+                "unknown signal {s:?} (known: {})",
+                known.join(", ")
+            ));
+        }
+        if !(m.steady_state_window > 0.0 && m.steady_state_window <= self.duration) {
+            return bad(format!(
+                "steady_state_window {} must be in (0, duration]",
+                m.steady_state_window
+            ));
+        }
+        if !(m.settling_band > 0.0 && m.settling_band < 1.0) {
+            return bad(format!(
+                "settling_band {} must be in (0, 1)",
+                m.settling_band
+            ));
+        }
+        if let Some(w) = m.oscillation_window {
+            if !(w > 0.0 && w <= self.duration) {
+                return bad(format!("oscillation_window {w} must be in (0, duration]"));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = r#"
+name = "t"
+system = "uips"
+duration = 1.0
+initial_state = [0.1, 0.3, 0.0, 0.0]
+[plant]
+preset = "paper"
+[[cases]]
+number = 1
+label = "a"
+k = 1.0
+P = 1.0
+K_v = 1.0
+K_v_hat = 1.0
+c1 = 0.0
+c2 = 0.0
+c3 = 0.0
+"#;
+
+    #[test]
+    fn minimal_parses_with_defaults() {
+        let s = Scenario::from_toml_str(MINIMAL).unwrap();
+        assert_eq!(s.output_dt, 1e-3);
+        assert_eq!(s.disturbance, Disturbance::None);
+        assert_eq!(s.control, ControlMode::Continuous);
+        assert!(s.actuator(None).unwrap().is_ideal());
+        let system = s.system().unwrap();
+        assert!(s.cases[0].is_plain_ida_pbc(system));
+        assert_eq!(s.signals(system), ["x", "theta"]);
+        // A gain the case does not set keeps the model's default.
+        let short = MINIMAL.replacen("k = 1.0\n", "", 1);
+        let s = Scenario::from_toml_str(&short).unwrap();
+        assert_eq!(s.cases[0].gain(s.system().unwrap(), "k"), 5.0);
+    }
+
+    fn err_of(text: &str) -> ScenarioError {
+        Scenario::from_toml_str(text).unwrap_err()
+    }
+
+    #[test]
+    fn unknown_keys_are_errors_everywhere() {
+        for (from, to) in [
+            ("duration = 1.0", "duration = 1.0\ndurration = 2.0"),
+            (
+                "[plant]",
+                "[disturbance]\nkind = \"step\"\nd = 0.1\nt0 = 0.5\nt1 = 3.0\n[plant]",
+            ),
+            ("[plant]", "[disturbance]\nkind = \"ramp\"\n[plant]"),
+            (
+                "[plant]",
+                "[control]\nmode = \"sampled\"\nfs = 1.0\nx = 1\n[plant]",
+            ),
+            ("[plant]", "[actuator]\nvmax = 12.0\n[plant]"),
+            ("[plant]", "[integrator]\nrtoll = 1e-6\n[plant]"),
+            ("[plant]", "[sensor]\ncount_per_rev = {}\n[plant]"),
+        ] {
+            let text = MINIMAL.replacen(from, to, 1);
+            assert!(
+                matches!(err_of(&text), ScenarioError::Parse { .. }),
+                "accepted: {to}"
+            );
+        }
+        // Names checked against the system: a plant key, an override, a gain.
+        let e =
+            err_of(&MINIMAL.replacen("preset = \"paper\"", "preset = \"paper\"\nmass = 1.0", 1));
+        assert!(matches!(e, ScenarioError::Plant { .. }), "{e}");
+        let e = err_of(&MINIMAL.replacen(
+            "preset = \"paper\"",
+            "preset = \"paper\"\n[plant.overrides]\nMM = 1.0",
+            1,
+        ));
+        assert!(e.to_string().contains("unknown parameter \"MM\""), "{e}");
+        let e = err_of(&MINIMAL.replacen("c3 = 0.0", "c3 = 0.0\nc4 = 0.0", 1));
+        assert!(e.to_string().contains("unknown gain \"c4\""), "{e}");
+        let e = err_of(&MINIMAL.replacen("c3 = 0.0", "c3 = 0.0\nM = 0.1", 1));
+        assert!(e.to_string().contains("M is a physical parameter"), "{e}");
+        let e = err_of(&MINIMAL.replacen("system = \"uips\"", "system = \"segway\"", 1));
+        assert!(e.to_string().contains("no system named \"segway\""), "{e}");
+    }
+
+    #[test]
+    fn semantic_errors_are_named() {
+        let e = err_of(&MINIMAL.replacen("c1 = 0.0", "c1 = 0.1", 1));
+        assert!(matches!(e, ScenarioError::MixedIntegralGains { .. }), "{e}");
+        let e = err_of(&MINIMAL.replacen("c3 = 0.0", "c3 = 0.0\ncompare_to = 1", 1));
+        assert!(matches!(e, ScenarioError::BadCompareTo { .. }), "{e}");
+        let e = err_of(&MINIMAL.replacen("[0.1, 0.3,", "[0.1, 1.6,", 1));
+        assert!(
+            matches!(e, ScenarioError::InitialOutOfDomain { input: "theta", .. }),
+            "{e}"
+        );
+        let e = err_of(&MINIMAL.replacen("duration = 1.0", "duration = 1.0005", 1));
+        assert!(matches!(e, ScenarioError::Sim { .. }), "{e}");
+        let e = err_of(&MINIMAL.replacen("[plant]", "[metrics]\nsignals = [\"xx\"]\n[plant]", 1));
+        assert!(matches!(e, ScenarioError::BadMetrics { .. }), "{e}");
+        let e = err_of(&MINIMAL.replacen("[plant]", "[actuator]\npreset = \"lab\"\n[plant]", 1));
+        assert!(matches!(e, ScenarioError::UnknownActuator { .. }), "{e}");
+        let e = err_of(&MINIMAL.replacen(
+            "[plant]",
+            "[sensor]\ncounts_per_rev = { x_dot = 10 }\n[plant]",
+            1,
+        ));
+        assert!(matches!(e, ScenarioError::BadSensor { .. }), "{e}");
+        let dup = format!(
+            "{MINIMAL}{}",
+            &MINIMAL[MINIMAL.find("[[cases]]").unwrap()..]
+        );
+        assert!(matches!(
+            err_of(&dup),
+            ScenarioError::BadCaseNumber { number: 1, .. }
+        ));
+    }
+
+    #[test]
+    fn sensors_and_actuators_by_name() {
+        let text = MINIMAL.replacen(
+            "[plant]",
+            "[control]\nmode = \"sampled\"\nfs = 1000.0\n[sensor]\ncounts_per_rev = { theta = 4096, x = 1000 }\nnoise_std = { theta_dot = 0.01 }\n[actuator]\npreset = \"rig\"\nv_dz = 0.0\n[plant]",
+            1,
+        );
+        let s = Scenario::from_toml_str(&text).unwrap();
+        let cfg = s.sim_config().unwrap();
+        assert_eq!(cfg.sensor.counts_per_rev, [Some(1000), Some(4096)]);
+        assert_eq!(cfg.sensor.noise_std, [0.0, 0.0, 0.0, 0.01]);
+        assert_eq!(
+            (cfg.actuator.v_max, cfg.actuator.v_dz),
+            (Some(12.0), Some(0.0))
+        );
+        let ideal = s.sim_config_with(None, Some("ideal")).unwrap();
+        assert!(ideal.actuator.is_ideal());
+    }
+}

@@ -1,0 +1,134 @@
+//! A closed-loop run, a row every output step: `t`, the system's state names, then the law's
+//! columns [`LAW_COLUMNS`] (and `v_motor`, kept but not written to the CSV).
+
+use std::io::{self, Write};
+use std::path::Path;
+
+use plant::State;
+
+/// The column of the time.
+pub const TIME: &str = "t";
+/// The law's columns, after the state: ζ (25), u1 (37), the commanded voltage, and the
+/// equivalent matched disturbance (a voltage offset logged as `−k v_d`).
+pub const LAW_COLUMNS: [&str; 4] = ["zeta", "u1", "v", "d"];
+/// The voltage the motor got, after the voltage offset and the actuator model (not in the CSV).
+pub const V_MOTOR: &str = "v_motor";
+
+/// The rows of one run. Columns by name through [`Trajectory::column`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trajectory {
+    state_names: [&'static str; 4],
+    pub t: Vec<f64>,
+    /// The state, then the law's columns, then `v_motor`.
+    cols: [Vec<f64>; 9],
+}
+
+/// Shortest round-trip decimal, scientific only for tiny or huge values.
+pub fn fmt_num(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || (1e-4..1e15).contains(&a) || !v.is_finite() {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+impl Trajectory {
+    /// An empty trajectory of a system with these state names.
+    pub fn with_capacity(state_names: [&'static str; 4], n: usize) -> Self {
+        Self {
+            state_names,
+            t: Vec::with_capacity(n),
+            cols: std::array::from_fn(|_| Vec::with_capacity(n)),
+        }
+    }
+
+    /// Appends one row.
+    #[allow(clippy::too_many_arguments)]
+    pub fn push(&mut self, t: f64, s: &State, zeta: f64, u1: f64, v: f64, d: f64, v_motor: f64) {
+        self.t.push(t);
+        let row = [s[0], s[1], s[2], s[3], zeta, u1, v, d, v_motor];
+        for (c, x) in self.cols.iter_mut().zip(row) {
+            c.push(x);
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// The state names, in order.
+    pub fn state_names(&self) -> [&'static str; 4] {
+        self.state_names
+    }
+
+    /// The configuration coordinates' names (the first two state names).
+    pub fn q_names(&self) -> [&'static str; 2] {
+        [self.state_names[0], self.state_names[1]]
+    }
+
+    /// Every column name [`Trajectory::column`] knows, CSV columns first.
+    pub fn names(&self) -> Vec<&'static str> {
+        let mut v = vec![TIME];
+        v.extend(self.state_names);
+        v.extend(LAW_COLUMNS);
+        v.push(V_MOTOR);
+        v
+    }
+
+    /// A column by its name.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        if name == TIME {
+            return Some(&self.t);
+        }
+        let i = self
+            .state_names
+            .iter()
+            .chain(&LAW_COLUMNS)
+            .chain(std::iter::once(&V_MOTOR))
+            .position(|n| *n == name)?;
+        Some(&self.cols[i])
+    }
+
+    /// The plant state at row `i`.
+    pub fn state(&self, i: usize) -> Option<State> {
+        Some([
+            *self.cols[0].get(i)?,
+            *self.cols[1].get(i)?,
+            *self.cols[2].get(i)?,
+            *self.cols[3].get(i)?,
+        ])
+    }
+
+    /// The CSV header: `t`, the state names, the law's columns.
+    pub fn csv_header(&self) -> String {
+        let n = self.names();
+        n[..n.len() - 1].join(",")
+    }
+
+    /// Writes the CSV, every `every`-th row (1: all; the last row is always written).
+    pub fn write_csv<W: Write>(&self, mut w: W, every: usize) -> io::Result<()> {
+        let every = every.max(1);
+        writeln!(w, "{}", self.csv_header())?;
+        let n = self.len();
+        for i in (0..n).filter(|&i| i % every == 0 || i + 1 == n) {
+            let mut line = fmt_num(self.t[i]);
+            for c in &self.cols[..8] {
+                line.push(',');
+                line.push_str(&fmt_num(c[i]));
+            }
+            writeln!(w, "{line}")?;
+        }
+        w.flush()
+    }
+
+    /// [`Trajectory::write_csv`] into a file.
+    pub fn write_csv_file(&self, path: impl AsRef<Path>, every: usize) -> io::Result<()> {
+        let f = std::fs::File::create(path)?;
+        self.write_csv(io::BufWriter::new(f), every)
+    }
+}
