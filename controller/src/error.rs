@@ -31,6 +31,8 @@ pub mod names {
     pub const VOLTAGE: &str = "v";
     /// ζ̇ (25).
     pub const ZETA_DOT: &str = "zeta_dot";
+    /// H_d (17), returned for logging.
+    pub const H_D: &str = "H_d";
 }
 
 /// Why a step produced no voltage. The controller's state is left as it was.
@@ -49,7 +51,8 @@ pub enum StepError {
     /// The time step is not finite and positive.
     BadTimeStep { dt: f64 },
     /// The law evaluated to NaN or infinity (e.g. huge momenta overflowed). `name` is `v`,
-    /// `zeta_dot` or `zeta`.
+    /// `zeta_dot`, `zeta`, or `H_d` when the logged energy is NaN (an overflow of terms of
+    /// both signs; `+inf` is passed on: the energy is ≥ 0).
     NonFiniteOutput { name: &'static str, value: f64 },
 }
 

@@ -91,6 +91,14 @@ fn check_output<T: Real>(r: &Raw<T>) -> Result<(), StepError> {
             });
         }
     }
+    // H_d ≥ 0 may overflow to +inf for absurd states while v is finite; a NaN (terms of both
+    // signs overflowing, as in ½ pᵀ M_d⁻¹ p with a non-diagonal M_d) is never passed on.
+    if r.h_d.to_f64().is_nan() {
+        return Err(StepError::NonFiniteOutput {
+            name: names::H_D,
+            value: r.h_d.to_f64(),
+        });
+    }
     Ok(())
 }
 

@@ -12,7 +12,7 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use idapbc_firmware::systems::uips_f32::{Model, Params};
+use idapbc_firmware::systems::uips::{Model, Params};
 use idapbc_firmware::{Config, ControlLoop, Counts};
 
 fn path(n: usize, cfg: &Config) -> Vec<Counts> {

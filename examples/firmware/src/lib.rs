@@ -5,7 +5,7 @@
 //! fixed rate, with no heap and no panic. See `docs/firmware.md`.
 //!
 //! * [`systems`] holds the standalone files that `idapbc codegen --float f32` writes, one per
-//!   system ([`systems::uips_f32`] for the cart-pole), checked in and kept equal to a fresh
+//!   system ([`systems::uips`] for the cart-pole), checked in and kept equal to a fresh
 //!   generation by `tests/drift.rs`.
 //! * [`ControlLoop`] turns encoder counts into a saturated voltage (and a PWM duty): the
 //!   configuration coordinates from the counts, their rates from a filtered difference
@@ -16,7 +16,7 @@
 //!   [`Command`]), and calls [`ControlLoop::tick`] from a timer at [`Config::rate_hz`].
 //!
 //! ```
-//! use idapbc_firmware::systems::uips_f32::{Model, Params};
+//! use idapbc_firmware::systems::uips::{Model, Params};
 //! use idapbc_firmware::{Actuator, Command, Config, ControlLoop, Counts, SensorFault, Sensors};
 //!
 //! struct Encoders { x: i32, theta: i32 }

@@ -27,7 +27,7 @@
 use std::collections::BTreeMap;
 
 use controller::systems::uips::f64 as m64;
-use idapbc_firmware::systems::uips_f32 as m32;
+use idapbc_firmware::systems::uips as m32;
 
 /// Relative floor of the scale, as a fraction of the entry's median magnitude.
 const FLOOR: f64 = 1e-2;

@@ -3,7 +3,7 @@
 
 use std::f64::consts::TAU;
 
-use idapbc_firmware::systems::uips_f32::{Model, Params};
+use idapbc_firmware::systems::uips::{Model, Params};
 use idapbc_firmware::velocity::VelocityFilter;
 use idapbc_firmware::{
     Actuator, Command, Config, ControlLoop, Counts, Fault, SensorFault, Sensors, Status, StepError,

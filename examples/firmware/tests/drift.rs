@@ -1,4 +1,4 @@
-//! `src/systems/<name>_f32.rs` is checked in for every system (a firmware project copies it as
+//! `src/systems/<name>.rs` is checked in for every system (a firmware project copies it as
 //! is, and builds without the toolchain that made it); this test keeps each equal, byte for
 //! byte, to what `idapbc codegen --model controller/model/<name>.json --float f32 --math libm`
 //! writes now, through the same library calls (parse, compile with the default passes, emit).
@@ -14,7 +14,7 @@ fn workspace() -> PathBuf {
 /// `(name, checked-in file)` for every system of the controller's registry.
 macro_rules! files {
     ($($name:ident),*) => {
-        [$((stringify!($name), include_str!(concat!("../src/systems/", stringify!($name), "_f32.rs")))),*]
+        [$((stringify!($name), include_str!(concat!("../src/systems/", stringify!($name), ".rs")))),*]
     };
 }
 const CHECKED_IN: &[(&str, &str)] = &controller::with_systems!(files);
@@ -44,10 +44,10 @@ fn checked_in_f32_files_equal_a_fresh_generation() {
                     |i| i + 1,
                 );
             panic!(
-                "examples/firmware/src/systems/{name}_f32.rs is stale (first difference at line {line}; \
+                "examples/firmware/src/systems/{name}.rs is stale (first difference at line {line}; \
                  {} lines checked in, {} generated). Regenerate it from the workspace root:\n    \
                  cargo run --release -p idapbc -- codegen --model controller/model/{name}.json \
-                 --float f32 --math libm --out examples/firmware/src/systems/{name}_f32.rs",
+                 --float f32 --math libm --out examples/firmware/src/systems/{name}.rs",
                 checked_in.lines().count(),
                 fresh.lines().count(),
             );

@@ -9,7 +9,7 @@ mod common;
 
 use common::*;
 use controller::systems::uips::f64 as m64;
-use idapbc_firmware::systems::uips_f32 as m32;
+use idapbc_firmware::systems::uips as m32;
 use idapbc_firmware::Config;
 
 const COUNTS: [u32; 2] = [4096, 4096];

@@ -1,7 +1,8 @@
-//! The standalone f32 files of `idapbc codegen --float f32 --math libm`, one per system,
-//! checked in (and kept equal to a fresh generation by `tests/drift.rs`), each made a
-//! [`controller::Law`] by `controller::impl_law!` so that [`crate::ControlLoop`] runs it. Adding
-//! a system adds its file here and its name to the list below.
+//! The standalone f32 files of `idapbc codegen --float f32 --math libm`, one per system of
+//! the controller crate's list (`<name>.rs`), checked in (and kept equal to a fresh generation
+//! by `tests/drift.rs`), each made a [`controller::Law`] by `controller::impl_law!` so that
+//! [`crate::ControlLoop`] runs it. Adding a system adds its file here; the list is
+//! `controller::with_systems!`.
 
 macro_rules! standalone {
     ($($name:ident),*) => {
@@ -22,4 +23,4 @@ macro_rules! standalone {
     };
 }
 
-standalone!(uips_f32);
+controller::with_systems!(standalone);
