@@ -85,3 +85,26 @@ fn other_parameter_values_still_pass_the_matching_conditions() {
         String::from_utf8_lossy(&out.stdout)
     );
 }
+
+#[test]
+fn every_committed_model_verifies() {
+    let dir = root().join("controller/model");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "json") {
+            let out = Command::new(env!("CARGO_BIN_EXE_idapbc"))
+                .args(["verify", "--points", "500", "--model", p.to_str().unwrap()])
+                .output()
+                .unwrap();
+            let stdout = String::from_utf8_lossy(&out.stdout);
+            assert!(out.status.success(), "{}:\n{stdout}", p.display());
+            assert!(
+                stdout.contains("res_kinetic") && stdout.contains("res_matching"),
+                "{stdout}"
+            );
+            n += 1;
+        }
+    }
+    assert!(n >= 1);
+}

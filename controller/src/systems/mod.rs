@@ -21,4 +21,4 @@ macro_rules! systems {
     };
 }
 
-systems!($ uips);
+systems!($ uips, iwp);

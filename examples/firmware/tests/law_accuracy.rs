@@ -36,7 +36,10 @@ where
         .chain(["zeta"].iter())
         .map(|s| model.inputs.iter().find(|i| i.name == *s).unwrap().domain)
         .collect();
-    let (a, b) = (M32::build(&M32::default_params()), M64::build(&M64::default_params()));
+    let (a, b) = (
+        M32::build(&M32::default_params()),
+        M64::build(&M64::default_params()),
+    );
     (1..=n)
         .map(|k| {
             let x: Vec<f32> = dom
@@ -50,8 +53,28 @@ where
             let (r64, d64) = (b.step(&s64, f64::from(x[4])), b.diag(&s64, f64::from(x[4])));
             let f = |v: [f32; 9]| v.map(f64::from).to_vec();
             (
-                f([r32.v, r32.zeta_dot, r32.u1, r32.h_d, d32.u_es, d32.u_di, d32.u_c, d32.h_d, d32.eps]),
-                vec![r64.v, r64.zeta_dot, r64.u1, r64.h_d, d64.u_es, d64.u_di, d64.u_c, d64.h_d, d64.eps],
+                f([
+                    r32.v,
+                    r32.zeta_dot,
+                    r32.u1,
+                    r32.h_d,
+                    d32.u_es,
+                    d32.u_di,
+                    d32.u_c,
+                    d32.h_d,
+                    d32.eps,
+                ]),
+                vec![
+                    r64.v,
+                    r64.zeta_dot,
+                    r64.u1,
+                    r64.h_d,
+                    d64.u_es,
+                    d64.u_di,
+                    d64.u_c,
+                    d64.h_d,
+                    d64.eps,
+                ],
             )
         })
         .collect()
@@ -64,7 +87,12 @@ fn worst(rows: &[(Vec<f64>, Vec<f64>)]) -> [f64; 9] {
         mags.sort_by(f64::total_cmp);
         let typ = mags[mags.len() / 2];
         for (a, b) in rows {
-            assert!(a[j].is_finite() && b[j].is_finite(), "output {j}: {} vs {}", a[j], b[j]);
+            assert!(
+                a[j].is_finite() && b[j].is_finite(),
+                "output {j}: {} vs {}",
+                a[j],
+                b[j]
+            );
             let den = b[j].abs().max(FLOOR * typ);
             if den > 0.0 {
                 w[j] = w[j].max((a[j] - b[j]).abs() / den);

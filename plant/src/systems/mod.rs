@@ -1,4 +1,5 @@
 //! One module per system, each written from its spec under `docs/math/`: its parameters and
 //! presets, its plant model, and its [`Family`](crate::Family).
 
+pub mod iwp;
 pub mod uips;

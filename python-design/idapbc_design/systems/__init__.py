@@ -3,6 +3,6 @@
 from __future__ import annotations
 
 from ..system import System
-from . import uips
+from . import iwp, uips
 
-REGISTRY: dict[str, System] = {s.name: s for s in (uips.SYSTEM,)}
+REGISTRY: dict[str, System] = {s.name: s for s in (uips.SYSTEM, iwp.SYSTEM)}

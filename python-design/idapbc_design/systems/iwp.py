@@ -1,0 +1,79 @@
+"""The inertia-wheel pendulum with a DC motor on the wheel (docs/math/iwp.md).
+
+An instance of the general class with a constant M, a constant G acting on both coordinates
+and a constant M_d (Ortega, Spong, Gómez-Estern and Blankenstein, IEEE TAC 2002), so the core
+derives J_2 = 0; the potential is not shifted to zero (V_d(0) = m3/γ1). The law, J_2 and the
+checks are the core's: this module only declares.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from ..core import law_gains
+from ..system import Input, Model, Parameter, System
+
+INPUTS = (
+    Input("theta", "rad", "pendulum angle from upright, q1", (-1.5, 1.5), "q", guarded=True),
+    Input("phi", "rad", "absolute wheel angle, q2", (-100.0, 100.0), "q"),
+    Input("theta_dot", "rad/s", "pendulum rate", (-10.0, 10.0), "q_dot"),
+    Input("phi_dot", "rad/s", "absolute wheel speed", (-400.0, 400.0), "q_dot"),
+    Input("zeta", "N*m", "iIDA-PBC integral state ζ, the estimate of c2 Gᵀ p (25), (26)", (-5.0, 5.0), "zeta"),
+    Input("d", "N*m", "constant matched disturbance torque, for the predicted equilibria only", (-1.0, 1.0), "d"),
+)
+
+# Sirichotiyakul and Satici's reaction-wheel pendulum, kt of the same group's rig; R and the
+# supply are assumed (docs/math/iwp.md, parameter table). Gains of docs/math/iwp.md section 2
+# and iwp-cs2 case 4.
+PARAMETERS = (
+    Parameter("I1", "kg*m^2", "pendulum inertia about the pivot, with the wheel", 0.0455, "physical", "positive"),
+    Parameter("I2", "kg*m^2", "wheel inertia", 0.00425, "physical", "positive"),
+    Parameter("m3", "N*m", "gravity torque m g l of the whole pendulum", 1.79523, "physical", "positive"),
+    Parameter("b1", "N*m*s/rad", "pivot friction on θ̇", 0.005, "physical", "nonnegative"),
+    Parameter("b2", "N*m*s/rad", "wheel friction on the absolute speed φ̇", 0.01, "physical", "nonnegative"),
+    Parameter("kt", "N*m/A", "motor torque constant (= back-EMF constant, V*s/rad)", 0.230, "physical", "positive"),
+    Parameter("R", "ohm", "motor armature resistance (assumed)", 2.0, "physical", "positive"),
+    Parameter("a1", "kg*m^2", "M_d₁₁, a1 > 0", 1.0, "gain", "positive"),
+    Parameter("a2", "kg*m^2", "M_d₁₂; a1 + a2 < 0 for a minimum of V_d, a1 a3 > a2²", -3.0, "gain", "any"),
+    Parameter("a3", "kg*m^2", "M_d₂₂", 13.5, "gain", "positive"),
+    Parameter("P", "1", "potential shaping gain on z², P > 0", 5e-5, "gain", "positive"),
+    *law_gains(K_v=5.0, K_v_hat=5.0, c1=2.0, c2=1.0, c3=1.0),
+)
+
+
+def model(s) -> Model:
+    th, th_dot, phi_dot = s["theta"], s["theta_dot"], s["phi_dot"]
+    I1, I2, m3, b1, b2, kt, R = (s[n] for n in ("I1", "I2", "m3", "b1", "b2", "kt", "R"))
+    a1, a2, a3, P = (s[n] for n in ("a1", "a2", "a3", "P"))
+    q = s.q
+    omega = phi_dot - th_dot  # the motor's relative speed
+    # γ = G⊥ M_d M⁻¹ and z of docs/math/iwp.md section 2.
+    gamma1, gamma2 = (a1 + a2) / I1, (a2 + a3) / I2
+    z = q[1] - gamma2 / gamma1 * th
+    M_d = ca.blockcat([[a1, a2], [a2, a3]])
+    det = a1 * a3 - a2**2
+    return Model(
+        M=ca.diag(ca.vertcat(I1, I2)),
+        V=m3 * ca.cos(th),
+        G=ca.vertcat(-1, 1),
+        G_perp=ca.horzcat(1, 1),
+        D=ca.diag(ca.vertcat(b1, b2)),
+        g_d=ca.SX(1),
+        M_d=M_d,
+        V_d=m3 / gamma1 * ca.cos(th) + P / 2 * z**2,
+        # τ = (kt/R)(v − kt ω); the feedback equivalence v = (R/kt) u + kt ω gives τ = u.
+        voltage=lambda u: R / kt * u + kt * omega,
+        input_of=lambda v: kt / R * (v - kt * omega),
+        q_ida=lambda d: ca.vertcat(0, -I2 * (a1 + a2) * d / (P * det)),
+        input_unit="N*m",
+    )
+
+
+SYSTEM = System(
+    name="iwp",
+    title="the inertia-wheel pendulum with a DC motor on the wheel",
+    spec="docs/math/iwp.md",
+    inputs=INPUTS,
+    parameters=PARAMETERS,
+    model=model,
+)
