@@ -21,4 +21,4 @@ macro_rules! systems {
     };
 }
 
-systems!($ uips, iwp);
+systems!($ uips, iwp, furuta);

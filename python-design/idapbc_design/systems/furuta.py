@@ -1,0 +1,106 @@
+"""The rotary (Furuta) pendulum on Quanser QUBE-Servo 2 parameters (docs/math/furuta.md).
+
+The first system whose inertia matrix depends on the unactuated angle in the PCH form
+itself: M(α) and M_d(α) are not constant, so the core's solve of the kinetic PDE (14) gives
+J_2 ≠ 0; the potential's z(q) has an arctangent. The law, J_2 and the checks are the core's:
+this module only declares.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from ..core import law_gains
+from ..system import InertiaResidual, Input, Model, Parameter, System
+
+INPUTS = (
+    Input("theta", "rad", "arm angle (actuated), q1", (-1.5, 1.5), "q"),
+    Input("alpha", "rad", "pendulum angle from upright (unactuated), q2; M_d > 0 needs |α| ≤ 0.45",
+          (-0.45, 0.45), "q", guarded=True),
+    Input("theta_dot", "rad/s", "arm rate", (-10.0, 10.0), "q_dot"),
+    Input("alpha_dot", "rad/s", "pendulum rate", (-10.0, 10.0), "q_dot"),
+    Input("zeta", "N*m", "iIDA-PBC integral state ζ, the estimate of c2 Gᵀ p (25), (26)", (-1.0, 1.0), "zeta"),
+    Input("d", "N*m", "constant matched disturbance torque on the arm, for the predicted equilibria only",
+          (-0.05, 0.05), "d"),
+)
+
+# Quanser's qube2_rotpen_param.m (docs/math/furuta.md, parameter table); the gains of
+# docs/math/furuta.md section 2 and furuta-cs2 case 4.
+PARAMETERS = (
+    Parameter("Rm", "ohm", "motor armature resistance", 8.4, "physical", "positive"),
+    Parameter("kt", "N*m/A", "motor torque constant", 0.042, "physical", "positive"),
+    Parameter("km", "V*s/rad", "motor back-EMF constant", 0.042, "physical", "positive"),
+    Parameter("Mr", "kg", "arm mass", 0.095, "physical", "positive"),
+    Parameter("Lr", "m", "arm length", 0.085, "physical", "positive"),
+    Parameter("Mp", "kg", "pendulum mass", 0.024, "physical", "positive"),
+    Parameter("Lp", "m", "pendulum length", 0.129, "physical", "positive"),
+    Parameter("Dr", "N*m*s/rad", "arm viscous friction", 0.0015, "physical", "nonnegative"),
+    Parameter("Dp", "N*m*s/rad", "pendulum viscous friction", 0.0005, "physical", "nonnegative"),
+    Parameter("g", "m/s^2", "gravitational acceleration", 9.81, "physical", "positive"),
+    Parameter("g_g", "1", "γ2 = −g_g of the prescribed γ = G⊥ M_d M⁻¹, g_g > 0", 1.0, "gain", "positive"),
+    Parameter("A", "1", "constant of the inertia ODE's solution, A > 0", 0.4, "gain", "positive"),
+    Parameter("a", "kg*m^2", "M_d₁₁, a constant", 1.65e-3, "gain", "positive"),
+    Parameter("P", "1", "potential shaping gain on z², P > 0", 5e-4, "gain", "positive"),
+    *law_gains(K_v=0.05, K_v_hat=0.05, c1=0.1, c2=10.0, c3=10.0),
+)
+
+
+def model(s) -> Model:
+    th, al, th_dot = s["theta"], s["alpha"], s["theta_dot"]
+    Rm, kt, km, Mr, Lr, Mp, Lp, Dr, Dp, g = (
+        s[n] for n in ("Rm", "kt", "km", "Mr", "Lr", "Mp", "Lp", "Dr", "Dp", "g"))
+    g_g, A, a, P = (s[n] for n in ("g_g", "A", "a", "P"))
+    sin, cos = ca.sin(al), ca.cos(al)
+    # The derived constants of docs/math/furuta.md section 1.
+    J0 = Mr * Lr**2 / 12 + Mp * Lr**2
+    Js = Mp * Lp**2 / 4
+    Ja = Mp * Lp**2 / 12 + Mp * Lp**2 / 4
+    K = Mp * Lr * Lp / 2
+    mgl = Mp * g * Lp / 2
+    M = ca.blockcat([[J0 + Js * sin**2, -K * cos], [-K * cos, Ja]])
+    # The prescribed γ = (γ1(α), −g_g) and the closed-form solution of the inertia ODE:
+    # m = M_d e2 = M γᵀ = (b, c).
+    kappa = Js / (K * g_g)
+    gamma1 = cos / (kappa * cos**2 - kappa - A)
+    gamma2 = -g_g
+    b = (J0 + Js * sin**2) * gamma1 + K * g_g * cos
+    c = -K * cos * gamma1 - Ja * g_g
+    M_d = ca.blockcat([[a, b], [b, c]])
+    Z = ca.atan(sin * ca.sqrt(kappa / A)) / (g_g * ca.sqrt(A * kappa))
+    z = th - Z
+    # The inertia ODE, the y₂² coefficient of (14) in y = M_d⁻¹ p once γ is prescribed:
+    # mᵀ (dM⁻¹/dα) m + γ2 dc/dα = 0 (S₂₂ = 0; docs/math/furuta.md section 2).
+    M_inv_al = ca.jacobian(ca.vec(ca.inv(M)), al).reshape((2, 2))
+    mvec = ca.vertcat(b, c)
+    t1 = ca.mtimes([mvec.T, M_inv_al, mvec])
+    t2 = gamma2 * ca.jacobian(c, al)
+    # At α = 0: β = e1ᵀ M_d M⁻¹ (1, −γ1/γ2)ᵀ, and plain IDA-PBC settles at θ* = −g_d d/(P β).
+    at0 = lambda e: ca.substitute(e, al, 0)  # noqa: E731
+    beta = at0(ca.mtimes([ca.DM([[1, 0]]), M_d, ca.inv(M), ca.vertcat(1, -gamma1 / gamma2)]))
+    return Model(
+        M=M,
+        V=mgl * cos,
+        G=ca.vertcat(1, 0),
+        G_perp=ca.horzcat(0, 1),
+        D=ca.diag(ca.vertcat(Dr, Dp)),
+        g_d=ca.SX(1),
+        M_d=M_d,
+        V_d=mgl / g_g * (1 - cos) + P / 2 * z**2,
+        # τ = (kt/Rm)(v − km θ̇); the feedback equivalence v = (Rm/kt) u + km θ̇ gives τ = u.
+        voltage=lambda u: Rm / kt * u + km * th_dot,
+        input_of=lambda v: kt / Rm * (v - km * th_dot),
+        q_ida=lambda d: ca.vertcat(-d / (P * beta), 0),
+        inertia=InertiaResidual(t1 + t2, ca.fabs(t1) + ca.fabs(t2), "q", "(14), y₂² (furuta.md §2)",
+                                "Inertia ODE residual mᵀ (dM⁻¹/dα) m + γ2 dc/dα, m = M_d e2 = M γᵀ."),
+        input_unit="N*m",
+    )
+
+
+SYSTEM = System(
+    name="furuta",
+    title="the rotary (Furuta) pendulum on Quanser QUBE-Servo 2 parameters",
+    spec="docs/math/furuta.md",
+    inputs=INPUTS,
+    parameters=PARAMETERS,
+    model=model,
+)
