@@ -9,6 +9,35 @@ use crate::real::Real;
 pub struct Config<T> {
     /// Saturate the voltage at ±v_max; `None` applies it unsaturated.
     pub v_max: Option<T>,
+    /// Push the commanded voltage past a motor dead zone; `None` leaves it as the law gives it.
+    pub dead_zone: Option<DeadZone<T>>,
+}
+
+/// Dead-zone compensation (docs/math/general.md §6): a motor that does not move for
+/// |v| < `v_dz` gets `v + sign(v) v_dz` once |v| ≥ `band`, and `v (1 + v_dz/band)` inside the
+/// band, so the commanded voltage stays a continuous, increasing function of the law's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DeadZone<T> {
+    /// The width of the motor's dead zone (V), ≥ 0.
+    pub v_dz: T,
+    /// The half-width of the ramp around v = 0 (V), > 0: the slope there is 1 + v_dz/band.
+    pub band: T,
+}
+
+impl<T: Real> DeadZone<T> {
+    /// The compensated voltage. Increasing in `v`, so the sign of ∂v/∂ζ, which anti-windup
+    /// reads, is the law's.
+    pub fn apply(&self, v: T) -> T {
+        let r = v / self.band;
+        let ramp = if r > T::ONE {
+            T::ONE
+        } else if r < -T::ONE {
+            -T::ONE
+        } else {
+            r
+        };
+        v + self.v_dz * ramp
+    }
 }
 
 impl<T: Real> Config<T> {
@@ -23,14 +52,47 @@ impl<T: Real> Config<T> {
                 });
             }
         }
+        if let Some(dz) = self.dead_zone {
+            let (v_dz, band) = (dz.v_dz.to_f64(), dz.band.to_f64());
+            if !(v_dz.is_finite() && v_dz >= 0.0) {
+                return Err(ParamError {
+                    name: "v_dz",
+                    value: v_dz,
+                    requirement: "finite and >= 0",
+                });
+            }
+            if !(band.is_finite() && band > 0.0) {
+                return Err(ParamError {
+                    name: "band",
+                    value: band,
+                    requirement: "finite and > 0",
+                });
+            }
+            if self.v_max.is_some_and(|m| v_dz >= m.to_f64()) {
+                return Err(ParamError {
+                    name: "v_dz",
+                    value: v_dz,
+                    requirement: "below v_max",
+                });
+            }
+        }
         Ok(())
+    }
+
+    /// The commanded voltage for the law's voltage (10): compensated if configured.
+    fn command(&self, v: T) -> T {
+        match self.dead_zone {
+            Some(dz) => dz.apply(v),
+            None => v,
+        }
     }
 }
 
 /// The continuous-time law: what the ODE right-hand side of a simulation needs.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Output<T> {
-    /// Motor voltage v = (u1 − f1)/g1 (10), unsaturated.
+    /// The commanded voltage: v = (u1 − f1)/g1 (10), dead-zone compensated if configured,
+    /// unsaturated.
     pub v: T,
     /// ζ̇ of (25); zero for plain IDA-PBC.
     pub zeta_dot: T,
@@ -45,7 +107,7 @@ pub struct Output<T> {
 pub struct Step<T> {
     /// The voltage to apply, saturated if the config says so.
     pub v: T,
-    /// The voltage before saturation.
+    /// The voltage before saturation (after any dead-zone compensation).
     pub v_unsaturated: T,
     /// Whether saturation was active (and ζ was held by anti-windup).
     pub saturated: bool,
@@ -136,7 +198,7 @@ impl<M: Law> IdaPbc<M> {
         let r = self.model.step(s, M::T::ZERO);
         check_output(&r)?;
         Ok(Output {
-            v: r.v,
+            v: self.config.command(r.v),
             zeta_dot: M::T::ZERO,
             u1: r.u1,
             h_d: r.h_d,
@@ -201,7 +263,7 @@ impl<M: Law> IIdaPbc<M> {
         let r = self.model.step(s, zeta);
         check_output(&r)?;
         Ok(Output {
-            v: r.v,
+            v: self.config.command(r.v),
             zeta_dot: r.zeta_dot,
             u1: r.u1,
             h_d: r.h_d,
@@ -221,7 +283,8 @@ impl<M: Law> IIdaPbc<M> {
         let o = self.eval(s, self.zeta)?;
         let (v, saturated) = saturate(o.v, self.config.v_max);
         let zeta = self.zeta;
-        // dv/dt from ζ alone is dv_dzeta · ζ̇; it winds up when it has the sign of the excess.
+        // dv/dt from ζ alone is dv_dzeta · ζ̇ (times the compensation's positive slope); it
+        // winds up when it has the sign of the excess.
         let push = self.dv_dzeta * o.zeta_dot;
         let winds_up =
             saturated && ((o.v > v && push > M::T::ZERO) || (o.v < v && push < M::T::ZERO));

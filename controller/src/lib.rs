@@ -6,7 +6,7 @@
 //! design script); this crate adds what a user needs around it, for any model with the
 //! standard interface: parameter validation, the domain guard (the certified domain of the
 //! model's guarded inputs), the discrete ζ integrator with optional saturation and
-//! anti-windup, and diagnostics. The state's size and names are the model's ([`Law::STATE`]).
+//! anti-windup, optional dead-zone compensation, and diagnostics. The state's size and names are the model's ([`Law::STATE`]).
 //! No heap, no panics: every failure is a [`StepError`] or [`ParamError`].
 //!
 //! ```
@@ -25,6 +25,6 @@ mod law;
 mod real;
 
 pub use error::{names, ParamError, StepError};
-pub use ida::{Config, IIdaPbc, IdaPbc, Output, Step};
+pub use ida::{Config, DeadZone, IIdaPbc, IdaPbc, Output, Step};
 pub use law::{params_by_name, Diagnostics, Law, Raw};
 pub use real::Real;

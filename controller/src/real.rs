@@ -15,6 +15,7 @@ pub trait Real:
     + 'static
 {
     const ZERO: Self;
+    const ONE: Self;
     fn from_f64(v: f64) -> Self;
     fn to_f64(self) -> f64;
     fn is_finite(self) -> bool;
@@ -23,6 +24,7 @@ pub trait Real:
 
 impl Real for f64 {
     const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
     #[inline]
     fn from_f64(v: f64) -> Self {
         v
@@ -43,6 +45,7 @@ impl Real for f64 {
 
 impl Real for f32 {
     const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
     #[inline]
     fn from_f64(v: f64) -> Self {
         v as f32

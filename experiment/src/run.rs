@@ -195,10 +195,10 @@ pub fn run_case(
     Ok(traj?)
 }
 
-/// One case of a variant, with its own parameters and no saturation in the controller.
+/// One case of a variant, with its own parameters and the scenario's `[controller]` settings.
 pub fn run_variant_case(v: &Variant, case: &Case) -> Result<Trajectory> {
     let params = v.params(case)?;
-    run_case(v.system, &v.config, &params, controller::Config::default()).with_context(|| {
+    run_case(v.system, &v.config, &params, v.scenario.controller.config()).with_context(|| {
         format!(
             "{} case {} ({}): simulation failed",
             v.name, case.number, case.label

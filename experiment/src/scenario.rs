@@ -47,6 +47,8 @@ pub struct Scenario {
     #[serde(default)]
     pub control: ControlMode,
     #[serde(default)]
+    pub controller: ControllerSpec,
+    #[serde(default)]
     pub integrator: IntegratorConfig,
     #[serde(default)]
     pub metrics: MetricsSpec,
@@ -68,6 +70,41 @@ pub struct ActuatorSpec {
     pub preset: Option<String>,
     pub v_max: Option<f64>,
     pub v_dz: Option<f64>,
+}
+
+/// `[controller]`: what the controller does around the law ([`controller::Config`]). Off by
+/// default: the paper's controller applies the law's voltage as it is.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSpec {
+    /// Saturate the voltage in the controller at ±v_max (V), with conditional-integration
+    /// anti-windup of ζ (the firmware's behaviour).
+    pub v_max: Option<f64>,
+    /// Dead-zone compensation: `dead_zone = { v_dz = 2.0, band = 0.2 }` (V).
+    pub dead_zone: Option<DeadZoneSpec>,
+}
+
+/// `[controller] dead_zone`: see [`controller::DeadZone`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DeadZoneSpec {
+    /// The motor's dead zone the voltage is pushed past (V).
+    pub v_dz: f64,
+    /// The half-width of the continuous ramp around 0 V (V).
+    pub band: f64,
+}
+
+impl ControllerSpec {
+    /// The controller crate's config.
+    pub fn config(&self) -> controller::Config<f64> {
+        controller::Config {
+            v_max: self.v_max,
+            dead_zone: self.dead_zone.map(|d| controller::DeadZone {
+                v_dz: d.v_dz,
+                band: d.band,
+            }),
+        }
+    }
 }
 
 /// `[sensor]`: encoders on configuration coordinates and noise on state channels, by name.
@@ -192,6 +229,8 @@ pub enum ScenarioError {
     BadCaseNumber { name: String, number: u32 },
     #[error("scenario {name}, case {case}: empty label")]
     EmptyLabel { name: String, case: u32 },
+    #[error("scenario {name}: [controller]: {source}")]
+    Controller { name: String, source: LawError },
     #[error("scenario {name}, case {case}: {source}")]
     Gain {
         name: String,
@@ -411,6 +450,15 @@ impl Scenario {
             return Err(ScenarioError::NoCases(name()));
         }
         let nominal = cfg.plant.params();
+        let defaults = system.controller_params(&nominal, &BTreeMap::new());
+        if let Ok(params) = defaults {
+            system
+                .law(&params, self.controller.config())
+                .map_err(|source| ScenarioError::Controller {
+                    name: name(),
+                    source,
+                })?;
+        }
         let integral = system.integral_gains();
         let mut seen = BTreeSet::new();
         for c in &self.cases {
@@ -545,6 +593,11 @@ c3 = 0.0
             ("[plant]", "[actuator]\nvmax = 12.0\n[plant]"),
             ("[plant]", "[integrator]\nrtoll = 1e-6\n[plant]"),
             ("[plant]", "[sensor]\ncount_per_rev = {}\n[plant]"),
+            ("[plant]", "[controller]\nvmax = 12.0\n[plant]"),
+            (
+                "[plant]",
+                "[controller]\ndead_zone = { v_dz = 2.0, width = 0.1 }\n[plant]",
+            ),
         ] {
             let text = MINIMAL.replacen(from, to, 1);
             assert!(
@@ -585,6 +638,21 @@ c3 = 0.0
         assert!(matches!(e, ScenarioError::Sim { .. }), "{e}");
         let e = err_of(&MINIMAL.replacen("[plant]", "[metrics]\nsignals = [\"xx\"]\n[plant]", 1));
         assert!(matches!(e, ScenarioError::BadMetrics { .. }), "{e}");
+        let e = err_of(&MINIMAL.replacen(
+            "[plant]",
+            "[controller]\ndead_zone = { v_dz = 2.0, band = 0.0 }\n[plant]",
+            1,
+        ));
+        assert!(
+            matches!(e, ScenarioError::Controller { .. }) && e.to_string().contains("`band`"),
+            "{e}"
+        );
+        let e = err_of(&MINIMAL.replacen(
+            "[plant]",
+            "[controller]\nv_max = 1.0\ndead_zone = { v_dz = 2.0, band = 0.1 }\n[plant]",
+            1,
+        ));
+        assert!(e.to_string().contains("below v_max"), "{e}");
         let e = err_of(&MINIMAL.replacen("[plant]", "[actuator]\npreset = \"lab\"\n[plant]", 1));
         assert!(matches!(e, ScenarioError::UnknownActuator { .. }), "{e}");
         let e = err_of(&MINIMAL.replacen(

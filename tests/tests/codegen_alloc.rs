@@ -53,9 +53,13 @@ where
     M64: controller::Law<T = f64, State = [f64; 4]>,
     M32: controller::Law<T = f32, State = [f32; 4]>,
 {
-    let cfg64 = controller::Config { v_max: Some(12.0) };
+    let cfg64 = controller::Config {
+        v_max: Some(12.0),
+        dead_zone: None,
+    };
     let cfg32 = controller::Config {
         v_max: Some(12.0f32),
+        dead_zone: None,
     };
     let mut c64 = controller::IIdaPbc::<M64>::new(&M64::default_params(), cfg64).unwrap();
     let mut c32 = controller::IIdaPbc::<M32>::new(&M32::default_params(), cfg32).unwrap();

@@ -62,7 +62,10 @@ fn plain_ida_pbc_ignores_the_integral_gains() {
 #[test]
 fn config_is_validated() {
     for v in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-        let bad = Config { v_max: Some(v) };
+        let bad = Config {
+            v_max: Some(v),
+            dead_zone: None,
+        };
         assert_eq!(
             c64::IIdaPbc::new(&Params::DEFAULT, bad).unwrap_err().name,
             "v_max"
@@ -86,7 +89,14 @@ fn parameters_by_name_are_checked_against_the_models_names() {
 
 #[test]
 fn out_of_domain_and_non_finite_inputs_are_errors_and_change_nothing() {
-    let mut c = c64::IIdaPbc::new(&Params::DEFAULT, Config { v_max: None }).unwrap();
+    let mut c = c64::IIdaPbc::new(
+        &Params::DEFAULT,
+        Config {
+            v_max: None,
+            dead_zone: None,
+        },
+    )
+    .unwrap();
     c.step(&state(0.1, 0.3, 0.0, 0.0), 1e-3).unwrap();
     let zeta = c.zeta();
     // The guard is the certified domain |θ| ≤ 1.5 of the model file, edges included.
@@ -130,7 +140,10 @@ fn huge_momenta_give_an_error_or_a_finite_voltage_never_nan() {
 #[test]
 fn saturation_clamps_and_anti_windup_holds_zeta() {
     let p = Params::DEFAULT;
-    let cfg = Config { v_max: Some(1.0) };
+    let cfg = Config {
+        v_max: Some(1.0),
+        dead_zone: None,
+    };
     let mut c = c64::IIdaPbc::new(&p, cfg).unwrap();
     let free = c64::IIdaPbc::new(&p, Config::default()).unwrap();
     assert!(c.dv_dzeta() > 0.0);
@@ -171,7 +184,14 @@ fn anti_windup_holds_zeta_when_it_would_push_further() {
     for i in 0..200 {
         let th = -1.0 + i as f64 * 0.01;
         let s = state(0.3, th, 0.5, -1.0);
-        let mut c = c64::IIdaPbc::new(&p, Config { v_max: Some(0.5) }).unwrap();
+        let mut c = c64::IIdaPbc::new(
+            &p,
+            Config {
+                v_max: Some(0.5),
+                dead_zone: None,
+            },
+        )
+        .unwrap();
         let o = c.eval(&s, 0.0).unwrap();
         let step = c.step(&s, 1e-3).unwrap();
         if step.saturated && (o.v > 0.0) == (c.dv_dzeta() * o.zeta_dot > 0.0) {
@@ -218,4 +238,90 @@ fn param_error_displays_name_value_and_rule() {
         requirement: "finite and > 0",
     };
     assert_eq!(e.to_string(), "parameter `k` = -1 must be finite and > 0");
+}
+
+fn with_dead_zone(v_max: Option<f64>, v_dz: f64, band: f64) -> Config<f64> {
+    Config {
+        v_max,
+        dead_zone: Some(controller::DeadZone { v_dz, band }),
+    }
+}
+
+#[test]
+fn dead_zone_compensation_is_continuous_increasing_and_past_the_band() {
+    let dz = controller::DeadZone::<f64> {
+        v_dz: 2.0,
+        band: 0.1,
+    };
+    // Outside the ramp: v + sign(v) v_dz.
+    for v in [0.1, 0.5, 3.0, 11.0, -0.1, -0.7, -9.0] {
+        assert_eq!(dz.apply(v), v + v.signum() * 2.0, "at {v}");
+    }
+    // Inside: v (1 + v_dz/band); continuous and increasing with slope ≤ 1 + v_dz/band.
+    assert_eq!(dz.apply(0.0), 0.0);
+    assert!((dz.apply(0.05) - 0.05 * 21.0).abs() < 1e-12);
+    let slope = 1.0 + 2.0 / 0.1;
+    let mut prev = dz.apply(-1.0);
+    for i in 1..=20_000 {
+        let v = -1.0 + 1e-4 * f64::from(i);
+        let c = dz.apply(v);
+        assert!(c > prev, "not increasing at {v}");
+        assert!(c - prev <= slope * 1e-4 * (1.0 + 1e-9), "jump at {v}");
+        prev = c;
+    }
+    // The compensated law: every voltage shifted the same way, also in eval.
+    let free = c64::IIdaPbc::new(&Params::DEFAULT, Config::default()).unwrap();
+    let comp = c64::IIdaPbc::new(&Params::DEFAULT, with_dead_zone(None, 2.0, 0.1)).unwrap();
+    let s = state(0.05, 0.1, 0.0, 0.0);
+    let (a, b) = (free.eval(&s, 0.3).unwrap(), comp.eval(&s, 0.3).unwrap());
+    assert_eq!(b.v, dz.apply(a.v));
+    assert_eq!((b.u1, b.zeta_dot), (a.u1, a.zeta_dot));
+}
+
+#[test]
+fn dead_zone_settings_are_refused_by_name() {
+    for (cfg, name) in [
+        (with_dead_zone(None, -1.0, 0.1), "v_dz"),
+        (with_dead_zone(None, f64::NAN, 0.1), "v_dz"),
+        (with_dead_zone(None, 2.0, 0.0), "band"),
+        (with_dead_zone(None, 2.0, f64::INFINITY), "band"),
+        (with_dead_zone(Some(2.0), 2.0, 0.1), "v_dz"),
+    ] {
+        let e = c64::IIdaPbc::new(&Params::DEFAULT, cfg).unwrap_err();
+        assert_eq!(e.name, name, "{e}");
+    }
+}
+
+#[test]
+fn anti_windup_with_the_compensation_reads_the_compensated_voltage() {
+    // A law voltage below v_max whose compensated voltage is above it: saturated, and ζ is
+    // held exactly when ζ̇ pushes the voltage further out.
+    let p = Params::DEFAULT;
+    let free = c64::IIdaPbc::new(&p, Config::default()).unwrap();
+    let (mut held, mut moved) = (0, 0);
+    for i in 0..400 {
+        let th = -0.6 + 0.003 * f64::from(i);
+        for xd in [-0.5, 0.5] {
+            let s = state(0.2, th, xd, -0.5);
+            let raw = free.eval(&s, 0.0).unwrap();
+            let v_max = raw.v.abs() + 1.0; // the law is inside; law + 2 V is outside
+            if raw.v.abs() < 1.1 {
+                continue;
+            }
+            let mut c = c64::IIdaPbc::new(&p, with_dead_zone(Some(v_max), 2.0, 0.1)).unwrap();
+            let step = c.step(&s, 1e-3).unwrap();
+            assert!(step.saturated, "at θ = {th}");
+            assert_eq!(step.v, v_max * raw.v.signum());
+            assert_eq!(step.v_unsaturated, raw.v + 2.0 * raw.v.signum());
+            let outward = (raw.v > 0.0) == (c.dv_dzeta() * raw.zeta_dot > 0.0);
+            if outward {
+                assert_eq!(c.zeta(), 0.0, "wound up at θ = {th}");
+                held += 1;
+            } else {
+                assert_eq!(c.zeta(), 1e-3 * raw.zeta_dot);
+                moved += 1;
+            }
+        }
+    }
+    assert!(held > 0 && moved > 0, "held {held}, moved {moved}");
 }

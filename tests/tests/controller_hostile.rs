@@ -295,11 +295,21 @@ where
     let (p64, p32) = (M64::default_params(), M32::default_params());
     let dom = domains(json, M64::STATE);
     let (g64, g32) = (guard64::<M64>(), guard64::<M32>());
-    let sat = Config { v_max: Some(12.0) };
-    let tight = Config { v_max: Some(6.0) };
-    let free = Config { v_max: None };
+    let sat = Config {
+        v_max: Some(12.0),
+        dead_zone: None,
+    };
+    let tight = Config {
+        v_max: Some(6.0),
+        dead_zone: None,
+    };
+    let free = Config {
+        v_max: None,
+        dead_zone: None,
+    };
     let sat32 = Config {
         v_max: Some(12.0f32),
+        dead_zone: None,
     };
     let mut iida_sat = IIdaPbc::<M64>::new(&p64, sat).unwrap();
     let mut iida_free = IIdaPbc::<M64>::new(&p64, free).unwrap();

@@ -203,6 +203,9 @@ pub struct Config {
     pub v_max: f64,
     /// The H-bridge supply (V): `duty = volts / v_supply`.
     pub v_supply: f64,
+    /// Push the voltage past the motor's dead zone before saturating it (see
+    /// [`controller::DeadZone`]); `None` for none.
+    pub dead_zone: Option<controller::DeadZone<f64>>,
 }
 
 impl Config {
@@ -224,6 +227,7 @@ impl Config {
             velocity_cutoff_hz: Self::DEFAULT_VELOCITY_CUTOFF_HZ.min(0.4 * rate_hz),
             v_max: v_supply,
             v_supply,
+            dead_zone: None,
         }
     }
 
@@ -324,6 +328,10 @@ where
             params,
             controller::Config {
                 v_max: Some(t(config.v_max)),
+                dead_zone: config.dead_zone.map(|d| controller::DeadZone {
+                    v_dz: t(d.v_dz),
+                    band: t(d.band),
+                }),
             },
         )?;
         let dt = config.dt();

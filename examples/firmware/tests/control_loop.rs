@@ -51,6 +51,7 @@ fn same_numbers_as_the_controller_crates_f32_law() {
     let p = controller::systems::uips::f32::Params::from_array(Params::DEFAULT.to_array());
     let cc = controller::Config {
         v_max: Some(c.v_max as f32),
+        dead_zone: None,
     };
     let mut reference =
         controller::IIdaPbc::<controller::systems::uips::f32::Model>::new(&p, cc).unwrap();
