@@ -14,21 +14,39 @@ pub struct Config<T> {
 }
 
 /// Dead-zone compensation (docs/math/general.md §6): a motor that does not move for
-/// |v| < `v_dz` gets `v + sign(v) v_dz` once |v| ≥ `band`, and `v (1 + v_dz/band)` inside the
-/// band, so the commanded voltage stays a continuous, increasing function of the law's.
+/// |v_m| < `v_dz` gets `v + sign(v − c) v_dz` once |v − c| ≥ `band`, and a ramp of slope
+/// 1 + v_dz/band inside the band, so the commanded voltage stays a continuous, increasing
+/// function of the law's. The centre `c` is 0, or the integral action's estimate of the
+/// voltage offset ([`Centre`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DeadZone<T> {
     /// The width of the motor's dead zone (V), ≥ 0.
     pub v_dz: T,
-    /// The half-width of the ramp around v = 0 (V), > 0: the slope there is 1 + v_dz/band.
+    /// The half-width of the ramp around the centre (V), > 0.
     pub band: T,
+    pub centre: Centre,
+}
+
+/// Where the compensation's ramp is centred.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Centre {
+    /// At v = 0: `v + sign(v) v_dz`, right when nothing sits between the controller and the
+    /// dead zone.
+    #[default]
+    Zero,
+    /// At c = (∂v/∂ζ) ζ, the voltage the integral action adds: iIDA-PBC's estimate of the
+    /// voltage that cancels a constant matched disturbance, so of −v_d for a voltage offset
+    /// v_d at the terminals, where the motor's own zero is. The same as `Zero` for plain
+    /// IDA-PBC (ζ = 0).
+    Integral,
 }
 
 impl<T: Real> DeadZone<T> {
-    /// The compensated voltage. Increasing in `v`, so the sign of ∂v/∂ζ, which anti-windup
-    /// reads, is the law's.
-    pub fn apply(&self, v: T) -> T {
-        let r = v / self.band;
+    /// The compensated voltage for the law's `v`, the ramp centred at `centre`. Increasing in
+    /// `v`; with `centre` = (∂v/∂ζ) ζ, ∂/∂ζ of the result is still ∂v/∂ζ, so anti-windup
+    /// reads the law's sign either way.
+    pub fn apply(&self, v: T, centre: T) -> T {
+        let r = (v - centre) / self.band;
         let ramp = if r > T::ONE {
             T::ONE
         } else if r < -T::ONE {
@@ -79,10 +97,17 @@ impl<T: Real> Config<T> {
         Ok(())
     }
 
-    /// The commanded voltage for the law's voltage (10): compensated if configured.
-    fn command(&self, v: T) -> T {
+    /// The commanded voltage for the law's voltage (10) at `zeta`: compensated if
+    /// configured.
+    fn command(&self, v: T, zeta: T, dv_dzeta: T) -> T {
         match self.dead_zone {
-            Some(dz) => dz.apply(v),
+            Some(dz) => {
+                let centre = match dz.centre {
+                    Centre::Zero => T::ZERO,
+                    Centre::Integral => dv_dzeta * zeta,
+                };
+                dz.apply(v, centre)
+            }
             None => v,
         }
     }
@@ -198,7 +223,7 @@ impl<M: Law> IdaPbc<M> {
         let r = self.model.step(s, M::T::ZERO);
         check_output(&r)?;
         Ok(Output {
-            v: self.config.command(r.v),
+            v: self.config.command(r.v, M::T::ZERO, M::T::ZERO),
             zeta_dot: M::T::ZERO,
             u1: r.u1,
             h_d: r.h_d,
@@ -263,7 +288,7 @@ impl<M: Law> IIdaPbc<M> {
         let r = self.model.step(s, zeta);
         check_output(&r)?;
         Ok(Output {
-            v: self.config.command(r.v),
+            v: self.config.command(r.v, zeta, self.dv_dzeta),
             zeta_dot: r.zeta_dot,
             u1: r.u1,
             h_d: r.h_d,
@@ -283,8 +308,8 @@ impl<M: Law> IIdaPbc<M> {
         let o = self.eval(s, self.zeta)?;
         let (v, saturated) = saturate(o.v, self.config.v_max);
         let zeta = self.zeta;
-        // dv/dt from ζ alone is dv_dzeta · ζ̇ (times the compensation's positive slope); it
-        // winds up when it has the sign of the excess.
+        // dv/dt from ζ alone is dv_dzeta · ζ̇ (times the compensation's positive slope, or
+        // exactly, with the integral centre); it winds up when it has the sign of the excess.
         let push = self.dv_dzeta * o.zeta_dot;
         let winds_up =
             saturated && ((o.v > v && push > M::T::ZERO) || (o.v < v && push < M::T::ZERO));

@@ -25,6 +25,6 @@ mod law;
 mod real;
 
 pub use error::{names, ParamError, StepError};
-pub use ida::{Config, DeadZone, IIdaPbc, IdaPbc, Output, Step};
+pub use ida::{Centre, Config, DeadZone, IIdaPbc, IdaPbc, Output, Step};
 pub use law::{params_by_name, Diagnostics, Law, Raw};
 pub use real::Real;

@@ -80,7 +80,8 @@ pub struct ControllerSpec {
     /// Saturate the voltage in the controller at ±v_max (V), with conditional-integration
     /// anti-windup of ζ (the firmware's behaviour).
     pub v_max: Option<f64>,
-    /// Dead-zone compensation: `dead_zone = { v_dz = 2.0, band = 0.2 }` (V).
+    /// Dead-zone compensation: `dead_zone = { v_dz = 2.0, band = 0.2 }` (V), with
+    /// `centre = "integral"` to centre it on the integral action's offset estimate.
     pub dead_zone: Option<DeadZoneSpec>,
 }
 
@@ -90,8 +91,20 @@ pub struct ControllerSpec {
 pub struct DeadZoneSpec {
     /// The motor's dead zone the voltage is pushed past (V).
     pub v_dz: f64,
-    /// The half-width of the continuous ramp around 0 V (V).
+    /// The half-width of the continuous ramp around the centre (V).
     pub band: f64,
+    /// `zero` (default: `v + sign(v) v_dz`) or `integral` (see [`controller::Centre`]).
+    #[serde(default)]
+    pub centre: CentreSpec,
+}
+
+/// `[controller] dead_zone.centre`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CentreSpec {
+    #[default]
+    Zero,
+    Integral,
 }
 
 impl ControllerSpec {
@@ -102,6 +115,10 @@ impl ControllerSpec {
             dead_zone: self.dead_zone.map(|d| controller::DeadZone {
                 v_dz: d.v_dz,
                 band: d.band,
+                centre: match d.centre {
+                    CentreSpec::Zero => controller::Centre::Zero,
+                    CentreSpec::Integral => controller::Centre::Integral,
+                },
             }),
         }
     }
@@ -597,6 +614,10 @@ c3 = 0.0
             (
                 "[plant]",
                 "[controller]\ndead_zone = { v_dz = 2.0, width = 0.1 }\n[plant]",
+            ),
+            (
+                "[plant]",
+                "[controller]\ndead_zone = { v_dz = 2.0, band = 0.1, centre = \"middle\" }\n[plant]",
             ),
         ] {
             let text = MINIMAL.replacen(from, to, 1);

@@ -243,7 +243,11 @@ fn param_error_displays_name_value_and_rule() {
 fn with_dead_zone(v_max: Option<f64>, v_dz: f64, band: f64) -> Config<f64> {
     Config {
         v_max,
-        dead_zone: Some(controller::DeadZone { v_dz, band }),
+        dead_zone: Some(controller::DeadZone {
+            v_dz,
+            band,
+            centre: controller::Centre::Zero,
+        }),
     }
 }
 
@@ -252,19 +256,20 @@ fn dead_zone_compensation_is_continuous_increasing_and_past_the_band() {
     let dz = controller::DeadZone::<f64> {
         v_dz: 2.0,
         band: 0.1,
+        centre: controller::Centre::Zero,
     };
     // Outside the ramp: v + sign(v) v_dz.
     for v in [0.1, 0.5, 3.0, 11.0, -0.1, -0.7, -9.0] {
-        assert_eq!(dz.apply(v), v + v.signum() * 2.0, "at {v}");
+        assert_eq!(dz.apply(v, 0.0), v + v.signum() * 2.0, "at {v}");
     }
     // Inside: v (1 + v_dz/band); continuous and increasing with slope ≤ 1 + v_dz/band.
-    assert_eq!(dz.apply(0.0), 0.0);
-    assert!((dz.apply(0.05) - 0.05 * 21.0).abs() < 1e-12);
+    assert_eq!(dz.apply(0.0, 0.0), 0.0);
+    assert!((dz.apply(0.05, 0.0) - 0.05 * 21.0).abs() < 1e-12);
     let slope = 1.0 + 2.0 / 0.1;
-    let mut prev = dz.apply(-1.0);
+    let mut prev = dz.apply(-1.0, 0.0);
     for i in 1..=20_000 {
         let v = -1.0 + 1e-4 * f64::from(i);
-        let c = dz.apply(v);
+        let c = dz.apply(v, 0.0);
         assert!(c > prev, "not increasing at {v}");
         assert!(c - prev <= slope * 1e-4 * (1.0 + 1e-9), "jump at {v}");
         prev = c;
@@ -274,7 +279,7 @@ fn dead_zone_compensation_is_continuous_increasing_and_past_the_band() {
     let comp = c64::IIdaPbc::new(&Params::DEFAULT, with_dead_zone(None, 2.0, 0.1)).unwrap();
     let s = state(0.05, 0.1, 0.0, 0.0);
     let (a, b) = (free.eval(&s, 0.3).unwrap(), comp.eval(&s, 0.3).unwrap());
-    assert_eq!(b.v, dz.apply(a.v));
+    assert_eq!(b.v, dz.apply(a.v, 0.0));
     assert_eq!((b.u1, b.zeta_dot), (a.u1, a.zeta_dot));
 }
 
@@ -324,4 +329,49 @@ fn anti_windup_with_the_compensation_reads_the_compensated_voltage() {
         }
     }
     assert!(held > 0 && moved > 0, "held {held}, moved {moved}");
+}
+
+#[test]
+fn the_integral_centre_sits_on_the_offset_estimate_and_keeps_dv_dzeta() {
+    let p = Params::DEFAULT;
+    let dz = controller::DeadZone {
+        v_dz: 2.0,
+        band: 0.1,
+        centre: controller::Centre::Integral,
+    };
+    let cfg = Config {
+        v_max: None,
+        dead_zone: Some(dz),
+    };
+    let free = c64::IIdaPbc::new(&p, Config::default()).unwrap();
+    let comp = c64::IIdaPbc::new(&p, cfg).unwrap();
+    let k = free.dv_dzeta();
+    let mut inside = 0;
+    for i in 0..200 {
+        let s = state(
+            0.01 * f64::from(i % 7),
+            0.002 * f64::from(i) - 0.2,
+            0.1,
+            -0.1,
+        );
+        let zeta = 0.05 * f64::from(i) - 5.0;
+        let v = free.eval(&s, zeta).unwrap().v;
+        let vc = comp.eval(&s, zeta).unwrap().v;
+        // v + v_dz sat((v − (∂v/∂ζ) ζ)/band).
+        assert_eq!(vc, dz.apply(v, k * zeta));
+        inside += usize::from((v - k * zeta).abs() < 0.1);
+        // ∂v_c/∂ζ = ∂v/∂ζ: the centre moves with ζ exactly as v does.
+        let h = 1e-3;
+        let dvc = comp.eval(&s, zeta + h).unwrap().v - vc;
+        assert!(
+            (dvc - k * h).abs() <= 1e-9 * (1.0 + vc.abs()),
+            "{dvc} vs {}",
+            k * h
+        );
+    }
+    assert!(inside > 0, "no state inside the ramp");
+    // With ζ = 0 it is the zero-centred compensation.
+    let s = state(0.0, 0.01, 0.0, 0.0);
+    let v = free.eval(&s, 0.0).unwrap().v;
+    assert_eq!(comp.eval(&s, 0.0).unwrap().v, dz.apply(v, 0.0));
 }

@@ -331,6 +331,7 @@ where
                 dead_zone: config.dead_zone.map(|d| controller::DeadZone {
                     v_dz: t(d.v_dz),
                     band: t(d.band),
+                    centre: d.centre,
                 }),
             },
         )?;
