@@ -273,6 +273,152 @@ pub fn scenario_figure(
     Ok(())
 }
 
+/// The best cost against the number of evaluations (a tuning history), on a log scale.
+pub fn history_figure(path: &Path, title: &str, points: &[(f64, f64)]) -> Result<()> {
+    let pts: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| p.0.is_finite() && p.1.is_finite() && p.1 > 0.0)
+        .copied()
+        .collect();
+    if pts.is_empty() {
+        bail!("{title}: no finite positive costs to plot");
+    }
+    let x_hi = pts.iter().map(|p| p.0).fold(1.0, f64::max);
+    let (lo, hi) = pts.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), p| {
+        (lo.min(p.1), hi.max(p.1))
+    });
+    let (lo, hi) = if hi / lo < 1.5 {
+        (lo / 1.5, hi * 1.5)
+    } else {
+        (lo / 1.2, hi * 1.2)
+    };
+    let root = SVGBackend::new(path, (WIDTH, 420)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FONT, 20))
+        .margin(14)
+        .x_label_area_size(44)
+        .y_label_area_size(86)
+        .build_cartesian_2d(0f64..x_hi, (lo..hi).log_scale())
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("evaluations (simulations)")
+        .y_desc("best objective so far")
+        .x_label_formatter(&|v| tick(*v, x_hi))
+        .y_label_formatter(&|v| format!("{v:.3e}"))
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 16))
+        .bold_line_style(RGBColor(200, 200, 200).stroke_width(1))
+        .light_line_style(RGBColor(242, 242, 242).stroke_width(1))
+        .draw()
+        .map_err(err)?;
+    // A staircase: the best stays until the next improvement.
+    let mut stairs = Vec::with_capacity(2 * pts.len());
+    for w in pts.windows(2) {
+        stairs.push(w[0]);
+        stairs.push((w[1].0, w[0].1));
+    }
+    stairs.push(pts[pts.len() - 1]);
+    chart
+        .draw_series(LineSeries::new(stairs, color(0).stroke_width(2)))
+        .map_err(err)?;
+    root.present()
+        .map_err(|e| anyhow!("cannot write {}: {e}", path.display()))?;
+    Ok(())
+}
+
+/// One histogram panel: the values, a reference value drawn as a vertical line (e.g. the
+/// nominal prediction), and the axis label.
+pub struct Histogram<'a> {
+    pub label: String,
+    pub values: &'a [f64],
+    pub reference: Option<f64>,
+}
+
+/// Histograms stacked vertically, `bins` bins each.
+pub fn histogram_figure(path: &Path, title: &str, panels: &[Histogram], bins: usize) -> Result<()> {
+    if panels.is_empty() || bins == 0 {
+        bail!("{title}: nothing to plot");
+    }
+    let header = 44;
+    let height = header + 260 * panels.len() as u32;
+    let root = SVGBackend::new(path, (WIDTH, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(err)?;
+    let (top, body) = root.split_vertically(header);
+    top.draw_text(
+        title,
+        &TextStyle::from((FONT, 20).into_font()).color(&BLACK),
+        (16, 10),
+    )
+    .map_err(err)?;
+    for (area, h) in body.split_evenly((panels.len(), 1)).iter().zip(panels) {
+        let vals: Vec<f64> = h.values.iter().copied().filter(|v| v.is_finite()).collect();
+        if vals.is_empty() {
+            bail!("{title}: no finite values of {}", h.label);
+        }
+        let (mut lo, mut hi) = vals
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        if let Some(r) = h.reference.filter(|r| r.is_finite()) {
+            lo = lo.min(r);
+            hi = hi.max(r);
+        }
+        if hi - lo <= 1e-12 * lo.abs().max(hi.abs()).max(1e-300) {
+            let pad = if lo.abs() > 0.0 { 0.1 * lo.abs() } else { 1.0 };
+            lo -= pad;
+            hi += pad;
+        }
+        let width = (hi - lo) / bins as f64;
+        let mut counts = vec![0u32; bins];
+        for v in &vals {
+            let i = (((v - lo) / width) as usize).min(bins - 1);
+            counts[i] += 1;
+        }
+        let top_count = counts.iter().copied().max().unwrap_or(1).max(1);
+        let mut chart = ChartBuilder::on(area)
+            .margin_left(10)
+            .margin_right(20)
+            .margin_top(8)
+            .margin_bottom(4)
+            .x_label_area_size(42)
+            .y_label_area_size(70)
+            .build_cartesian_2d(lo..hi, 0u32..top_count + top_count / 10 + 1)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(h.label.as_str())
+            .y_desc("runs")
+            .x_label_formatter(&|v| tick(*v, hi - lo))
+            .x_labels(10)
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 16))
+            .bold_line_style(RGBColor(200, 200, 200).stroke_width(1))
+            .light_line_style(RGBColor(242, 242, 242).stroke_width(1))
+            .draw()
+            .map_err(err)?;
+        chart
+            .draw_series(counts.iter().enumerate().map(|(i, &c)| {
+                let x0 = lo + i as f64 * width;
+                Rectangle::new([(x0, 0), (x0 + width, c)], color(0).mix(0.7).filled())
+            }))
+            .map_err(err)?;
+        if let Some(r) = h.reference.filter(|r| r.is_finite()) {
+            chart
+                .draw_series(LineSeries::new(
+                    vec![(r, 0), (r, top_count + top_count / 10 + 1)],
+                    color(3).stroke_width(2),
+                ))
+                .map_err(err)?;
+        }
+    }
+    root.present()
+        .map_err(|e| anyhow!("cannot write {}: {e}", path.display()))?;
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -5,8 +5,10 @@
 pub mod codegen_cmd;
 pub mod design_cmd;
 pub mod figures;
+pub mod montecarlo_cmd;
 pub mod output;
 pub mod report;
 pub mod reproduce_cmd;
 pub mod simulate_cmd;
+pub mod tune_cmd;
 pub mod verify_cmd;

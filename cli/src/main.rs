@@ -5,7 +5,9 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-use idapbc::{codegen_cmd, design_cmd, reproduce_cmd, simulate_cmd, verify_cmd};
+use idapbc::{
+    codegen_cmd, design_cmd, montecarlo_cmd, reproduce_cmd, simulate_cmd, tune_cmd, verify_cmd,
+};
 
 #[derive(Parser)]
 #[command(
@@ -30,6 +32,10 @@ enum Command {
     Simulate(simulate_cmd::Args),
     /// Run every shipped case study: CSVs, SVG figures and report.md.
     Reproduce(reproduce_cmd::Args),
+    /// Tune some gains of a case by a CMA-ES search, each evaluation a simulation.
+    Tune(tune_cmd::Args),
+    /// Run a case on plants drawn around the nominal (the controller nominal): robustness.
+    Montecarlo(montecarlo_cmd::Args),
 }
 
 fn main() -> ExitCode {
@@ -45,6 +51,8 @@ fn main() -> ExitCode {
         }),
         Command::Simulate(a) => simulate_cmd::run(&a).map(|()| ExitCode::SUCCESS),
         Command::Reproduce(a) => reproduce_cmd::run(&a).map(|()| ExitCode::SUCCESS),
+        Command::Tune(a) => tune_cmd::run(&a).map(|()| ExitCode::SUCCESS),
+        Command::Montecarlo(a) => montecarlo_cmd::run(&a).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

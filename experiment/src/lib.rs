@@ -8,17 +8,21 @@
 //!   or sampled (zero-order hold, the controller's own ζ).
 //! * [`run`]: finding scenarios (the shipped ones are embedded), running cases in parallel.
 //! * [`trajectory`], [`metrics`], [`summary`]: the rows, the paper's metrics and the rest.
+//! * [`tune`]: a CMA-ES search over a case's gains, each evaluation a simulation.
+//! * [`montecarlo`]: the case on plants drawn around the nominal, the controller nominal.
 //!
 //! The command line (`idapbc`) only parses arguments, prints and writes files on top of this.
 
 pub mod law;
 pub mod metrics;
+pub mod montecarlo;
 pub mod run;
 pub mod scenario;
 pub mod sim;
 pub mod summary;
 pub mod system;
 pub mod trajectory;
+pub mod tune;
 
 pub use law::GeneratedLaw;
 pub use run::{

@@ -169,11 +169,11 @@ impl Variant {
         })
     }
 
-    /// The controller's parameters of a case, on the nominal plant (the scenario's own).
+    /// The controller's parameters of a case: the case's gains, and the physical parameters
+    /// of the controller's model (`[controller] model`, else the simulated plant).
     pub fn params(&self, case: &Case) -> Result<Vec<(String, f64)>> {
-        Ok(self
-            .system
-            .controller_params(&self.config.plant.params(), &case.gains)?)
+        let nominal = self.scenario.nominal_params(&*self.config.plant)?;
+        Ok(self.system.controller_params(&nominal, &case.gains)?)
     }
 }
 

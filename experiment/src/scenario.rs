@@ -83,6 +83,10 @@ pub struct ControllerSpec {
     /// Dead-zone compensation: `dead_zone = { v_dz = 2.0, band = 0.2 }` (V), with
     /// `centre = "integral"` to centre it on the integral action's offset estimate.
     pub dead_zone: Option<DeadZoneSpec>,
+    /// The plant the controller's physical parameters come from, when it is not the simulated
+    /// one (a model mismatch, e.g. a Monte Carlo run's replay): `model = { preset = "paper" }`
+    /// with any `overrides`. Default: the simulated plant.
+    pub model: Option<PlantSpec>,
 }
 
 /// `[controller] dead_zone`: see [`controller::DeadZone`].
@@ -105,6 +109,27 @@ pub enum CentreSpec {
     #[default]
     Zero,
     Integral,
+}
+
+impl Scenario {
+    /// The physical parameters of the controller's model: those of `[controller] model` if
+    /// given, else the simulated plant's (`simulated`).
+    pub fn nominal_params(
+        &self,
+        simulated: &dyn plant::PlantModel,
+    ) -> Result<Vec<(&'static str, f64)>, ScenarioError> {
+        match &self.controller.model {
+            None => Ok(simulated.params()),
+            Some(spec) => {
+                let system = self.system()?;
+                let p = (system.plant.build)(spec).map_err(|source| ScenarioError::Plant {
+                    name: self.name.clone(),
+                    source,
+                })?;
+                Ok(p.params())
+            }
+        }
+    }
 }
 
 impl ControllerSpec {
@@ -170,6 +195,9 @@ impl Default for MetricsSpec {
 pub struct ReproduceSpec {
     pub include: bool,
     pub actuators: Vec<String>,
+    /// Another reproduced scenario (or variant) whose cases the report shows beside this one's,
+    /// case by case (EXP-COMPENSATED beside EXP).
+    pub side_by_side: Option<String>,
 }
 
 impl Default for ReproduceSpec {
@@ -177,6 +205,7 @@ impl Default for ReproduceSpec {
         Self {
             include: true,
             actuators: Vec::new(),
+            side_by_side: None,
         }
     }
 }
@@ -466,7 +495,7 @@ impl Scenario {
         if self.cases.is_empty() {
             return Err(ScenarioError::NoCases(name()));
         }
-        let nominal = cfg.plant.params();
+        let nominal = self.nominal_params(&*cfg.plant)?;
         let defaults = system.controller_params(&nominal, &BTreeMap::new());
         if let Ok(params) = defaults {
             system

@@ -178,7 +178,7 @@ pub fn constant_d(v: &Variant) -> Option<f64> {
 }
 
 /// The outputs of the model file's `predictions(d)` for a case's parameters.
-fn predictions_of(v: &Variant, case: &Case, d: f64) -> Result<Predictions> {
+pub fn predictions_of(v: &Variant, case: &Case, d: f64) -> Result<Predictions> {
     let params = v.params(case)?;
     let out = v
         .system
@@ -217,7 +217,7 @@ fn predictions_of(v: &Variant, case: &Case, d: f64) -> Result<Predictions> {
 }
 
 /// The design's equilibrium q* (`x_iida` of `predictions` at d = 0).
-fn q_star(v: &Variant, case: &Case) -> Result<[f64; 2]> {
+pub fn q_star(v: &Variant, case: &Case) -> Result<[f64; 2]> {
     let p = predictions_of(v, case, 0.0)?;
     // For a plain case q_ida at d = 0 is q* as well.
     Ok([p.q.0[0].1, p.q.0[1].1])

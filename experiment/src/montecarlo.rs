@@ -1,0 +1,331 @@
+//! Robustness under parameter spread: every physical parameter of the simulated plant drawn
+//! uniformly within ±spread of its nominal value, the controller kept on the nominal values
+//! (its model is the design's, the plant is not). Each run is the scenario's case with that
+//! plant; runs go in parallel, and each run's draw depends only on the seed and its index, so
+//! the result is the same whatever order rayon runs them in.
+
+use std::sync::Arc;
+
+use anyhow::{anyhow, bail, Context, Result};
+use rayon::prelude::*;
+
+use crate::run::{run_case, Variant};
+use crate::scenario::{Case, Scenario};
+use crate::sim::SimError;
+use crate::summary;
+use crate::trajectory::Trajectory;
+use crate::tune::{self, FAIL_COST, SETTLE_PENALTY};
+
+/// What to draw and run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct McSpec {
+    pub case: u32,
+    /// Each parameter is `nominal · (1 + spread · u)`, `u` uniform in [−1, 1].
+    pub spread: f64,
+    pub runs: usize,
+    pub seed: u64,
+    /// Parameters kept at their nominal values (e.g. `g`); the rest are drawn.
+    pub keep: Vec<String>,
+    /// The output grid of each run (coarser is faster; the settling test uses it); `None`:
+    /// the scenario's.
+    pub output_dt: Option<f64>,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Ending {
+    /// The run completed: whether each configuration coordinate settled (into the band of the
+    /// scenario's `settling_band` of its largest deviation from its final value, before the
+    /// last `steady_state_window`).
+    Completed { settled: [bool; 2] },
+    /// The controller refused a state outside its certified domain.
+    LeftDomain { t: f64, what: String },
+    /// Any other failure (non-finite state, integrator failure, a plant that cannot be built).
+    Failed { t: Option<f64>, what: String },
+}
+
+/// One run.
+#[derive(Debug, Clone)]
+pub struct McRun {
+    pub index: usize,
+    /// The simulated plant's parameters, by name, and each one's draw `u` in [−1, 1].
+    pub params: Vec<(String, f64, f64)>,
+    pub ending: Ending,
+    /// `(q, q̇)` and ζ at T (NaN for a run that did not complete).
+    pub finals: [f64; 4],
+    pub zeta: f64,
+    pub max_abs_v: f64,
+    /// Oscillation amplitude of each configuration coordinate over the scenario's
+    /// `oscillation_window` (its `steady_state_window` if it has none).
+    pub amplitude: [f64; 2],
+    /// The tuner's ITAE objective about q* plus its penalties: how bad the run is (the worst
+    /// run is the one that maximises it).
+    pub badness: f64,
+}
+
+impl McRun {
+    /// Completed in the domain and settled in both coordinates.
+    pub fn stable(&self) -> bool {
+        matches!(
+            self.ending,
+            Ending::Completed {
+                settled: [true, true]
+            }
+        )
+    }
+    pub fn in_domain(&self) -> bool {
+        matches!(self.ending, Ending::Completed { .. })
+    }
+}
+
+/// Every run, and what the nominal design predicts.
+#[derive(Debug, Clone)]
+pub struct McResult {
+    pub runs: Vec<McRun>,
+    /// The nominal ζ* (iIDA-PBC under a constant disturbance), if there is one.
+    pub zeta_star: Option<f64>,
+    /// The nominal predicted final configuration.
+    pub q_final: [f64; 2],
+    /// The drawn parameters' names and nominal values.
+    pub nominal: Vec<(String, f64)>,
+}
+
+impl McResult {
+    pub fn fraction(&self, f: impl Fn(&McRun) -> bool) -> f64 {
+        self.runs.iter().filter(|r| f(r)).count() as f64 / self.runs.len().max(1) as f64
+    }
+
+    /// The run with the largest badness.
+    pub fn worst(&self) -> Option<&McRun> {
+        self.runs
+            .iter()
+            .max_by(|a, b| a.badness.total_cmp(&b.badness))
+    }
+
+    /// For each drawn parameter, the correlation of its draw `u` with the outcome `bad`
+    /// (point-biserial; 0 when every run or no run is bad), largest magnitude first.
+    pub fn sensitivity(&self, bad: impl Fn(&McRun) -> bool) -> Vec<(String, f64)> {
+        let n = self.runs.len() as f64;
+        let bad: Vec<f64> = self
+            .runs
+            .iter()
+            .map(|r| if bad(r) { 1.0 } else { 0.0 })
+            .collect();
+        let mb = bad.iter().sum::<f64>() / n;
+        let sb = (bad.iter().map(|b| (b - mb).powi(2)).sum::<f64>() / n).sqrt();
+        let mut out: Vec<(String, f64)> = self
+            .nominal
+            .iter()
+            .enumerate()
+            .map(|(k, (name, _))| {
+                let u: Vec<f64> = self.runs.iter().map(|r| r.params[k].2).collect();
+                let mu = u.iter().sum::<f64>() / n;
+                let su = (u.iter().map(|x| (x - mu).powi(2)).sum::<f64>() / n).sqrt();
+                let cov = u
+                    .iter()
+                    .zip(&bad)
+                    .map(|(x, b)| (x - mu) * (b - mb))
+                    .sum::<f64>()
+                    / n;
+                let r = if sb > 0.0 && su > 0.0 {
+                    cov / (su * sb)
+                } else {
+                    0.0
+                };
+                (name.clone(), r)
+            })
+            .collect();
+        out.sort_by(|a, b| b.1.abs().total_cmp(&a.1.abs()));
+        out
+    }
+}
+
+/// The draw of run `index`, parameter `k`: uniform in [−1, 1], from the seed alone.
+fn draw(seed: u64, index: usize, k: usize) -> f64 {
+    let mut s = seed
+        ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+        ^ (k as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
+    2.0 * tune::uniform(&mut s) - 1.0
+}
+
+fn completed(v: &Variant, case: &Case, traj: &Trajectory, q_star: [f64; 2]) -> Result<McRun> {
+    let m = &v.scenario.metrics;
+    let t = &traj.t;
+    let q = traj.q_names();
+    let mut settled = [false; 2];
+    let mut amplitude = [0.0; 2];
+    let window = m.oscillation_window.unwrap_or(m.steady_state_window);
+    for (i, n) in q.iter().enumerate() {
+        let y = traj
+            .column(n)
+            .ok_or_else(|| anyhow!("internal: no column {n}"))?;
+        let fin = crate::metrics::steady_state(t, y, m.steady_state_window)?;
+        settled[i] = tune::settling_to(t, y, fin, m.settling_band, m.steady_state_window).is_some();
+        amplitude[i] = crate::metrics::oscillation_amplitude(t, y, window)?;
+    }
+    let last = traj.len() - 1;
+    let col = |n: &str| traj.column(n).map(|c| c[last]).unwrap_or(f64::NAN);
+    let s = traj.state_names();
+    let criterion = tune::criterion(&tune::Objective::default(), v, traj, q_star)?;
+    let unsettled = settled.iter().filter(|s| !**s).count();
+    let max_abs_v = traj
+        .column("v")
+        .map(|c| c.iter().fold(0.0f64, |a, x| a.max(x.abs())))
+        .unwrap_or(f64::NAN);
+    let _ = case;
+    Ok(McRun {
+        index: 0,
+        params: Vec::new(),
+        ending: Ending::Completed { settled },
+        finals: [col(s[0]), col(s[1]), col(s[2]), col(s[3])],
+        zeta: col("zeta"),
+        max_abs_v,
+        amplitude,
+        badness: criterion + SETTLE_PENALTY * unsettled as f64 / 2.0,
+    })
+}
+
+fn failed(v: &Variant, e: &anyhow::Error) -> McRun {
+    let sim = e.downcast_ref::<SimError>();
+    let t = sim.and_then(SimError::time);
+    let what = format!("{e:#}");
+    let ending = match sim {
+        Some(SimError::Controller {
+            t,
+            source: crate::ControlError::OutOfDomain(w),
+            ..
+        }) => Ending::LeftDomain {
+            t: *t,
+            what: w.clone(),
+        },
+        _ => Ending::Failed { t, what },
+    };
+    let done = t.map(|t| t / v.config.duration).unwrap_or(0.0);
+    McRun {
+        index: 0,
+        params: Vec::new(),
+        ending,
+        finals: [f64::NAN; 4],
+        zeta: f64::NAN,
+        max_abs_v: f64::NAN,
+        amplitude: [f64::NAN; 2],
+        badness: FAIL_COST + (1.0 - done).clamp(0.0, 1.0),
+    }
+}
+
+/// The plant spec of a run: the scenario's, every drawn parameter as an override.
+pub fn perturbed_spec(v: &Variant, params: &[(String, f64, f64)]) -> plant::PlantSpec {
+    let mut spec = v.scenario.plant.clone();
+    for (n, val, _) in params {
+        spec.overrides.insert(n.clone(), *val);
+    }
+    spec
+}
+
+/// Runs the Monte Carlo; `done()` after each run (from rayon's threads).
+pub fn montecarlo(v: &Variant, spec: &McSpec, done: &(dyn Fn() + Sync)) -> Result<McResult> {
+    if !(spec.spread.is_finite() && spec.spread >= 0.0 && spec.spread < 1.0) {
+        bail!(
+            "spread {} must be in [0, 1): a parameter must keep its sign",
+            spec.spread
+        );
+    }
+    if spec.runs == 0 {
+        bail!("runs must be at least 1");
+    }
+    let case = v.case(spec.case)?.clone();
+    let mut base = v.clone();
+    if let Some(dt) = spec.output_dt {
+        base.config.output_dt = dt;
+        base.config
+            .validate()
+            .with_context(|| format!("output_dt {dt}"))?;
+    }
+    let nominal_all = base.config.plant.params();
+    for k in &spec.keep {
+        if !nominal_all.iter().any(|(n, _)| n == k) {
+            bail!(
+                "keep {k:?}: not a physical parameter of the {} plant ({})",
+                v.system.name,
+                nominal_all
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+    }
+    let nominal: Vec<(String, f64)> = nominal_all
+        .iter()
+        .filter(|(n, _)| !spec.keep.iter().any(|k| k == n))
+        .map(|(n, x)| (n.to_string(), *x))
+        .collect();
+    // The controller: nominal parameters, the scenario's [controller] settings.
+    let params = base.params(&case)?;
+    let config = base.scenario.controller.config();
+    let q_star = summary::q_star(&base, &case)?;
+    let q_final = tune::final_values(&base, &case)?;
+    let zeta_star = summary::constant_d(&base)
+        .filter(|_| !case.is_plain_ida_pbc(base.system))
+        .map(|d| summary::predictions_of(&base, &case, d))
+        .transpose()?
+        .and_then(|p| p.zeta);
+    let runs: Vec<McRun> = (0..spec.runs)
+        .into_par_iter()
+        .map(|index| {
+            let drawn: Vec<(String, f64, f64)> = nominal
+                .iter()
+                .enumerate()
+                .map(|(k, (n, x))| {
+                    let u = draw(spec.seed, index, k);
+                    (n.clone(), x * (1.0 + spec.spread * u), u)
+                })
+                .collect();
+            let plant = (base.system.plant.build)(&perturbed_spec(&base, &drawn));
+            let result = plant
+                .map_err(anyhow::Error::from)
+                .and_then(|p| {
+                    let mut cfg = base.config.clone();
+                    cfg.plant = Arc::from(p);
+                    run_case(base.system, &cfg, &params, config)
+                })
+                .and_then(|traj| completed(&base, &case, &traj, q_star));
+            let mut run = match result {
+                Ok(r) => r,
+                Err(e) => failed(&base, &e),
+            };
+            run.index = index;
+            run.params = drawn;
+            done();
+            run
+        })
+        .collect();
+    Ok(McResult {
+        runs,
+        zeta_star,
+        q_final,
+        nominal,
+    })
+}
+
+/// The scenario that replays a run: the case alone, on that run's plant.
+pub fn replay_scenario(v: &Variant, case: &Case, run: &McRun, notes: String) -> Scenario {
+    let mut sc = v.scenario.clone();
+    sc.name = format!("{}-mc{}", v.scenario.name, run.index);
+    sc.description = format!(
+        "{}, case {} on Monte Carlo run {}'s plant",
+        v.scenario.description, case.number, run.index
+    );
+    sc.notes = notes;
+    sc.plant = perturbed_spec(v, &run.params);
+    // The controller keeps the nominal model.
+    if sc.controller.model.is_none() {
+        sc.controller.model = Some(v.scenario.plant.clone());
+    }
+    sc.reproduce.actuators.clear();
+    let mut c = case.clone();
+    c.number = 1;
+    c.compare_to = None;
+    sc.cases = vec![c];
+    sc
+}

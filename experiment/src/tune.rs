@@ -1,0 +1,850 @@
+//! Gain tuning: a derivative-free global search (CMA-ES with increasing-population restarts,
+//! the `cmaes` crate) over some of a case's gains, each evaluation a closed-loop simulation of
+//! the scenario. Deterministic for a given seed: the search samples with its own seeded RNG
+//! and every evaluation is a deterministic simulation, whatever order rayon runs them in.
+//!
+//! The objective ([`Objective`]) scores the response against the design's equilibrium q*, in
+//! units of each coordinate's initial error, plus penalties that dominate any feasible score:
+//! leaving the domain (or any failed run), not settling, exceeding the voltage limit. The
+//! paper's NMAE/NRMSE are not optimised: they divide by the response's own range, so a worse
+//! response can score better; they are reported beside it.
+
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+
+use anyhow::{anyhow, bail, Result};
+use cmaes::{CMAESOptions, DVector};
+use idapbc_codegen::ir::{Constraint, ParamKind};
+
+use crate::run::{run_variant_case, Variant};
+use crate::scenario::Case;
+use crate::summary::{self, CaseSummary};
+use crate::trajectory::Trajectory;
+use crate::{metrics, SimError};
+
+/// The score of a failed run (out of the domain, non-finite, integrator failure), plus the
+/// fraction of the run it did not complete: above any run that completes.
+pub const FAIL_COST: f64 = 100.0;
+/// Added per unsettled configuration coordinate (as a fraction of the coordinates), so an
+/// unsettled response scores above every settled one whose criterion is below 1.
+pub const SETTLE_PENALTY: f64 = 10.0;
+/// Added when max |v| exceeds the voltage limit, plus the relative excess.
+pub const VOLTAGE_PENALTY: f64 = 10.0;
+
+/// The integral of the error the objective takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Criterion {
+    /// (2/T²) ∫ t |e| dt: 1 for an error that stays at its initial value.
+    #[default]
+    Itae,
+    /// (1/T) ∫ |e| dt.
+    Iae,
+    /// (1/T) ∫ e² dt.
+    Ise,
+    /// Oscillation amplitude (max − min)/2 over the scenario's `oscillation_window`.
+    Amplitude,
+}
+
+impl Criterion {
+    pub const ALL: [(&'static str, Criterion); 4] = [
+        ("itae", Criterion::Itae),
+        ("iae", Criterion::Iae),
+        ("ise", Criterion::Ise),
+        ("amplitude", Criterion::Amplitude),
+    ];
+
+    pub fn name(self) -> &'static str {
+        Self::ALL
+            .iter()
+            .find(|(_, c)| *c == self)
+            .map(|(n, _)| *n)
+            .unwrap_or("itae")
+    }
+
+    fn formula(self) -> &'static str {
+        match self {
+            Criterion::Itae => "(2/T²) ∫₀ᵀ t |e_i(t)| dt",
+            Criterion::Iae => "(1/T) ∫₀ᵀ |e_i(t)| dt",
+            Criterion::Ise => "(1/T) ∫₀ᵀ e_i(t)² dt",
+            Criterion::Amplitude => "(max − min)/2 of e_i over the oscillation window",
+        }
+    }
+}
+
+/// What the tuner minimises.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Objective {
+    /// The criteria and their weights (summed); default ITAE alone.
+    pub criteria: Vec<(Criterion, f64)>,
+    /// Weight per configuration coordinate, by name (default 1 each).
+    pub weights: BTreeMap<String, f64>,
+    /// Penalise max |v| above this (V); `None`: no limit.
+    pub v_limit: Option<f64>,
+    /// Weight of each configuration coordinate's overshoot fraction, by name (default none).
+    pub overshoot: BTreeMap<String, f64>,
+    /// Weight of the largest settling time over T (default 0).
+    pub settling: f64,
+}
+
+impl Default for Objective {
+    fn default() -> Self {
+        Self {
+            criteria: vec![(Criterion::Itae, 1.0)],
+            weights: BTreeMap::new(),
+            v_limit: None,
+            overshoot: BTreeMap::new(),
+            settling: 0.0,
+        }
+    }
+}
+
+impl Objective {
+    /// The objective in words, for the output.
+    pub fn describe(&self, v: &Variant) -> String {
+        let q = &v.system.state[..2];
+        let w: Vec<String> = q
+            .iter()
+            .map(|n| format!("{n}: {}", self.weight(n)))
+            .collect();
+        let limit = match self.v_limit {
+            Some(l) => format!("+ {VOLTAGE_PENALTY} + (max|v| − {l})/{l} if max|v| > {l} V"),
+            None => "no voltage limit".into(),
+        };
+        let mut extra = String::new();
+        for (n, w) in &self.overshoot {
+            extra.push_str(&format!(" + {w} × overshoot of {n} / |{n}_final − {n}(0)|"));
+        }
+        if self.settling > 0.0 {
+            extra.push_str(&format!(" + {} × max_i t_s,i / T", self.settling));
+        }
+        let crit: Vec<String> = self
+            .criteria
+            .iter()
+            .map(|(c, k)| {
+                let f = format!("Σ_i w_i {} / Σ_i w_i", c.formula());
+                if *k == 1.0 {
+                    f
+                } else {
+                    format!("{k} × {f}")
+                }
+            })
+            .collect();
+        format!(
+            "J = {}{extra}, with e_i = (q_i − q*_i)/|q_i(0) − q*_i| (or /1 if that is 0), weights {{{}}}; {}; + {SETTLE_PENALTY} × (coordinates not settled, by the end, into the band of {} of their largest deviation from the predicted final value)/2; a failed run (out of the domain, non-finite) scores {FAIL_COST} + the fraction of T it did not complete",
+            crit.join(" + "),
+            w.join(", "),
+            limit,
+            v.scenario.metrics.settling_band,
+        )
+    }
+
+    fn weight(&self, name: &str) -> f64 {
+        self.weights.get(name).copied().unwrap_or(1.0)
+    }
+
+    pub fn validate(&self, v: &Variant) -> Result<()> {
+        let q = &v.system.state[..2];
+        for (n, &w) in &self.weights {
+            if !q.contains(&n.as_str()) {
+                bail!(
+                    "weight of {n:?}: not a configuration coordinate of {} ({})",
+                    v.system.name,
+                    q.join(", ")
+                );
+            }
+            if !(w.is_finite() && w >= 0.0) {
+                bail!("weight of {n} = {w} must be finite and >= 0");
+            }
+        }
+        if q.iter().map(|n| self.weight(n)).sum::<f64>() <= 0.0 {
+            bail!("the weights sum to 0: nothing to minimise");
+        }
+        if let Some(l) = self.v_limit {
+            if !(l.is_finite() && l > 0.0) {
+                bail!("voltage limit {l} must be finite and > 0");
+            }
+        }
+        for (n, &w) in &self.overshoot {
+            if !q.contains(&n.as_str()) {
+                bail!(
+                    "overshoot weight of {n:?}: not a configuration coordinate of {} ({})",
+                    v.system.name,
+                    q.join(", ")
+                );
+            }
+            if !(w.is_finite() && w >= 0.0) {
+                bail!("overshoot weight of {n} = {w} must be finite and >= 0");
+            }
+        }
+        if !(self.settling.is_finite() && self.settling >= 0.0) {
+            bail!("settling weight {} must be finite and >= 0", self.settling);
+        }
+        if self.criteria.is_empty() {
+            bail!("no criterion to minimise");
+        }
+        for (c, k) in &self.criteria {
+            if !(k.is_finite() && *k >= 0.0) {
+                bail!(
+                    "weight {k} of criterion {} must be finite and >= 0",
+                    c.name()
+                );
+            }
+        }
+        if self
+            .criteria
+            .iter()
+            .any(|(c, _)| *c == Criterion::Amplitude)
+            && v.scenario.metrics.oscillation_window.is_none()
+        {
+            bail!(
+                "criterion amplitude needs [metrics] oscillation_window in scenario {}",
+                v.scenario.name
+            );
+        }
+        Ok(())
+    }
+}
+
+/// One evaluated response.
+#[derive(Debug, Clone)]
+pub struct Score {
+    /// The objective J.
+    pub cost: f64,
+    /// Its criterion part.
+    pub criterion: f64,
+    /// Per configuration coordinate: the settling time into the band around the predicted
+    /// final value ([`final_values`]); `None` if it does not settle there.
+    pub settling: Vec<Option<f64>>,
+    /// Per configuration coordinate: the swing past the predicted final value, away from the
+    /// start (the signal's unit).
+    pub overshoot: Vec<f64>,
+    pub max_abs_v: f64,
+    /// Why the run failed, if it did.
+    pub failure: Option<String>,
+}
+
+impl Score {
+    /// The number of configuration coordinates that do not settle.
+    pub fn unsettled(&self) -> usize {
+        self.settling.iter().filter(|s| s.is_none()).count()
+    }
+}
+
+/// Where each configuration coordinate should end: the predicted equilibrium under the
+/// scenario's constant disturbance (a shifted one for plain IDA-PBC, q* for iIDA-PBC), q*
+/// without one (or with a sine).
+pub fn final_values(v: &Variant, case: &Case) -> Result<[f64; 2]> {
+    match summary::constant_d(v) {
+        Some(d) => {
+            let p = summary::predictions_of(v, case, d)?;
+            Ok([p.q.0[0].1, p.q.0[1].1])
+        }
+        None => summary::q_star(v, case),
+    }
+}
+
+/// Settling into the band around `target` (as the metrics: `band` of the largest deviation
+/// from it); `None` if outside at the end, or only inside within the last `window`.
+pub(crate) fn settling_to(
+    t: &[f64],
+    y: &[f64],
+    target: f64,
+    band: f64,
+    window: f64,
+) -> Option<f64> {
+    let end = *t.last()?;
+    metrics::settling_time(t, y, target, band)
+        .ok()
+        .filter(|&ts| ts <= end - window)
+}
+
+/// The weighted, normalised criterion of a completed run.
+pub(crate) fn criterion(
+    obj: &Objective,
+    v: &Variant,
+    traj: &Trajectory,
+    q_star: [f64; 2],
+) -> Result<f64> {
+    let t = &traj.t;
+    let big_t = v.config.duration;
+    let mut num = 0.0;
+    let mut den = 0.0;
+    for (i, name) in traj.q_names().iter().enumerate() {
+        let w = obj.weight(name);
+        if w == 0.0 {
+            continue;
+        }
+        let y = traj
+            .column(name)
+            .ok_or_else(|| anyhow!("internal: no column {name}"))?;
+        let s0 = (y[0] - q_star[i]).abs();
+        let scale = if s0 > 0.0 { s0 } else { 1.0 };
+        let e: Vec<f64> = y.iter().map(|&yi| (yi - q_star[i]) / scale).collect();
+        let integral = |f: &dyn Fn(f64, f64) -> f64| -> f64 {
+            t.windows(2)
+                .zip(e.windows(2))
+                .map(|(tw, ew)| 0.5 * (tw[1] - tw[0]) * (f(tw[0], ew[0]) + f(tw[1], ew[1])))
+                .sum()
+        };
+        let mut c = 0.0;
+        for (crit, k) in &obj.criteria {
+            c += k * match crit {
+                Criterion::Itae => 2.0 / (big_t * big_t) * integral(&|t, e| t * e.abs()),
+                Criterion::Iae => integral(&|_, e| e.abs()) / big_t,
+                Criterion::Ise => integral(&|_, e| e * e) / big_t,
+                Criterion::Amplitude => {
+                    let w = v.scenario.metrics.oscillation_window.unwrap_or(big_t);
+                    metrics::oscillation_amplitude(t, &e, w)?
+                }
+            };
+        }
+        num += w * c;
+        den += w;
+    }
+    Ok(num / den)
+}
+
+/// Scores one case of a variant (a full simulation). Never fails for a bad response: a failed
+/// run is a score; an error is an internal problem (a missing column, a bad metric window).
+pub fn score(obj: &Objective, v: &Variant, case: &Case) -> Result<(Score, Option<CaseSummary>)> {
+    let traj = match run_variant_case(v, case) {
+        Ok(t) => t,
+        Err(e) => {
+            let done = e
+                .downcast_ref::<SimError>()
+                .and_then(SimError::time)
+                .map(|t| t / v.config.duration)
+                .unwrap_or(0.0);
+            return Ok((
+                Score {
+                    cost: FAIL_COST + (1.0 - done).clamp(0.0, 1.0),
+                    criterion: f64::INFINITY,
+                    settling: vec![None; 2],
+                    overshoot: vec![f64::INFINITY; 2],
+                    max_abs_v: f64::INFINITY,
+                    failure: Some(format!("{e:#}")),
+                },
+                None,
+            ));
+        }
+    };
+    let s = summary::summarize(v, case, &traj, None, None)?;
+    let q_star = summary::q_star(v, case)?;
+    let target = final_values(v, case)?;
+    let c = criterion(obj, v, &traj, q_star)?;
+    let m = &v.scenario.metrics;
+    let q = traj.q_names();
+    let mut settling = Vec::new();
+    let mut overshoot = Vec::new();
+    let mut cost = c;
+    for (i, n) in q.iter().enumerate() {
+        let y = traj
+            .column(n)
+            .ok_or_else(|| anyhow!("internal: no column {n}"))?;
+        settling.push(settling_to(
+            &traj.t,
+            y,
+            target[i],
+            m.settling_band,
+            m.steady_state_window,
+        ));
+        let os = metrics::overshoot(y, target[i]).ok();
+        overshoot.push(os.map(|o| o.absolute).unwrap_or(0.0));
+        if let Some(w) = obj.overshoot.get(*n) {
+            cost += w * os.map(|o| o.fraction).unwrap_or(0.0);
+        }
+    }
+    let unsettled = settling.iter().filter(|s| s.is_none()).count();
+    cost += SETTLE_PENALTY * unsettled as f64 / 2.0;
+    if obj.settling > 0.0 {
+        let big_t = v.config.duration;
+        let ts = settling
+            .iter()
+            .map(|s| s.unwrap_or(big_t))
+            .fold(0.0, f64::max);
+        cost += obj.settling * ts / big_t;
+    }
+    if let Some(l) = obj.v_limit {
+        if s.max_abs_v > l {
+            cost += VOLTAGE_PENALTY + (s.max_abs_v - l) / l;
+        }
+    }
+    Ok((
+        Score {
+            cost,
+            criterion: c,
+            settling,
+            overshoot,
+            max_abs_v: s.max_abs_v,
+            failure: None,
+        },
+        Some(s),
+    ))
+}
+
+/// One tuned gain: its search interval and how it is searched.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dimension {
+    pub name: String,
+    pub start: f64,
+    pub lo: f64,
+    pub hi: f64,
+    /// Searched as ln(gain) (gains that must be > 0 or ≥ 0), or linearly.
+    pub log: bool,
+}
+
+impl Dimension {
+    fn to_search(&self, g: f64) -> f64 {
+        if self.log {
+            g.ln()
+        } else {
+            g
+        }
+    }
+    fn gain_of(&self, x: f64) -> f64 {
+        if self.log {
+            x.exp()
+        } else {
+            x
+        }
+    }
+    fn bounds(&self) -> (f64, f64) {
+        (self.to_search(self.lo), self.to_search(self.hi))
+    }
+}
+
+/// What to tune and how.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TuneSpec {
+    /// The case whose other gains are kept, and whose tuned gains start the search.
+    pub case: u32,
+    /// The gains to tune; empty: [`default_gains`].
+    pub gains: Vec<String>,
+    /// Start values replacing the case's.
+    pub start: BTreeMap<String, f64>,
+    /// Search intervals `[lo, hi]`; default `[start/100, start·100]`.
+    pub bounds: BTreeMap<String, (f64, f64)>,
+    /// `(follower, leader)`: the follower gain is set equal to the tuned leader.
+    pub ties: Vec<(String, String)>,
+    /// The number of simulations, at most.
+    pub budget: usize,
+    pub seed: u64,
+    /// CMA-ES population of the first run (doubled at each restart); default 4 + 3 ln n,
+    /// at least 8.
+    pub population: Option<usize>,
+    /// Integrator steps per evaluation, at most (a run that needs more, a stiff or
+    /// chattering loop, scores as failed); default [`default_max_steps`].
+    pub max_steps: Option<u64>,
+    pub objective: Objective,
+}
+
+impl TuneSpec {
+    pub fn new(case: u32) -> Self {
+        Self {
+            case,
+            gains: Vec::new(),
+            start: BTreeMap::new(),
+            bounds: BTreeMap::new(),
+            ties: Vec::new(),
+            budget: 2000,
+            seed: 1,
+            population: None,
+            max_steps: None,
+            objective: Objective::default(),
+        }
+    }
+}
+
+/// The gains tuned when none are named: for a plain IDA-PBC case, the non-integral gains the
+/// law's voltage depends on (read from the model: each is perturbed at a few states); for an
+/// iIDA-PBC case, the integral gains.
+pub fn default_gains(v: &Variant, case: &Case) -> Result<Vec<String>> {
+    let system = v.system;
+    let integral = system.integral_gains();
+    if !case.is_plain_ida_pbc(system) {
+        return Ok(integral.iter().map(|s| s.to_string()).collect());
+    }
+    let base = v.params(case)?;
+    let states: Vec<Vec<f64>> = (1..=3)
+        .map(|k| {
+            let f = 0.1 * f64::from(k);
+            let mut s: Vec<f64> = system
+                .guard
+                .iter()
+                .map(|[lo, hi]| {
+                    if lo.is_finite() && hi.is_finite() {
+                        f * (hi - lo) / 2.0
+                    } else {
+                        f
+                    }
+                })
+                .collect();
+            s.push(0.0); // ζ
+            s
+        })
+        .collect();
+    let v_of = |params: &[(String, f64)]| -> Result<Vec<f64>> {
+        let mut out = Vec::new();
+        for s in &states {
+            let r = system.eval(idapbc_codegen::interface::STEP, s, params)?;
+            out.push(
+                r.first()
+                    .and_then(|o| o.first())
+                    .copied()
+                    .unwrap_or(f64::NAN),
+            );
+        }
+        Ok(out)
+    };
+    let v0 = v_of(&base)?;
+    let mut used = Vec::new();
+    for g in system.gains() {
+        if integral.contains(&g) {
+            continue;
+        }
+        let mut p = base.clone();
+        for (n, val) in &mut p {
+            if n == g {
+                *val = if *val == 0.0 { 1.0 } else { 1.5 * *val };
+            }
+        }
+        if v_of(&p)? != v0 {
+            used.push(g.to_string());
+        }
+    }
+    Ok(used)
+}
+
+/// The search space of a spec, checked against the model's gains and constraints.
+pub fn dimensions(v: &Variant, spec: &TuneSpec) -> Result<Vec<Dimension>> {
+    let case = v.case(spec.case)?;
+    let names = if spec.gains.is_empty() {
+        default_gains(v, case)?
+    } else {
+        spec.gains.clone()
+    };
+    if names.is_empty() {
+        bail!("no gains to tune");
+    }
+    if case.is_plain_ida_pbc(v.system) {
+        if let Some(g) = names
+            .iter()
+            .find(|n| v.system.integral_gains().contains(&n.as_str()))
+        {
+            bail!("case {} is plain IDA-PBC (integral gains 0): tuning {g} alone would mix the two designs; tune an iIDA-PBC case", case.number);
+        }
+    }
+    let model = v.system.model();
+    let mut dims: Vec<Dimension> = Vec::new();
+    for name in &names {
+        let p = model
+            .params
+            .iter()
+            .find(|p| &p.name == name)
+            .ok_or_else(|| {
+                anyhow!(
+                    "{}: unknown gain {name:?}; the model's gains are {}",
+                    v.system.name,
+                    v.system.gains().join(", ")
+                )
+            })?;
+        if p.kind != ParamKind::Gain {
+            bail!(
+                "{name} is a physical parameter of {}, not a gain",
+                v.system.name
+            );
+        }
+        if dims.iter().any(|d| &d.name == name) {
+            bail!("gain {name} is named twice");
+        }
+        let start = spec
+            .start
+            .get(name)
+            .copied()
+            .unwrap_or_else(|| case.gain(v.system, name));
+        if !p.constraint.holds(start) {
+            bail!(
+                "start value {name} = {start} must be {}",
+                p.constraint.requirement()
+            );
+        }
+        let log = p.constraint != Constraint::Any;
+        if log && start <= 0.0 {
+            bail!("start value {name} = {start}: a gain searched on a log scale must start > 0 (give --start {name}=…)");
+        }
+        let (lo, hi) = match spec.bounds.get(name) {
+            Some(&b) => b,
+            None if log => (start / 100.0, start * 100.0),
+            None => bail!("{name} may be any number: give its bounds (--bounds {name}=lo:hi)"),
+        };
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            bail!("bounds of {name} [{lo}, {hi}] must be finite with lo < hi");
+        }
+        if log && lo <= 0.0 {
+            bail!("bounds of {name} [{lo}, {hi}]: the lower bound must be > 0");
+        }
+        if !(lo <= start && start <= hi) {
+            bail!("start value {name} = {start} is outside its bounds [{lo}, {hi}]");
+        }
+        dims.push(Dimension {
+            name: name.clone(),
+            start,
+            lo,
+            hi,
+            log,
+        });
+    }
+    for n in spec.start.keys().chain(spec.bounds.keys()) {
+        if !names.contains(n) {
+            bail!(
+                "a start or bounds for {n}, which is not tuned (tuned: {})",
+                names.join(", ")
+            );
+        }
+    }
+    for (follower, leader) in &spec.ties {
+        if !names.contains(leader) {
+            bail!("tie {follower}={leader}: {leader} is not tuned");
+        }
+        if names.contains(follower) {
+            bail!("tie {follower}={leader}: {follower} is tuned itself");
+        }
+        if !v.system.gains().contains(&follower.as_str()) {
+            bail!(
+                "tie {follower}={leader}: {follower} is not a gain of {}",
+                v.system.name
+            );
+        }
+    }
+    Ok(dims)
+}
+
+/// The case with these gains (and the ties) set; label as given.
+pub fn with_gains(
+    case: &Case,
+    values: &[(String, f64)],
+    ties: &[(String, String)],
+    label: String,
+) -> Case {
+    let mut c = case.clone();
+    c.label = label;
+    for (n, val) in values {
+        c.gains.insert(n.clone(), *val);
+    }
+    for (follower, leader) in ties {
+        if let Some((_, val)) = values.iter().find(|(n, _)| n == leader) {
+            c.gains.insert(follower.clone(), *val);
+        }
+    }
+    c
+}
+
+/// The best cost after a number of evaluations.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HistoryPoint {
+    pub evals: usize,
+    pub best: f64,
+}
+
+/// What a search found.
+#[derive(Debug, Clone)]
+pub struct TuneResult {
+    pub dims: Vec<Dimension>,
+    /// The best gains, by name, in `dims` order.
+    pub best: Vec<(String, f64)>,
+    pub best_score: Score,
+    pub start_score: Score,
+    pub evals: usize,
+    /// CMA-ES runs (1 + restarts).
+    pub runs: usize,
+    pub history: Vec<HistoryPoint>,
+}
+
+/// splitmix64: the restart points' uniform numbers (the search itself uses the crate's RNG).
+pub(crate) fn uniform(state: &mut u64) -> f64 {
+    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = *state;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// Ten integrator steps per output row and per control sample: a good design needs a few
+/// per row; a gain set that makes the loop stiff would otherwise take up to the scenario's
+/// `max_steps` (20 million by default) and stall the search.
+pub fn default_max_steps(v: &Variant) -> u64 {
+    let c = &v.config;
+    let rows = c.duration / c.output_dt + 1.0;
+    let samples = match c.mode {
+        crate::ControlMode::Sampled { fs } => c.duration * fs,
+        crate::ControlMode::Continuous => 0.0,
+    };
+    (10.0 * (rows + samples)).ceil().min(u64::MAX as f64) as u64
+}
+
+/// Runs the search. `on_eval(best_so_far)` is called after every simulation (from rayon's
+/// threads; for a progress bar).
+pub fn tune(v: &Variant, spec: &TuneSpec, on_eval: &(dyn Fn(f64) + Sync)) -> Result<TuneResult> {
+    spec.objective.validate(v)?;
+    let mut capped = v.clone();
+    let cap = spec.max_steps.unwrap_or_else(|| default_max_steps(v));
+    if cap == 0 {
+        bail!("max_steps must be > 0");
+    }
+    capped.config.integrator.max_steps = capped.config.integrator.max_steps.min(cap);
+    let v = &capped;
+    let dims = dimensions(v, spec)?;
+    if spec.budget < 2 {
+        bail!(
+            "budget {} is too small: at least 2 evaluations",
+            spec.budget
+        );
+    }
+    let case = v.case(spec.case)?.clone();
+    let n = dims.len();
+    let pop0 = spec
+        .population
+        .unwrap_or_else(|| (4.0 + 3.0 * (n as f64).ln()).floor().max(8.0) as usize);
+    if pop0 < 2 {
+        bail!("population {pop0} must be at least 2");
+    }
+    let gains_of = |x: &[f64]| -> Vec<(String, f64)> {
+        dims.iter()
+            .zip(x)
+            .map(|(d, &xi)| {
+                let (lo, hi) = d.bounds();
+                (d.name.clone(), d.gain_of(xi.clamp(lo, hi)))
+            })
+            .collect()
+    };
+    // Outside the box: the clamped point's score plus the squared distance (search units).
+    let outside = |x: &[f64]| -> f64 {
+        dims.iter()
+            .zip(x)
+            .map(|(d, &xi)| {
+                let (lo, hi) = d.bounds();
+                let e = if xi < lo {
+                    lo - xi
+                } else if xi > hi {
+                    xi - hi
+                } else {
+                    0.0
+                };
+                e * e
+            })
+            .sum()
+    };
+    let evals = AtomicUsize::new(0);
+    let best_seen = Mutex::new(f64::INFINITY);
+    let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    let evaluate = |x: &[f64]| -> f64 {
+        let gains = gains_of(x);
+        let c = with_gains(&case, &gains, &spec.ties, String::new());
+        let cost = match score(&spec.objective, v, &c) {
+            Ok((s, _)) => s.cost + outside(x),
+            Err(e) => {
+                failure
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .get_or_insert(e);
+                f64::INFINITY
+            }
+        };
+        evals.fetch_add(1, Ordering::Relaxed);
+        let best = {
+            let mut b = best_seen.lock().unwrap_or_else(|p| p.into_inner());
+            *b = b.min(cost);
+            *b
+        };
+        on_eval(best);
+        // cmaes rejects NaN only; an internal error is +inf (the search moves away) and is
+        // reported after the run.
+        cost
+    };
+
+    let x0: Vec<f64> = dims.iter().map(|d| d.to_search(d.start)).collect();
+    let start_case = with_gains(&case, &gains_of(&x0), &spec.ties, String::new());
+    let (start_score, _) = score(&spec.objective, v, &start_case)?;
+    evals.fetch_add(1, Ordering::Relaxed);
+    let mut best_x = x0.clone();
+    let mut best_cost = start_score.cost;
+    let mut history = vec![HistoryPoint {
+        evals: 1,
+        best: best_cost,
+    }];
+    let mut rng = spec.seed ^ 0xD1B5_4A32_D192_ED03;
+    let mut runs = 0;
+    let mut mean = x0.clone();
+    // One e-fold for log gains; a fifth of the interval for linear ones.
+    let sigma0 = if dims.iter().all(|d| d.log) {
+        1.0
+    } else {
+        dims.iter()
+            .map(|d| {
+                let (lo, hi) = d.bounds();
+                if d.log {
+                    1.0
+                } else {
+                    0.2 * (hi - lo)
+                }
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    while evals.load(Ordering::Relaxed) + pop0 <= spec.budget {
+        let done = evals.load(Ordering::Relaxed);
+        let pop = pop0 << runs.min(6);
+        let remaining = spec.budget - done;
+        if pop > remaining {
+            break;
+        }
+        let f = |x: &DVector<f64>| evaluate(x.as_slice());
+        let mut cma = CMAESOptions::new(mean.clone(), sigma0)
+            .population_size(pop)
+            .max_function_evals(remaining - remaining % pop)
+            .seed(spec.seed.wrapping_add(runs as u64))
+            .build(&f)
+            .map_err(|e| anyhow!("CMA-ES options: {e:?}"))?;
+        runs += 1;
+        loop {
+            let stop = cma.next_parallel();
+            if let Some(b) = cma.overall_best_individual() {
+                if b.value < best_cost {
+                    best_cost = b.value;
+                    best_x = b.point.as_slice().to_vec();
+                }
+            }
+            history.push(HistoryPoint {
+                evals: done + cma.function_evals(),
+                best: best_cost,
+            });
+            if stop.is_some() {
+                break;
+            }
+        }
+        if let Some(e) = failure.lock().unwrap_or_else(|p| p.into_inner()).take() {
+            return Err(e.context("an evaluation failed"));
+        }
+        // The next run starts from a uniform point of the box (a global restart).
+        mean = dims
+            .iter()
+            .map(|d| {
+                let (lo, hi) = d.bounds();
+                lo + (hi - lo) * uniform(&mut rng)
+            })
+            .collect();
+    }
+    let best = gains_of(&best_x);
+    let best_case = with_gains(&case, &best, &spec.ties, String::new());
+    let (best_score, _) = score(&spec.objective, v, &best_case)?;
+    Ok(TuneResult {
+        dims,
+        best,
+        best_score,
+        start_score,
+        evals: evals.load(Ordering::Relaxed),
+        runs,
+        history,
+    })
+}
