@@ -228,23 +228,34 @@ fn amplitude_table(o: &mut String, system: &System, s: &Summary, window: f64) {
     let _ = writeln!(o);
 }
 
-/// Variants of one scenario file with different actuators, side by side (EXP).
-fn actuator_comparison(o: &mut String, system: &System, group: &[(&Variant, &Summary)]) {
+/// A column's name and how a run fills it.
+type Which<'a> = (&'a str, &'a dyn Fn(&Variant, &Summary) -> String);
+
+/// Runs of the same cases side by side, one row per case and run: the variants of one
+/// scenario file with different actuators (EXP), or a scenario and the one it names in
+/// `[reproduce] side_by_side` (EXP-COMPENSATED beside EXP). `which` names a run's column.
+fn side_by_side(
+    o: &mut String,
+    system: &System,
+    title: &str,
+    which: Which,
+    group: &[(&Variant, &Summary)],
+) {
     let q = [system.state[0], system.state[1]];
     let base = &group[0].0.scenario;
-    let _ = writeln!(o, "### {}: the actuators side by side\n", base.name);
+    let _ = writeln!(o, "### {title}\n");
     let w = base.metrics.steady_state_window;
     let _ = writeln!(
         o,
-        "The same cases with each actuator. Means over the last {} s; amplitude: (max − min)/2 \
-         over the last {} s (— when the scenario sets no window).\n",
+        "Means over the last {} s; amplitude: (max − min)/2 over the last {} s (— when the \
+         scenario sets no window).\n",
         fmt(w),
         base.metrics
             .oscillation_window
             .map(fmt)
             .unwrap_or_else(|| "—".into())
     );
-    let mut cols = vec!["case".to_string(), "label".into(), "actuator".into()];
+    let mut cols = vec!["case".to_string(), "label".into(), which.0.into()];
     for n in q {
         cols.push(with_unit(system, n, &format!("mean {}", symbol(n))));
     }
@@ -256,12 +267,12 @@ fn actuator_comparison(o: &mut String, system: &System, group: &[(&Variant, &Sum
     cols.push(with_unit(system, "v", "max \\|v_motor\\|"));
     header(o, &cols);
     for c in &base.cases {
-        for (_, s) in group {
+        for (v, s) in group {
             let Some(cs) = s.cases.iter().find(|k| k.case == c.number) else {
                 continue;
             };
             let a = cs.oscillation_amplitude.as_ref();
-            let mut cells = vec![c.number.to_string(), esc(&c.label), s.actuator.clone()];
+            let mut cells = vec![c.number.to_string(), esc(&cs.label), which.1(v, s)];
             for n in q {
                 cells.push(cell(cs.steady_state.get(n)));
             }
@@ -396,7 +407,29 @@ pub fn render(plan: &[Variant], summaries: &[Summary]) -> String {
                 .all(|(w, _)| w.scenario.name != base);
             if same.len() > 1 && last && !done.contains(&base) {
                 done.push(base);
-                actuator_comparison(&mut o, system, &same);
+                side_by_side(
+                    &mut o,
+                    system,
+                    &format!("{base}: the actuators side by side"),
+                    ("actuator", &|_, s| s.actuator.clone()),
+                    &same,
+                );
+            }
+            if let Some(other) = &v.scenario.reproduce.side_by_side {
+                if let Some(partner) = group.iter().find(|(w, _)| &w.name == other) {
+                    let _ = writeln!(
+                        o,
+                        "![{other} trajectories](figures/{other}.svg)\n\n![{} trajectories](figures/{}.svg)\n",
+                        v.name, v.name
+                    );
+                    side_by_side(
+                        &mut o,
+                        system,
+                        &format!("{}: side by side with {other}", v.name),
+                        ("scenario", &|w, _| w.name.clone()),
+                        &[*partner, (*v, *s)],
+                    );
+                }
             }
         }
     }

@@ -39,11 +39,27 @@ pub struct Args {
 
 /// The default plan: every shipped scenario that `[reproduce]` includes, and its variants.
 pub fn default_plan() -> Result<Vec<Variant>> {
-    let mut plan = Vec::new();
+    let mut plan: Vec<Variant> = Vec::new();
     for name in shipped_names() {
         let sc = load_scenario(name)?;
         if sc.reproduce.include {
             plan.extend(Variant::all_of(&sc)?);
+        }
+    }
+    for v in &plan {
+        if let Some(other) = &v.scenario.reproduce.side_by_side {
+            let partner = plan.iter().find(|w| &w.name == other).ok_or_else(|| {
+                anyhow::anyhow!(
+                    "scenario {}: [reproduce] side_by_side = {other:?} is not a reproduced scenario",
+                    v.name
+                )
+            })?;
+            if !std::ptr::eq(partner.system, v.system) {
+                anyhow::bail!(
+                    "scenario {}: [reproduce] side_by_side = {other:?} is another system's",
+                    v.name
+                );
+            }
         }
     }
     Ok(plan)

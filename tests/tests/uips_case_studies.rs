@@ -276,6 +276,38 @@ fn rig_dead_zone_leaves_an_oscillation_the_ideal_actuator_does_not() {
 }
 
 #[test]
+fn dead_zone_compensation_and_tuned_gains_quench_the_exp_oscillation() {
+    // Issue target: over the last 10 s, x within 5 mm and θ within 10 mrad in all four EXP
+    // cases with the rig actuator, where the uncompensated EXP oscillates by 37-56 mm.
+    use rayon::prelude::*;
+    let comp = variant("exp-compensated");
+    let exp = variant("exp");
+    assert_eq!(comp.config.actuator, plant::systems::uips::RIG_ACTUATOR);
+    assert_eq!(comp.config.disturbance, exp.config.disturbance);
+    assert!(comp.scenario.controller.dead_zone.is_some());
+    let amps = |v: &Variant| -> Vec<(f64, f64)> {
+        v.scenario
+            .cases
+            .par_iter()
+            .map(|c| {
+                let t = run_variant_case(v, c).unwrap();
+                (
+                    oscillation_amplitude(&t.t, col(&t, "x"), 10.0).unwrap(),
+                    oscillation_amplitude(&t.t, col(&t, "theta"), 10.0).unwrap(),
+                )
+            })
+            .collect()
+    };
+    let (a, b) = (amps(&comp), amps(&exp));
+    println!("case  compensated x, θ     EXP x, θ");
+    for (i, ((xc, tc), (xe, te))) in a.iter().zip(&b).enumerate() {
+        println!("{}     {xc:.2e}, {tc:.2e}    {xe:.2e}, {te:.2e}", i + 1);
+        assert!(*xc <= 5e-3 && *tc <= 10e-3, "case {}: {xc}, {tc}", i + 1);
+        assert!(*xe > 30e-3, "EXP case {} should oscillate: {xe}", i + 1);
+    }
+}
+
+#[test]
 fn dopri5_and_rk4_at_a_tenth_of_a_millisecond_agree_on_cs2() {
     let v = variant("cs2");
     let mut rk = v.config.clone();
