@@ -1,7 +1,9 @@
-//! `idapbc codegen --model <json> [--float f32|f64] [--math libm|std] [--out file.rs]`: the
-//! generated model code as a standalone Rust file.
+//! `idapbc codegen --model <json> [--float f32|f64] [--math kernels|libm|std] [--out file.rs]`:
+//! the generated model code as a standalone Rust file.
 //!
-//! The file needs nothing but `core` and (with `--math libm`, the default) the `libm` crate,
+//! The math defaults to `kernels` for f32 (float-only sin, cos, log and atan in the file
+//! itself, so that no f64 operation runs per step) and to `libm` for f64. The file needs
+//! nothing but `core` and (unless `--math std`) the `libm` crate,
 //! so a firmware project can drop it in as a module (`mod model;`) or `include!` it. Its API
 //! is the one documented in `idapbc_codegen` (`Params`, `Model`, one method per JSON
 //! function). Without `--out` it goes to standard output.

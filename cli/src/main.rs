@@ -40,9 +40,11 @@ enum Command {
         /// Float type of the generated code: f64 or f32.
         #[arg(long, default_value = "f64")]
         float: codegen_cmd::Float,
-        /// Math functions through `libm` (no_std) or `std`.
-        #[arg(long, default_value = "libm")]
-        math: codegen_cmd::Math,
+        /// Math functions: `kernels` (f32 only: float-only sin, cos, log, atan emitted into the
+        /// file, `libm` for the rest; the default for f32), `libm` (no_std; the default for
+        /// f64) or `std`.
+        #[arg(long)]
+        math: Option<codegen_cmd::Math>,
         /// Output file; standard output if omitted.
         #[arg(long)]
         out: Option<PathBuf>,
@@ -100,7 +102,13 @@ fn main() -> ExitCode {
             float,
             math,
             out,
-        } => codegen_cmd::run(&model, float, math, out.as_deref()).map(|()| ExitCode::SUCCESS),
+        } => codegen_cmd::run(
+            &model,
+            float,
+            math.unwrap_or(codegen_cmd::Math::default_for(float)),
+            out.as_deref(),
+        )
+        .map(|()| ExitCode::SUCCESS),
         Command::Verify {
             model,
             params,

@@ -7,6 +7,8 @@
 //!
 //! A `sin` and a `cos` of the same argument are emitted as one `sincos` call
 //! ([`sin_cos_pairs`]): one argument reduction instead of two, and the same bits.
+//! With [`Math::Kernels`] (f32) the math calls go to the float-only kernels of
+//! [`crate::kernels`], emitted at the end of the file as a private module `kernels`.
 
 use std::str::FromStr;
 
@@ -31,11 +33,15 @@ pub enum Float {
 /// Where the math functions come from.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, Default, Hash)]
 pub enum Math {
-    /// The `libm` crate: `no_std` (the default).
+    /// The `libm` crate: `no_std` (the default of f64 code).
     #[default]
     Libm,
     /// The inherent `f64`/`f32` methods of `std`.
     Std,
+    /// f32 only: the float-only kernels of [`crate::kernels`] for `sin`, `cos`, `log` and
+    /// `atan`, emitted into the file as a private module (the default of f32 code, see
+    /// [`Math::default_for`]); every other op, all f64 code and the hoisted values use `libm`.
+    Kernels,
 }
 
 impl FromStr for Float {
@@ -55,7 +61,10 @@ impl FromStr for Math {
         match s {
             "libm" => Ok(Math::Libm),
             "std" => Ok(Math::Std),
-            _ => Err(format!("unknown math backend {s:?} (expected libm or std)")),
+            "kernels" => Ok(Math::Kernels),
+            _ => Err(format!(
+                "unknown math backend {s:?} (expected libm, std or kernels)"
+            )),
         }
     }
 }
@@ -71,11 +80,21 @@ impl Float {
 }
 
 impl Math {
-    /// `"libm"` or `"std"`.
+    /// `"libm"`, `"std"` or `"kernels"`.
     pub fn name(self) -> &'static str {
         match self {
             Math::Libm => "libm",
             Math::Std => "std",
+            Math::Kernels => "kernels",
+        }
+    }
+
+    /// The math used when none is asked for: [`Math::Kernels`] for f32 (so that f32 code has
+    /// no f64 operation per step), [`Math::Libm`] for f64.
+    pub fn default_for(float: Float) -> Math {
+        match float {
+            Float::F64 => Math::Libm,
+            Float::F32 => Math::Kernels,
         }
     }
 }
@@ -265,6 +284,9 @@ impl Ctx<'_> {
     }
 
     fn call1(&self, op: UnOp, a: TokenStream) -> Result<TokenStream, Error> {
+        if let Some(k) = crate::kernels::unary(op).filter(|_| self.kernels()) {
+            return Ok(crate::kernels::call(k, a));
+        }
         let ty = float_ty(self.float);
         let (libm, std) = match op {
             UnOp::Sqrt => ("sqrt", "sqrt"),
@@ -290,7 +312,7 @@ impl Ctx<'_> {
             }
         };
         Ok(match self.math {
-            Math::Libm => {
+            Math::Libm | Math::Kernels => {
                 let f = self.libm_name(libm);
                 quote!(::libm::#f(#a))
             }
@@ -299,6 +321,11 @@ impl Ctx<'_> {
                 quote!(#ty::#f(#a))
             }
         })
+    }
+
+    /// Whether this context calls the float-only kernels ([`Math::Kernels`] in f32).
+    fn kernels(&self) -> bool {
+        crate::kernels::active(self.float, self.math)
     }
 
     fn libm_name(&self, base: &str) -> Ident {
@@ -311,7 +338,7 @@ impl Ctx<'_> {
     fn call2(&self, libm: &str, std: &str, a: TokenStream, b: TokenStream) -> TokenStream {
         let ty = float_ty(self.float);
         match self.math {
-            Math::Libm => {
+            Math::Libm | Math::Kernels => {
                 let f = self.libm_name(libm);
                 quote!(::libm::#f(#a, #b))
             }
@@ -359,7 +386,7 @@ impl Ctx<'_> {
                     BinOp::Fmin => self.call2("fmin", "min", a, b),
                     BinOp::Fmax => self.call2("fmax", "max", a, b),
                     BinOp::Fmod => match self.math {
-                        Math::Libm => self.call2("fmod", "fmod", a, b),
+                        Math::Libm | Math::Kernels => self.call2("fmod", "fmod", a, b),
                         Math::Std => quote!(#a % #b),
                     },
                     BinOp::Copysign => self.call2("copysign", "copysign", a, b),
@@ -383,9 +410,12 @@ impl Ctx<'_> {
 
     /// `sincos(a)` (libm) or `T::sin_cos(a)` (std): `(sin a, cos a)` in one call.
     fn sincos(&self, a: TokenStream) -> TokenStream {
+        if self.kernels() {
+            return crate::kernels::call(crate::kernels::SINCOS, a);
+        }
         let ty = float_ty(self.float);
         match self.math {
-            Math::Libm => {
+            Math::Libm | Math::Kernels => {
                 let f = self.libm_name("sincos");
                 quote!(::libm::#f(#a))
             }
@@ -865,6 +895,7 @@ pub fn emit_tokens(program: &Program, opts: &EmitOptions) -> Result<TokenStream,
         methods.push(m);
         structs.push(s);
     }
+    let kernels = crate::kernels::module(program, opts)?;
     let allow = allows();
     let mdoc = doc(&format!(
         "The `{}` model with its parameters set: holds the parameters and the {} hoisted \
@@ -917,6 +948,8 @@ pub fn emit_tokens(program: &Program, opts: &EmitOptions) -> Result<TokenStream,
         }
 
         #(#structs)*
+
+        #kernels
     })
 }
 

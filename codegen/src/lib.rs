@@ -15,7 +15,8 @@
 //!   arithmetic unless asked otherwise), [`passes::dce`], [`passes::hoist`].
 //! * [`interp`]: an f64 interpreter of the IR ([`eval`]).
 //! * [`mod@render`]: a readable infix rendering ([`render()`]).
-//! * [`emit`]: Rust code ([`emit_file`], [`emit_tokens`]).
+//! * [`emit`]: Rust code ([`emit_file`], [`emit_tokens`]); [`kernels`]: the float-only f32
+//!   math kernels that [`Math::Kernels`] emits.
 //!
 //! No input makes any of these panic: every failure is an [`Error`].
 //!
@@ -64,6 +65,7 @@ pub mod emit;
 pub mod error;
 pub mod interp;
 pub mod ir;
+pub mod kernels;
 pub mod passes;
 pub mod render;
 pub mod schema;

@@ -23,7 +23,7 @@
 //! | option | values | default | what |
 //! |---|---|---|---|
 //! | `float` | `f64`, `f32` | `f64` | the float type (with `f32`, the hoisted values are computed in f64, then rounded) |
-//! | `math` | `libm`, `std` | `libm` | math functions from the `libm` crate (`no_std`) or from `std` |
+//! | `math` | `libm`, `std`, `kernels` | `kernels` for f32, `libm` for f64 | math functions from the `libm` crate (`no_std`), from `std`, or (f32) the float-only kernels of `idapbc_codegen::kernels` with `libm` for the other ops |
 //! | `identities` | `exact`, `relaxed`, `none` | `exact` | the algebraic identities applied (see `idapbc_codegen::passes::identities`) |
 //! | `functions` | `[name, …]` | all | emit only these JSON functions, in this order |
 //! | `params` | `[name, …]` | — | an assertion: the JSON's parameters are exactly these, in this order |
@@ -151,7 +151,11 @@ impl Parse for Args {
                     let m = one_of(
                         &v,
                         "math backend",
-                        &[("libm", Math::Libm), ("std", Math::Std)],
+                        &[
+                            ("libm", Math::Libm),
+                            ("std", Math::Std),
+                            ("kernels", Math::Kernels),
+                        ],
                     )?;
                     if args.math.replace(m).is_some() {
                         return Err(dup());
@@ -260,9 +264,10 @@ fn expand(input: TokenStream) -> syn::Result<TokenStream> {
         },
         functions: selected,
     };
+    let float = args.float.unwrap_or_default();
     let emit = EmitOptions {
-        float: args.float.unwrap_or_default(),
-        math: args.math.unwrap_or_default(),
+        float,
+        math: args.math.unwrap_or(Math::default_for(float)),
     };
     let generated = compile(&model, &opts)
         .and_then(|program| emit_tokens(&program, &emit))

@@ -28,11 +28,12 @@ fn generated_uips_f64() {
 
 #[test]
 fn generated_uips_f32() {
+    // The default f32 output (`Math::Kernels`: the float-only kernels at the end of the file).
     let src = emit_file(
         &program(),
         &EmitOptions {
             float: Float::F32,
-            math: Math::Libm,
+            math: Math::default_for(Float::F32),
         },
     )
     .unwrap();

@@ -1,0 +1,250 @@
+//! Float-only math kernels for f32 code on single-precision FPUs (Cortex-M4F and the like).
+//!
+//! Every operation here is an `f32` or `u32`/`i32` operation: no `f64`, so nothing becomes a
+//! soft-double call on an FPU without double precision. The generated code of
+//! [`Math::Kernels`](crate::Math::Kernels) contains the items of this file that it calls,
+//! copied verbatim by [`crate::kernels`] into a private module `kernels`; this file is also
+//! compiled as [`crate::kernels::f32`] so that the very same code is tested exhaustively
+//! (`codegen/kernel-tests`: every f32 of each accurate domain against the f64 `std` function
+//! rounded to f32).
+//!
+//! | kernel | accurate domain | bound (ulp, against the correctly rounded value) |
+//! |---|---|---|
+//! | `sincos` (`sin`, `cos` are its two halves) | \|x\| ≤ `SINCOS_MAX` | see `docs/kernels.md` |
+//! | `log` | every positive finite f32 (subnormals too) | see `docs/kernels.md` |
+//! | `atan` | every f32 | see `docs/kernels.md` |
+//!
+//! Outside the accurate domain every kernel still returns a sane value and never panics:
+//! `sin`/`cos` of a finite |x| > `SINCOS_MAX` are finite and in [−1, 1] (their argument
+//! reduction loses accuracy there), NaN or ±∞ give NaN; `log` follows IEEE 754 (−∞ at ±0,
+//! NaN below 0 and at NaN, +∞ at +∞). The coefficients come from
+//! `codegen/src/kernels/fit.py` (Chebyshev fits of the reduced functions).
+//!
+//! Nothing here is `unsafe`, indexes, or can overflow: integer arithmetic on bit patterns is
+//! wrapping, and float-to-int conversions saturate.
+
+/// 2/π.
+const FRAC_2_PI: f32 = 6.3661975e-1;
+/// 1.5 · 2^23: `t + MAGIC − MAGIC` is `t` rounded to an integer for |t| < 2^22, and the low
+/// bits of `t + MAGIC` are that integer's.
+const MAGIC: f32 = 12582912.0;
+/// π/2 = PIO2_1 + PIO2_2 + PIO2_3 + PIO2_4; the first three have 11 significant bits, so
+/// `k · PIO2_i` is exact for |k| < 2^13.
+const PIO2_1: f32 = 1.5703125;
+/// See `PIO2_1`.
+const PIO2_2: f32 = 4.837512969970703125e-4;
+/// See `PIO2_1`.
+const PIO2_3: f32 = 7.5495336204767227172851562e-8;
+/// See `PIO2_1`.
+const PIO2_4: f32 = 2.563344e-12;
+/// The largest |x| for which the argument reduction of [`sincos`] is accurate (tested).
+pub const SINCOS_MAX: f32 = 256.0;
+/// sin r = r + r z (S1 + z (S2 + z S3)), z = r², |r| ≤ π/4.
+const S1: f32 = -1.6666664e-1;
+/// See `S1`.
+const S2: f32 = 8.332748e-3;
+/// See `S1`.
+const S3: f32 = -1.9587841e-4;
+/// cos r = 1 − z/2 + z² (C1 + z (C2 + z C3)), z = r², |r| ≤ π/4.
+const C1: f32 = 4.1666664e-2;
+/// See `C1`.
+const C2: f32 = -1.3888302e-3;
+/// See `C1`.
+const C3: f32 = 2.4547891e-5;
+
+/// x = k π/2 + r + r_lo with |r| ≲ π/4: returns (r, r_lo, k mod 4). r_lo is what r lost to
+/// rounding (|r_lo| ≤ ulp(r)/2 or so). For |x| ≤ `SINCOS_MAX`.
+#[inline(always)]
+fn reduce_pio2(x: f32) -> (f32, f32, u32) {
+    let big = x * FRAC_2_PI + MAGIC;
+    let q = big.to_bits() & 3;
+    let k = big - MAGIC;
+    // x − k·PIO2_1 and k·PIO2_2 are exact; their difference's rounding error e2 is exact too
+    // (Fast2Sum, or 0 when the difference is exact).
+    let t1 = x - k * PIO2_1;
+    let p2 = k * PIO2_2;
+    let r2 = t1 - p2;
+    let e2 = (t1 - r2) - p2;
+    let lo = e2 - k * PIO2_3 - k * PIO2_4;
+    let r = r2 + lo;
+    let r_lo = (r2 - r) + lo;
+    (r, r_lo, q)
+}
+
+/// sin(r + r_lo) for |r| ≤ π/4 (with z = r²): sin r + r_lo cos r, cos r ≈ 1.
+#[inline(always)]
+fn sin_poly(r: f32, r_lo: f32, z: f32) -> f32 {
+    r + (r * z * (S1 + z * (S2 + z * S3)) + r_lo)
+}
+
+/// cos(r + r_lo) for |r| ≤ π/4 (with z = r²): cos r − r_lo sin r, sin r ≈ r.
+#[inline(always)]
+fn cos_poly(r: f32, r_lo: f32, z: f32) -> f32 {
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    // w + the rounding error of 1 − hz + the polynomial's tail − r_lo r.
+    w + ((((1.0 - w) - hz) + z * z * (C1 + z * (C2 + z * C3))) - r * r_lo)
+}
+
+/// |x| ≤ `SINCOS_MAX`, as a bit test (false for NaN).
+#[inline(always)]
+fn sincos_in_range(x: f32) -> bool {
+    (x.to_bits() & 0x7fff_ffff) <= SINCOS_MAX.to_bits()
+}
+
+/// (sin x, cos x) outside the accurate domain: NaN for NaN and ±∞; otherwise the same
+/// reduction with k rounded by a saturating conversion and r clamped to [−π/4, π/4], so both
+/// values are finite and in [−1, 1] (but inaccurate).
+#[cold]
+#[inline(never)]
+fn sincos_wide(x: f32) -> (f32, f32) {
+    if x.to_bits() & 0x7fff_ffff >= 0x7f80_0000 {
+        return (f32::NAN, f32::NAN);
+    }
+    let t = x * FRAC_2_PI;
+    let k = (t + if t < 0.0 { -0.5 } else { 0.5 }) as i32;
+    let kf = k as f32;
+    let mut r = x - kf * PIO2_1 - kf * PIO2_2 - kf * PIO2_3 - kf * PIO2_4;
+    if !(r <= 0.785_398_2) {
+        r = 0.785_398_2;
+    }
+    if !(r >= -0.785_398_2) {
+        r = -0.785_398_2;
+    }
+    let z = r * r;
+    quadrant(sin_poly(r, 0.0, z), cos_poly(r, 0.0, z), (k & 3) as u32)
+}
+
+/// (sin x, cos x) from (sin r, cos r) and q = k mod 4.
+#[inline(always)]
+fn quadrant(s: f32, c: f32, q: u32) -> (f32, f32) {
+    let (s, c) = if q & 1 == 0 { (s, c) } else { (c, -s) };
+    if q & 2 == 0 {
+        (s, c)
+    } else {
+        (-s, -c)
+    }
+}
+
+/// sin x and cos x with one argument reduction. Accurate for |x| ≤ `SINCOS_MAX`.
+#[inline]
+pub fn sincos(x: f32) -> (f32, f32) {
+    if !sincos_in_range(x) {
+        return sincos_wide(x);
+    }
+    let (r, r_lo, q) = reduce_pio2(x);
+    let z = r * r;
+    quadrant(sin_poly(r, r_lo, z), cos_poly(r, r_lo, z), q)
+}
+
+/// sin x: `sincos(x).0`, so it has the bits (and the tested bound) of `sincos`.
+#[inline]
+pub fn sin(x: f32) -> f32 {
+    sincos(x).0
+}
+
+/// cos x: `sincos(x).1`.
+#[inline]
+pub fn cos(x: f32) -> f32 {
+    sincos(x).1
+}
+
+/// ln 2 = LN2_HI + LN2_LO; LN2_HI has 12 significant bits, so `e · LN2_HI` is exact.
+const LN2_HI: f32 = 6.93115234375e-1;
+/// See `LN2_HI`.
+const LN2_LO: f32 = 3.1946183e-5;
+/// log(1 + f) = f − s (f − z (L1 + z (L2 + z L3))), s = f/(2 + f), z = s².
+const L1: f32 = 6.6666687e-1;
+/// See `L1`.
+const L2: f32 = 3.9988777e-1;
+/// See `L1`.
+const L3: f32 = 2.9580158e-1;
+/// The bits of √½: the mantissa range [√½, √2) is brought to exponent 0.
+const SQRT_HALF_BITS: u32 = 0x3f35_04f3;
+
+/// The natural logarithm. Accurate for every positive finite f32, subnormals included; IEEE
+/// 754 values elsewhere (−∞ at ±0, NaN below 0 and at NaN, +∞ at +∞).
+#[inline]
+pub fn log(x: f32) -> f32 {
+    let ix = x.to_bits();
+    // Positive, normal and finite: 0x0080_0000 <= ix < 0x7f80_0000.
+    if ix.wrapping_sub(0x0080_0000) >= 0x7f00_0000 {
+        return log_special(x);
+    }
+    log_normal(ix, 0)
+}
+
+/// log x for the bits `ix` of a positive normal x, minus `bias` · ln 2 (see `log_special`).
+#[inline(always)]
+fn log_normal(ix: u32, bias: i32) -> f32 {
+    // x = 2^e m with m in [√½, √2).
+    let iy = ix.wrapping_add(0x3f80_0000 - SQRT_HALF_BITS);
+    let e = ((iy >> 23) as i32) - 127 - bias;
+    let m = f32::from_bits((iy & 0x007f_ffff).wrapping_add(SQRT_HALF_BITS));
+    let f = m - 1.0;
+    let s = f / (2.0 + f);
+    let z = s * s;
+    let lm = f - s * (f - z * (L1 + z * (L2 + z * L3)));
+    let ef = e as f32;
+    (lm + ef * LN2_LO) + ef * LN2_HI
+}
+
+/// log x for subnormal, zero, negative, infinite or NaN x.
+#[cold]
+#[inline(never)]
+fn log_special(x: f32) -> f32 {
+    let ix = x.to_bits();
+    if ix & 0x7fff_ffff == 0 {
+        return f32::NEG_INFINITY;
+    }
+    if ix >= 0x8000_0000 || ix > 0x7f80_0000 {
+        return f32::NAN;
+    }
+    if ix == 0x7f80_0000 {
+        return f32::INFINITY;
+    }
+    // Subnormal: scale by 2^25 (exact), then take 25 ln 2 off.
+    log_normal((x * 33554432.0).to_bits(), 25)
+}
+
+/// π/2 = PIO2_HI + PIO2_LO.
+const PIO2_HI: f32 = 1.5707964;
+/// See `PIO2_HI`.
+const PIO2_LO: f32 = -4.371139e-8;
+/// π/4 = PIO4_HI + PIO4_LO.
+const PIO4_HI: f32 = 7.853982e-1;
+/// See `PIO4_HI`.
+const PIO4_LO: f32 = -2.1855694e-8;
+/// tan(π/8) and tan(3π/8): the bounds of the three reduction intervals.
+const TAN_PI_8: f32 = 4.1421357e-1;
+/// See `TAN_PI_8`.
+const TAN_3PI_8: f32 = 2.4142137;
+/// atan t = t + t z (A1 + z (A2 + z (A3 + z (A4 + z A5)))), z = t², |t| ≤ tan(π/8).
+const A1: f32 = -3.333333e-1;
+/// See `A1`.
+const A2: f32 = 1.999954e-1;
+/// See `A1`.
+const A3: f32 = -1.4263944e-1;
+/// See `A1`.
+const A4: f32 = 1.0743605e-1;
+/// See `A1`.
+const A5: f32 = -6.451509e-2;
+
+/// The arctangent, in (−π/2, π/2). Accurate for every f32; NaN gives NaN.
+#[inline]
+pub fn atan(x: f32) -> f32 {
+    let sign = x.to_bits() & 0x8000_0000;
+    let a = f32::from_bits(x.to_bits() & 0x7fff_ffff);
+    // atan a = off + atan t, |t| ≤ tan(π/8).
+    let (t, hi, lo) = if a > TAN_3PI_8 {
+        (-1.0 / a, PIO2_HI, PIO2_LO)
+    } else if a > TAN_PI_8 {
+        ((a - 1.0) / (a + 1.0), PIO4_HI, PIO4_LO)
+    } else {
+        (a, 0.0, 0.0)
+    };
+    let z = t * t;
+    let p = t * z * (A1 + z * (A2 + z * (A3 + z * (A4 + z * A5))));
+    let v = hi + ((p + lo) + t);
+    f32::from_bits(v.to_bits() ^ sign)
+}
