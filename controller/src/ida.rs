@@ -250,9 +250,8 @@ impl<M: Law> IIdaPbc<M> {
     /// would push it further out (conditional integration, anti-windup). On error
     /// nothing changes.
     pub fn step(&mut self, s: &State<M::T>, dt: M::T) -> Result<Step<M::T>, StepError> {
-        let dtf = dt.to_f64();
-        if !(dtf.is_finite() && dtf > 0.0) {
-            return Err(StepError::BadTimeStep { dt: dtf });
+        if !(dt.is_finite() && dt > M::T::ZERO) {
+            return Err(StepError::BadTimeStep { dt: dt.to_f64() });
         }
         let o = self.eval(s, self.zeta)?;
         let (v, saturated) = saturate(o.v, self.config.v_max);
