@@ -40,13 +40,15 @@
 #[cfg(feature = "std")]
 extern crate std;
 
-/// The generated model (`idapbc codegen --model controller/model/uips.json --float f32
-/// --math libm`). Do not edit: `tests/drift.rs` fails on any difference from a fresh generation.
+/// The generated model (`idapbc codegen --model controller/model/uips.json --float f32`: the
+/// float-only math kernels, no f64 per step). Do not edit: `tests/drift.rs` fails on any
+/// difference from a fresh generation.
 #[rustfmt::skip]
 // rustdoc reads the generated docs' units (`[m]`, `[1]`) as intra-doc links.
 #[allow(missing_docs, rustdoc::broken_intra_doc_links, clippy::all, clippy::pedantic)]
 pub mod uips_f32;
 
+pub mod exchange;
 mod law;
 pub mod velocity;
 
@@ -97,6 +99,14 @@ pub trait Sensors {
     /// Both encoder counts of this sample, latched as close together in time as the hardware
     /// allows.
     fn read(&mut self) -> Result<Counts, SensorFault>;
+
+    /// The sequence number of the sample that [`Sensors::read`] just returned, if the board
+    /// has one (a frame counter of a sensor link, a DMA transfer count): it must grow by
+    /// exactly 1 (wrapping) per period, and a gap or a repeat is [`Fault::MissedSample`].
+    /// `None` (the default) turns the check off.
+    fn sequence(&self) -> Option<u32> {
+        None
+    }
 }
 
 /// The board's motor drive. Called once per control period, from [`ControlLoop::tick`],
@@ -119,6 +129,12 @@ pub enum Fault {
     NonFiniteOutput,
     /// [`Sensors::read`] failed.
     Sensor,
+    /// A count changed by more than [`Config::max_rate`] allows in one period: an encoder
+    /// glitch (a lost or spurious edge burst, a corrupted reading).
+    CountJump,
+    /// The sample's sequence number ([`Sensors::sequence`]) is not the previous one + 1: a
+    /// sample was missed or repeated.
+    MissedSample,
 }
 
 /// What one control period did.
@@ -139,7 +155,8 @@ impl Status {
     }
 
     /// A one-byte code for a status register or telemetry: 0 running, 1 saturated, 2 out of
-    /// domain, 3 non-finite input, 4 non-finite output, 5 sensor fault.
+    /// domain, 3 non-finite input, 4 non-finite output, 5 sensor fault, 6 count jump, 7 missed
+    /// sample.
     pub fn code(self) -> u8 {
         match self {
             Status::Running => 0,
@@ -148,6 +165,8 @@ impl Status {
             Status::Fault(Fault::NonFiniteInput) => 3,
             Status::Fault(Fault::NonFiniteOutput) => 4,
             Status::Fault(Fault::Sensor) => 5,
+            Status::Fault(Fault::CountJump) => 6,
+            Status::Fault(Fault::MissedSample) => 7,
         }
     }
 }
@@ -159,6 +178,8 @@ impl fmt::Display for Fault {
             Fault::NonFiniteInput => "non-finite measurement, rate estimate or zeta",
             Fault::NonFiniteOutput => "the law produced a non-finite voltage or zeta",
             Fault::Sensor => "the encoders could not be read",
+            Fault::CountJump => "an encoder count jumped by more than max_rate allows",
+            Fault::MissedSample => "a sample was missed or repeated (sequence gap)",
         })
     }
 }
@@ -215,15 +236,36 @@ pub struct Config {
     /// The domain guard (rad), in (0, π/2): |θ| ≥ θ_max stops the loop with
     /// [`Fault::OutOfDomain`].
     pub theta_max: f64,
+    /// The largest plausible rate of each encoder channel, in its SI unit per second and in
+    /// the order of [`Counts`]' fields: a count that changes by more than
+    /// `max_rate / (resolution · rate_hz)` (rounded up, at least 1) between two consecutive
+    /// samples is [`Fault::CountJump`]. `f64::INFINITY` turns a channel's check off.
+    pub max_rate: [f64; 2],
 }
 
 impl Config {
     /// The rate filters' default cut-off (Hz). See `docs/firmware.md` for how it was chosen.
     pub const DEFAULT_VELOCITY_CUTOFF_HZ: f64 = 50.0;
 
+    /// The largest count change per period that [`Config::max_rate`] allows on a channel of
+    /// `resolution` (SI units per count): ⌈max_rate / (resolution · rate_hz)⌉, at least 1,
+    /// saturated at `i32::MAX` (no check).
+    pub fn count_limit(&self, max_rate: f64, resolution: f64) -> i32 {
+        let n = libm::ceil(max_rate / (resolution * self.rate_hz));
+        if n >= f64::from(i32::MAX) || n.is_nan() {
+            i32::MAX
+        } else if n < 1.0 {
+            1
+        } else {
+            n as i32
+        }
+    }
+
     /// Encoders of `theta_counts_per_rev` on the pendulum and `x_counts_per_rev` on the motor
     /// shaft (through the pulley of radius `pulley_radius` m), a 12 V supply and saturation,
-    /// θ_max = 1.5 rad, the default cut-off.
+    /// θ_max = 1.5 rad, the default cut-off, and plausible rates of 10 m/s for the cart and
+    /// 50 rad/s for the pendulum (well above what the rig reaches: a jump beyond them is a
+    /// glitch).
     pub fn from_encoders(
         rate_hz: f64,
         theta_counts_per_rev: u32,
@@ -238,6 +280,7 @@ impl Config {
             v_max: 12.0,
             v_supply: 12.0,
             theta_max: 1.5,
+            max_rate: [10.0, 50.0],
         }
     }
 
@@ -273,6 +316,18 @@ impl Config {
         positive("velocity_cutoff_hz", self.velocity_cutoff_hz)?;
         positive("v_max", self.v_max)?;
         positive("v_supply", self.v_supply)?;
+        for (name, r) in [
+            ("max_rate[0]", self.max_rate[0]),
+            ("max_rate[1]", self.max_rate[1]),
+        ] {
+            if !(r > 0.0) {
+                return Err(ParamError {
+                    name,
+                    value: r,
+                    requirement: "> 0 (infinity: no check)",
+                });
+            }
+        }
         if self.velocity_cutoff_hz >= 0.5 * self.rate_hz {
             return Err(ParamError {
                 name: "velocity_cutoff_hz",
@@ -321,6 +376,11 @@ pub struct ControlLoop<L: Law = uips_f32::Model> {
     last: Option<Step<L::T>>,
     fault: Option<Fault>,
     last_error: Option<StepError>,
+    /// [`Config::count_limit`] of each channel.
+    count_limit: Counts,
+    /// The previous sample's counts and sequence number (none after a reset).
+    prev: Option<Counts>,
+    prev_seq: Option<u32>,
 }
 
 /// The firmware's loop, on the f32 generated file.
@@ -366,16 +426,56 @@ where
             last: None,
             fault: None,
             last_error: None,
+            count_limit: Counts {
+                x: config.count_limit(config.max_rate[0], config.x_per_count),
+                theta: config.count_limit(config.max_rate[1], config.theta_per_count),
+            },
+            prev: None,
+            prev_seq: None,
         })
+    }
+
+    /// The sample checks: a sequence gap ([`Fault::MissedSample`]) or a count change beyond
+    /// the channel's limit ([`Fault::CountJump`]) against the previous sample.
+    fn check_sample(&mut self, counts: Counts, seq: Option<u32>) -> Option<Fault> {
+        let missed = matches!((self.prev_seq, seq), (Some(p), Some(s)) if s != p.wrapping_add(1));
+        let jump = self.prev.is_some_and(|p| {
+            let over = |now: i32, before: i32, limit: i32| {
+                now.wrapping_sub(before).unsigned_abs() > limit.unsigned_abs()
+            };
+            over(counts.x, p.x, self.count_limit.x)
+                || over(counts.theta, p.theta, self.count_limit.theta)
+        });
+        self.prev = Some(counts);
+        self.prev_seq = seq;
+        if missed {
+            Some(Fault::MissedSample)
+        } else if jump {
+            Some(Fault::CountJump)
+        } else {
+            None
+        }
     }
 
     /// One control period on counts already read: the command to apply until the next one.
     pub fn step(&mut self, counts: Counts) -> Command<L::T> {
+        self.step_sample(counts, None)
+    }
+
+    /// [`ControlLoop::step`] with the sample's sequence number (see [`Sensors::sequence`]).
+    /// Before the law runs, the sample is checked against the previous one: a sequence gap is
+    /// [`Fault::MissedSample`], a count change beyond [`Config::max_rate`] is
+    /// [`Fault::CountJump`]; both latch like every fault.
+    pub fn step_sample(&mut self, counts: Counts, seq: Option<u32>) -> Command<L::T> {
+        let bad_sample = self.check_sample(counts, seq);
         let x = L::T::from_i32(counts.x) * self.x_per_count;
         let theta = L::T::from_i32(counts.theta) * self.theta_per_count;
         let x_dot = self.x_rate.update(counts.x);
         let theta_dot = self.theta_rate.update(counts.theta);
         self.state = State::new(x, theta, x_dot, theta_dot);
+        if let (None, Some(f)) = (self.fault, bad_sample) {
+            self.fault = Some(f);
+        }
         if let Some(f) = self.fault {
             return Command::off(f);
         }
@@ -411,7 +511,7 @@ where
         actuator: &mut A,
     ) -> Status {
         let command = match sensors.read() {
-            Ok(counts) => self.step(counts),
+            Ok(counts) => self.step_sample(counts, sensors.sequence()),
             Err(SensorFault) => {
                 self.fault = Some(Fault::Sensor);
                 Command::off(Fault::Sensor)
@@ -430,6 +530,8 @@ where
         self.last = None;
         self.fault = None;
         self.last_error = None;
+        self.prev = None;
+        self.prev_seq = None;
     }
 
     /// The state the law saw at the last period: x, θ from the counts, ẋ, θ̇ estimated.

@@ -117,7 +117,12 @@ fn a_wrapping_hardware_counter_gives_the_right_rate() {
 
 #[test]
 fn out_of_domain_latches_zero_volts_until_reset() {
-    let c = cfg();
+    // θ jumps from 0.1 to 1.6 rad in one period here, which the count-jump check would catch
+    // first (`count_jumps_and_missed_samples_latch`): off, to test the domain guard alone.
+    let c = Config {
+        max_rate: [f64::INFINITY; 2],
+        ..cfg()
+    };
     let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &c).unwrap();
     let ok = ctl.step(counts_at(&c, 0.0, 0.1));
     assert!(!ok.status.is_fault());
@@ -307,4 +312,101 @@ fn the_state_is_what_the_law_saw() {
     );
     assert_eq!(ctl.dt(), 1e-3);
     assert!(ctl.law().diagnostics(&s).is_ok());
+}
+
+#[test]
+fn count_jumps_and_missed_samples_latch() {
+    let c = cfg();
+    // At 1 kHz, 4096 counts/rev and 50 rad/s: at most ⌈50 / (1.534e-3 · 1000)⌉ = 33 counts.
+    assert_eq!(c.count_limit(c.max_rate[1], c.theta_per_count), 33);
+    let start = counts_at(&c, 0.0, 0.1);
+    let run = |jump: Counts, seqs: [Option<u32>; 3]| {
+        let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &c).unwrap();
+        let a = ctl.step_sample(start, seqs[0]);
+        let b = ctl.step_sample(jump, seqs[1]);
+        let after = ctl.step_sample(start, seqs[2]);
+        (a, b, after, ctl.fault())
+    };
+    // A jump of exactly the limit is accepted, one count more is a glitch; on either channel.
+    let (_, ok, _, _) = run(
+        Counts {
+            theta: start.theta + 33,
+            ..start
+        },
+        [None; 3],
+    );
+    assert!(!ok.status.is_fault());
+    for jump in [
+        Counts {
+            theta: start.theta + 34,
+            ..start
+        },
+        Counts {
+            theta: start.theta - 34,
+            ..start
+        },
+        Counts {
+            x: start.x + 343,
+            ..start
+        },
+        // A reading whose bytes were overwritten by an f32 NaN (0x7fc0_0000).
+        Counts {
+            theta: 0x7fc0_0000,
+            ..start
+        },
+    ] {
+        let (a, b, after, fault) = run(jump, [None; 3]);
+        assert!(!a.status.is_fault());
+        assert_eq!(
+            b,
+            Command {
+                volts: 0.0,
+                duty: 0.0,
+                status: Status::Fault(Fault::CountJump)
+            }
+        );
+        assert_eq!(b.status.code(), 6);
+        // Latched: the good sample after it still gives 0 V.
+        assert_eq!(after.status, Status::Fault(Fault::CountJump));
+        assert_eq!(after.volts, 0.0);
+        assert_eq!(fault, Some(Fault::CountJump));
+    }
+    // A sequence gap or a repeat is a missed sample; consecutive numbers (wrapping) are fine.
+    let (_, ok, after, _) = run(start, [Some(u32::MAX), Some(0), Some(1)]);
+    assert!(!ok.status.is_fault() && !after.status.is_fault());
+    for seqs in [[Some(7), Some(9), Some(10)], [Some(7), Some(7), Some(8)]] {
+        let (_, b, after, _) = run(start, seqs);
+        assert_eq!(b.status, Status::Fault(Fault::MissedSample));
+        assert_eq!(b.status.code(), 7);
+        assert_eq!(
+            (after.status, after.volts),
+            (Status::Fault(Fault::MissedSample), 0.0)
+        );
+    }
+    // After reset the first sample is not compared with anything.
+    let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &c).unwrap();
+    ctl.step_sample(start, Some(1));
+    assert!(ctl.step_sample(start, Some(5)).status.is_fault());
+    ctl.reset();
+    assert!(!ctl
+        .step_sample(
+            Counts {
+                theta: start.theta + 500,
+                ..start
+            },
+            Some(100)
+        )
+        .status
+        .is_fault());
+    // max_rate is validated by name.
+    let bad = Config {
+        max_rate: [0.0, 50.0],
+        ..c
+    };
+    assert_eq!(
+        ControlLoopF32::new(&Params::DEFAULT, &bad)
+            .unwrap_err()
+            .name,
+        "max_rate[0]"
+    );
 }
