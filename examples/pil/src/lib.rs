@@ -1,0 +1,368 @@
+//! The host side of the processor-in-the-loop exchange (`docs/firmware.md`): spawns the board
+//! firmware (`examples/board-mps2`) in `qemu-system-arm -machine mps2-an386`, and trades one
+//! encoder [`Sample`] for one [`Reply`] (voltage, duty, status, ticks) per control period over
+//! the firmware's semihosting standard input and output.
+//!
+//! ```no_run
+//! use idapbc_firmware::exchange::{Sample, Setup};
+//! use idapbc_pil::Firmware;
+//! # fn setup() -> Setup<18, 2> { unimplemented!() }
+//! let mut fw = Firmware::spawn(&Firmware::default_elf()).unwrap();
+//! fw.setup(&setup()).unwrap();
+//! let r = fw.exchange(&Sample { seq: 0, counts: [0, 65] }).unwrap();
+//! println!("{} V, status {}", r.volts, r.status);
+//! fw.finish().unwrap();
+//! ```
+//!
+//! This module is only the transport: what to send (a fixed sequence, or a plant simulated at
+//! every sample) is the caller's.
+
+#![forbid(unsafe_code)]
+
+use std::fmt;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, ChildStdin, Command, ExitStatus, Stdio};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
+use std::time::Duration;
+
+use idapbc_firmware::exchange::{encode_end, Decoded, Hello, Reply, Sample, Setup, VERSION};
+
+/// What can go wrong on the host side of the exchange.
+#[derive(Debug)]
+pub enum PilError {
+    /// QEMU could not be started (not installed: `scripts/setup-cross.sh`).
+    Spawn {
+        /// The program.
+        program: PathBuf,
+        /// The operating system's reason.
+        message: String,
+    },
+    /// The firmware image does not exist (build it: `scripts/cross.sh`).
+    NoFirmware {
+        /// The path looked at.
+        path: PathBuf,
+    },
+    /// Writing to QEMU failed (it exited).
+    Io {
+        /// What was being done.
+        doing: &'static str,
+        /// The operating system's reason.
+        message: String,
+    },
+    /// The firmware sent nothing within the time-out, or closed its output.
+    NoAnswer {
+        /// What was expected.
+        waiting_for: &'static str,
+        /// QEMU's standard error so far.
+        stderr: String,
+    },
+    /// The firmware's frame was malformed, or of another protocol version or size.
+    Protocol {
+        /// What was wrong.
+        what: String,
+    },
+    /// The firmware refused the set-up (invalid parameters or configuration).
+    SetupRefused,
+}
+
+impl fmt::Display for PilError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            PilError::Spawn { program, message } => {
+                write!(
+                    f,
+                    "cannot start {}: {message} (run scripts/setup-cross.sh)",
+                    program.display()
+                )
+            }
+            PilError::NoFirmware { path } => {
+                write!(
+                    f,
+                    "no firmware image at {} (run scripts/cross.sh)",
+                    path.display()
+                )
+            }
+            PilError::Io { doing, message } => write!(f, "{doing}: {message}"),
+            PilError::NoAnswer {
+                waiting_for,
+                stderr,
+            } => {
+                write!(
+                    f,
+                    "the firmware did not send {waiting_for}; QEMU's stderr: {stderr:?}"
+                )
+            }
+            PilError::Protocol { what } => write!(f, "protocol error: {what}"),
+            PilError::SetupRefused => {
+                f.write_str("the firmware refused the set-up (invalid parameters)")
+            }
+        }
+    }
+}
+
+impl std::error::Error for PilError {}
+
+/// How long to wait for one frame (QEMU starts in well under a second; a period takes
+/// microseconds of host time).
+const TIMEOUT: Duration = Duration::from_secs(20);
+
+/// The firmware running in QEMU, after its [`Hello`].
+pub struct Firmware {
+    child: Child,
+    stdin: Option<ChildStdin>,
+    bytes: Receiver<Vec<u8>>,
+    pending: Vec<u8>,
+    stderr: Receiver<Vec<u8>>,
+    stderr_text: Vec<u8>,
+    hello: Hello,
+    sample_len: usize,
+}
+
+/// The QEMU command line that runs `elf` (everything but the pipes): the mps2-an386 machine
+/// (Cortex-M4 with FPU), semihosting on the process's standard input and output, and
+/// `-icount shift=0` (one instruction per nanosecond of virtual time: deterministic SysTick
+/// counts).
+pub fn qemu_command(elf: &Path) -> Command {
+    let mut c = Command::new(qemu_program());
+    c.args([
+        "-machine",
+        "mps2-an386",
+        "-cpu",
+        "cortex-m4",
+        "-nodefaults",
+        "-display",
+        "none",
+        "-nic",
+        "none",
+        "-semihosting-config",
+        "enable=on,target=native",
+        "-icount",
+        "shift=0",
+        "-kernel",
+    ]);
+    c.arg(elf);
+    c
+}
+
+/// `$IDAPBC_QEMU`, else `qemu-system-arm` on the `PATH`.
+pub fn qemu_program() -> PathBuf {
+    std::env::var_os("IDAPBC_QEMU").map_or_else(|| PathBuf::from("qemu-system-arm"), PathBuf::from)
+}
+
+fn pump(mut r: impl Read + Send + 'static) -> Receiver<Vec<u8>> {
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let mut buf = [0u8; 4096];
+        loop {
+            match r.read(&mut buf) {
+                Ok(0) | Err(_) => break,
+                Ok(n) => {
+                    if tx.send(buf[..n].to_vec()).is_err() {
+                        break;
+                    }
+                }
+            }
+        }
+    });
+    rx
+}
+
+impl Firmware {
+    /// The image that `scripts/cross.sh` builds: `$IDAPBC_BOARD_ELF`, else
+    /// `target/cross/thumbv7em-none-eabihf/release/board` of this workspace.
+    pub fn default_elf() -> PathBuf {
+        std::env::var_os("IDAPBC_BOARD_ELF").map_or_else(
+            || {
+                Path::new(env!("CARGO_MANIFEST_DIR"))
+                    .join("../../target/cross/thumbv7em-none-eabihf/release/board")
+            },
+            PathBuf::from,
+        )
+    }
+
+    /// Starts `elf` in QEMU and reads its [`Hello`].
+    pub fn spawn(elf: &Path) -> Result<Firmware, PilError> {
+        if !elf.is_file() {
+            return Err(PilError::NoFirmware {
+                path: elf.to_path_buf(),
+            });
+        }
+        let mut child = qemu_command(elf)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .map_err(|e| PilError::Spawn {
+                program: qemu_program(),
+                message: e.to_string(),
+            })?;
+        let stdin = child.stdin.take();
+        let out = child.stdout.take().ok_or(PilError::Io {
+            doing: "opening QEMU's standard output",
+            message: "no pipe".into(),
+        })?;
+        let err = child.stderr.take().ok_or(PilError::Io {
+            doing: "opening QEMU's standard error",
+            message: "no pipe".into(),
+        })?;
+        let mut fw = Firmware {
+            child,
+            stdin,
+            bytes: pump(out),
+            pending: Vec::new(),
+            stderr: pump(err),
+            stderr_text: Vec::new(),
+            hello: Hello {
+                version: 0,
+                channels: 0,
+                params: 0,
+            },
+            sample_len: 0,
+        };
+        let frame = fw.read_frame(Hello::LEN, "its hello")?;
+        fw.hello = match Hello::decode(&frame) {
+            Decoded::Frame(h) => h,
+            _ => {
+                return Err(PilError::Protocol {
+                    what: format!("bad hello {frame:02x?}"),
+                })
+            }
+        };
+        if fw.hello.version != VERSION {
+            return Err(PilError::Protocol {
+                what: format!(
+                    "firmware speaks version {}, this host {VERSION}",
+                    fw.hello.version
+                ),
+            });
+        }
+        Ok(fw)
+    }
+
+    /// The firmware's [`Hello`].
+    pub fn hello(&self) -> Hello {
+        self.hello
+    }
+
+    /// Sends the set-up; the firmware's answer must be "accepted".
+    pub fn setup<const P: usize, const N: usize>(
+        &mut self,
+        s: &Setup<P, N>,
+    ) -> Result<(), PilError> {
+        if usize::from(self.hello.params) != P || usize::from(self.hello.channels) != N {
+            return Err(PilError::Protocol {
+                what: format!(
+                    "the firmware has {} parameters and {} channels, the set-up {P} and {N}",
+                    self.hello.params, self.hello.channels
+                ),
+            });
+        }
+        let mut buf = vec![0u8; Setup::<P, N>::LEN];
+        s.encode(&mut buf).ok_or(PilError::Protocol {
+            what: "set-up does not fit".into(),
+        })?;
+        self.write(&buf, "sending the set-up")?;
+        self.sample_len = Sample::<N>::LEN;
+        let r = self.read_reply("the set-up's answer")?;
+        if r.status == 0 {
+            Ok(())
+        } else {
+            Err(PilError::SetupRefused)
+        }
+    }
+
+    /// One period: sends `sample`, returns the firmware's reply.
+    pub fn exchange<const N: usize>(&mut self, sample: &Sample<N>) -> Result<Reply, PilError> {
+        let mut buf = vec![0u8; Sample::<N>::LEN];
+        sample.encode(&mut buf).ok_or(PilError::Protocol {
+            what: "sample does not fit".into(),
+        })?;
+        self.exchange_raw(&buf)
+    }
+
+    /// One period with the frame's bytes as given (to inject corrupted frames); `frame` must
+    /// have the length of a sample frame.
+    pub fn exchange_raw(&mut self, frame: &[u8]) -> Result<Reply, PilError> {
+        if frame.len() != self.sample_len {
+            return Err(PilError::Protocol {
+                what: format!(
+                    "a sample frame is {} bytes, not {}",
+                    self.sample_len,
+                    frame.len()
+                ),
+            });
+        }
+        self.write(frame, "sending a sample")?;
+        self.read_reply("a reply")
+    }
+
+    /// Sends the end frame and waits for QEMU to exit; its exit status (success when the
+    /// firmware stopped normally).
+    pub fn finish(mut self) -> Result<ExitStatus, PilError> {
+        let mut buf = vec![0u8; self.sample_len.max(Hello::LEN)];
+        let n = buf.len();
+        encode_end(&mut buf, n).ok_or(PilError::Protocol {
+            what: "end frame".into(),
+        })?;
+        // QEMU may already have exited after a refused set-up; then the write fails.
+        let _ = self.write(&buf, "sending the end frame");
+        drop(self.stdin.take());
+        self.child.wait().map_err(|e| PilError::Io {
+            doing: "waiting for QEMU",
+            message: e.to_string(),
+        })
+    }
+
+    fn write(&mut self, bytes: &[u8], doing: &'static str) -> Result<(), PilError> {
+        let stdin = self.stdin.as_mut().ok_or(PilError::Io {
+            doing,
+            message: "closed".into(),
+        })?;
+        stdin
+            .write_all(bytes)
+            .and_then(|()| stdin.flush())
+            .map_err(|e| PilError::Io {
+                doing,
+                message: e.to_string(),
+            })
+    }
+
+    fn read_reply(&mut self, waiting_for: &'static str) -> Result<Reply, PilError> {
+        let frame = self.read_frame(Reply::LEN, waiting_for)?;
+        match Reply::decode(&frame) {
+            Decoded::Frame(r) => Ok(r),
+            _ => Err(PilError::Protocol {
+                what: format!("bad reply {frame:02x?}"),
+            }),
+        }
+    }
+
+    fn read_frame(&mut self, len: usize, waiting_for: &'static str) -> Result<Vec<u8>, PilError> {
+        while self.pending.len() < len {
+            match self.bytes.recv_timeout(TIMEOUT) {
+                Ok(b) => self.pending.extend_from_slice(&b),
+                Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => {
+                    while let Ok(e) = self.stderr.try_recv() {
+                        self.stderr_text.extend_from_slice(&e);
+                    }
+                    return Err(PilError::NoAnswer {
+                        waiting_for,
+                        stderr: String::from_utf8_lossy(&self.stderr_text).into_owned(),
+                    });
+                }
+            }
+        }
+        Ok(self.pending.drain(..len).collect())
+    }
+}
+
+impl Drop for Firmware {
+    fn drop(&mut self) {
+        // A firmware that is still running (a failed test) is stopped; QEMU is our child.
+        if let Ok(None) = self.child.try_wait() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}

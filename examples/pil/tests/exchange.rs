@@ -1,0 +1,224 @@
+//! The firmware in QEMU (`examples/board-mps2` on the mps2-an386, a Cortex-M4F) against the
+//! host build of the same f32 `ControlLoop`, sample by sample, without a plant: a fixed
+//! sequence of encoder counts goes in, and the voltages, duties and statuses that come back
+//! must be the host's, bit for bit. Then the faults through the exchange: a count jump, a
+//! missed sample, a corrupted frame and a reading overwritten by a NaN's bits, each a latched
+//! `Status::Fault` with 0 V.
+//!
+//! Needs the cross build (`scripts/cross.sh`) and qemu-system-arm (`scripts/setup-cross.sh`).
+//! Without them it prints `skipped: <why>` and passes, unless `IDAPBC_PIL_REQUIRED=1` (set by
+//! `scripts/test.sh` after a successful cross build), when it fails.
+
+use idapbc_firmware::exchange::{Sample, Setup};
+use idapbc_firmware::uips_f32::Params;
+use idapbc_firmware::{Config, ControlLoopF32, Counts, Status};
+use idapbc_pil::Firmware;
+
+const P: usize = Params::NAMES.len();
+
+fn firmware() -> Option<Firmware> {
+    let required = std::env::var_os("IDAPBC_PIL_REQUIRED").is_some_and(|v| v == "1");
+    match Firmware::spawn(&Firmware::default_elf()) {
+        Ok(fw) => Some(fw),
+        Err(e) if !required => {
+            println!("skipped: {e}");
+            None
+        }
+        Err(e) => panic!("IDAPBC_PIL_REQUIRED=1 but: {e}"),
+    }
+}
+
+fn config() -> Config {
+    Config::rig(1000.0)
+}
+
+fn setup() -> Setup<P, 2> {
+    Setup::new(Params::DEFAULT.to_array(), &config())
+}
+
+/// A swing through the domain, 2 s at 1 kHz: the cart 0.1 m out and back, the pendulum from
+/// 0.8 rad in a decaying oscillation, a few counts of noise; it saturates at the start.
+fn counts(c: &Config, n: usize) -> Vec<[i32; 2]> {
+    (0..n)
+        .map(|k| {
+            let t = k as f64 * c.dt();
+            let x = 0.1 * (2.0 * t).cos();
+            let th = 0.8 * (-1.5 * t).exp() * (12.0 * t).cos();
+            // A deterministic ±2-count dither.
+            let d = ((k * 7919) % 5) as i32 - 2;
+            [
+                (x / c.x_per_count).round() as i32 + d,
+                (th / c.theta_per_count).round() as i32 - d,
+            ]
+        })
+        .collect()
+}
+
+#[test]
+fn qemu_firmware_gives_the_host_loops_bits() {
+    let Some(mut fw) = firmware() else { return };
+    assert_eq!(
+        (fw.hello().channels, usize::from(fw.hello().params)),
+        (2, P)
+    );
+    let s = setup();
+    fw.setup(&s).unwrap();
+    let c = s.loop_config();
+    let mut host = ControlLoopF32::new(&Params::from_array(s.params), &c).unwrap();
+    let seq = counts(&c, 2000);
+    let (mut saturated, mut ticks) = (0, Vec::new());
+    for (k, n) in seq.iter().enumerate() {
+        let r = fw
+            .exchange(&Sample {
+                seq: k as u32,
+                counts: *n,
+            })
+            .unwrap();
+        let h = host.step_sample(
+            Counts {
+                x: n[0],
+                theta: n[1],
+            },
+            Some(k as u32),
+        );
+        assert_eq!(r.seq, k as u32);
+        assert_eq!(
+            (r.volts.to_bits(), r.duty.to_bits(), r.status),
+            (h.volts.to_bits(), h.duty.to_bits(), h.status.code()),
+            "period {k}: QEMU {} V (status {}), host {} V ({:?})",
+            r.volts,
+            r.status,
+            h.volts,
+            h.status
+        );
+        assert!(!h.status.is_fault(), "period {k}: {:?}", h.status);
+        saturated += usize::from(h.status == Status::Saturated);
+        ticks.push(r.ticks);
+    }
+    assert!(
+        saturated > 0 && saturated < seq.len(),
+        "the run must saturate, then not: {saturated}"
+    );
+    assert!(fw.finish().unwrap().success());
+    ticks.sort_unstable();
+    println!(
+        "{} periods bit-identical ({} saturated); SysTick ticks per tick(): median {}, max {}",
+        seq.len(),
+        saturated,
+        ticks[ticks.len() / 2],
+        ticks[ticks.len() - 1]
+    );
+}
+
+/// Runs `good` periods of the fixed sequence, then `bad` (the fault), then `after` good
+/// periods; returns the statuses and voltages of the replies from the fault on.
+fn faulted(
+    bad: impl FnOnce(&mut Firmware, u32, [i32; 2]) -> idapbc_firmware::exchange::Reply,
+) -> Option<Vec<(u8, f32)>> {
+    let mut fw = firmware()?;
+    fw.setup(&setup()).unwrap();
+    let c = config();
+    let seq = counts(&c, 400);
+    for (k, n) in seq.iter().take(200).enumerate() {
+        let r = fw
+            .exchange(&Sample {
+                seq: k as u32,
+                counts: *n,
+            })
+            .unwrap();
+        assert!(r.status <= 1, "period {k}: status {}", r.status);
+    }
+    let mut out = vec![{
+        let r = bad(&mut fw, 200, seq[200]);
+        (r.status, r.volts)
+    }];
+    for (k, n) in seq.iter().enumerate().skip(201) {
+        let r = fw
+            .exchange(&Sample {
+                seq: k as u32,
+                counts: *n,
+            })
+            .unwrap();
+        out.push((r.status, r.volts));
+    }
+    assert!(fw.finish().unwrap().success());
+    Some(out)
+}
+
+/// Every reply from the fault on: status `code`, exactly 0 V.
+fn assert_latched(out: &[(u8, f32)], code: u8, what: &str) {
+    for (k, &(st, v)) in out.iter().enumerate() {
+        assert_eq!(
+            (st, v.to_bits()),
+            (code, 0),
+            "{what}: period {} after the fault",
+            k
+        );
+    }
+    println!(
+        "{what}: status {code} and 0 V for all {} periods from the fault on",
+        out.len()
+    );
+}
+
+#[test]
+fn a_count_jump_latches_a_fault() {
+    // 40 counts on θ in one period (61 mrad in 1 ms: 61 rad/s, above the 50 rad/s limit).
+    let Some(out) = faulted(|fw, k, n| {
+        fw.exchange(&Sample {
+            seq: k,
+            counts: [n[0], n[1] + 40],
+        })
+        .unwrap()
+    }) else {
+        return;
+    };
+    assert_latched(&out, 6, "count jump");
+}
+
+#[test]
+fn a_missed_sample_latches_a_fault() {
+    // Sample 200 never arrives: the firmware gets 201 after 199.
+    let Some(out) = faulted(|fw, _, _| {
+        fw.exchange(&Sample {
+            seq: 201,
+            counts: counts(&config(), 202)[201],
+        })
+        .unwrap()
+    }) else {
+        return;
+    };
+    assert_latched(&out, 7, "missed sample");
+}
+
+#[test]
+fn a_corrupted_frame_latches_a_sensor_fault() {
+    // One bit of a count flipped in transit: the frame check fails, the reading is not used.
+    let Some(out) = faulted(|fw, k, n| {
+        let mut buf = [0u8; Sample::<2>::LEN];
+        Sample { seq: k, counts: n }.encode(&mut buf).unwrap();
+        buf[13] ^= 0x10;
+        fw.exchange_raw(&buf).unwrap()
+    }) else {
+        return;
+    };
+    assert_latched(&out, 5, "corrupted frame");
+}
+
+#[test]
+fn a_reading_overwritten_by_a_nan_latches_a_fault() {
+    // The θ count's four bytes hold an f32 NaN (0x7fc0_0000), with a valid frame check (the
+    // corruption happened before the frame was made): as a count it is a jump of 2^31 - 2^22
+    // counts. Counts are integers, so no NaN reaches the law through them.
+    let nan_bits = f32::NAN.to_bits() as i32;
+    let Some(out) = faulted(|fw, k, n| {
+        fw.exchange(&Sample {
+            seq: k,
+            counts: [n[0], nan_bits],
+        })
+        .unwrap()
+    }) else {
+        return;
+    };
+    assert_latched(&out, 6, "NaN reading");
+}
