@@ -59,15 +59,19 @@ fn reduce_pio2(x: f32) -> (f32, f32, u32) {
     let big = x * FRAC_2_PI + MAGIC;
     let q = big.to_bits() & 3;
     let k = big - MAGIC;
-    // x − k·PIO2_1 and k·PIO2_2 are exact; their difference's rounding error e2 is exact too
-    // (Fast2Sum, or 0 when the difference is exact).
+    // Cody–Waite: x − k·PIO2_1 and the products k·PIO2_{2,3} are exact; each of the next two
+    // subtractions is exact when r is small (Sterbenz), and otherwise its rounding error e is
+    // recovered exactly (Fast2Sum); the errors and the last, tiny part go into r_lo.
     let t1 = x - k * PIO2_1;
     let p2 = k * PIO2_2;
     let r2 = t1 - p2;
     let e2 = (t1 - r2) - p2;
-    let lo = e2 - k * PIO2_3 - k * PIO2_4;
-    let r = r2 + lo;
-    let r_lo = (r2 - r) + lo;
+    let p3 = k * PIO2_3;
+    let r3 = r2 - p3;
+    let e3 = (r2 - r3) - p3;
+    let lo = (e2 + e3) - k * PIO2_4;
+    let r = r3 + lo;
+    let r_lo = (r3 - r) + lo;
     (r, r_lo, q)
 }
 
@@ -235,6 +239,11 @@ const A5: f32 = -6.451509e-2;
 pub fn atan(x: f32) -> f32 {
     let sign = x.to_bits() & 0x8000_0000;
     let a = f32::from_bits(x.to_bits() & 0x7fff_ffff);
+    // |x| < 2^-13: atan x rounds to x (|atan x − x| < |x|³/3 < half an ulp of x), and the
+    // polynomial would only compute subnormal squares.
+    if a < 1.220_703_1e-4 {
+        return x;
+    }
     // atan a = off + atan t, |t| ≤ tan(π/8).
     let (t, hi, lo) = if a > TAN_3PI_8 {
         (-1.0 / a, PIO2_HI, PIO2_LO)

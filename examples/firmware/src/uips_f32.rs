@@ -2163,9 +2163,12 @@ mod kernels {
         let p2 = k * PIO2_2;
         let r2 = t1 - p2;
         let e2 = (t1 - r2) - p2;
-        let lo = e2 - k * PIO2_3 - k * PIO2_4;
-        let r = r2 + lo;
-        let r_lo = (r2 - r) + lo;
+        let p3 = k * PIO2_3;
+        let r3 = r2 - p3;
+        let e3 = (r2 - r3) - p3;
+        let lo = (e2 + e3) - k * PIO2_4;
+        let r = r3 + lo;
+        let r_lo = (r3 - r) + lo;
         (r, r_lo, q)
     }
     /// sin(r + r_lo) for |r| ≤ π/4 (with z = r²): sin r + r_lo cos r, cos r ≈ 1.
