@@ -1,6 +1,6 @@
 """CasADi's own generated C for `iida_step`, for the benchmarks (never committed).
 
-    python bench/casadi_c.py --out DIR
+    python bench/casadi_c.py --out DIR [--float]
 
 Builds the design with ``idapbc_design.uips.build()`` (the same SX expressions that
 ``controller/model/uips.json`` is exported from), and writes into DIR:
@@ -13,6 +13,9 @@ Builds the design with ``idapbc_design.uips.build()`` (the same SX expressions t
     same with its parameter-only part taken out by CasADi's own ``extract_parametric``
     (``pre`` once, ``step_hoisted`` per step);
 * ``stats.txt``: ``key=value`` lines (instruction and op counts), read by ``bench/build.rs``.
+
+With ``--float``, ``casadi_real`` is ``float`` (CasADi's ``CodeGenerator`` option), for the
+Cortex-M4F benchmark (``bench/m4/run.sh``); the C is otherwise as CasADi writes it.
 
 The input order is the JSON's: x = (x, theta, x_dot, theta_dot, zeta), p in the order of
 ``Params::NAMES``. Both functions are built with ``cse`` on, as the JSON export is.
@@ -29,8 +32,21 @@ sys.path.insert(0, str(HERE.parent / "python-design"))
 
 import casadi as ca  # noqa: E402
 
+# The one place that knows the design package's layout (it is about to become generic).
 from idapbc_design import uips  # noqa: E402
 from idapbc_design.symbols import PARAMETERS  # noqa: E402
+
+
+def design_iida_step():
+    """(x, p, outputs, output names) of the design's ``iida_step``: x the JSON inputs, p the
+    parameters in ``Params::NAMES`` order."""
+    design = uips.build()
+    s = design.s
+    fn = next(f for f in design.functions if f.name == "iida_step")
+    x = ca.vertcat(*[s[n] for n in fn.inputs])
+    p = ca.vertcat(*[s[q.name] for q in PARAMETERS])
+    outs = [ca.densify(e) for _, e in fn.outputs]
+    return x, p, outs, [n for n, _ in fn.outputs]
 
 NON_OPS = ("OP_INPUT", "OP_OUTPUT", "OP_CONST", "OP_PARAMETER")
 
@@ -62,15 +78,10 @@ def stats(prefix: str, f: ca.Function) -> list[str]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--float", action="store_true", help="casadi_real = float")
     args = ap.parse_args(argv)
 
-    design = uips.build()
-    s = design.s
-    fn = next(f for f in design.functions if f.name == "iida_step")
-    x = ca.vertcat(*[s[n] for n in fn.inputs])
-    p = ca.vertcat(*[s[q.name] for q in PARAMETERS])
-    outs = [ca.densify(e) for _, e in fn.outputs]
-    out_names = [n for n, _ in fn.outputs]
+    x, p, outs, out_names = design_iida_step()
     opts = {"cse": True}
     full = ca.Function("casadi_iida_step", [x, p], outs, ["x", "p"], out_names, opts)
 
@@ -81,7 +92,10 @@ def main(argv: list[str] | None = None) -> int:
     hoisted = ca.Function("casadi_iida_step_hoisted", [x, p, e], step_outs, ["x", "p", "e"], out_names, opts)
 
     args.out.mkdir(parents=True, exist_ok=True)
-    cg = ca.CodeGenerator("iida_step_casadi.c", {"with_header": True})
+    cg_opts = {"with_header": True}
+    if args.float:
+        cg_opts["casadi_real"] = "float"
+    cg = ca.CodeGenerator("iida_step_casadi.c", cg_opts)
     for f in (full, pre, hoisted):
         cg.add(f)
     cg.generate(str(args.out) + "/")
