@@ -60,11 +60,27 @@ fn checked_in_file_says_it_is_generated_f32_kernels() {
     assert!(head[1].contains("float f32, math kernels"), "{head:?}");
     // The float-only kernels, and no f64 libm call outside `Hoisted::new`.
     assert!(CHECKED_IN.contains("mod kernels {"));
-    for f64_call in ["::libm::sin(", "::libm::cos(", "::libm::log(", "::libm::sincos("] {
+    for f64_call in [
+        "::libm::sin(",
+        "::libm::cos(",
+        "::libm::log(",
+        "::libm::sincos(",
+    ] {
         let per_step = CHECKED_IN.split("impl Model {").nth(1).unwrap_or("");
-        assert!(!per_step.contains(f64_call), "{f64_call} in the per-step code");
+        assert!(
+            !per_step.contains(f64_call),
+            "{f64_call} in the per-step code"
+        );
     }
-    for f32_call in ["::libm::sinf(", "::libm::cosf(", "::libm::logf(", "::libm::sincosf("] {
-        assert!(!CHECKED_IN.contains(f32_call), "{f32_call}: the libm crate's, not a kernel");
+    for f32_call in [
+        "::libm::sinf(",
+        "::libm::cosf(",
+        "::libm::logf(",
+        "::libm::sincosf(",
+    ] {
+        assert!(
+            !CHECKED_IN.contains(f32_call),
+            "{f32_call}: the libm crate's, not a kernel"
+        );
     }
 }
