@@ -3,7 +3,7 @@
 //!
 //! | name | what |
 //! |---|---|
-//! | `generated_f64_libm`, `generated_f32_libm` | the product: `controller::model::{f64,f32}::Model::iida_step` |
+//! | `generated_f64_libm`, `generated_f32_libm` | the product: `controller::model::{f64,f32}::Model::iida_step` (f64: libm; f32: since the f32 kernels, `Math::Kernels`, its default) |
 //! | `generated_f64_std`, `generated_f32_std` | the same JSON expanded with `math = std` ([`gen_std`]) |
 //! | `generated_f64_recip`, `generated_f32_recip` | the same JSON with the opt-in, inexact `reciprocals` pass ([`gen_fast`]) |
 //! | `nalgebra_f64` | [`handwritten::iida_step`], the law written by hand from the spec |
@@ -94,7 +94,7 @@ pub fn states_f32(n: usize) -> Vec<[f32; 5]> {
 pub struct Impls {
     /// The product, f64, libm.
     pub gen_f64: controller::model::f64::Model,
-    /// The product, f32, libm.
+    /// The product, f32 (its default math: the float-only kernels).
     pub gen_f32: controller::model::f32::Model,
     /// `math = std`, f64.
     pub std_f64: gen_std::f64::Model,
