@@ -89,7 +89,7 @@ fn audit(src: &str) -> Audit {
 fn generated_code_has_no_heap_indexing_unwrap_or_unsafe() {
     for (json, name) in [(uips(), "uips"), (TINY.as_bytes().to_vec(), "tiny")] {
         for float in [Float::F64, Float::F32] {
-            for math in [Math::Libm, Math::Std] {
+            for math in [Math::Libm, Math::Std, Math::Kernels] {
                 let src = gen(&json, float, math);
                 let a = audit(&src);
                 assert_eq!(a.index_exprs, 0, "{name}");
@@ -103,7 +103,7 @@ fn generated_code_has_no_heap_indexing_unwrap_or_unsafe() {
                         "{name} {float:?} {math:?}: a path contains {banned}"
                     );
                 }
-                if math == Math::Libm {
+                if math != Math::Std {
                     assert!(
                         a.paths.iter().all(|p| !p.starts_with(":: std")),
                         "{name}: libm code uses std"
@@ -402,4 +402,56 @@ fn libm_sincos_is_bitwise_sin_and_cos() {
         let (s, c) = libm::sincos(x);
         assert!(same(s, libm::sin(x)) && same(c, libm::cos(x)), "{x:e}");
     }
+}
+
+const ALL_OPS: &str = include_str!("fixtures/all_ops.json");
+
+/// f32 with `Math::Kernels`: sin, cos (fused), log and atan go to the emitted module
+/// `kernels`, every other math op to libm's f32 function; the module holds only what is
+/// called; f64 code and the hoisted values are libm's.
+#[test]
+fn kernels_replace_libm_for_their_ops_only() {
+    let k = gen(ALL_OPS.as_bytes(), Float::F32, Math::Kernels);
+    let l = gen(ALL_OPS.as_bytes(), Float::F32, Math::Libm);
+    assert!(k.contains("mod kernels {"));
+    for call in ["kernels::sincos(", "kernels::log(", "kernels::atan("] {
+        assert!(k.contains(call), "{call}");
+    }
+    for libm in ["::libm::sincosf(", "::libm::logf(", "::libm::atanf("] {
+        assert!(l.contains(libm), "{libm} with libm");
+    }
+    for gone in [
+        "::libm::sinf(",
+        "::libm::cosf(",
+        "::libm::sincosf(",
+        "::libm::logf(",
+        "::libm::atanf(",
+    ] {
+        assert!(!k.contains(gone), "{gone} with kernels");
+    }
+    // The ops without a kernel keep libm's f32 function.
+    for kept in [
+        "::libm::sqrtf(",
+        "::libm::tanf(",
+        "::libm::expf(",
+        "::libm::powf(",
+    ] {
+        assert!(l.contains(kept) && k.contains(kept), "{kept}");
+    }
+    // Only the kernels used: the uips model calls sincos and log, never atan.
+    let u = gen(&uips(), Float::F32, Math::Kernels);
+    assert!(u.contains("pub fn sincos(") && u.contains("pub fn log("));
+    assert!(!u.contains("pub fn atan("), "an unused kernel is emitted");
+    // f64: no kernels (the same code as libm, up to the header's name of the math).
+    let k64 = gen(&uips(), Float::F64, Math::Kernels);
+    let l64 = gen(&uips(), Float::F64, Math::Libm);
+    assert!(!k64.contains("mod kernels"));
+    assert_eq!(
+        k64.lines().skip(4).collect::<Vec<_>>(),
+        l64.lines().skip(4).collect::<Vec<_>>()
+    );
+    // The default math of f32 is the kernels, of f64 libm.
+    assert_eq!(Math::default_for(Float::F32), Math::Kernels);
+    assert_eq!(Math::default_for(Float::F64), Math::Libm);
+    assert_eq!("kernels".parse::<Math>(), Ok(Math::Kernels));
 }

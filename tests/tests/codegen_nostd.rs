@@ -46,7 +46,8 @@ fn standalone_file_builds_in_a_no_std_crate() {
             &Options {
                 emit: EmitOptions {
                     float,
-                    math: Math::Libm,
+                    // f32: the float-only kernels, its default.
+                    math: Math::default_for(float),
                 },
                 ..Options::default()
             },
