@@ -18,6 +18,9 @@ const ATAN_ULP: f64 = 1.93;
 const SMALL: f64 = 1.0 / 1024.0;
 
 fn sin_series(x: f64) -> f64 {
+    if x == 0.0 {
+        return x; // sin(±0) = ±0 (the series' sum would turn −0 into +0)
+    }
     let z = x * x;
     x + x * z * (-1.0 / 6.0 + z * (1.0 / 120.0 + z * (-1.0 / 5040.0)))
 }
@@ -28,6 +31,9 @@ fn cos_series(x: f64) -> f64 {
 }
 
 fn atan_series(x: f64) -> f64 {
+    if x == 0.0 {
+        return x; // atan(±0) = ±0
+    }
     let z = x * x;
     x + x * z * (-1.0 / 3.0 + z * (1.0 / 5.0 + z * (-1.0 / 7.0 + z * (1.0 / 9.0))))
 }

@@ -2183,17 +2183,24 @@ mod kernels {
         let w = 1.0 - hz;
         w + ((((1.0 - w) - hz) + z * z * (C1 + z * (C2 + z * C3))) - r * r_lo)
     }
-    /// |x| ≤ `SINCOS_MAX`, as a bit test (false for NaN).
+    /// The bits of 2^-12: below it, sin x rounds to x and cos x to 1.
+    const SINCOS_TINY_BITS: u32 = 0x3980_0000;
+    /// 2^-12 ≤ |x| ≤ `SINCOS_MAX`, as one unsigned compare on the bits (false for NaN).
     #[inline(always)]
     fn sincos_in_range(x: f32) -> bool {
-        (x.to_bits() & 0x7fff_ffff) <= SINCOS_MAX.to_bits()
+        (x.to_bits() & 0x7fff_ffff).wrapping_sub(SINCOS_TINY_BITS)
+            <= SINCOS_MAX.to_bits() - SINCOS_TINY_BITS
     }
-    /// (sin x, cos x) outside the accurate domain: NaN for NaN and ±∞; otherwise the same
-    /// reduction with k rounded by a saturating conversion and r clamped to [−π/4, π/4], so both
-    /// values are finite and in [−1, 1] (but inaccurate).
+    /// (sin x, cos x) off the main path. |x| < 2^-12: (x, 1), the correctly rounded values
+    /// (|sin x − x| ≤ |x|³/6 and x²/2 are below half an ulp). NaN and ±∞: NaN. A finite
+    /// |x| > `SINCOS_MAX`: the same reduction with k rounded by a saturating conversion and r
+    /// clamped to [−π/4, π/4], so both values are finite and in [−1, 1] (but inaccurate).
     #[cold]
     #[inline(never)]
     fn sincos_wide(x: f32) -> (f32, f32) {
+        if x.to_bits() & 0x7fff_ffff < SINCOS_TINY_BITS {
+            return (x, 1.0);
+        }
         if x.to_bits() & 0x7fff_ffff >= 0x7f80_0000 {
             return (f32::NAN, f32::NAN);
         }
