@@ -1,14 +1,18 @@
 #!/usr/bin/env bash
-# Every test: the Python design tests, the drift check of the committed JSON, the Cortex-M4F
-# cross build of the firmware (when scripts/setup-cross.sh can install its tools), and cargo test
-# (with the QEMU exchange test of the firmware and the exhaustive tests of the f32 kernels).
+# Every test: the Python design tests, the drift check of every committed model JSON, the
+# Cortex-M4F cross build of the firmware (when scripts/setup-cross.sh can install its tools),
+# and cargo test for the whole workspace (with the QEMU exchange test of the firmware and the
+# exhaustive tests of the f32 kernels).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup-python.sh
 echo "== pytest (python-design)"
 .venv/bin/python -m pytest -q python-design
-echo "== drift check: controller/model/uips.json against a fresh generation"
-(cd python-design && ../.venv/bin/python -m idapbc_design --model uips --quiet --check ../controller/model/uips.json)
+echo "== drift check: every controller/model/<system>.json against a fresh generation"
+for json in controller/model/*.json; do
+  system=$(basename "$json" .json)
+  (cd python-design && ../.venv/bin/python -m idapbc_design --model "$system" --quiet --check "../$json")
+done
 echo "== drift check: the f32 kernels' constants (codegen/src/kernels/f32.rs) against a fresh fit"
 .venv/bin/python codegen/src/kernels/fit.py --check codegen/src/kernels/f32.rs | tail -1
 echo "== cross build of the firmware for the Cortex-M4F (thumbv7em-none-eabihf), no-f64 check"

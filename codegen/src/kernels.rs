@@ -31,6 +31,15 @@ use crate::error::Error;
 use crate::ir::{Node, UnOp};
 use crate::Program;
 
+// The same lints as the module emitted into generated files (`module` below): the constants are
+// exact splits and fitted coefficients written to the last digit, and the comparisons are
+// negated on purpose (a NaN takes the branch).
+#[allow(
+    clippy::excessive_precision,
+    clippy::unreadable_literal,
+    clippy::neg_cmp_op_on_partial_ord,
+    clippy::approx_constant
+)]
 pub mod f32;
 
 /// The source of [`f32`], copied into generated files.
@@ -109,6 +118,7 @@ pub(crate) fn module(program: &Program, opts: &EmitOptions) -> Result<TokenStrea
             clippy::excessive_precision,
             clippy::unreadable_literal,
             clippy::neg_cmp_op_on_partial_ord,
+            clippy::approx_constant,
             clippy::cast_possible_truncation,
             clippy::cast_possible_wrap,
             clippy::cast_sign_loss,

@@ -15,14 +15,19 @@ pub trait Real:
     + 'static
 {
     const ZERO: Self;
+    const ONE: Self;
     fn from_f64(v: f64) -> Self;
     fn to_f64(self) -> f64;
     fn is_finite(self) -> bool;
+    /// In the type itself (never through [`Real::to_f64`]: an f64 comparison is a soft-double
+    /// call on an FPU without double precision).
+    fn is_nan(self) -> bool;
     fn abs(self) -> Self;
 }
 
 impl Real for f64 {
     const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
     #[inline]
     fn from_f64(v: f64) -> Self {
         v
@@ -36,6 +41,10 @@ impl Real for f64 {
         f64::is_finite(self)
     }
     #[inline]
+    fn is_nan(self) -> bool {
+        f64::is_nan(self)
+    }
+    #[inline]
     fn abs(self) -> Self {
         libm::fabs(self)
     }
@@ -43,6 +52,7 @@ impl Real for f64 {
 
 impl Real for f32 {
     const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
     #[inline]
     fn from_f64(v: f64) -> Self {
         v as f32
@@ -57,6 +67,10 @@ impl Real for f32 {
     #[inline]
     fn is_finite(self) -> bool {
         f32::is_finite(self)
+    }
+    #[inline]
+    fn is_nan(self) -> bool {
+        f32::is_nan(self)
     }
     #[inline]
     fn abs(self) -> Self {

@@ -7,6 +7,12 @@
 #![allow(rustdoc::broken_intra_doc_links)]
 
 #[path = "../../src/kernels/f32.rs"]
+#[allow(
+    clippy::excessive_precision,
+    clippy::unreadable_literal,
+    clippy::neg_cmp_op_on_partial_ord,
+    clippy::approx_constant
+)]
 pub mod f32;
 
 /// The error of `got` against the exact value `exact` (an f64 approximation of it), in ulps of

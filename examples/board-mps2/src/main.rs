@@ -1,13 +1,19 @@
-//! The example firmware on QEMU's mps2-an386 (a Cortex-M4 with FPU): `ControlLoopF32` (the
-//! generated f32 iIDA-PBC of `examples/firmware`) fed one encoder sample per control period by
-//! the host, over ARM semihosting (`docs/firmware.md`, "Processor in the loop on QEMU").
+//! The example firmware on QEMU's mps2-an386 (a Cortex-M4 with FPU): the firmware's
+//! `ControlLoop` on a generated f32 file of `examples/firmware/src/systems/`, fed one encoder
+//! sample per control period by the host, over ARM semihosting (`docs/firmware.md`, "Processor
+//! in the loop on QEMU").
 //!
-//! 1. Sends [`Hello`] (protocol version, channels, parameters).
-//! 2. Reads [`Setup`] (the model's parameters and the loop's `Config`), builds the loop and
-//!    answers with a [`Reply`] of status 0 (accepted) or 255 (refused: invalid parameters).
+//! The image holds every system of the controller crate's list (`controller::with_systems!`);
+//! the host picks one at set-up. A real board builds only its own system's loop (one
+//! `ControlLoop<Model>`): this one holds them all so that a single image serves every PIL run.
+//!
+//! 1. Sends [`Hello`] (protocol version, channels, the systems with their parameter counts).
+//! 2. Reads [`Setup`] (the system, its model's parameters and the loop's `Config`), builds the
+//!    loop and answers with a [`Reply`] of status [`SETUP_ACCEPTED`], [`SETUP_UNKNOWN_SYSTEM`]
+//!    or [`SETUP_REFUSED`] (invalid parameters or configuration).
 //! 3. Per period: reads a [`Sample`], runs `ControlLoop::tick` with it (the frame's sequence
 //!    number feeds the missed-sample check; a corrupt frame is a sensor fault), and answers
-//!    with the command applied, its status and the SysTick ticks of the tick.
+//!    with the command applied, the law's ζ and u1, its status and the SysTick ticks of the tick.
 //! 4. Exits through semihosting (status 0) on the end frame or when the host closes the link.
 //!
 //! The board layer is the two traits of `idapbc_firmware`: [`HostSensors`] (the sample the
@@ -22,14 +28,16 @@ mod semihost;
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::debug;
-use idapbc_firmware::exchange::{Decoded, Hello, Reply, Sample, Setup, VERSION};
-use idapbc_firmware::uips_f32::Params;
-use idapbc_firmware::{Actuator, Command, ControlLoopF32, Counts, SensorFault, Sensors};
+use idapbc_firmware::exchange::{
+    name_bytes, name_str, Decoded, Hello, Reply, Sample, Setup, SetupHead, SystemInfo, MAX_SYSTEMS,
+    SETUP_ACCEPTED, SETUP_REFUSED, SETUP_UNKNOWN_SYSTEM,
+};
+use idapbc_firmware::{Actuator, Command, ControlLoop, Counts, Law, SensorFault, Sensors, Status};
 
-/// Encoder channels (x, θ).
+/// Encoder channels (the two configuration coordinates).
 const N: usize = 2;
-/// The model's parameters.
-const P: usize = Params::NAMES.len();
+/// The largest set-up frame this board reads (a model of up to 200 parameters).
+const SETUP_MAX: usize = 1024;
 
 /// The sample of this period, as the host sent it.
 pub struct HostSensors {
@@ -77,82 +85,91 @@ fn send(link: &mut semihost::Link, reply: &Reply) {
     }
 }
 
-/// One control period: `ControlLoop::tick`. Its own symbol, so that `scripts/no-f64.py` can
-/// check on the disassembly that nothing it reaches is a soft-double routine.
-#[no_mangle]
-#[inline(never)]
-pub fn board_period(
-    ctl: &mut ControlLoopF32,
-    sensors: &mut HostSensors,
-    drive: &mut HostDrive,
-) -> idapbc_firmware::Status {
-    ctl.tick(sensors, drive)
+/// One control period of each system: `ControlLoop::tick`, under its own symbol
+/// `board_period_<system>`, so that `scripts/no-f64.py` can check on the disassembly that
+/// nothing it reaches is a soft-double routine.
+macro_rules! periods {
+    ($($name:ident),*) => {
+        $(
+            mod $name {
+                use super::{HostDrive, HostSensors};
+                use idapbc_firmware::{ControlLoop, Status};
+
+                pub type Model = idapbc_firmware::systems::$name::Model;
+
+                #[export_name = concat!("board_period_", stringify!($name))]
+                #[inline(never)]
+                pub fn period(
+                    ctl: &mut ControlLoop<Model>,
+                    sensors: &mut HostSensors,
+                    drive: &mut HostDrive,
+                ) -> Status {
+                    ctl.tick(sensors, drive)
+                }
+            }
+        )*
+
+        /// The systems of this image, in the controller's order.
+        const SYSTEMS: &[(&str, usize)] = &[
+            $((stringify!($name), idapbc_firmware::systems::$name::Params::NAMES.len())),*
+        ];
+
+        /// Runs the system the set-up names (its head already read).
+        fn dispatch(link: &mut semihost::Link, head: &SetupHead, raw: &[u8]) -> ! {
+            let name = name_str(&head.system);
+            $(
+                if name == Some(stringify!($name)) {
+                    const P: usize = idapbc_firmware::systems::$name::Params::NAMES.len();
+                    serve::<$name::Model, P>(link, raw, $name::period)
+                }
+            )*
+            send(link, &Reply::to_setup(SETUP_UNKNOWN_SYSTEM));
+            exit(false)
+        }
+    };
 }
 
-use board_period as period;
+controller::with_systems!(periods);
 
-#[entry]
-fn main() -> ! {
-    let Some(mut link) = semihost::Link::open() else {
+/// The rest of the set-up for the model `L` of `P` parameters, then the periods until the end.
+fn serve<L, const P: usize>(
+    link: &mut semihost::Link,
+    head: &[u8],
+    period: impl Fn(&mut ControlLoop<L>, &mut HostSensors, &mut HostDrive) -> Status,
+) -> !
+where
+    L: Law<T = f32>,
+{
+    let mut buf = [0u8; SETUP_MAX];
+    let len = Setup::<P>::LEN;
+    let (Some(frame), true) = (buf.get_mut(..len), L::PARAMS.len() == P) else {
+        send(link, &Reply::to_setup(SETUP_REFUSED));
         exit(false)
     };
-    let Some(mut cp) = cortex_m::Peripherals::take() else {
+    let Some((h, rest)) = frame.split_at_mut_checked(head.len()) else {
         exit(false)
     };
-    cp.SYST.set_clock_source(SystClkSource::Core);
-    cp.SYST.set_reload(0x00ff_ffff);
-    cp.SYST.clear_current();
-    cp.SYST.enable_counter();
-
-    let mut buf = [0u8; Setup::<P, N>::LEN];
-    let hello = Hello {
-        version: VERSION,
-        channels: N as u8,
-        params: P as u8,
-    };
-    let Some(n) = hello.encode(&mut buf) else {
-        exit(false)
-    };
-    if link.write(&buf[..n]).is_err() {
-        exit(false);
-    }
-
-    // The set-up.
-    if !link.read_exact(&mut buf) {
+    h.copy_from_slice(head);
+    if !link.read_exact(rest) {
         exit(true);
     }
-    let setup = match Setup::<P, N>::decode(&buf) {
+    let setup = match Setup::<P>::decode(frame) {
         Decoded::Frame(s) => s,
         Decoded::End => exit(true),
         Decoded::Corrupt => exit(false),
     };
-    let params = Params::from_array(setup.params);
-    let mut ctl = match ControlLoopF32::new(&params, &setup.loop_config()) {
+    let mut params = L::default_params();
+    for (name, &v) in L::PARAMS.iter().zip(&setup.params) {
+        L::set_param(&mut params, name, v);
+    }
+    let mut ctl = match ControlLoop::<L>::new(&params, &setup.config) {
         Ok(c) => c,
         Err(_) => {
-            send(
-                &mut link,
-                &Reply {
-                    seq: 0,
-                    volts: 0.0,
-                    duty: 0.0,
-                    status: 255,
-                    ticks: 0,
-                },
-            );
+            send(link, &Reply::to_setup(SETUP_REFUSED));
             exit(false)
         }
     };
-    send(
-        &mut link,
-        &Reply {
-            seq: 0,
-            volts: 0.0,
-            duty: 0.0,
-            status: 0,
-            ticks: 0,
-        },
-    );
+    send(link, &Reply::to_setup(SETUP_ACCEPTED));
 
     let mut sensors = HostSensors {
         sample: Err(SensorFault),
@@ -162,7 +179,7 @@ fn main() -> ! {
         last: Command {
             volts: 0.0,
             duty: 0.0,
-            status: idapbc_firmware::Status::Running,
+            status: Status::Running,
         },
     };
     let mut frame = [0u8; Sample::<N>::LEN];
@@ -173,8 +190,7 @@ fn main() -> ! {
         }
         match Sample::<N>::decode(&frame) {
             Decoded::Frame(s) => {
-                let [x, theta] = s.counts;
-                sensors.sample = Ok(Counts { x, theta });
+                sensors.sample = Ok(s.counts);
                 sensors.seq = Some(s.seq);
                 last_seq = s.seq;
             }
@@ -189,16 +205,68 @@ fn main() -> ! {
         let t1 = cortex_m::peripheral::SYST::get_current();
         // SysTick counts down, modulo 2^24.
         let ticks = t0.wrapping_sub(t1) & 0x00ff_ffff;
+        let (zeta, u1) = ctl.last_step().map_or((0.0, 0.0), |s| (s.zeta, s.u1));
         send(
-            &mut link,
+            link,
             &Reply {
                 seq: last_seq,
                 volts: drive.last.volts,
                 duty: drive.last.duty,
+                zeta,
+                u1,
                 status: status.code(),
                 ticks,
             },
         );
+    }
+}
+
+#[entry]
+fn main() -> ! {
+    let Some(mut link) = semihost::Link::open() else {
+        exit(false)
+    };
+    let Some(mut cp) = cortex_m::Peripherals::take() else {
+        exit(false)
+    };
+    cp.SYST.set_clock_source(SystClkSource::Core);
+    cp.SYST.set_reload(0x00ff_ffff);
+    cp.SYST.clear_current();
+    cp.SYST.enable_counter();
+
+    let mut info = [SystemInfo {
+        name: [0; 16],
+        params: 0,
+    }; MAX_SYSTEMS];
+    for (slot, &(name, p)) in info.iter_mut().zip(SYSTEMS) {
+        let (Some(name), Ok(params)) = (name_bytes(name), u8::try_from(p)) else {
+            exit(false)
+        };
+        *slot = SystemInfo { name, params };
+    }
+    let Some(hello) = info
+        .get(..SYSTEMS.len())
+        .and_then(|s| Hello::new(N as u8, s))
+    else {
+        exit(false)
+    };
+    let mut buf = [0u8; Hello::len(MAX_SYSTEMS)];
+    let Some(n) = hello.encode(&mut buf) else {
+        exit(false)
+    };
+    if buf.get(..n).is_none_or(|b| link.write(b).is_err()) {
+        exit(false);
+    }
+
+    // The set-up's head names the system, whose loop reads the rest.
+    let mut head = [0u8; SetupHead::LEN];
+    if !link.read_exact(&mut head) {
+        exit(true);
+    }
+    match SetupHead::decode(&head) {
+        Decoded::Frame(h) => dispatch(&mut link, &h, &head),
+        Decoded::End => exit(true),
+        Decoded::Corrupt => exit(false),
     }
 }
 

@@ -1,27 +1,34 @@
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
-//! Example firmware for the UIPS cart-pole: the generated f32 iIDA-PBC on encoder counts, at
-//! a fixed rate, with no heap and no panic. See `docs/firmware.md`.
+//! Example firmware for any generated 2-DOF model: the f32 iIDA-PBC on encoder counts, at a
+//! fixed rate, with no heap and no panic. See `docs/firmware.md`.
 //!
-//! * [`uips_f32`] is the standalone file that `idapbc codegen --float f32` writes, checked in
-//!   and kept equal to a fresh generation by `tests/drift.rs`.
-//! * [`ControlLoop`] turns encoder counts into a saturated voltage (and a PWM duty): positions
-//!   from the counts, rates from a filtered difference ([`velocity`]), one iIDA-PBC step of
-//!   [`controller::IIdaPbc`] (saturation with conditional-integration anti-windup on ζ, the
-//!   domain guard |θ| < θ_max, non-finite checks) on the generated model, every error a
-//!   [`Status`], never a panic.
-//! * A board provides two traits: [`Sensors`] (read the two encoders) and [`Actuator`] (apply a
+//! * [`systems`] holds the standalone files that `idapbc codegen --float f32` writes, one per
+//!   system ([`systems::uips`] for the cart-pole), checked in and kept equal to a fresh
+//!   generation by `tests/drift.rs`.
+//! * [`ControlLoop`] turns encoder counts into a saturated voltage (and a PWM duty): the
+//!   configuration coordinates from the counts, their rates from a filtered difference
+//!   ([`velocity`]), one iIDA-PBC step of [`controller::IIdaPbc`] (saturation with
+//!   conditional-integration anti-windup on ζ, the model's domain guard, non-finite checks) on
+//!   the generated model, every error a [`Status`], never a panic.
+//! * A board provides two traits: [`Sensors`] (read the encoders) and [`Actuator`] (apply a
 //!   [`Command`]), and calls [`ControlLoop::tick`] from a timer at [`Config::rate_hz`].
+//! * Before the law runs, every sample is checked against the previous one: a count that
+//!   moved by more than [`Config::max_rate`] allows is [`Fault::CountJump`], a gap in the
+//!   board's sample sequence ([`Sensors::sequence`]) is [`Fault::MissedSample`].
+//! * [`exchange`] is the wire format of the processor-in-the-loop link (one sample in, one
+//!   command out per period), shared by the QEMU board (`examples/board-mps2`) and the host
+//!   (`examples/pil`).
 //!
 //! ```
-//! use idapbc_firmware::{uips_f32::Params, Actuator, Command, Config, ControlLoopF32, Counts,
-//!                       SensorFault, Sensors};
+//! use idapbc_firmware::systems::uips::{Model, Params};
+//! use idapbc_firmware::{Actuator, Command, Config, ControlLoop, Counts, SensorFault, Sensors};
 //!
 //! struct Encoders { x: i32, theta: i32 }
 //! impl Sensors for Encoders {
 //!     fn read(&mut self) -> Result<Counts, SensorFault> {
-//!         Ok(Counts { x: self.x, theta: self.theta })   // a board reads its timers here
+//!         Ok([self.x, self.theta])                      // a board reads its timers here
 //!     }
 //! }
 //! struct Pwm { duty: f32 }
@@ -31,7 +38,10 @@
 //!     }
 //! }
 //!
-//! let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &Config::rig(1000.0)).unwrap();
+//! // 4096 counts/rev on both encoders, x behind the r = 0.019099 m pulley, 12 V.
+//! let r = 0.019099;
+//! let cfg = Config::from_encoders(1000.0, [4096, 4096], [core::f64::consts::TAU * r, core::f64::consts::TAU], 12.0);
+//! let mut ctl = ControlLoop::<Model>::new(&Params::DEFAULT, &cfg).unwrap();
 //! let (mut enc, mut pwm) = (Encoders { x: 0, theta: 100 }, Pwm { duty: 0.0 });
 //! let status = ctl.tick(&mut enc, &mut pwm);              // once per timer interrupt
 //! assert!(!status.is_fault() && pwm.duty.abs() <= 1.0);
@@ -40,22 +50,13 @@
 #[cfg(feature = "std")]
 extern crate std;
 
-/// The generated model (`idapbc codegen --model controller/model/uips.json --float f32`: the
-/// float-only math kernels, no f64 per step). Do not edit: `tests/drift.rs` fails on any
-/// difference from a fresh generation.
-#[rustfmt::skip]
-// rustdoc reads the generated docs' units (`[m]`, `[1]`) as intra-doc links.
-#[allow(missing_docs, rustdoc::broken_intra_doc_links, clippy::all, clippy::pedantic)]
-pub mod uips_f32;
-
 pub mod exchange;
-mod law;
+pub mod systems;
 pub mod velocity;
 
-use core::f64::consts::{FRAC_PI_2, TAU};
 use core::fmt;
 
-pub use controller::{Law, ParamError, Real, State, Step, StepError};
+pub use controller::{Law, ParamError, Real, Step, StepError};
 use velocity::VelocityFilter;
 
 /// The float types a [`ControlLoop`] runs in: f32 (the firmware) and f64 (its twin, for
@@ -80,15 +81,10 @@ impl Float for f64 {
     }
 }
 
-/// One sample of the two encoders, in counts from the reference pose: x = 0 at the track's
-/// centre, θ = 0 upright, positive in the directions of the model (spec section 1).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub struct Counts {
-    /// Cart position encoder (on the motor shaft, or a linear encoder).
-    pub x: i32,
-    /// Pendulum angle encoder.
-    pub theta: i32,
-}
+/// One sample of the encoders on the two configuration coordinates, in the model's `STATE`
+/// order (the cart-pole: `[x, theta]`), in counts from the reference pose (the design's q*,
+/// e.g. θ = 0 upright), positive in the directions of the model.
+pub type Counts = [i32; 2];
 
 /// The sensors could not be read (a board-defined failure: encoder error flag, bus error).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -96,7 +92,7 @@ pub struct SensorFault;
 
 /// The board's encoders. Called once per control period, from [`ControlLoop::tick`].
 pub trait Sensors {
-    /// Both encoder counts of this sample, latched as close together in time as the hardware
+    /// The encoder counts of this sample, latched as close together in time as the hardware
     /// allows.
     fn read(&mut self) -> Result<Counts, SensorFault>;
 
@@ -121,7 +117,8 @@ pub trait Actuator<T> {
 /// [`ControlLoop::reset`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Fault {
-    /// |θ| ≥ θ_max: the pendulum has fallen out of the law's domain (Remark 3).
+    /// A guarded coordinate left the law's certified domain (the cart-pole: the pendulum has
+    /// fallen, Remark 3).
     OutOfDomain,
     /// A measurement, a rate estimate or ζ is NaN or infinite.
     NonFiniteInput,
@@ -174,7 +171,7 @@ impl Status {
 impl fmt::Display for Fault {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(match self {
-            Fault::OutOfDomain => "pendulum angle outside the law's domain |theta| < theta_max",
+            Fault::OutOfDomain => "a guarded coordinate left the law's certified domain",
             Fault::NonFiniteInput => "non-finite measurement, rate estimate or zeta",
             Fault::NonFiniteOutput => "the law produced a non-finite voltage or zeta",
             Fault::Sensor => "the encoders could not be read",
@@ -217,15 +214,14 @@ impl<T: Real> Command<T> {
 }
 
 /// Everything the loop needs besides the model's parameters. Read once, at
-/// [`ControlLoop::new`] (in f64; nothing of it is f64 per step).
+/// [`ControlLoop::new`] (in f64; nothing of it is f64 per step). The law's domain guard is the
+/// model's (its certified domain), not a setting.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Config {
     /// The control rate (Hz): [`ControlLoop::tick`] is called every `1/rate_hz` s.
     pub rate_hz: f64,
-    /// Cart position per x count (m).
-    pub x_per_count: f64,
-    /// Pendulum angle per θ count (rad).
-    pub theta_per_count: f64,
+    /// Each configuration coordinate per count (m or rad), in `STATE` order.
+    pub per_count: [f64; 2],
     /// Cut-off of the rate filters (Hz), below the Nyquist rate `rate_hz / 2`
     /// (see [`velocity`]).
     pub velocity_cutoff_hz: f64,
@@ -233,13 +229,14 @@ pub struct Config {
     pub v_max: f64,
     /// The H-bridge supply (V): `duty = volts / v_supply`.
     pub v_supply: f64,
-    /// The domain guard (rad), in (0, π/2): |θ| ≥ θ_max stops the loop with
-    /// [`Fault::OutOfDomain`].
-    pub theta_max: f64,
-    /// The largest plausible rate of each encoder channel, in its SI unit per second and in
-    /// the order of [`Counts`]' fields: a count that changes by more than
-    /// `max_rate / (resolution · rate_hz)` (rounded up, at least 1) between two consecutive
-    /// samples is [`Fault::CountJump`]. `f64::INFINITY` turns a channel's check off.
+    /// Push the voltage past the motor's dead zone before saturating it (see
+    /// [`controller::DeadZone`]); `None` for none.
+    pub dead_zone: Option<controller::DeadZone<f64>>,
+    /// The largest plausible rate of each configuration coordinate, in its SI unit per second
+    /// and in `STATE` order: a count that changes by more than
+    /// `max_rate / (per_count · rate_hz)` (rounded up, at least 1) between two consecutive
+    /// samples is [`Fault::CountJump`]. `f64::INFINITY` turns a channel's check off. A board
+    /// sets its rig's limits with [`Config::with_max_rate`].
     pub max_rate: [f64; 2],
 }
 
@@ -247,11 +244,46 @@ impl Config {
     /// The rate filters' default cut-off (Hz). See `docs/firmware.md` for how it was chosen.
     pub const DEFAULT_VELOCITY_CUTOFF_HZ: f64 = 50.0;
 
-    /// The largest count change per period that [`Config::max_rate`] allows on a channel of
-    /// `resolution` (SI units per count): ⌈max_rate / (resolution · rate_hz)⌉, at least 1,
+    /// The count change per period that [`Config::from_encoders`]'s default `max_rate`
+    /// allows: 2^15 − 1, the largest step a 16-bit hardware counter (a timer in encoder mode)
+    /// can report unambiguously between two reads. Beyond it the reading is corrupt whatever
+    /// the rig; a rig's own limits are tighter ([`Config::with_max_rate`]).
+    pub const DEFAULT_MAX_COUNT_STEP: f64 = 32767.0;
+
+    /// Encoders of `counts_per_rev` on the two configuration coordinates, where one revolution
+    /// measures `per_rev` (2π for an angle, the pulley's circumference for a cart), a supply of
+    /// `v_supply` volts that is also the saturation, the default cut-off, and a `max_rate` of
+    /// [`Config::DEFAULT_MAX_COUNT_STEP`] counts per period.
+    pub fn from_encoders(
+        rate_hz: f64,
+        counts_per_rev: [u32; 2],
+        per_rev: [f64; 2],
+        v_supply: f64,
+    ) -> Config {
+        let per_count = [0, 1].map(|i| per_rev[i] / f64::from(counts_per_rev[i]));
+        Config {
+            rate_hz,
+            per_count,
+            velocity_cutoff_hz: Self::DEFAULT_VELOCITY_CUTOFF_HZ.min(0.4 * rate_hz),
+            v_max: v_supply,
+            v_supply,
+            dead_zone: None,
+            max_rate: per_count.map(|r| Self::DEFAULT_MAX_COUNT_STEP * r * rate_hz),
+        }
+    }
+
+    /// The same configuration with the rig's largest plausible rates (see
+    /// [`Config::max_rate`]).
+    #[must_use]
+    pub fn with_max_rate(self, max_rate: [f64; 2]) -> Config {
+        Config { max_rate, ..self }
+    }
+
+    /// The largest count change per period that a `max_rate` allows on a channel of
+    /// `per_count` (SI units per count): ⌈max_rate / (per_count · rate_hz)⌉, at least 1,
     /// saturated at `i32::MAX` (no check).
-    pub fn count_limit(&self, max_rate: f64, resolution: f64) -> i32 {
-        let n = libm::ceil(max_rate / (resolution * self.rate_hz));
+    pub fn count_limit(&self, max_rate: f64, per_count: f64) -> i32 {
+        let n = libm::ceil(max_rate / (per_count * self.rate_hz));
         if n >= f64::from(i32::MAX) || n.is_nan() {
             i32::MAX
         } else if n < 1.0 {
@@ -259,37 +291,6 @@ impl Config {
         } else {
             n as i32
         }
-    }
-
-    /// Encoders of `theta_counts_per_rev` on the pendulum and `x_counts_per_rev` on the motor
-    /// shaft (through the pulley of radius `pulley_radius` m), a 12 V supply and saturation,
-    /// θ_max = 1.5 rad, the default cut-off, and plausible rates of 10 m/s for the cart and
-    /// 50 rad/s for the pendulum (well above what the rig reaches: a jump beyond them is a
-    /// glitch).
-    pub fn from_encoders(
-        rate_hz: f64,
-        theta_counts_per_rev: u32,
-        x_counts_per_rev: u32,
-        pulley_radius: f64,
-    ) -> Config {
-        Config {
-            rate_hz,
-            x_per_count: TAU * pulley_radius / f64::from(x_counts_per_rev),
-            theta_per_count: TAU / f64::from(theta_counts_per_rev),
-            velocity_cutoff_hz: Self::DEFAULT_VELOCITY_CUTOFF_HZ.min(0.4 * rate_hz),
-            v_max: 12.0,
-            v_supply: 12.0,
-            theta_max: 1.5,
-            max_rate: [10.0, 50.0],
-        }
-    }
-
-    /// The paper's rig as far as it is known (spec section 5): a 12 V supply; the paper prints
-    /// no encoder resolution, so 4096 counts/rev on the pendulum (1.53 mrad per count) and,
-    /// assumed, the same encoder on the motor shaft behind the r = 0.019099 m pulley (29.3 µm
-    /// per x count).
-    pub fn rig(rate_hz: f64) -> Config {
-        Self::from_encoders(rate_hz, 4096, 4096, 0.019099)
     }
 
     /// The control period `1/rate_hz` (s).
@@ -311,8 +312,8 @@ impl Config {
             }
         };
         positive("rate_hz", self.rate_hz)?;
-        positive("x_per_count", self.x_per_count)?;
-        positive("theta_per_count", self.theta_per_count)?;
+        positive("per_count[0]", self.per_count[0])?;
+        positive("per_count[1]", self.per_count[1])?;
         positive("velocity_cutoff_hz", self.velocity_cutoff_hz)?;
         positive("v_max", self.v_max)?;
         positive("v_supply", self.v_supply)?;
@@ -320,7 +321,7 @@ impl Config {
             ("max_rate[0]", self.max_rate[0]),
             ("max_rate[1]", self.max_rate[1]),
         ] {
-            if !(r > 0.0) {
+            if r.is_nan() || r <= 0.0 {
                 return Err(ParamError {
                     name,
                     value: r,
@@ -342,37 +343,30 @@ impl Config {
                 requirement: "at most v_supply",
             });
         }
-        if !(self.theta_max > 0.0 && self.theta_max < FRAC_PI_2) {
-            return Err(ParamError {
-                name: "theta_max",
-                value: self.theta_max,
-                requirement: "in (0, pi/2)",
-            });
-        }
         Ok(())
     }
 }
 
 /// The firmware's control loop: encoder counts in, a saturated voltage out, once per period.
 ///
-/// `L` is the generated model: [`uips_f32::Model`] on the target (the default), or any other
-/// [`controller::Law`] (the tests run `controller::model::f64::Model` as the f64 twin).
+/// `L` is the generated model: a standalone f32 file of [`systems`] on the target, or any
+/// other [`controller::Law`] of a 2-DOF model (the tests run `controller`'s f64 models as the
+/// f64 twins).
 ///
-/// Per period ([`ControlLoop::step`]): x = n_x · q_x and θ = n_θ · q_θ from the counts; ẋ, θ̇
-/// from the [`velocity`] filters; then one [`controller::IIdaPbc::step`] with dt = 1/rate:
-/// v from ζ_k, ζ_{k+1} = ζ_k + dt ζ̇_k unless the voltage is saturated and integrating would
-/// push it further out (conditional integration). A failed step leaves ζ as it was, latches
-/// the [`Fault`] and outputs 0 V from then on; the rate filters keep tracking the counts.
+/// Per period ([`ControlLoop::step`]): q_i = n_i · per_count_i from the counts; q̇_i from the
+/// [`velocity`] filters; then one [`controller::IIdaPbc::step`] with dt = 1/rate: v from ζ_k,
+/// ζ_{k+1} = ζ_k + dt ζ̇_k unless the voltage is saturated and integrating would push it
+/// further out (conditional integration). A failed step leaves ζ as it was, latches the
+/// [`Fault`] and outputs 0 V from then on; the rate filters keep tracking the counts. Before
+/// the law, the sample is checked against the previous one ([`ControlLoop::step_sample`]).
 #[derive(Clone, Debug)]
-pub struct ControlLoop<L: Law = uips_f32::Model> {
+pub struct ControlLoop<L: Law> {
     law: controller::IIdaPbc<L>,
-    x_per_count: L::T,
-    theta_per_count: L::T,
+    per_count: [L::T; 2],
     dt: L::T,
     inv_supply: L::T,
-    x_rate: VelocityFilter<L::T>,
-    theta_rate: VelocityFilter<L::T>,
-    state: State<L::T>,
+    rates: [VelocityFilter<L::T>; 2],
+    state: L::State,
     last: Option<Step<L::T>>,
     fault: Option<Fault>,
     last_error: Option<StepError>,
@@ -382,9 +376,6 @@ pub struct ControlLoop<L: Law = uips_f32::Model> {
     prev: Option<Counts>,
     prev_seq: Option<u32>,
 }
-
-/// The firmware's loop, on the f32 generated file.
-pub type ControlLoopF32 = ControlLoop<uips_f32::Model>;
 
 fn fault_of(e: &StepError) -> Fault {
     match e {
@@ -401,35 +392,43 @@ where
     L::T: Float,
 {
     /// Validates `params` (the generated `Params::validate`) and `config`, hoists the
-    /// parameter-only values, and starts at rest with ζ = 0.
+    /// parameter-only values, and starts at rest with ζ = 0. The model must be a 2-DOF one
+    /// (four state inputs).
     pub fn new(params: &L::Params, config: &Config) -> Result<Self, ParamError> {
         config.validate()?;
+        if L::STATE.len() != 4 {
+            return Err(ParamError {
+                name: "STATE_LEN",
+                value: L::STATE.len() as f64,
+                requirement: "4: the loop reads two encoders (a 2-DOF model)",
+            });
+        }
         let t = |v: f64| L::T::from_f64(v);
         let law = controller::IIdaPbc::new(
             params,
             controller::Config {
-                theta_max: t(config.theta_max),
                 v_max: Some(t(config.v_max)),
+                dead_zone: config.dead_zone.map(|d| controller::DeadZone {
+                    v_dz: t(d.v_dz),
+                    band: t(d.band),
+                }),
             },
         )?;
         let dt = config.dt();
-        let zero = L::T::ZERO;
+        let filter =
+            |i: usize| VelocityFilter::new(config.per_count[i], dt, config.velocity_cutoff_hz);
         Ok(ControlLoop {
             law,
-            x_per_count: t(config.x_per_count),
-            theta_per_count: t(config.theta_per_count),
+            per_count: config.per_count.map(t),
             dt: t(dt),
             inv_supply: t(1.0 / config.v_supply),
-            x_rate: VelocityFilter::new(config.x_per_count, dt, config.velocity_cutoff_hz),
-            theta_rate: VelocityFilter::new(config.theta_per_count, dt, config.velocity_cutoff_hz),
-            state: State::new(zero, zero, zero, zero),
+            rates: [filter(0), filter(1)],
+            state: L::State::default(),
             last: None,
             fault: None,
             last_error: None,
-            count_limit: Counts {
-                x: config.count_limit(config.max_rate[0], config.x_per_count),
-                theta: config.count_limit(config.max_rate[1], config.theta_per_count),
-            },
+            count_limit: [0, 1]
+                .map(|i| config.count_limit(config.max_rate[i], config.per_count[i])),
             prev: None,
             prev_seq: None,
         })
@@ -440,11 +439,13 @@ where
     fn check_sample(&mut self, counts: Counts, seq: Option<u32>) -> Option<Fault> {
         let missed = matches!((self.prev_seq, seq), (Some(p), Some(s)) if s != p.wrapping_add(1));
         let jump = self.prev.is_some_and(|p| {
-            let over = |now: i32, before: i32, limit: i32| {
-                now.wrapping_sub(before).unsigned_abs() > limit.unsigned_abs()
-            };
-            over(counts.x, p.x, self.count_limit.x)
-                || over(counts.theta, p.theta, self.count_limit.theta)
+            counts
+                .iter()
+                .zip(&p)
+                .zip(&self.count_limit)
+                .any(|((&now, &before), &limit)| {
+                    now.wrapping_sub(before).unsigned_abs() > limit.unsigned_abs()
+                })
         });
         self.prev = Some(counts);
         self.prev_seq = seq;
@@ -468,11 +469,17 @@ where
     /// [`Fault::CountJump`]; both latch like every fault.
     pub fn step_sample(&mut self, counts: Counts, seq: Option<u32>) -> Command<L::T> {
         let bad_sample = self.check_sample(counts, seq);
-        let x = L::T::from_i32(counts.x) * self.x_per_count;
-        let theta = L::T::from_i32(counts.theta) * self.theta_per_count;
-        let x_dot = self.x_rate.update(counts.x);
-        let theta_dot = self.theta_rate.update(counts.theta);
-        self.state = State::new(x, theta, x_dot, theta_dot);
+        let s = self.state.as_mut();
+        for (i, (&n, rate)) in counts.iter().zip(&mut self.rates).enumerate() {
+            // The state has four entries (checked at construction): q_i, then q̇_i at i + 2.
+            if let Some(q) = s.get_mut(i) {
+                *q = L::T::from_i32(n) * self.per_count[i];
+            }
+            let r = rate.update(n);
+            if let Some(q_dot) = s.get_mut(i + 2) {
+                *q_dot = r;
+            }
+        }
         if let (None, Some(f)) = (self.fault, bad_sample) {
             self.fault = Some(f);
         }
@@ -521,12 +528,13 @@ where
         command.status
     }
 
-    /// Restarts: ζ = 0, rate filters from rest, fault cleared. Call it with the pendulum held
-    /// upright and still.
+    /// Restarts: ζ = 0, rate filters from rest, fault cleared. Call it with the system held
+    /// at its reference pose and still.
     pub fn reset(&mut self) {
         self.law.reset(L::T::ZERO);
-        self.x_rate.reset();
-        self.theta_rate.reset();
+        for r in &mut self.rates {
+            r.reset();
+        }
         self.last = None;
         self.fault = None;
         self.last_error = None;
@@ -534,8 +542,8 @@ where
         self.prev_seq = None;
     }
 
-    /// The state the law saw at the last period: x, θ from the counts, ẋ, θ̇ estimated.
-    pub fn state(&self) -> State<L::T> {
+    /// The state the law saw at the last period: q from the counts, q̇ estimated.
+    pub fn state(&self) -> L::State {
         self.state
     }
 

@@ -4,11 +4,18 @@
 //! the firmware's semihosting standard input and output.
 //!
 //! ```no_run
-//! use idapbc_firmware::exchange::{Sample, Setup};
+//! use idapbc_firmware::exchange::{name_bytes, Sample, Setup};
+//! use idapbc_firmware::systems::uips::Params;
+//! use idapbc_firmware::Config;
 //! use idapbc_pil::Firmware;
-//! # fn setup() -> Setup<18, 2> { unimplemented!() }
+//! let config = Config::from_encoders(1000.0, [4096, 4096], [0.12, std::f64::consts::TAU], 12.0);
+//! let setup = Setup {
+//!     system: name_bytes("uips").unwrap(),
+//!     params: Params::DEFAULT.to_array(),
+//!     config,
+//! };
 //! let mut fw = Firmware::spawn(&Firmware::default_elf()).unwrap();
-//! fw.setup(&setup()).unwrap();
+//! fw.setup(&setup).unwrap();
 //! let r = fw.exchange(&Sample { seq: 0, counts: [0, 65] }).unwrap();
 //! println!("{} V, status {}", r.volts, r.status);
 //! fw.finish().unwrap();
@@ -26,7 +33,10 @@ use std::process::{Child, ChildStdin, Command, ExitStatus, Stdio};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::time::Duration;
 
-use idapbc_firmware::exchange::{encode_end, Decoded, Hello, Reply, Sample, Setup, VERSION};
+use idapbc_firmware::exchange::{
+    encode_end, name_str, Decoded, Hello, Reply, Sample, Setup, SetupHead, SETUP_ACCEPTED,
+    SETUP_UNKNOWN_SYSTEM, VERSION,
+};
 
 /// What can go wrong on the host side of the exchange.
 #[derive(Debug)]
@@ -64,6 +74,14 @@ pub enum PilError {
     },
     /// The firmware refused the set-up (invalid parameters or configuration).
     SetupRefused,
+    /// The firmware image does not hold the system asked for (or with another number of
+    /// parameters).
+    UnknownSystem {
+        /// The system asked for.
+        name: String,
+        /// What the image holds: `name (P parameters)`.
+        available: Vec<String>,
+    },
 }
 
 impl fmt::Display for PilError {
@@ -97,6 +115,11 @@ impl fmt::Display for PilError {
             PilError::SetupRefused => {
                 f.write_str("the firmware refused the set-up (invalid parameters)")
             }
+            PilError::UnknownSystem { name, available } => write!(
+                f,
+                "the firmware image has no system `{name}`; it holds {}",
+                available.join(", ")
+            ),
         }
     }
 }
@@ -116,7 +139,8 @@ pub struct Firmware {
     stderr: Receiver<Vec<u8>>,
     stderr_text: Vec<u8>,
     hello: Hello,
-    sample_len: usize,
+    /// The size of the frame the firmware waits for (the end frame is padded to it).
+    waiting_len: usize,
 }
 
 /// The QEMU command line that runs `elf` (everything but the pipes): the mps2-an386 machine
@@ -216,11 +240,21 @@ impl Firmware {
             hello: Hello {
                 version: 0,
                 channels: 0,
-                params: 0,
+                count: 0,
+                systems: [idapbc_firmware::exchange::SystemInfo {
+                    name: [0; idapbc_firmware::exchange::NAME_LEN],
+                    params: 0,
+                }; idapbc_firmware::exchange::MAX_SYSTEMS],
             },
-            sample_len: 0,
+            waiting_len: SetupHead::LEN,
         };
-        let frame = fw.read_frame(Hello::LEN, "its hello")?;
+        let mut frame = fw.read_frame(Hello::HEAD_LEN, "its hello")?;
+        let Some(n) = Hello::count_in_head(&frame) else {
+            return Err(PilError::Protocol {
+                what: format!("bad hello {frame:02x?}"),
+            });
+        };
+        frame.extend(fw.read_frame(Hello::len(n) - Hello::HEAD_LEN, "its hello")?);
         fw.hello = match Hello::decode(&frame) {
             Decoded::Frame(h) => h,
             _ => {
@@ -245,36 +279,56 @@ impl Firmware {
         self.hello
     }
 
-    /// Sends the set-up; the firmware's answer must be "accepted".
-    pub fn setup<const P: usize, const N: usize>(
-        &mut self,
-        s: &Setup<P, N>,
-    ) -> Result<(), PilError> {
-        if usize::from(self.hello.params) != P || usize::from(self.hello.channels) != N {
-            return Err(PilError::Protocol {
-                what: format!(
-                    "the firmware has {} parameters and {} channels, the set-up {P} and {N}",
-                    self.hello.params, self.hello.channels
-                ),
+    /// The systems the image holds, as `name (P parameters)`.
+    pub fn systems(&self) -> Vec<String> {
+        self.hello
+            .systems()
+            .iter()
+            .map(|s| {
+                format!(
+                    "{} ({} parameters)",
+                    name_str(&s.name).unwrap_or("?"),
+                    s.params
+                )
+            })
+            .collect()
+    }
+
+    /// Sends the set-up; the firmware's answer must be "accepted". The system must be one the
+    /// image holds, with P parameters.
+    pub fn setup<const P: usize>(&mut self, s: &Setup<P>) -> Result<(), PilError> {
+        let name = name_str(&s.system).unwrap_or("?").to_string();
+        let known = self
+            .hello
+            .systems()
+            .iter()
+            .any(|i| i.name == s.system && usize::from(i.params) == P);
+        if !known {
+            return Err(PilError::UnknownSystem {
+                name,
+                available: self.systems(),
             });
         }
-        let mut buf = vec![0u8; Setup::<P, N>::LEN];
+        let mut buf = vec![0u8; Setup::<P>::LEN];
         s.encode(&mut buf).ok_or(PilError::Protocol {
             what: "set-up does not fit".into(),
         })?;
         self.write(&buf, "sending the set-up")?;
-        self.sample_len = Sample::<N>::LEN;
+        self.waiting_len = Sample::<2>::LEN;
         let r = self.read_reply("the set-up's answer")?;
-        if r.status == 0 {
-            Ok(())
-        } else {
-            Err(PilError::SetupRefused)
+        match r.status {
+            SETUP_ACCEPTED => Ok(()),
+            SETUP_UNKNOWN_SYSTEM => Err(PilError::UnknownSystem {
+                name,
+                available: self.systems(),
+            }),
+            _ => Err(PilError::SetupRefused),
         }
     }
 
     /// One period: sends `sample`, returns the firmware's reply.
-    pub fn exchange<const N: usize>(&mut self, sample: &Sample<N>) -> Result<Reply, PilError> {
-        let mut buf = vec![0u8; Sample::<N>::LEN];
+    pub fn exchange(&mut self, sample: &Sample<2>) -> Result<Reply, PilError> {
+        let mut buf = [0u8; Sample::<2>::LEN];
         sample.encode(&mut buf).ok_or(PilError::Protocol {
             what: "sample does not fit".into(),
         })?;
@@ -284,11 +338,11 @@ impl Firmware {
     /// One period with the frame's bytes as given (to inject corrupted frames); `frame` must
     /// have the length of a sample frame.
     pub fn exchange_raw(&mut self, frame: &[u8]) -> Result<Reply, PilError> {
-        if frame.len() != self.sample_len {
+        if frame.len() != Sample::<2>::LEN || self.waiting_len != Sample::<2>::LEN {
             return Err(PilError::Protocol {
                 what: format!(
-                    "a sample frame is {} bytes, not {}",
-                    self.sample_len,
+                    "a sample frame is {} bytes (after the set-up), not {}",
+                    Sample::<2>::LEN,
                     frame.len()
                 ),
             });
@@ -300,7 +354,7 @@ impl Firmware {
     /// Sends the end frame and waits for QEMU to exit; its exit status (success when the
     /// firmware stopped normally).
     pub fn finish(mut self) -> Result<ExitStatus, PilError> {
-        let mut buf = vec![0u8; self.sample_len.max(Hello::LEN)];
+        let mut buf = vec![0u8; self.waiting_len];
         let n = buf.len();
         encode_end(&mut buf, n).ok_or(PilError::Protocol {
             what: "end frame".into(),

@@ -1,18 +1,22 @@
 //! The firmware in QEMU (`examples/board-mps2` on the mps2-an386, a Cortex-M4F) against the
-//! host build of the same f32 `ControlLoop`, sample by sample, without a plant: a fixed
-//! sequence of encoder counts goes in, and the voltages, duties and statuses that come back
-//! must be the host's, bit for bit. Then the faults through the exchange: a count jump, a
-//! missed sample, a corrupted frame and a reading overwritten by a NaN's bits, each a latched
-//! `Status::Fault` with 0 V.
+//! host build of the same f32 `ControlLoop` on the cart-pole, sample by sample, without a
+//! plant: a fixed sequence of encoder counts goes in, and the voltages, duties, ζ, u1 and
+//! statuses that come back must be the host's, bit for bit. Then the faults through the
+//! exchange: a count jump, a missed sample, a corrupted frame and a reading overwritten by a
+//! NaN's bits, each a latched `Status::Fault` with 0 V; and the set-ups the firmware refuses.
 //!
 //! Needs the cross build (`scripts/cross.sh`) and qemu-system-arm (`scripts/setup-cross.sh`).
 //! Without them it prints `skipped: <why>` and passes, unless `IDAPBC_PIL_REQUIRED=1` (set by
 //! `scripts/test.sh` after a successful cross build), when it fails.
 
-use idapbc_firmware::exchange::{Sample, Setup};
-use idapbc_firmware::uips_f32::Params;
-use idapbc_firmware::{Config, ControlLoopF32, Counts, Status};
-use idapbc_pil::Firmware;
+use std::f64::consts::TAU;
+
+use idapbc_firmware::exchange::{name_bytes, Sample, Setup};
+use idapbc_firmware::systems::uips::{Model, Params};
+use idapbc_firmware::{Config, ControlLoop, Status};
+use idapbc_pil::{Firmware, PilError};
+
+type ControlLoopF32 = ControlLoop<Model>;
 
 const P: usize = Params::NAMES.len();
 
@@ -28,12 +32,19 @@ fn firmware() -> Option<Firmware> {
     }
 }
 
+/// The cart-pole rig at 1 kHz: 4096-count encoders (x behind the r = 0.019099 m pulley), 12 V,
+/// at most 10 m/s and 50 rad/s.
 fn config() -> Config {
-    Config::rig(1000.0)
+    Config::from_encoders(1000.0, [4096, 4096], [TAU * 0.019099, TAU], 12.0)
+        .with_max_rate([10.0, 50.0])
 }
 
-fn setup() -> Setup<P, 2> {
-    Setup::new(Params::DEFAULT.to_array(), &config())
+fn setup() -> Setup<P> {
+    Setup {
+        system: name_bytes("uips").unwrap(),
+        params: Params::DEFAULT.to_array(),
+        config: config(),
+    }
 }
 
 /// A swing through the domain, 2 s at 1 kHz: the cart 0.1 m out and back, the pendulum from
@@ -47,8 +58,8 @@ fn counts(c: &Config, n: usize) -> Vec<[i32; 2]> {
             // A deterministic ±2-count dither.
             let d = ((k * 7919) % 5) as i32 - 2;
             [
-                (x / c.x_per_count).round() as i32 + d,
-                (th / c.theta_per_count).round() as i32 - d,
+                (x / c.per_count[0]).round() as i32 + d,
+                (th / c.per_count[1]).round() as i32 - d,
             ]
         })
         .collect()
@@ -57,13 +68,14 @@ fn counts(c: &Config, n: usize) -> Vec<[i32; 2]> {
 #[test]
 fn qemu_firmware_gives_the_host_loops_bits() {
     let Some(mut fw) = firmware() else { return };
+    assert_eq!(fw.hello().channels, 2);
     assert_eq!(
-        (fw.hello().channels, usize::from(fw.hello().params)),
-        (2, P)
+        fw.hello().system("uips").map(|s| usize::from(s.params)),
+        Some(P)
     );
     let s = setup();
     fw.setup(&s).unwrap();
-    let c = s.loop_config();
+    let c = s.config;
     let mut host = ControlLoopF32::new(&Params::from_array(s.params), &c).unwrap();
     let seq = counts(&c, 2000);
     let (mut saturated, mut ticks) = (0, Vec::new());
@@ -74,17 +86,24 @@ fn qemu_firmware_gives_the_host_loops_bits() {
                 counts: *n,
             })
             .unwrap();
-        let h = host.step_sample(
-            Counts {
-                x: n[0],
-                theta: n[1],
-            },
-            Some(k as u32),
-        );
+        let h = host.step_sample(*n, Some(k as u32));
+        let step = host.last_step().unwrap();
         assert_eq!(r.seq, k as u32);
         assert_eq!(
-            (r.volts.to_bits(), r.duty.to_bits(), r.status),
-            (h.volts.to_bits(), h.duty.to_bits(), h.status.code()),
+            (
+                r.volts.to_bits(),
+                r.duty.to_bits(),
+                r.zeta.to_bits(),
+                r.u1.to_bits(),
+                r.status
+            ),
+            (
+                h.volts.to_bits(),
+                h.duty.to_bits(),
+                step.zeta.to_bits(),
+                step.u1.to_bits(),
+                h.status.code()
+            ),
             "period {k}: QEMU {} V (status {}), host {} V ({:?})",
             r.volts,
             r.status,
@@ -221,4 +240,56 @@ fn a_reading_overwritten_by_a_nan_latches_a_fault() {
         return;
     };
     assert_latched(&out, 6, "NaN reading");
+}
+
+#[test]
+fn set_ups_it_cannot_run_are_named_errors() {
+    // A system the image does not hold: the host refuses before sending.
+    let Some(mut fw) = firmware() else { return };
+    let mut s = setup();
+    s.system = name_bytes("segway").unwrap();
+    match fw.setup(&s) {
+        Err(PilError::UnknownSystem { name, available }) => {
+            assert_eq!(name, "segway");
+            assert!(
+                available.iter().any(|a| a.starts_with("uips (")),
+                "{available:?}"
+            );
+            assert!(
+                available.iter().any(|a| a.starts_with("furuta (")),
+                "{available:?}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    // Invalid parameters: the firmware itself refuses (ControlLoop::new fails there).
+    let mut s = setup();
+    s.params[0] = -1.0;
+    assert!(matches!(fw.setup(&s), Err(PilError::SetupRefused)));
+    assert!(!fw.finish().unwrap().success());
+    // The set-up goes to the system it names: the Furuta pendulum's loop runs on this image.
+    let Some(mut fw) = firmware() else { return };
+    let p = idapbc_firmware::systems::furuta::Params::DEFAULT;
+    let furuta = Setup {
+        system: name_bytes("furuta").unwrap(),
+        params: p.to_array(),
+        // The QUBE-Servo 2: 2048-count encoders on both angles, its 10 V amplifier.
+        config: Config::from_encoders(1000.0, [2048, 2048], [TAU, TAU], 10.0)
+            .with_max_rate([300.0, 100.0]),
+    };
+    fw.setup(&furuta).unwrap();
+    let mut host =
+        ControlLoop::<idapbc_firmware::systems::furuta::Model>::new(&p, &furuta.config).unwrap();
+    for k in 0..100u32 {
+        let n = [0, 60 - (k as i32) / 4];
+        let r = fw.exchange(&Sample { seq: k, counts: n }).unwrap();
+        let h = host.step_sample(n, Some(k));
+        assert_eq!(
+            (r.volts.to_bits(), r.status),
+            (h.volts.to_bits(), h.status.code()),
+            "period {k}"
+        );
+        assert!(!h.status.is_fault());
+    }
+    assert!(fw.finish().unwrap().success());
 }

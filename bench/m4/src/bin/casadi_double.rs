@@ -4,7 +4,7 @@
 #![no_std]
 #![no_main]
 use idapbc_bench_m4::{run, Step};
-use idapbc_firmware::uips_f32::Params;
+use idapbc_firmware::systems::uips::Params;
 
 extern "C" {
     fn casadi_iida_step_double(

@@ -3,7 +3,7 @@
 #![no_std]
 #![no_main]
 use idapbc_bench_m4::{run, Step};
-use idapbc_firmware::uips_f32::{Model, Params};
+use idapbc_firmware::systems::uips::{Model, Params};
 
 #[no_mangle]
 #[inline(never)]
