@@ -21,10 +21,14 @@
 //! fw.finish().unwrap();
 //! ```
 //!
-//! This module is only the transport: what to send (a fixed sequence, or a plant simulated at
-//! every sample) is the caller's.
+//! The crate root is only the transport. [`harness`] runs a scenario's plant with the firmware
+//! in the loop (and the same loop on the host, for comparison), [`rig`] holds each system's
+//! encoders, supply and plausible rates, and the `pil` binary (`scripts/pil.sh`) is the command.
 
 #![forbid(unsafe_code)]
+
+pub mod harness;
+pub mod rig;
 
 use std::fmt;
 use std::io::{Read, Write};

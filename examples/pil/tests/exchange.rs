@@ -32,11 +32,11 @@ fn firmware() -> Option<Firmware> {
     }
 }
 
-/// The cart-pole rig at 1 kHz: 4096-count encoders (x behind the r = 0.019099 m pulley), 12 V,
-/// at most 10 m/s and 50 rad/s.
+/// The cart-pole rig at 1 kHz (`idapbc_pil::rig`).
 fn config() -> Config {
-    Config::from_encoders(1000.0, [4096, 4096], [TAU * 0.019099, TAU], 12.0)
-        .with_max_rate([10.0, 50.0])
+    idapbc_pil::rig::rig("uips")
+        .unwrap()
+        .config(1000.0, [4096, 4096], [TAU * 0.019099, TAU])
 }
 
 fn setup() -> Setup<P> {
@@ -273,9 +273,9 @@ fn set_ups_it_cannot_run_are_named_errors() {
     let furuta = Setup {
         system: name_bytes("furuta").unwrap(),
         params: p.to_array(),
-        // The QUBE-Servo 2: 2048-count encoders on both angles, its 10 V amplifier.
-        config: Config::from_encoders(1000.0, [2048, 2048], [TAU, TAU], 10.0)
-            .with_max_rate([300.0, 100.0]),
+        config: idapbc_pil::rig::rig("furuta")
+            .unwrap()
+            .config(1000.0, [2048, 2048], [TAU, TAU]),
     };
     fw.setup(&furuta).unwrap();
     let mut host =

@@ -1,0 +1,447 @@
+//! Processor in the loop: a scenario's plant, simulated on the host with the experiment
+//! crate's sampled closed loop (zero-order hold), with the firmware in QEMU at every sample.
+//!
+//! * The plant, its disturbance and actuator are the scenario's (`idapbc_experiment`), run
+//!   with the software-in-the-loop harness's settings: RK4 at h = 0.1 ms between samples, the
+//!   plant's encoder model on both configuration coordinates (the [`Rig`]'s encoders unless the
+//!   scenario's `[sensor]` names them), the scenario's noise if it has any.
+//! * [`PilController`] is the board seen from the plant: at every sample it turns the
+//!   quantised measurement into integer counts, sends them to the firmware ([`Firmware`]), and
+//!   returns its voltage (held until the next sample), its ζ and its u1.
+//! * [`HostController`] is the same f32 loop, `ControlLoop` on the same generated file, built
+//!   for the host: the software in the loop. [`run`] simulates both and compares them.
+//!
+//! The firmware image holds every system; the scenario's names the one it runs.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, bail, Context, Result};
+use controller::params_by_name;
+use idapbc_experiment::{
+    load_scenario, simulate_sampled, ControlError, ControlMode, DiscreteController, SampleOutput,
+    SimConfig, Trajectory, Variant,
+};
+use idapbc_firmware::exchange::{name_bytes, Reply, Sample, Setup};
+use idapbc_firmware::{Config, ControlLoop, Counts, Law, Status};
+use plant::{IntegratorConfig, Method};
+
+use crate::rig::{rig, Rig};
+use crate::Firmware;
+
+/// The sample rate when the scenario's control is continuous (Hz).
+pub const DEFAULT_RATE_HZ: f64 = 1000.0;
+/// The plant's RK4 step between samples (s), as in the software-in-the-loop tests.
+pub const PLANT_STEP: f64 = 1e-4;
+
+/// What to run.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// A shipped scenario's name (as `idapbc simulate` takes it) or a TOML file.
+    pub scenario: String,
+    /// The case.
+    pub case: u32,
+    /// Only the first `duration` seconds (the scenario's duration if `None`).
+    pub duration: Option<f64>,
+    /// Replace the scenario's actuator by a preset of its system.
+    pub actuator: Option<String>,
+    /// The sample rate (the scenario's if it is sampled, else [`DEFAULT_RATE_HZ`]).
+    pub rate_hz: Option<f64>,
+    /// The firmware image.
+    pub elf: PathBuf,
+}
+
+/// A scenario case made ready for the loop: everything but the controller.
+#[derive(Clone, Debug)]
+pub struct Prepared {
+    /// The scenario (with its actuator, if replaced).
+    pub variant: Variant,
+    /// The case.
+    pub case: u32,
+    /// The sampled closed loop's settings.
+    pub sim: SimConfig,
+    /// The firmware's configuration.
+    pub config: Config,
+    /// The controller's parameters by name (the nominal plant's and the case's gains).
+    pub params: Vec<(String, f64)>,
+    /// The system's rig.
+    pub rig: &'static Rig,
+}
+
+/// The scenario case of `opts`, checked, with the loop's settings.
+pub fn prepare(opts: &Options) -> Result<Prepared> {
+    let sc = load_scenario(&opts.scenario)?;
+    let name = sc.name.clone();
+    let variant = Variant::new(&name, sc, opts.actuator.as_deref())?;
+    let case = variant.case(opts.case)?.number;
+    let system = variant.system.name;
+    let rig = rig(system).ok_or_else(|| anyhow!("no PIL rig for system `{system}`"))?;
+    let mut sim = variant.config.clone();
+    if sim.zeta0 != 0.0 {
+        bail!(
+            "scenario {name}: the firmware starts with zeta = 0, the scenario with zeta0 = {}",
+            sim.zeta0
+        );
+    }
+    let rate_hz = match (opts.rate_hz, sim.mode) {
+        (Some(r), _) => r,
+        (None, ControlMode::Sampled { fs }) => fs,
+        (None, ControlMode::Continuous) => DEFAULT_RATE_HZ,
+    };
+    if let Some(d) = opts.duration {
+        sim.duration = d;
+    }
+    sim.mode = ControlMode::Sampled { fs: rate_hz };
+    sim.integrator = IntegratorConfig {
+        method: Method::Rk4,
+        h: PLANT_STEP,
+        ..IntegratorConfig::default()
+    };
+    let counts = [0, 1].map(|i| sim.sensor.counts_per_rev[i].unwrap_or(rig.counts_per_rev[i]));
+    sim.sensor.counts_per_rev = counts.map(Some);
+    sim.validate()
+        .with_context(|| format!("scenario {name} in the loop"))?;
+    let mut config = rig.config(rate_hz, counts, sim.plant.per_rev());
+    let ctl = &variant.scenario.controller;
+    if let Some(v) = ctl.v_max {
+        config.v_max = v;
+    }
+    config.dead_zone = ctl.dead_zone.map(|d| controller::DeadZone {
+        v_dz: d.v_dz,
+        band: d.band,
+    });
+    config
+        .validate()
+        .map_err(|e| anyhow!("scenario {name}: the firmware's configuration: {e}"))?;
+    let params = variant.params(variant.case(case)?)?;
+    Ok(Prepared {
+        variant,
+        case,
+        sim,
+        config,
+        params,
+        rig,
+    })
+}
+
+/// The counts of a (quantised) measurement.
+fn counts_of(meas: &plant::State, per_count: [f64; 2]) -> Counts {
+    [0, 1].map(|i| (meas[i] / per_count[i]).round() as i32)
+}
+
+fn check_dt(dt: f64, config: &Config) -> Result<(), ControlError> {
+    if (dt - config.dt()).abs() > 1e-9 * config.dt() {
+        return Err(ControlError::Other(format!(
+            "the plant samples every {dt} s, the firmware runs at {} Hz",
+            config.rate_hz
+        )));
+    }
+    Ok(())
+}
+
+/// What a status code (`Status::code`) says.
+pub fn status_name(code: u8) -> &'static str {
+    match code {
+        0 => "running",
+        1 => "saturated",
+        2 => "out of domain",
+        3 => "non-finite input",
+        4 => "non-finite output",
+        5 => "sensor fault",
+        6 => "count jump",
+        7 => "missed sample",
+        _ => "unknown status",
+    }
+}
+
+/// The board as the plant sees it: the firmware in QEMU, one exchange per sample; and, in
+/// lock step, the host build of the same loop on the same counts.
+pub struct PilController<L: Law<T = f32>> {
+    fw: Option<Firmware>,
+    host: ControlLoop<L>,
+    config: Config,
+    seq: u32,
+    /// The SysTick ticks of every period.
+    pub ticks: Vec<u32>,
+    /// The largest |v_QEMU − v_host| on the same counts, and the first period where the bits
+    /// differ (seq, QEMU's volts, the host's).
+    pub lockstep_max: f64,
+    /// The first period whose voltage bits differ: (seq, QEMU's volts, the host's).
+    pub first_mismatch: Option<(u32, f32, f32)>,
+    /// Periods with status saturated.
+    pub saturated: u64,
+}
+
+impl<L: Law<T = f32>> PilController<L> {
+    /// Starts the firmware, sends the set-up of system `system` with `params` and `config`.
+    pub fn start<const P: usize>(
+        elf: &Path,
+        system: &str,
+        params: &L::Params,
+        config: &Config,
+    ) -> Result<Self> {
+        let host = ControlLoop::<L>::new(params, config)
+            .map_err(|e| anyhow!("the loop's parameters: {e}"))?;
+        if L::PARAMS.len() != P {
+            bail!("{system}: {} parameters, not {P}", L::PARAMS.len());
+        }
+        let mut values = [0.0f32; P];
+        for (v, name) in values.iter_mut().zip(L::PARAMS) {
+            *v = L::param(params, name).ok_or_else(|| anyhow!("{system}: no parameter {name}"))?;
+        }
+        let setup = Setup {
+            system: name_bytes(system).ok_or_else(|| anyhow!("bad system name {system:?}"))?,
+            params: values,
+            config: *config,
+        };
+        let mut fw = Firmware::spawn(elf)?;
+        fw.setup(&setup)?;
+        Ok(PilController {
+            fw: Some(fw),
+            host,
+            config: *config,
+            seq: 0,
+            ticks: Vec::new(),
+            lockstep_max: 0.0,
+            first_mismatch: None,
+            saturated: 0,
+        })
+    }
+
+    /// Ends the exchange: the firmware must exit with status 0.
+    pub fn finish(&mut self) -> Result<()> {
+        let Some(fw) = self.fw.take() else {
+            bail!("the firmware was already stopped");
+        };
+        let status = fw.finish()?;
+        if !status.success() {
+            bail!("the firmware exited with {status}");
+        }
+        Ok(())
+    }
+
+    fn exchange(&mut self, t: f64, counts: Counts) -> Result<Reply, ControlError> {
+        let fw = self
+            .fw
+            .as_mut()
+            .ok_or_else(|| ControlError::Other("the firmware was stopped".into()))?;
+        let r = fw
+            .exchange(&Sample {
+                seq: self.seq,
+                counts,
+            })
+            .map_err(|e| ControlError::Other(format!("t = {t}: {e}")))?;
+        if r.seq != self.seq {
+            return Err(ControlError::Other(format!(
+                "t = {t}: the firmware answered sample {} with the reply to {}",
+                self.seq, r.seq
+            )));
+        }
+        Ok(r)
+    }
+}
+
+impl<L: Law<T = f32>> DiscreteController for PilController<L> {
+    fn reset(&mut self, _zeta0: f64) {
+        // The firmware was just set up: at rest, ζ = 0 (`prepare` checked the scenario's).
+    }
+
+    fn step(&mut self, t: f64, meas: plant::State, dt: f64) -> Result<SampleOutput, ControlError> {
+        check_dt(dt, &self.config)?;
+        let counts = counts_of(&meas, self.config.per_count);
+        let r = self.exchange(t, counts)?;
+        let h = self.host.step_sample(counts, Some(self.seq));
+        self.seq = self.seq.wrapping_add(1);
+        self.ticks.push(r.ticks);
+        let gap = (f64::from(r.volts) - f64::from(h.volts)).abs();
+        if gap > self.lockstep_max || gap.is_nan() {
+            self.lockstep_max = gap;
+        }
+        if r.volts.to_bits() != h.volts.to_bits() && self.first_mismatch.is_none() {
+            self.first_mismatch = Some((self.seq.wrapping_sub(1), r.volts, h.volts));
+        }
+        match r.status {
+            0 => {}
+            1 => self.saturated += 1,
+            code => {
+                return Err(ControlError::Other(format!(
+                    "t = {t}: the firmware stopped: {} (status {code})",
+                    status_name(code)
+                )))
+            }
+        }
+        Ok(SampleOutput {
+            v: f64::from(r.volts),
+            zeta: f64::from(r.zeta),
+            u1: f64::from(r.u1),
+        })
+    }
+}
+
+/// The same f32 loop on the host: the software in the loop.
+pub struct HostController<L: Law<T = f32>> {
+    ctl: ControlLoop<L>,
+    config: Config,
+    seq: u32,
+}
+
+impl<L: Law<T = f32>> HostController<L> {
+    /// The loop with these parameters and configuration.
+    pub fn new(params: &L::Params, config: &Config) -> Result<Self> {
+        Ok(HostController {
+            ctl: ControlLoop::<L>::new(params, config)
+                .map_err(|e| anyhow!("the loop's parameters: {e}"))?,
+            config: *config,
+            seq: 0,
+        })
+    }
+}
+
+impl<L: Law<T = f32>> DiscreteController for HostController<L> {
+    fn reset(&mut self, _zeta0: f64) {
+        self.ctl.reset();
+        self.seq = 0;
+    }
+
+    fn step(&mut self, t: f64, meas: plant::State, dt: f64) -> Result<SampleOutput, ControlError> {
+        check_dt(dt, &self.config)?;
+        let c = self
+            .ctl
+            .step_sample(counts_of(&meas, self.config.per_count), Some(self.seq));
+        self.seq = self.seq.wrapping_add(1);
+        if let Status::Fault(f) = c.status {
+            return Err(ControlError::Other(format!(
+                "t = {t}: the loop stopped: {f} ({:?})",
+                self.ctl.last_error()
+            )));
+        }
+        let s = self
+            .ctl
+            .last_step()
+            .ok_or_else(|| ControlError::Other("no step ran".into()))?;
+        Ok(SampleOutput {
+            v: f64::from(c.volts),
+            zeta: f64::from(s.zeta),
+            u1: f64::from(s.u1),
+        })
+    }
+}
+
+/// A finished run: the trajectory with the firmware in the loop, and the same with the host's
+/// loop.
+#[derive(Debug)]
+pub struct PilRun {
+    /// The case that ran.
+    pub prepared: Prepared,
+    /// With the firmware in QEMU.
+    pub pil: Trajectory,
+    /// With the host build of the same loop.
+    pub sil: Trajectory,
+    /// max |v_PIL − v_SIL| over the rows of the two trajectories.
+    pub max_dv: f64,
+    /// Whether every column of the two trajectories is bit-identical.
+    pub identical: bool,
+    /// The same on the same counts, period by period (lock step).
+    pub lockstep_max: f64,
+    /// The first period whose voltage bits differ in lock step.
+    pub first_mismatch: Option<(u32, f32, f32)>,
+    /// Firmware periods run.
+    pub periods: usize,
+    /// Of which saturated.
+    pub saturated: u64,
+    /// The SysTick ticks per period, sorted.
+    pub ticks: Vec<u32>,
+    /// Wall time of the PIL run (QEMU's start included) and of the SIL run.
+    pub wall_pil: Duration,
+    pub wall_sil: Duration,
+}
+
+impl PilRun {
+    /// `<scenario>-case<N>.csv`, as `idapbc simulate` names it.
+    pub fn csv_name(&self) -> String {
+        self.prepared.variant.csv_name(self.prepared.case)
+    }
+}
+
+/// The largest |a − b| of a column of two trajectories, and whether the column is
+/// bit-identical.
+fn column_gap(a: &Trajectory, b: &Trajectory, name: &str) -> Result<(f64, bool)> {
+    let (Some(x), Some(y)) = (a.column(name), b.column(name)) else {
+        bail!("no column {name}");
+    };
+    if x.len() != y.len() {
+        return Ok((f64::INFINITY, false));
+    }
+    let same = x.iter().zip(y).all(|(p, q)| p.to_bits() == q.to_bits());
+    let gap = x
+        .iter()
+        .zip(y)
+        .map(|(p, q)| (p - q).abs())
+        .fold(
+            0.0,
+            |m: f64, g| if g.is_nan() { f64::NAN } else { m.max(g) },
+        );
+    Ok((gap, same))
+}
+
+fn run_system<L: Law<T = f32>, const P: usize>(prep: Prepared, elf: &Path) -> Result<PilRun> {
+    let system = prep.variant.system.name;
+    let params = params_by_name::<L>(prep.params.iter().map(|(n, x)| (n.as_str(), *x as f32)))
+        .map_err(|n| anyhow!("{system}: the model has no parameter {n}"))?;
+    let what = format!("{} case {}", prep.variant.name, prep.case);
+
+    let t0 = Instant::now();
+    let mut pil = PilController::<L>::start::<P>(elf, system, &params, &prep.config)?;
+    let traj = simulate_sampled(&prep.sim, &mut pil).with_context(|| format!("{what} in the loop"));
+    let finished = pil.finish();
+    let pil_traj = traj?;
+    finished?;
+    let wall_pil = t0.elapsed();
+
+    let t1 = Instant::now();
+    let mut host = HostController::<L>::new(&params, &prep.config)?;
+    let sil =
+        simulate_sampled(&prep.sim, &mut host).with_context(|| format!("{what}, host loop"))?;
+    let wall_sil = t1.elapsed();
+
+    let (max_dv, _) = column_gap(&pil_traj, &sil, "v")?;
+    let mut identical = pil_traj.t == sil.t;
+    for name in pil_traj.names() {
+        identical &= column_gap(&pil_traj, &sil, name)?.1;
+    }
+    let mut ticks = std::mem::take(&mut pil.ticks);
+    ticks.sort_unstable();
+    Ok(PilRun {
+        periods: ticks.len(),
+        saturated: pil.saturated,
+        ticks,
+        lockstep_max: pil.lockstep_max,
+        first_mismatch: pil.first_mismatch,
+        prepared: prep,
+        pil: pil_traj,
+        sil,
+        max_dv,
+        identical,
+        wall_pil,
+        wall_sil,
+    })
+}
+
+/// Runs the case of `opts` with the firmware in the loop, then with the host's loop.
+pub fn run(opts: &Options) -> Result<PilRun> {
+    let prep = prepare(opts)?;
+    macro_rules! dispatch {
+        ($($name:ident),*) => {
+            match prep.variant.system.name {
+                $(
+                    stringify!($name) => {
+                        const P: usize = idapbc_firmware::systems::$name::Params::NAMES.len();
+                        run_system::<idapbc_firmware::systems::$name::Model, P>(prep, &opts.elf)
+                    }
+                )*
+                other => Err(anyhow!("no firmware for system `{other}`")),
+            }
+        };
+    }
+    controller::with_systems!(dispatch)
+}

@@ -1,0 +1,157 @@
+//! The processor-in-the-loop harness (`idapbc_pil::harness`): what it makes of a scenario (the
+//! loop's settings, the rig, the firmware's `Config`), the named errors of bad input, and a
+//! run with the firmware in QEMU that the firmware stops with a latched fault.
+//!
+//! The runs that must match the host bit for bit are `scripts/pil.sh`'s, in `scripts/test.sh`.
+//! The QEMU test here prints `skipped: <why>` without the image or QEMU, unless
+//! `IDAPBC_PIL_REQUIRED=1` (set by `scripts/test.sh` after a successful cross build).
+
+use std::f64::consts::TAU;
+use std::path::PathBuf;
+
+use idapbc_experiment::{ControlMode, SHIPPED};
+use idapbc_pil::harness::{prepare, run, Options, DEFAULT_RATE_HZ, PLANT_STEP};
+use idapbc_pil::Firmware;
+use plant::Method;
+
+fn opts(scenario: &str, case: u32) -> Options {
+    Options {
+        scenario: scenario.into(),
+        case,
+        duration: None,
+        actuator: None,
+        rate_hz: None,
+        elf: Firmware::default_elf(),
+    }
+}
+
+fn err(o: &Options) -> String {
+    format!("{:#}", prepare(o).expect_err("must fail"))
+}
+
+#[test]
+fn a_scenario_becomes_the_sampled_loop_of_its_rig() {
+    // CS2 is continuous: sampled at the default rate, RK4 at 0.1 ms, the cart-pole rig.
+    let p = prepare(&opts("cs2", 5)).unwrap();
+    assert_eq!(p.variant.system.name, "uips");
+    assert_eq!(
+        p.sim.mode,
+        ControlMode::Sampled {
+            fs: DEFAULT_RATE_HZ
+        }
+    );
+    assert_eq!(
+        (p.sim.integrator.method, p.sim.integrator.h),
+        (Method::Rk4, PLANT_STEP)
+    );
+    assert_eq!(p.sim.sensor.counts_per_rev, [Some(4096), Some(4096)]);
+    assert_eq!(p.sim.duration, 30.0);
+    let r = 0.019099;
+    assert!((p.config.per_count[0] - TAU * r / 4096.0).abs() < 1e-9 * p.config.per_count[0]);
+    assert_eq!(p.config.per_count[1], TAU / 4096.0);
+    assert_eq!((p.config.v_max, p.config.v_supply), (12.0, 12.0));
+    assert_eq!(p.config.max_rate, [10.0, 50.0]);
+    assert_eq!(p.config.dead_zone, None);
+    // The case's gains, on the nominal plant.
+    let gain = |n: &str| p.params.iter().find(|(k, _)| k == n).map(|(_, v)| *v);
+    assert_eq!(
+        (gain("c1"), gain("c3"), gain("k")),
+        (Some(0.2), Some(0.2), Some(5.0))
+    );
+
+    // EXP is sampled at 1 kHz with the rig actuator; --duration and --rate override.
+    let mut o = opts("exp", 2);
+    o.duration = Some(2.0);
+    let p = prepare(&o).unwrap();
+    assert_eq!(p.sim.mode, ControlMode::Sampled { fs: 1000.0 });
+    assert_eq!(p.sim.duration, 2.0);
+    assert_eq!(p.variant.actuator, "rig");
+    o.rate_hz = Some(200.0);
+    o.actuator = Some("ideal".into());
+    let p = prepare(&o).unwrap();
+    assert_eq!(p.sim.mode, ControlMode::Sampled { fs: 200.0 });
+    assert_eq!(p.config.rate_hz, 200.0);
+    assert_eq!(p.variant.actuator, "ideal");
+
+    // The Furuta pendulum on the QUBE-Servo 2: 2048 counts/rev on both angles, 10 V.
+    let p = prepare(&opts("furuta-cs2", 4)).unwrap();
+    assert_eq!(p.variant.system.name, "furuta");
+    assert_eq!(p.sim.sensor.counts_per_rev, [Some(2048), Some(2048)]);
+    assert_eq!(p.config.per_count, [TAU / 2048.0; 2]);
+    assert_eq!(p.config.v_max, 10.0);
+    assert_eq!(p.variant.csv_name(p.case), "furuta-cs2-case4.csv");
+}
+
+/// A scenario file: a shipped one's text, edited.
+fn scenario_file(name: &str, edit: impl Fn(&str) -> String) -> PathBuf {
+    let (_, text) = SHIPPED
+        .iter()
+        .find(|(p, _)| p.ends_with(&format!("/{name}.toml")))
+        .unwrap();
+    let dir = std::env::temp_dir().join(format!("idapbc-pil-harness-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(format!("{name}-edited-{}.toml", text.len() % 997));
+    let edited = edit(text);
+    assert_ne!(&edited, text, "the edit changed nothing");
+    std::fs::write(&path, edited).unwrap();
+    path
+}
+
+#[test]
+fn bad_input_is_a_named_error() {
+    assert!(err(&opts("nosuch", 1)).contains("no scenario named `nosuch`"));
+    assert!(
+        err(&opts("cs2", 9)).contains("scenario cs2 has no case 9; its cases are 1, 2, 3, 4, 5, 6")
+    );
+    let mut o = opts("cs2", 5);
+    o.duration = Some(0.0005);
+    assert!(err(&o).contains("is not a whole number of output steps"));
+    o.duration = Some(-1.0);
+    assert!(err(&o).contains("duration must be > 0"));
+    let mut o = opts("cs2", 5);
+    o.rate_hz = Some(-3.0);
+    assert!(err(&o).contains("sample rate fs must be > 0"));
+    let mut o = opts("cs2", 5);
+    o.actuator = Some("turbo".into());
+    assert!(err(&o).contains("turbo"), "{}", err(&o));
+
+    // A saturation above the rig's supply: the firmware's configuration names v_max.
+    let f = scenario_file("cs2", |t| {
+        t.replace("[actuator]", "[controller]\nv_max = 20.0\n\n[actuator]")
+    });
+    let e = err(&opts(f.to_str().unwrap(), 5));
+    assert!(
+        e.contains("the firmware's configuration") && e.contains("v_max"),
+        "{e}"
+    );
+    // The firmware starts at ζ = 0.
+    let f = scenario_file("cs2", |t| t.replace("zeta0 = 0.0", "zeta0 = 0.5"));
+    let e = err(&opts(f.to_str().unwrap(), 5));
+    assert!(e.contains("zeta0 = 0.5"), "{e}");
+
+    // No image: the run says where it looked.
+    let mut o = opts("cs2", 5);
+    o.elf = PathBuf::from("/nonexistent/board");
+    let e = format!("{:#}", run(&o).unwrap_err());
+    assert!(e.contains("no firmware image at /nonexistent/board"), "{e}");
+}
+
+#[test]
+fn a_fault_latched_by_the_firmware_stops_the_run_with_its_name() {
+    let required = std::env::var_os("IDAPBC_PIL_REQUIRED").is_some_and(|v| v == "1");
+    if let Err(e) = Firmware::spawn(&Firmware::default_elf()) {
+        assert!(!required, "IDAPBC_PIL_REQUIRED=1 but: {e}");
+        println!("skipped: {e}");
+        return;
+    }
+    // CS2 case 5 sampled at 20 Hz: far too slow for the pendulum, which falls out of the
+    // law's domain; the firmware latches OutOfDomain and the harness reports it.
+    let mut o = opts("cs2", 5);
+    o.rate_hz = Some(20.0);
+    o.duration = Some(5.0);
+    let e = format!("{:#}", run(&o).unwrap_err());
+    assert!(
+        e.contains("the firmware stopped: out of domain (status 2)"),
+        "{e}"
+    );
+}
