@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Every test: the Python design tests, the drift check of every committed model JSON, the
 # Cortex-M4F cross build of the firmware (when scripts/setup-cross.sh can install its tools),
-# and cargo test for the whole workspace (with the QEMU exchange test of the firmware and the
-# exhaustive tests of the f32 kernels).
+# cargo test for the whole workspace (with the QEMU exchange test of the firmware and the
+# exhaustive tests of the f32 kernels), and two short processor-in-the-loop runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup-python.sh
@@ -19,6 +19,7 @@ echo "== cross build of the firmware for the Cortex-M4F (thumbv7em-none-eabihf),
 # The QEMU exchange test (examples/pil/tests/exchange.rs, in cargo test below) must run when the
 # cross build did; without the tools both print `skipped: <why>`.
 pil_required=0
+cross_skipped="the cross tools are missing"
 if why=$(scripts/setup-cross.sh 2>&1); then
   echo "$why"
   rc=0
@@ -29,9 +30,41 @@ if why=$(scripts/setup-cross.sh 2>&1); then
     *) exit "$rc" ;;
   esac
 else
+  cross_skipped=$why
   echo "skipped: the cross build and the QEMU exchange: $why"
 fi
 echo "== cargo test --workspace"
 IDAPBC_PIL_REQUIRED=$pil_required cargo test --workspace --locked
 echo "== no_std build of the example firmware (no default features)"
 cargo build -p idapbc-firmware --no-default-features --locked
+echo "== processor in the loop: 2 s of cs2 case 5 and of furuta-cs2 case 4, QEMU against the host"
+if [ "$pil_required" = 1 ]; then
+  out=target/pil-smoke
+  for run in "cs2 5 t,x,theta,x_dot,theta_dot,zeta,u1,v,d" \
+             "furuta-cs2 4 t,theta,alpha,theta_dot,alpha_dot,zeta,u1,v,d"; do
+    read -r scenario case header <<<"$run"
+    mkdir -p "$out"
+    rm -f "$out/$scenario-case$case.csv"
+    # The cross build's output (already shown above) goes to the log; shown on a failure.
+    if ! log=$(IDAPBC_PIL_PROFILE=dev scripts/pil.sh "$scenario" --case "$case" --duration 2 \
+      --out "$out" 2>"$out/pil.stderr"); then
+      echo "$log"
+      cat "$out/pil.stderr"
+      exit 1
+    fi
+    echo "$log"
+    last=$(tail -1 <<<"$log")
+    if [ "$last" != "max |v_PIL - v_SIL| = 0 V" ]; then
+      echo "pil: $scenario case $case: '$last', expected 0 V (the firmware in QEMU gives the host loop's bits)"
+      exit 1
+    fi
+    csv="$out/$scenario-case$case.csv"
+    rows=$(($(wc -l <"$csv") - 1))
+    if [ "$(head -1 "$csv")" != "$header" ] || [ "$rows" != 2001 ]; then
+      echo "pil: $csv: header '$(head -1 "$csv")', $rows rows; expected '$header' and 2001 rows"
+      exit 1
+    fi
+  done
+else
+  echo "skipped: the processor-in-the-loop runs: $cross_skipped"
+fi
