@@ -8,7 +8,7 @@
 //! | frame | direction | layout (bytes) |
 //! |---|---|---|
 //! | [`Hello`] | firmware → host, once at start | `"IDPH"`, version u8, channels u8, systems S u8, 0 u8, S × (name \[u8; 16\], params u8, 0 u8 × 3), check u32 |
-//! | [`Setup`] | host → firmware, once | `"IDPC"`, system name \[u8; 16\], params P u8, dead zone on u8, 0 u8 × 2, params f32 × P, config f64 × 10, check u32 |
+//! | [`Setup`] | host → firmware, once | `"IDPC"`, system name \[u8; 16\], params P u8, dead zone u8 (0 none, 1 centred at 0, 2 centred on the integral action), 0 u8 × 2, params f32 × P, config f64 × 10, check u32 |
 //! | [`Sample`] | host → firmware, per period | `"IDPS"`, seq u32, counts i32 × N, check u32 |
 //! | [`Reply`] | firmware → host, per period (and once after `Setup`) | `"IDPR"`, seq u32, volts f32, duty f32, zeta f32, u1 f32, status u8, 0 u8 × 3, ticks u32, check u32 |
 //! | end | host → firmware | `"IDPE"`, 0 u32 × 2, padded with zeros to the frame the firmware waits for: it exits with status 0 |
@@ -336,7 +336,13 @@ impl<const P: usize> Setup<P> {
         let p = u8::try_from(P).ok()?;
         let c = &self.config;
         let (dz_on, dz) = match c.dead_zone {
-            Some(d) => (1, [d.v_dz, d.band]),
+            Some(d) => (
+                match d.centre {
+                    controller::Centre::Zero => 1,
+                    controller::Centre::Integral => 2,
+                },
+                [d.v_dz, d.band],
+            ),
             None => (0, [0.0, 0.0]),
         };
         let mut w = Writer::new(buf);
@@ -375,7 +381,13 @@ impl<const P: usize> Setup<P> {
         let (Some(system), Some([p, dz_on, _, _])) = (r.take::<NAME_LEN>(), r.take::<4>()) else {
             return Decoded::Corrupt;
         };
-        if usize::from(p) != P || dz_on > 1 {
+        let centre = match dz_on {
+            0 => None,
+            1 => Some(controller::Centre::Zero),
+            2 => Some(controller::Centre::Integral),
+            _ => return Decoded::Corrupt,
+        };
+        if usize::from(p) != P {
             return Decoded::Corrupt;
         }
         let mut params = [0.0f32; P];
@@ -402,7 +414,7 @@ impl<const P: usize> Setup<P> {
                 velocity_cutoff_hz,
                 v_max,
                 v_supply,
-                dead_zone: (dz_on == 1).then_some(controller::DeadZone { v_dz, band }),
+                dead_zone: centre.map(|centre| controller::DeadZone { v_dz, band, centre }),
                 max_rate: [mr0, mr1],
             },
         })
@@ -585,6 +597,12 @@ mod tests {
             Some(controller::DeadZone {
                 v_dz: 2.0,
                 band: 0.2,
+                centre: controller::Centre::Zero,
+            }),
+            Some(controller::DeadZone {
+                v_dz: 1.5,
+                band: 0.1,
+                centre: controller::Centre::Integral,
             }),
         ] {
             let s = Setup::<3> {

@@ -102,14 +102,12 @@ pub fn prepare(opts: &Options) -> Result<Prepared> {
     sim.validate()
         .with_context(|| format!("scenario {name} in the loop"))?;
     let mut config = rig.config(rate_hz, counts, sim.plant.per_rev());
-    let ctl = &variant.scenario.controller;
+    // The scenario's `[controller]` table, as `idapbc simulate` reads it.
+    let ctl = variant.scenario.controller.config();
     if let Some(v) = ctl.v_max {
         config.v_max = v;
     }
-    config.dead_zone = ctl.dead_zone.map(|d| controller::DeadZone {
-        v_dz: d.v_dz,
-        band: d.band,
-    });
+    config.dead_zone = ctl.dead_zone;
     config
         .validate()
         .map_err(|e| anyhow!("scenario {name}: the firmware's configuration: {e}"))?;

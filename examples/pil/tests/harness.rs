@@ -97,6 +97,30 @@ fn scenario_file(name: &str, edit: impl Fn(&str) -> String) -> PathBuf {
     path
 }
 
+/// EXP with the scenario's dead-zone compensation, centred on the integral action.
+fn exp_compensated() -> PathBuf {
+    scenario_file("exp", |t| {
+        t.replace(
+            "[actuator]",
+            "[controller]\ndead_zone = { v_dz = 2.0, band = 0.2, centre = \"integral\" }\n\n[actuator]",
+        )
+    })
+}
+
+#[test]
+fn the_scenarios_controller_table_reaches_the_firmware() {
+    let p = prepare(&opts(exp_compensated().to_str().unwrap(), 2)).unwrap();
+    assert_eq!(
+        p.config.dead_zone,
+        Some(controller::DeadZone {
+            v_dz: 2.0,
+            band: 0.2,
+            centre: controller::Centre::Integral
+        })
+    );
+    assert_eq!(p.config.v_max, 12.0);
+}
+
 #[test]
 fn bad_input_is_a_named_error() {
     assert!(err(&opts("nosuch", 1)).contains("no scenario named `nosuch`"));
@@ -154,4 +178,35 @@ fn a_fault_latched_by_the_firmware_stops_the_run_with_its_name() {
         e.contains("the firmware stopped: out of domain (status 2)"),
         "{e}"
     );
+}
+
+#[test]
+fn the_dead_zone_compensation_runs_on_the_target_with_the_hosts_bits() {
+    let required = std::env::var_os("IDAPBC_PIL_REQUIRED").is_some_and(|v| v == "1");
+    if let Err(e) = Firmware::spawn(&Firmware::default_elf()) {
+        assert!(!required, "IDAPBC_PIL_REQUIRED=1 but: {e}");
+        println!("skipped: {e}");
+        return;
+    }
+    // 3 s of EXP case 2 with the rig's dead zone compensated (the centre moves with ζ).
+    let mut o = opts(exp_compensated().to_str().unwrap(), 2);
+    o.duration = Some(3.0);
+    let r = run(&o).unwrap();
+    assert_eq!(r.periods, 3001);
+    assert!(r.saturated > 0, "the start saturates at 12 V");
+    assert_eq!((r.max_dv, r.identical, r.first_mismatch), (0.0, true, None));
+    // The compensation acted: without it (the shipped EXP), the same 3 s command other voltages.
+    let mut plain = opts("exp", 2);
+    plain.duration = Some(3.0);
+    let p = run(&plain).unwrap();
+    assert_eq!((p.max_dv, p.identical), (0.0, true));
+    let gap = r
+        .pil
+        .column("v")
+        .unwrap()
+        .iter()
+        .zip(p.pil.column("v").unwrap())
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(gap > 1.0, "compensated and plain differ by only {gap} V");
 }
