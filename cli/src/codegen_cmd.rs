@@ -1,7 +1,9 @@
-//! `idapbc codegen --model <json> [--float f32|f64] [--math libm|std] [--out file.rs]`: the
-//! generated model code as a standalone Rust file.
+//! `idapbc codegen --model <json> [--float f32|f64] [--math kernels|libm|std] [--out file.rs]`:
+//! the generated model code as a standalone Rust file.
 //!
-//! The file needs nothing but `core` and (with `--math libm`, the default) the `libm` crate,
+//! The math defaults to `kernels` for f32 (float-only sin, cos, log and atan in the file
+//! itself, so that no f64 operation runs per step) and to `libm` for f64. The file needs
+//! nothing but `core` and (unless `--math std`) the `libm` crate,
 //! so a firmware project can drop it in as a module (`mod model;`) or `include!` it. Its API
 //! is the one documented in `idapbc_codegen` (`Params`, `Model`, one method per JSON
 //! function). Without `--out` it goes to standard output.
@@ -24,9 +26,11 @@ pub struct Args {
     /// Float type of the generated code: f64 or f32.
     #[arg(long, default_value = "f64")]
     pub float: Float,
-    /// Math functions through `libm` (no_std) or `std`.
-    #[arg(long, default_value = "libm")]
-    pub math: Math,
+    /// Math functions: `kernels` (f32 only: float-only sin, cos, log, atan emitted into the
+    /// file, `libm` for the rest; the default for f32), `libm` (no_std; the default for f64)
+    /// or `std`.
+    #[arg(long)]
+    pub math: Option<Math>,
     /// Output file; standard output if omitted.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -64,7 +68,8 @@ fn with_file(model: &Path, e: CodegenError) -> anyhow::Error {
 /// Generates the standalone file for `model` and writes it to `out` (replacing it only once
 /// the whole file is written), or to standard output.
 pub fn run(args: &Args) -> Result<()> {
-    write(&args.model, args.float, args.math, args.out.as_deref())
+    let math = args.math.unwrap_or(Math::default_for(args.float));
+    write(&args.model, args.float, math, args.out.as_deref())
 }
 
 /// [`run`] with its arguments spelt out.

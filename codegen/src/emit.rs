@@ -7,6 +7,8 @@
 //!
 //! A `sin` and a `cos` of the same argument are emitted as one `sincos` call
 //! ([`sin_cos_pairs`]): one argument reduction instead of two, and the same bits.
+//! With [`Math::Kernels`] (f32) the math calls go to the float-only kernels of
+//! [`crate::kernels`], emitted at the end of the file as a private module `kernels`.
 
 use std::str::FromStr;
 
@@ -35,11 +37,15 @@ pub enum Float {
 /// Where the math functions come from.
 #[derive(Clone, Copy, PartialEq, Eq, Debug, Default, Hash)]
 pub enum Math {
-    /// The `libm` crate: `no_std` (the default).
+    /// The `libm` crate: `no_std` (the default of f64 code).
     #[default]
     Libm,
     /// The inherent `f64`/`f32` methods of `std`.
     Std,
+    /// f32 only: the float-only kernels of [`crate::kernels`] for `sin`, `cos`, `log` and
+    /// `atan`, emitted into the file as a private module (the default of f32 code, see
+    /// [`Math::default_for`]); every other op, all f64 code and the hoisted values use `libm`.
+    Kernels,
 }
 
 impl FromStr for Float {
@@ -59,7 +65,10 @@ impl FromStr for Math {
         match s {
             "libm" => Ok(Math::Libm),
             "std" => Ok(Math::Std),
-            _ => Err(format!("unknown math backend {s:?} (expected libm or std)")),
+            "kernels" => Ok(Math::Kernels),
+            _ => Err(format!(
+                "unknown math backend {s:?} (expected libm, std or kernels)"
+            )),
         }
     }
 }
@@ -75,11 +84,21 @@ impl Float {
 }
 
 impl Math {
-    /// `"libm"` or `"std"`.
+    /// `"libm"`, `"std"` or `"kernels"`.
     pub fn name(self) -> &'static str {
         match self {
             Math::Libm => "libm",
             Math::Std => "std",
+            Math::Kernels => "kernels",
+        }
+    }
+
+    /// The math used when none is asked for: [`Math::Kernels`] for f32 (so that f32 code has
+    /// no f64 operation per step), [`Math::Libm`] for f64.
+    pub fn default_for(float: Float) -> Math {
+        match float {
+            Float::F64 => Math::Libm,
+            Float::F32 => Math::Kernels,
         }
     }
 }
@@ -276,6 +295,11 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
+    /// Whether this context calls the float-only kernels ([`Math::Kernels`] in f32).
+    fn kernels(&self) -> bool {
+        crate::kernels::active(self.float, self.math)
+    }
+
     fn libm_name(&self, base: &str) -> Ident {
         match self.float {
             Float::F64 => format_ident!("{}", base),
@@ -287,7 +311,7 @@ impl Ctx<'_> {
     fn call(&self, m: MathFn, args: &[TokenStream]) -> TokenStream {
         let ty = float_ty(self.float);
         match (self.math, m.std) {
-            (Math::Libm, _) => {
+            (Math::Libm | Math::Kernels, _) => {
                 let f = self.libm_name(m.libm);
                 quote!(::libm::#f(#(#args),*))
             }
@@ -303,6 +327,9 @@ impl Ctx<'_> {
     fn unary(&self, op: UnOp, a: &TokenStream, a_is_neg_const: bool) -> Result<TokenStream, Error> {
         let one = literal(1.0, self.float)?;
         let zero = literal(0.0, self.float)?;
+        if let Some(k) = crate::kernels::unary(op).filter(|_| self.kernels()) {
+            return Ok(crate::kernels::call(k, a.clone()));
+        }
         Ok(match op.kind() {
             UnKind::Math(m) => self.call(m, core::slice::from_ref(a)),
             UnKind::Arith(UnArith::Neg) if a_is_neg_const => quote!(-(#a)),
@@ -343,9 +370,12 @@ impl Ctx<'_> {
 
     /// `sincos(a)` (libm) or `T::sin_cos(a)` (std): `(sin a, cos a)` in one call.
     fn sincos(&self, a: &TokenStream) -> TokenStream {
+        if self.kernels() {
+            return crate::kernels::call(crate::kernels::SINCOS, a.clone());
+        }
         let ty = float_ty(self.float);
         match self.math {
-            Math::Libm => {
+            Math::Libm | Math::Kernels => {
                 let f = self.libm_name("sincos");
                 quote!(::libm::#f(#a))
             }
@@ -1121,6 +1151,7 @@ pub fn emit_tokens(program: &Program, opts: &EmitOptions) -> Result<TokenStream,
         structs.push(s);
     }
     let laws = emit_laws(program, opts)?;
+    let kernels = crate::kernels::module(program, opts)?;
     let allow = allows();
     let options = if program.model.options.is_empty() {
         String::new()
@@ -1187,6 +1218,8 @@ pub fn emit_tokens(program: &Program, opts: &EmitOptions) -> Result<TokenStream,
         #laws
 
         #(#structs)*
+
+        #kernels
     })
 }
 

@@ -180,7 +180,7 @@ fn check_output<T: Real>(r: &Raw<T>) -> Result<(), StepError> {
     }
     // H_d ≥ 0 may overflow to +inf for absurd states while v is finite; a NaN (terms of both
     // signs overflowing, as in ½ pᵀ M_d⁻¹ p with a non-diagonal M_d) is never passed on.
-    if r.h_d.to_f64().is_nan() {
+    if r.h_d.is_nan() {
         return Err(StepError::NonFiniteOutput {
             name: names::H_D,
             value: r.h_d.to_f64(),
@@ -301,9 +301,8 @@ impl<M: Law> IIdaPbc<M> {
     /// would push it further out (conditional integration, anti-windup). On error
     /// nothing changes.
     pub fn step(&mut self, s: &M::State, dt: M::T) -> Result<Step<M::T>, StepError> {
-        let dtf = dt.to_f64();
-        if !(dtf.is_finite() && dtf > 0.0) {
-            return Err(StepError::BadTimeStep { dt: dtf });
+        if !(dt.is_finite() && dt > M::T::ZERO) {
+            return Err(StepError::BadTimeStep { dt: dt.to_f64() });
         }
         let o = self.eval(s, self.zeta)?;
         let (v, saturated) = saturate(o.v, self.config.v_max);

@@ -53,7 +53,8 @@ fn standalone_files_build_in_a_no_std_crate() {
                 &Options {
                     emit: EmitOptions {
                         float,
-                        math: Math::Libm,
+                        // f32: the float-only kernels, its default.
+                        math: Math::default_for(float),
                     },
                     ..Options::default()
                 },

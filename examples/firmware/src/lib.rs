@@ -14,6 +14,12 @@
 //!   the generated model, every error a [`Status`], never a panic.
 //! * A board provides two traits: [`Sensors`] (read the encoders) and [`Actuator`] (apply a
 //!   [`Command`]), and calls [`ControlLoop::tick`] from a timer at [`Config::rate_hz`].
+//! * Before the law runs, every sample is checked against the previous one: a count that
+//!   moved by more than [`Config::max_rate`] allows is [`Fault::CountJump`], a gap in the
+//!   board's sample sequence ([`Sensors::sequence`]) is [`Fault::MissedSample`].
+//! * [`exchange`] is the wire format of the processor-in-the-loop link (one sample in, one
+//!   command out per period), shared by the QEMU board (`examples/board-mps2`) and the host
+//!   (`examples/pil`).
 //!
 //! ```
 //! use idapbc_firmware::systems::uips::{Model, Params};
@@ -44,6 +50,7 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod exchange;
 pub mod systems;
 pub mod velocity;
 
@@ -88,6 +95,14 @@ pub trait Sensors {
     /// The encoder counts of this sample, latched as close together in time as the hardware
     /// allows.
     fn read(&mut self) -> Result<Counts, SensorFault>;
+
+    /// The sequence number of the sample that [`Sensors::read`] just returned, if the board
+    /// has one (a frame counter of a sensor link, a DMA transfer count): it must grow by
+    /// exactly 1 (wrapping) per period, and a gap or a repeat is [`Fault::MissedSample`].
+    /// `None` (the default) turns the check off.
+    fn sequence(&self) -> Option<u32> {
+        None
+    }
 }
 
 /// The board's motor drive. Called once per control period, from [`ControlLoop::tick`],
@@ -111,6 +126,12 @@ pub enum Fault {
     NonFiniteOutput,
     /// [`Sensors::read`] failed.
     Sensor,
+    /// A count changed by more than [`Config::max_rate`] allows in one period: an encoder
+    /// glitch (a lost or spurious edge burst, a corrupted reading).
+    CountJump,
+    /// The sample's sequence number ([`Sensors::sequence`]) is not the previous one + 1: a
+    /// sample was missed or repeated.
+    MissedSample,
 }
 
 /// What one control period did.
@@ -131,7 +152,8 @@ impl Status {
     }
 
     /// A one-byte code for a status register or telemetry: 0 running, 1 saturated, 2 out of
-    /// domain, 3 non-finite input, 4 non-finite output, 5 sensor fault.
+    /// domain, 3 non-finite input, 4 non-finite output, 5 sensor fault, 6 count jump, 7 missed
+    /// sample.
     pub fn code(self) -> u8 {
         match self {
             Status::Running => 0,
@@ -140,6 +162,8 @@ impl Status {
             Status::Fault(Fault::NonFiniteInput) => 3,
             Status::Fault(Fault::NonFiniteOutput) => 4,
             Status::Fault(Fault::Sensor) => 5,
+            Status::Fault(Fault::CountJump) => 6,
+            Status::Fault(Fault::MissedSample) => 7,
         }
     }
 }
@@ -151,6 +175,8 @@ impl fmt::Display for Fault {
             Fault::NonFiniteInput => "non-finite measurement, rate estimate or zeta",
             Fault::NonFiniteOutput => "the law produced a non-finite voltage or zeta",
             Fault::Sensor => "the encoders could not be read",
+            Fault::CountJump => "an encoder count jumped by more than max_rate allows",
+            Fault::MissedSample => "a sample was missed or repeated (sequence gap)",
         })
     }
 }
@@ -206,28 +232,64 @@ pub struct Config {
     /// Push the voltage past the motor's dead zone before saturating it (see
     /// [`controller::DeadZone`]); `None` for none.
     pub dead_zone: Option<controller::DeadZone<f64>>,
+    /// The largest plausible rate of each configuration coordinate, in its SI unit per second
+    /// and in `STATE` order: a count that changes by more than
+    /// `max_rate / (per_count · rate_hz)` (rounded up, at least 1) between two consecutive
+    /// samples is [`Fault::CountJump`]. `f64::INFINITY` turns a channel's check off. A board
+    /// sets its rig's limits with [`Config::with_max_rate`].
+    pub max_rate: [f64; 2],
 }
 
 impl Config {
     /// The rate filters' default cut-off (Hz). See `docs/firmware.md` for how it was chosen.
     pub const DEFAULT_VELOCITY_CUTOFF_HZ: f64 = 50.0;
 
+    /// The count change per period that [`Config::from_encoders`]'s default `max_rate`
+    /// allows: 2^15 − 1, the largest step a 16-bit hardware counter (a timer in encoder mode)
+    /// can report unambiguously between two reads. Beyond it the reading is corrupt whatever
+    /// the rig; a rig's own limits are tighter ([`Config::with_max_rate`]).
+    pub const DEFAULT_MAX_COUNT_STEP: f64 = 32767.0;
+
     /// Encoders of `counts_per_rev` on the two configuration coordinates, where one revolution
     /// measures `per_rev` (2π for an angle, the pulley's circumference for a cart), a supply of
-    /// `v_supply` volts that is also the saturation, the default cut-off.
+    /// `v_supply` volts that is also the saturation, the default cut-off, and a `max_rate` of
+    /// [`Config::DEFAULT_MAX_COUNT_STEP`] counts per period.
     pub fn from_encoders(
         rate_hz: f64,
         counts_per_rev: [u32; 2],
         per_rev: [f64; 2],
         v_supply: f64,
     ) -> Config {
+        let per_count = [0, 1].map(|i| per_rev[i] / f64::from(counts_per_rev[i]));
         Config {
             rate_hz,
-            per_count: [0, 1].map(|i| per_rev[i] / f64::from(counts_per_rev[i])),
+            per_count,
             velocity_cutoff_hz: Self::DEFAULT_VELOCITY_CUTOFF_HZ.min(0.4 * rate_hz),
             v_max: v_supply,
             v_supply,
             dead_zone: None,
+            max_rate: per_count.map(|r| Self::DEFAULT_MAX_COUNT_STEP * r * rate_hz),
+        }
+    }
+
+    /// The same configuration with the rig's largest plausible rates (see
+    /// [`Config::max_rate`]).
+    #[must_use]
+    pub fn with_max_rate(self, max_rate: [f64; 2]) -> Config {
+        Config { max_rate, ..self }
+    }
+
+    /// The largest count change per period that a `max_rate` allows on a channel of
+    /// `per_count` (SI units per count): ⌈max_rate / (per_count · rate_hz)⌉, at least 1,
+    /// saturated at `i32::MAX` (no check).
+    pub fn count_limit(&self, max_rate: f64, per_count: f64) -> i32 {
+        let n = libm::ceil(max_rate / (per_count * self.rate_hz));
+        if n >= f64::from(i32::MAX) || n.is_nan() {
+            i32::MAX
+        } else if n < 1.0 {
+            1
+        } else {
+            n as i32
         }
     }
 
@@ -255,6 +317,18 @@ impl Config {
         positive("velocity_cutoff_hz", self.velocity_cutoff_hz)?;
         positive("v_max", self.v_max)?;
         positive("v_supply", self.v_supply)?;
+        for (name, r) in [
+            ("max_rate[0]", self.max_rate[0]),
+            ("max_rate[1]", self.max_rate[1]),
+        ] {
+            if r.is_nan() || r <= 0.0 {
+                return Err(ParamError {
+                    name,
+                    value: r,
+                    requirement: "> 0 (infinity: no check)",
+                });
+            }
+        }
         if self.velocity_cutoff_hz >= 0.5 * self.rate_hz {
             return Err(ParamError {
                 name: "velocity_cutoff_hz",
@@ -283,7 +357,8 @@ impl Config {
 /// [`velocity`] filters; then one [`controller::IIdaPbc::step`] with dt = 1/rate: v from ζ_k,
 /// ζ_{k+1} = ζ_k + dt ζ̇_k unless the voltage is saturated and integrating would push it
 /// further out (conditional integration). A failed step leaves ζ as it was, latches the
-/// [`Fault`] and outputs 0 V from then on; the rate filters keep tracking the counts.
+/// [`Fault`] and outputs 0 V from then on; the rate filters keep tracking the counts. Before
+/// the law, the sample is checked against the previous one ([`ControlLoop::step_sample`]).
 #[derive(Clone, Debug)]
 pub struct ControlLoop<L: Law> {
     law: controller::IIdaPbc<L>,
@@ -295,6 +370,11 @@ pub struct ControlLoop<L: Law> {
     last: Option<Step<L::T>>,
     fault: Option<Fault>,
     last_error: Option<StepError>,
+    /// [`Config::count_limit`] of each channel.
+    count_limit: Counts,
+    /// The previous sample's counts and sequence number (none after a reset).
+    prev: Option<Counts>,
+    prev_seq: Option<u32>,
 }
 
 fn fault_of(e: &StepError) -> Fault {
@@ -348,11 +428,48 @@ where
             last: None,
             fault: None,
             last_error: None,
+            count_limit: [0, 1]
+                .map(|i| config.count_limit(config.max_rate[i], config.per_count[i])),
+            prev: None,
+            prev_seq: None,
         })
+    }
+
+    /// The sample checks: a sequence gap ([`Fault::MissedSample`]) or a count change beyond
+    /// the channel's limit ([`Fault::CountJump`]) against the previous sample.
+    fn check_sample(&mut self, counts: Counts, seq: Option<u32>) -> Option<Fault> {
+        let missed = matches!((self.prev_seq, seq), (Some(p), Some(s)) if s != p.wrapping_add(1));
+        let jump = self.prev.is_some_and(|p| {
+            counts
+                .iter()
+                .zip(&p)
+                .zip(&self.count_limit)
+                .any(|((&now, &before), &limit)| {
+                    now.wrapping_sub(before).unsigned_abs() > limit.unsigned_abs()
+                })
+        });
+        self.prev = Some(counts);
+        self.prev_seq = seq;
+        if missed {
+            Some(Fault::MissedSample)
+        } else if jump {
+            Some(Fault::CountJump)
+        } else {
+            None
+        }
     }
 
     /// One control period on counts already read: the command to apply until the next one.
     pub fn step(&mut self, counts: Counts) -> Command<L::T> {
+        self.step_sample(counts, None)
+    }
+
+    /// [`ControlLoop::step`] with the sample's sequence number (see [`Sensors::sequence`]).
+    /// Before the law runs, the sample is checked against the previous one: a sequence gap is
+    /// [`Fault::MissedSample`], a count change beyond [`Config::max_rate`] is
+    /// [`Fault::CountJump`]; both latch like every fault.
+    pub fn step_sample(&mut self, counts: Counts, seq: Option<u32>) -> Command<L::T> {
+        let bad_sample = self.check_sample(counts, seq);
         let s = self.state.as_mut();
         for (i, (&n, rate)) in counts.iter().zip(&mut self.rates).enumerate() {
             // The state has four entries (checked at construction): q_i, then q̇_i at i + 2.
@@ -363,6 +480,9 @@ where
             if let Some(q_dot) = s.get_mut(i + 2) {
                 *q_dot = r;
             }
+        }
+        if let (None, Some(f)) = (self.fault, bad_sample) {
+            self.fault = Some(f);
         }
         if let Some(f) = self.fault {
             return Command::off(f);
@@ -399,7 +519,7 @@ where
         actuator: &mut A,
     ) -> Status {
         let command = match sensors.read() {
-            Ok(counts) => self.step(counts),
+            Ok(counts) => self.step_sample(counts, sensors.sequence()),
             Err(SensorFault) => {
                 self.fault = Some(Fault::Sensor);
                 Command::off(Fault::Sensor)
@@ -419,6 +539,8 @@ where
         self.last = None;
         self.fault = None;
         self.last_error = None;
+        self.prev = None;
+        self.prev_seq = None;
     }
 
     /// The state the law saw at the last period: q from the counts, q̇ estimated.

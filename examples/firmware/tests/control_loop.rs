@@ -12,9 +12,11 @@ use idapbc_firmware::{
 type ControlLoopF32 = ControlLoop<Model>;
 
 /// The cart-pole rig: 4096 counts/rev on θ and on the motor shaft behind the r = 0.019099 m
-/// pulley, 12 V.
+/// pulley, 12 V, and plausible rates of 10 m/s for the cart and 50 rad/s for the pendulum (well
+/// above what the rig reaches: a jump beyond them is a glitch).
 fn rig(rate_hz: f64) -> Config {
     Config::from_encoders(rate_hz, [4096, 4096], [TAU * 0.019099, TAU], 12.0)
+        .with_max_rate([10.0, 50.0])
 }
 
 fn cfg() -> Config {
@@ -124,7 +126,12 @@ fn a_wrapping_hardware_counter_gives_the_right_rate() {
 
 #[test]
 fn out_of_domain_latches_zero_volts_until_reset() {
-    let c = cfg();
+    // θ jumps from 0.1 to 1.6 rad in one period here, which the count-jump check would catch
+    // first (`count_jumps_and_missed_samples_latch`): off, to test the domain guard alone.
+    let c = Config {
+        max_rate: [f64::INFINITY; 2],
+        ..cfg()
+    };
     let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &c).unwrap();
     let ok = ctl.step(counts_at(&c, 0.0, 0.1));
     assert!(!ok.status.is_fault());
@@ -301,4 +308,94 @@ fn the_state_is_what_the_law_saw() {
     );
     assert_eq!(ctl.dt(), 1e-3);
     assert!(ctl.law().diagnostics(&s).is_ok());
+}
+
+#[test]
+fn count_jumps_and_missed_samples_latch() {
+    let c = cfg();
+    // At 1 kHz, 4096 counts/rev and 50 rad/s: at most ⌈50 / (1.534e-3 · 1000)⌉ = 33 counts.
+    assert_eq!(c.count_limit(c.max_rate[1], c.per_count[1]), 33);
+    // The cart: ⌈10 / (29.3e-6 · 1000)⌉ = 342 counts.
+    assert_eq!(c.count_limit(c.max_rate[0], c.per_count[0]), 342);
+    let start = counts_at(&c, 0.0, 0.1);
+    let run = |jump: Counts, seqs: [Option<u32>; 3]| {
+        let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &c).unwrap();
+        let a = ctl.step_sample(start, seqs[0]);
+        let b = ctl.step_sample(jump, seqs[1]);
+        let after = ctl.step_sample(start, seqs[2]);
+        (a, b, after, ctl.fault())
+    };
+    // A jump of exactly the limit is accepted, one count more is a glitch; on either channel.
+    for ok in [
+        [start[0], start[1] + 33],
+        [start[0], start[1] - 33],
+        [start[0] + 342, start[1]],
+    ] {
+        let (_, b, _, _) = run(ok, [None; 3]);
+        assert!(!b.status.is_fault(), "{ok:?}: {:?}", b.status);
+    }
+    for jump in [
+        [start[0], start[1] + 34],
+        [start[0], start[1] - 34],
+        [start[0] + 343, start[1]],
+        // A reading whose bytes were overwritten by an f32 NaN (0x7fc0_0000).
+        [start[0], 0x7fc0_0000],
+    ] {
+        let (a, b, after, fault) = run(jump, [None; 3]);
+        assert!(!a.status.is_fault());
+        assert_eq!(
+            b,
+            Command {
+                volts: 0.0,
+                duty: 0.0,
+                status: Status::Fault(Fault::CountJump)
+            }
+        );
+        assert_eq!(b.status.code(), 6);
+        // Latched: the good sample after it still gives 0 V.
+        assert_eq!(after.status, Status::Fault(Fault::CountJump));
+        assert_eq!(after.volts, 0.0);
+        assert_eq!(fault, Some(Fault::CountJump));
+    }
+    // A sequence gap or a repeat is a missed sample; consecutive numbers (wrapping) are fine.
+    let (_, ok, after, _) = run(start, [Some(u32::MAX), Some(0), Some(1)]);
+    assert!(!ok.status.is_fault() && !after.status.is_fault());
+    for seqs in [[Some(7), Some(9), Some(10)], [Some(7), Some(7), Some(8)]] {
+        let (_, b, after, _) = run(start, seqs);
+        assert_eq!(b.status, Status::Fault(Fault::MissedSample));
+        assert_eq!(b.status.code(), 7);
+        assert_eq!(
+            (after.status, after.volts),
+            (Status::Fault(Fault::MissedSample), 0.0)
+        );
+    }
+    // After reset the first sample is not compared with anything.
+    let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &c).unwrap();
+    ctl.step_sample(start, Some(1));
+    assert!(ctl.step_sample(start, Some(5)).status.is_fault());
+    ctl.reset();
+    assert!(!ctl
+        .step_sample([start[0], start[1] + 500], Some(100))
+        .status
+        .is_fault());
+    // The default of from_encoders: 2^15 - 1 counts per period, whatever the resolution.
+    // (θ: 2^20 counts/rev, so that 32767 counts stay inside the domain, 0.196 rad.)
+    let d = Config::from_encoders(200.0, [2048, 1 << 20], [TAU * 0.019099, TAU], 10.0);
+    for i in 0..2 {
+        assert_eq!(d.count_limit(d.max_rate[i], d.per_count[i]), 32767);
+    }
+    let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &d).unwrap();
+    assert!(!ctl.step([0, 0]).status.is_fault());
+    assert!(!ctl.step([0, 32767]).status.is_fault());
+    assert_eq!(ctl.step([0, -1]).status, Status::Fault(Fault::CountJump));
+    // max_rate is validated by name; infinity is "no check".
+    for (bad, name) in [
+        ([0.0, 50.0], "max_rate[0]"),
+        ([1.0, f64::NAN], "max_rate[1]"),
+    ] {
+        let e = ControlLoopF32::new(&Params::DEFAULT, &c.with_max_rate(bad)).unwrap_err();
+        assert_eq!(e.name, name);
+    }
+    let off = c.with_max_rate([f64::INFINITY; 2]);
+    assert_eq!(off.count_limit(off.max_rate[0], off.per_count[0]), i32::MAX);
 }

@@ -1,7 +1,8 @@
 //! `src/systems/<name>.rs` is checked in for every system (a firmware project copies it as
 //! is, and builds without the toolchain that made it); this test keeps each equal, byte for
-//! byte, to what `idapbc codegen --model controller/model/<name>.json --float f32 --math libm`
-//! writes now, through the same library calls (parse, compile with the default passes, emit).
+//! byte, to what `idapbc codegen --model controller/model/<name>.json --float f32` writes now
+//! (its default math for f32: the float-only kernels), through the same library calls (parse,
+//! compile with the default passes, emit).
 
 use std::path::{Path, PathBuf};
 
@@ -30,7 +31,8 @@ fn checked_in_f32_files_equal_a_fresh_generation() {
             &program,
             &EmitOptions {
                 float: Float::F32,
-                math: Math::Libm,
+                // The default of `idapbc codegen --float f32`: the float-only kernels.
+                math: Math::default_for(Float::F32),
             },
         )
         .expect("emits");
@@ -47,7 +49,7 @@ fn checked_in_f32_files_equal_a_fresh_generation() {
                 "examples/firmware/src/systems/{name}.rs is stale (first difference at line {line}; \
                  {} lines checked in, {} generated). Regenerate it from the workspace root:\n    \
                  cargo run --release -p idapbc -- codegen --model controller/model/{name}.json \
-                 --float f32 --math libm --out examples/firmware/src/systems/{name}.rs",
+                 --float f32 --out examples/firmware/src/systems/{name}.rs",
                 checked_in.lines().count(),
                 fresh.lines().count(),
             );
@@ -56,7 +58,7 @@ fn checked_in_f32_files_equal_a_fresh_generation() {
 }
 
 #[test]
-fn checked_in_files_say_they_are_generated_f32_libm() {
+fn checked_in_files_say_they_are_generated_f32_kernels() {
     for &(name, checked_in) in CHECKED_IN {
         let head: Vec<&str> = checked_in.lines().take(2).collect();
         assert!(
@@ -67,6 +69,65 @@ fn checked_in_files_say_they_are_generated_f32_libm() {
             head[0].contains(&format!("model `{name}`")),
             "{name}: {head:?}"
         );
-        assert!(head[1].contains("float f32, math libm"), "{name}: {head:?}");
+        assert!(
+            head[1].contains("float f32, math kernels"),
+            "{name}: {head:?}"
+        );
+    }
+}
+
+/// The f64 functions of `libm` that the emitter can call (its f32 twin is the name + `f`).
+const LIBM_F64: [&str; 22] = [
+    "sqrt", "exp", "log", "sin", "cos", "sincos", "tan", "asin", "acos", "atan", "sinh", "cosh",
+    "tanh", "fabs", "floor", "ceil", "pow", "atan2", "fmin", "fmax", "fmod", "copysign",
+];
+
+/// The `::libm::<name>(` calls in `src`.
+fn libm_calls(src: &str) -> std::collections::BTreeSet<&str> {
+    src.split("::libm::")
+        .skip(1)
+        .filter_map(|rest| rest.split('(').next())
+        .collect()
+}
+
+#[test]
+fn per_step_code_calls_kernels_and_f32_libm_only() {
+    for &(name, checked_in) in CHECKED_IN {
+        // Everything after the hoisting (`Hoisted::new`, in f64 by design) is per-step code.
+        let per_step = checked_in
+            .split_once("impl Model {")
+            .map(|(_, rest)| rest)
+            .unwrap_or_else(|| panic!("{name}: no `impl Model`"));
+        assert!(
+            checked_in
+                .split_once("impl Model {")
+                .is_some_and(|(before, _)| before.contains("fn new(params: &Params) -> Hoisted")),
+            "{name}: Hoisted::new is not before the per-step code"
+        );
+        let calls = libm_calls(per_step);
+        for f in LIBM_F64 {
+            assert!(
+                !calls.contains(f),
+                "{name}: ::libm::{f} (f64) in the per-step code"
+            );
+        }
+        // sin, cos, log and atan are the kernels', never libm's.
+        for f in ["sinf", "cosf", "sincosf", "logf", "atanf"] {
+            assert!(
+                !calls.contains(f),
+                "{name}: ::libm::{f} instead of a kernel"
+            );
+        }
+        // What is left falls back to libm's f32 functions (docs/kernels.md lists them).
+        for f in &calls {
+            assert!(
+                f.ends_with('f') && LIBM_F64.contains(&&f[..f.len() - 1]),
+                "{name}: unexpected ::libm::{f}"
+            );
+        }
+        assert!(
+            !per_step.contains("f64"),
+            "{name}: an f64 in the per-step code"
+        );
     }
 }

@@ -1,8 +1,8 @@
-//! The standalone f32 files of `idapbc codegen --float f32 --math libm`, one per system of
-//! the controller crate's list (`<name>.rs`), checked in (and kept equal to a fresh generation
-//! by `tests/drift.rs`), each made a [`controller::Law`] by `controller::impl_law!` so that
-//! [`crate::ControlLoop`] runs it. Adding a system adds its file here; the list is
-//! `controller::with_systems!`.
+//! The standalone f32 files of `idapbc codegen --float f32` (its default math: the float-only
+//! kernels), one per system of the controller crate's list (`<name>.rs`), checked in (and kept
+//! equal to a fresh generation by `tests/drift.rs`), each made a [`controller::Law`] by
+//! `controller::impl_law!` so that [`crate::ControlLoop`] runs it. Adding a system adds its file
+//! here; the list is `controller::with_systems!`.
 
 macro_rules! standalone {
     ($($name:ident),*) => {
