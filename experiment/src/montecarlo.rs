@@ -192,7 +192,7 @@ fn failed(v: &Variant, e: &anyhow::Error) -> McRun {
     let ending = match sim {
         Some(SimError::Controller {
             t,
-            source: crate::ControlError::OutOfDomain(w),
+            cause: crate::ControlError::OutOfDomain(w),
             ..
         }) => Ending::LeftDomain {
             t: *t,

@@ -248,12 +248,14 @@ pub enum SimError {
     /// `±v_dz` (20 M steps before t = 2 s).
     #[error("a dead zone makes the continuous-mode right-hand side discontinuous, and adaptive Dopri5 stalls where the voltage slides along the band edge: use mode = sampled, or method = rk4")]
     DeadZoneNeedsFixedStep,
-    #[error("controller error at t = {t}, state {state:?}, zeta {zeta}: {source}")]
+    #[error("controller error at t = {t}, state {state:?}, zeta {zeta}: {cause}")]
     Controller {
         t: f64,
         state: State,
         zeta: f64,
-        source: ControlError,
+        /// The controller's error (in the message; not a separate `source`, so that a chain
+        /// printer such as anyhow's `{:#}` shows it once).
+        cause: ControlError,
     },
     #[error("non-finite {what} at t = {t}, state {state:?}, zeta {zeta}")]
     NonFinite {
@@ -334,11 +336,11 @@ fn sim_err<const N: usize>(e: IntegrateError<RhsError, N>, zeta: f64) -> SimErro
         IntegrateError::Rhs { t, y, source } => {
             let (state, zeta) = z(&y);
             match source {
-                RhsError::Control(source) => SimError::Controller {
+                RhsError::Control(cause) => SimError::Controller {
                     t,
                     state,
                     zeta,
-                    source,
+                    cause,
                 },
                 RhsError::NonFiniteControl(what) => SimError::NonFinite {
                     t,
@@ -475,11 +477,11 @@ pub fn simulate_continuous<C: ContinuousController>(
         let (s, zeta) = split(y);
         let out = ctrl
             .eval(t, s, zeta)
-            .map_err(|source| SimError::Controller {
+            .map_err(|cause| SimError::Controller {
                 t,
                 state: s,
                 zeta,
-                source,
+                cause,
             })?;
         check_output(&out).map_err(|_| SimError::NonFinite {
             t,
@@ -535,11 +537,11 @@ pub fn simulate_sampled<C: DiscreteController>(
         let meas = cfg.sensor.measure(&s, per_rev, k);
         let out = ctrl
             .step(tk, meas, dt)
-            .map_err(|source| SimError::Controller {
+            .map_err(|cause| SimError::Controller {
                 t: tk,
                 state: s,
                 zeta,
-                source,
+                cause,
             })?;
         for (what, v) in [("v", out.v), ("zeta", out.zeta), ("u1", out.u1)] {
             if !v.is_finite() {

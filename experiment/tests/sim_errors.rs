@@ -43,9 +43,9 @@ fn falling_pendulum_stops_with_the_controller_error_time_and_state() {
         let msg = err.to_string();
         match &err {
             SimError::Controller {
-                t, state, source, ..
+                t, state, cause, ..
             } => {
-                assert!(matches!(source, ControlError::OutOfDomain(_)));
+                assert!(matches!(cause, ControlError::OutOfDomain(_)));
                 assert!(*t > 0.05 && *t < 5.0, "{mode:?}: t {t}");
                 let tol = if mode == ControlMode::Continuous {
                     1e-6
