@@ -182,6 +182,15 @@ struct Row {
     summary: Option<CaseSummary>,
 }
 
+/// `k = 1.000, P = 5.000`.
+fn pairs_text(values: &[(String, f64)]) -> String {
+    values
+        .iter()
+        .map(|(n, v)| format!("{n} = {}", fmt(*v)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 fn gains_text(case: &Case, names: &[String]) -> String {
     names
         .iter()
@@ -409,15 +418,7 @@ fn write_outputs(
         "\n{} evaluations of a budget of {}, {} CMA-ES run(s) (restarts from uniform points with a doubled population), seed {}, {:.1} s wall.\n",
         res.evals, spec.budget, res.runs, spec.seed, seconds
     );
-    let _ = writeln!(
-        md,
-        "**Tuned gains:** {}\n",
-        res.best
-            .iter()
-            .map(|(n, v)| format!("{n} = {}", fmt(*v)))
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
+    let _ = writeln!(md, "**Tuned gains:** {}\n", pairs_text(&res.best));
     let _ = writeln!(md, "{}", table(rows, v, &tuned));
     let _ = writeln!(md, "t_s: settling time into the band of {} of the largest deviation from the predicted final value (q*, or the shifted equilibrium of plain IDA-PBC under a constant disturbance), counted over the whole run; overshoot: the swing past that final value, away from the start.\n", v.scenario.metrics.settling_band);
     let _ = writeln!(md, "![responses](tune.svg)\n\n![history](history.svg)\n");
@@ -510,15 +511,7 @@ pub fn run(args: &Args) -> Result<()> {
         fmt(res.start_score.cost),
         fmt(res.best_score.cost)
     );
-    let _ = writeln!(
-        text,
-        "tuned: {}",
-        res.best
-            .iter()
-            .map(|(n, v)| format!("{n} = {}", fmt(*v)))
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
+    let _ = writeln!(text, "tuned: {}", pairs_text(&res.best));
     let tuned: Vec<String> = res.dims.iter().map(|d| d.name.clone()).collect();
     text.push_str(&table(&rows, &v, &tuned));
     let _ = writeln!(
