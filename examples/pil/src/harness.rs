@@ -101,7 +101,7 @@ pub fn prepare(opts: &Options) -> Result<Prepared> {
     sim.sensor.counts_per_rev = counts.map(Some);
     sim.validate()
         .with_context(|| format!("scenario {name} in the loop"))?;
-    let mut config = rig.config(rate_hz, counts, sim.plant.per_rev());
+    let mut config = crate::rig::config(rig, rate_hz, counts, sim.plant.per_rev());
     // The scenario's `[controller]` table, as `idapbc simulate` reads it.
     let ctl = variant.scenario.controller.config();
     if let Some(v) = ctl.v_max {

@@ -34,9 +34,8 @@ fn firmware() -> Option<Firmware> {
 
 /// The cart-pole rig at 1 kHz (`idapbc_pil::rig`).
 fn config() -> Config {
-    idapbc_pil::rig::rig("uips")
-        .unwrap()
-        .config(1000.0, [4096, 4096], [TAU * 0.019099, TAU])
+    let rig = idapbc_pil::rig::rig("uips").unwrap();
+    idapbc_pil::rig::config(rig, 1000.0, [4096, 4096], [TAU * 0.019099, TAU])
 }
 
 fn setup() -> Setup<P> {
@@ -273,9 +272,12 @@ fn set_ups_it_cannot_run_are_named_errors() {
     let furuta = Setup {
         system: name_bytes("furuta").unwrap(),
         params: p.to_array(),
-        config: idapbc_pil::rig::rig("furuta")
-            .unwrap()
-            .config(1000.0, [2048, 2048], [TAU, TAU]),
+        config: idapbc_pil::rig::config(
+            idapbc_pil::rig::rig("furuta").unwrap(),
+            1000.0,
+            [2048, 2048],
+            [TAU, TAU],
+        ),
     };
     fw.setup(&furuta).unwrap();
     let mut host =

@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::actuator::Actuator;
 use crate::model::{
-    apply_overrides, check_params, Family, PlantError, PlantModel, PlantSpec, Range, State,
+    apply_overrides, check_params, Family, PlantError, PlantModel, PlantSpec, Range, Rig, State,
 };
 
 /// The rotary pendulum's plant family: preset `qube` (Quanser's `qube2_rotpen_param.m`),
@@ -32,6 +32,14 @@ pub const FAMILY: Family = Family {
     presets: &["qube"],
     build,
     actuators: &[("qube", QUBE_AMPLIFIER)],
+    rig: Rig {
+        what: "Quanser's QUBE-Servo 2: 2048-count encoders on the arm and the pendulum, its \
+               10 V amplifier; at most 300 rad/s on the arm (no-load speed at 10 V about \
+               240 rad/s) and 100 rad/s on the pendulum",
+        counts_per_rev: [2048, 2048],
+        v_supply: 10.0,
+        max_rate: [300.0, 100.0],
+    },
 };
 
 /// The QUBE-Servo 2 amplifier: ±10 V, no dead zone modelled.

@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::actuator::Actuator;
 use crate::model::{
-    apply_overrides, check_params, Family, PlantError, PlantModel, PlantSpec, Range, State,
+    apply_overrides, check_params, Family, PlantError, PlantModel, PlantSpec, Range, Rig, State,
 };
 
 /// The inertia-wheel pendulum's plant family: preset `default` (docs/math/iwp.md's table),
@@ -29,6 +29,14 @@ pub const FAMILY: Family = Family {
     presets: &["default"],
     build,
     actuators: &[("supply", SUPPLY)],
+    rig: Rig {
+        what: "the inertia-wheel pendulum: 4096-count encoders on the pendulum and the wheel, \
+               24 V (docs/math/iwp.md); at most 50 rad/s and 200 rad/s (the wheel's no-load \
+               speed at 24 V is about 105 rad/s)",
+        counts_per_rev: [4096, 4096],
+        v_supply: 24.0,
+        max_rate: [50.0, 200.0],
+    },
 };
 
 /// The assumed 24 V supply as a saturation (docs/math/iwp.md, parameter table).
