@@ -148,7 +148,7 @@ fn draw(seed: u64, index: usize, k: usize) -> f64 {
     2.0 * tune::uniform(&mut s) - 1.0
 }
 
-fn completed(v: &Variant, case: &Case, traj: &Trajectory, q_star: [f64; 2]) -> Result<McRun> {
+fn completed(v: &Variant, traj: &Trajectory, q_star: [f64; 2]) -> Result<McRun> {
     let m = &v.scenario.metrics;
     let t = &traj.t;
     let q = traj.q_names();
@@ -172,7 +172,6 @@ fn completed(v: &Variant, case: &Case, traj: &Trajectory, q_star: [f64; 2]) -> R
         .column("v")
         .map(|c| c.iter().fold(0.0f64, |a, x| a.max(x.abs())))
         .unwrap_or(f64::NAN);
-    let _ = case;
     Ok(McRun {
         index: 0,
         params: Vec::new(),
@@ -289,7 +288,7 @@ pub fn montecarlo(v: &Variant, spec: &McSpec, done: &(dyn Fn() + Sync)) -> Resul
                     cfg.plant = Arc::from(p);
                     run_case(base.system, &cfg, &params, config)
                 })
-                .and_then(|traj| completed(&base, &case, &traj, q_star));
+                .and_then(|traj| completed(&base, &traj, q_star));
             let mut run = match result {
                 Ok(r) => r,
                 Err(e) => failed(&base, &e),
