@@ -1,8 +1,11 @@
-"""``python -m idapbc_design --model NAME --out <file>``: build, check, then write the JSON.
+"""``python -m idapbc_design --model NAME --out <file>``: derive, check, then write the JSON
+and its design report (``<name>.design.md`` beside it).
 
 ``--list`` prints the registered systems. ``--check <file>`` regenerates in memory and
-compares with ``<file>`` byte for byte (the drift test); it exits 1 with a summary of what
-differs. A refused design exits 2, naming the check, its equation and the worst point.
+compares with ``<file>`` and its design report byte for byte (the drift test); it exits 1
+with a summary of what differs. ``--numeric`` solves every ODE and quadrature of the
+construction by its Chebyshev series instead of a closed form. A refused design exits 2,
+naming the check or the condition, its equation and the point.
 """
 
 from __future__ import annotations
@@ -14,15 +17,27 @@ import sys
 import time
 from pathlib import Path
 
-from . import checks, core, export
+from . import checks, core, export, report
+from .errors import DesignError
+from .series import SeriesError
+from .symbolic import SymbolicError
 from .systems import REGISTRY
 
 
-def generate(model: str, options: dict[str, str], points: int) -> tuple[str, list[checks.Report]]:
-    """Build, check (raising :class:`checks.DesignError`), and serialise."""
-    design = core.build(REGISTRY[model], **options)
+def report_path(json_path: Path) -> Path:
+    """``controller/model/uips.json`` → ``controller/model/uips.design.md``."""
+    return json_path.with_name(json_path.stem + ".design.md")
+
+
+def generate(model: str, options: dict[str, str], points: int, numeric: bool = False,
+             json_name: str | None = None) -> tuple[str, str, list[checks.Report]]:
+    """Build, check (raising :class:`DesignError`), and serialise: (JSON, report, checks)."""
+    design = core.build(REGISTRY[model], numeric=numeric, **options)
     reports = checks.run_all(design, points=points)
-    return export.dumps(export.document(design)), reports
+    doc = export.document(design)
+    proofs = {f["name"]: f["identically_zero"] for f in doc["functions"] if "identically_zero" in f}
+    md = report.markdown(design, json_name or f"{model}.json", proofs)
+    return export.dumps(doc), md, reports
 
 
 def drift_summary(committed: str, fresh: str) -> str:
@@ -50,6 +65,12 @@ def drift_summary(committed: str, fresh: str) -> str:
     return "\n".join(lines)
 
 
+def report_drift(committed: str, fresh: str) -> str:
+    diff = list(difflib.unified_diff(committed.splitlines(), fresh.splitlines(), "committed", "regenerated",
+                                     n=0, lineterm=""))
+    return "\n".join("    " + d[:160] for d in diff[2:14])
+
+
 def parse_options(items: list[str]) -> dict[str, str]:
     out = {}
     for item in items:
@@ -67,6 +88,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="a model option, e.g. convention=first-principles for uips (see --list)")
     ap.add_argument("--points", type=int, default=checks.DEFAULT_POINTS,
                     help="domain points per parameter set for the residual checks")
+    ap.add_argument("--numeric", action="store_true",
+                    help="solve every ODE and quadrature of the construction by its Chebyshev series "
+                         "(constructive.md §4.2) instead of a closed form")
     out = ap.add_mutually_exclusive_group(required=True)
     out.add_argument("--list", action="store_true", help="print the registered systems and exit")
     out.add_argument("--out", type=Path, help="write the JSON here (only if its content changes)")
@@ -84,40 +108,46 @@ def main(argv: list[str] | None = None) -> int:
     except argparse.ArgumentTypeError as e:
         ap.error(str(e))
     t0 = time.perf_counter()
+    target = args.out if args.out is not None else args.check
     try:
-        text, reports = generate(args.model, options, args.points)
-    except checks.DesignError as e:
+        text, md, reports = generate(args.model, options, args.points, args.numeric, target.name)
+    except DesignError as e:
         print(f"idapbc_design: refused: {e}", file=sys.stderr)
         return 2
-    except ValueError as e:
+    except (ValueError, SeriesError, SymbolicError) as e:
         print(f"idapbc_design: {e}", file=sys.stderr)
         return 2
     if not args.quiet:
+        print(md, file=sys.stderr)
         for r in reports:
             print(r.line(), file=sys.stderr)
     if args.check is not None:
-        try:
-            committed = args.check.read_text(encoding="utf-8")
-        except OSError as e:
-            print(f"idapbc_design: drift: cannot read {args.check}: {e}", file=sys.stderr)
-            return 1
-        if committed != text:
-            print(f"idapbc_design: drift: {args.check} differs from a fresh generation.\n"
-                  f"{drift_summary(committed, text)}\n"
-                  f"Regenerate with: python -m idapbc_design --model {args.model} --out {args.check}",
-                  file=sys.stderr)
-            return 1
-        print(f"idapbc_design: {args.check} is up to date ({time.perf_counter() - t0:.2f} s)", file=sys.stderr)
+        regenerate = f"Regenerate with: python -m idapbc_design --model {args.model} --out {args.check}"
+        for path, fresh in ((args.check, text), (report_path(args.check), md)):
+            try:
+                committed = path.read_text(encoding="utf-8")
+            except OSError as e:
+                print(f"idapbc_design: drift: cannot read {path}: {e}\n{regenerate}", file=sys.stderr)
+                return 1
+            if committed != fresh:
+                summary = drift_summary(committed, fresh) if path == args.check else report_drift(committed, fresh)
+                print(f"idapbc_design: drift: {path} differs from a fresh generation.\n{summary}\n{regenerate}",
+                      file=sys.stderr)
+                return 1
+        print(f"idapbc_design: {args.check} and {report_path(args.check).name} are up to date "
+              f"({time.perf_counter() - t0:.2f} s)", file=sys.stderr)
         return 0
-    old = args.out.read_text(encoding="utf-8") if args.out.exists() else None
-    if old != text:
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        args.out.write_text(text, encoding="utf-8")
-        state = "written"
-    else:
-        state = "unchanged"
+    states = []
+    for path, fresh in ((args.out, text), (report_path(args.out), md)):
+        old = path.read_text(encoding="utf-8") if path.exists() else None
+        if old != fresh:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(fresh, encoding="utf-8")
+            states.append(f"{path} written")
+        else:
+            states.append(f"{path} unchanged")
     if not args.quiet:
-        print(f"idapbc_design: {args.out} {state} ({time.perf_counter() - t0:.2f} s)", file=sys.stderr)
+        print(f"idapbc_design: {'; '.join(states)} ({time.perf_counter() - t0:.2f} s)", file=sys.stderr)
     return 0
 
 

@@ -9,42 +9,15 @@ knows a system: points come from the declared domains, coordinates from their ro
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import casadi as ca
 import numpy as np
 
 from .core import Design, Fn
+from .errors import DesignError, Report
 from .sampling import DEFAULT_POINTS, DEFAULT_SEED, evaluate, parameter_sets, sample
 
 DEFAULT_TOL = 1e-9
-
-
-@dataclass
-class Report:
-    name: str
-    equation: str
-    max_abs: float
-    max_rel: float
-    worst: dict[str, float]
-    passed: bool
-
-    def line(self) -> str:
-        where = ", ".join(f"{k}={v:.6g}" for k, v in self.worst.items())
-        verdict = "ok" if self.passed else "FAIL"
-        return (f"{self.name:<18} {self.equation:<18} max|r|={self.max_abs:.3e} "
-                f"max rel={self.max_rel:.3e}  worst at ({where})  {verdict}")
-
-
-class DesignError(Exception):
-    """A design check failed: the message names the check, its equation and the worst point."""
-
-    def __init__(self, report: Report, tol: float, claim: str | None = None):
-        self.report = report
-        where = ", ".join(f"{k}={v:.17g}" for k, v in report.worst.items())
-        claim = claim or (f"does not vanish: relative residual {report.max_rel:.3e} > {tol:.0e} "
-                          f"(|r| = {report.max_abs:.3e})")
-        super().__init__(f"{report.name} {report.equation} {claim} at {where}")
+SCALE_FLOOR = 1e-6
 
 
 def _eval(design: Design, inputs, outputs, pts, params) -> list[np.ndarray]:
@@ -63,7 +36,7 @@ def _relative(design: Design, name: str, equation: str, inputs, residual: ca.SX,
     of its own (for a gradient, whose entries vanish separately)."""
     pts = sample(design.system, points, seed)
     rep = Report(name, equation, 0.0, 0.0, {}, True)
-    for params in parameter_sets(design.system, seed):
+    for params in parameter_sets(design.system, seed, frozen=design.frozen):
         r, s = _eval(design, inputs, [residual, scale], pts, params)
         r, s = r.reshape(points, -1), s.reshape(points, -1)
         if not (np.all(np.isfinite(r)) and np.all(np.isfinite(s))):
@@ -73,7 +46,11 @@ def _relative(design: Design, name: str, equation: str, inputs, residual: ca.SX,
         if per_point_scale:
             rel = np.abs(r).max(axis=1) / np.maximum(s.max(axis=1), 1e-300)
         else:
-            rel = (np.abs(r) / np.maximum(s, 1e-300)).max(axis=1)
+            # Where every term of an entry vanishes (the Furuta's (K) at α = 0), its size is
+            # floored at SCALE_FLOOR of the entry's largest size on the domain: a series'
+            # rounding there is not a relative error of 1.
+            floor = SCALE_FLOOR * s.max(axis=0, keepdims=True)
+            rel = (np.abs(r) / np.maximum(np.maximum(s, floor), 1e-300)).max(axis=1)
         i = int(np.argmax(rel))
         if rel[i] >= rep.max_rel:
             rep.max_rel = float(rel[i])
@@ -156,7 +133,7 @@ def check_zeta_structure(design: Design, points: int = DEFAULT_POINTS, seed: int
     inputs = s.names["q"] + s.names["q_dot"]
     pts = sample(design.system, points, seed)
     rep = Report(name, eq, 0.0, 0.0, {}, True)
-    for params in parameter_sets(design.system, seed):
+    for params in parameter_sets(design.system, seed, frozen=design.frozen):
         (at_rest,) = _eval(design, (), [fn.outputs[0][1]], {"_": np.zeros(1)}, params)
         (everywhere,) = _eval(design, inputs, [ex["dv_dzeta_full"]], pts, params)
         err = np.abs(everywhere[:, 0, 0] - at_rest[0, 0, 0]) / max(abs(at_rest[0, 0, 0]), 1e-300)
@@ -191,7 +168,7 @@ def check_j2_coefficient(design: Design, points: int = DEFAULT_POINTS, seed: int
     q = design.s.names["q"]
     pts = sample(design.system, points, seed)
     rep = Report("J2 coefficient", "(14)", np.inf, np.inf, {}, True)
-    for params in parameter_sets(design.system, seed):
+    for params in parameter_sets(design.system, seed, frozen=design.frozen):
         (c,) = _eval(design, q, [design.ex["j2_coefficient"]], pts, params)
         c = np.abs(c[:, 0, 0])
         margin = c / max(c.max(), 1e-300)
@@ -218,7 +195,7 @@ def check_actuator(design: Design, points: int = DEFAULT_POINTS, seed: int = DEF
     syms_inputs = list(inputs)
     rep = Report("actuator map", "(10)", 0.0, 0.0, {}, True)
     f_inputs = [s[n] for n in syms_inputs] + [v]
-    for params in parameter_sets(design.system, seed):
+    for params in parameter_sets(design.system, seed, frozen=design.frozen):
         f = ca.Function("act", f_inputs + s.param_list(), [back - v, ca.fabs(v)]).map(points)
         args = [ca.DM(pts[n]).T for n in syms_inputs] + [ca.DM(pts["v_check"]).T]
         args += [ca.DM(np.full(points, params[p.name])).T for p in design.system.parameters]
@@ -255,7 +232,7 @@ def check_predictions(design: Design, tol: float = DEFAULT_TOL) -> Report:
     lo, hi = next(i.domain for i in design.system.inputs if i.name == d_name)
     pts = {d_name: np.array([lo, 0.5 * lo, 0.5 * hi, hi])}
     rep = Report("predictions", fn.equation, 0.0, 0.0, {}, True)
-    for params in parameter_sets(design.system, DEFAULT_SEED):
+    for params in parameter_sets(design.system, DEFAULT_SEED, frozen=design.frozen):
         for e in _eval(design, (d_name,), [ida, iida], pts, params):
             r, sc = e[:, :-1, 0], e[:, -1, 0]
             if not np.all(np.isfinite(e)):

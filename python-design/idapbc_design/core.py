@@ -14,13 +14,14 @@ p = M(q) q̇.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
 
-from . import kinetic, sampling
-from .system import (CONSTRAINTS, KINDS, PARAM_ROLES, ROLES, InertiaResidual, Model, Parameter,
+from . import constructive, domain, kinetic, sampling
+from .errors import DomainError
+from .system import (CONSTRAINTS, KINDS, PARAM_ROLES, ROLES, InertiaResidual, Input, Model, Parameter,
                      RankOneInertia, System)
 
 # The gains of the law itself, the same for every system: (name, doc, constraint, role).
@@ -94,6 +95,15 @@ class Design:
     j2_solve: kinetic.KineticSolve | None = None
     j2_kept: tuple[bool, bool] = (True, True)  # whether a, b of J_2 are kept
     units: dict[str, str] = field(default_factory=dict)  # of the standard outputs, by name
+    # The construction's results (None for a declared M_d and V_d), and the domain of s.
+    designed: constructive.Designed | None = None
+    interval: domain.Interval | None = None
+    domain_source: str = "declared"  # "declared" (kept, inside the interval) or "computed"
+
+    @property
+    def frozen(self) -> tuple[str, ...]:
+        """The parameters a series of the construction fixed at their defaults."""
+        return self.designed.frozen if self.designed is not None else ()
 
     def fn(self, name: str) -> Fn:
         return next(f for f in self.functions if f.name == name)
@@ -116,6 +126,11 @@ def validate(system: System) -> None:
     if qd != [f"{n}_dot" for n in q]:
         raise ValueError(f"{system.name}: the rates must be named {[n + '_dot' for n in q]}, got {qd}")
     for i in system.inputs:
+        if i.domain is None:
+            if not (i.role == "q" and i.guarded):
+                raise ValueError(f"{system.name}: only a guarded shape coordinate may leave its domain to the engine "
+                                 f"({i.name} has none)")
+            continue
         lo, hi = i.domain
         if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
             raise ValueError(f"{system.name}: input {i.name} has a bad domain {i.domain}")
@@ -149,13 +164,14 @@ def _pivot(system: System, s: Symbols, G: ca.SX, seed: int) -> tuple[int, float]
     return k, float(margin[k])
 
 
-def _vanishes(system: System, s: Symbols, terms: tuple[ca.SX, ca.SX], seed: int) -> bool:
+def _vanishes(system: System, s: Symbols, terms: tuple[ca.SX, ca.SX], seed: int,
+              frozen: tuple[str, ...] = ()) -> bool:
     """Whether t₀ + t₁ ≡ 0 on the domain, relative to |t₀| + |t₁|, for every parameter set."""
     if all(kinetic.is_zero(t) for t in terms):
         return True
     names = s.names["q"]
     pts = sampling.sample(system, sampling.DEFAULT_POINTS, seed)
-    for params in sampling.parameter_sets(system, seed):
+    for params in sampling.parameter_sets(system, seed, frozen=frozen):
         t0, t1 = (v[:, 0, 0] for v in sampling.evaluate(system, s, names, list(terms), pts, params))
         if not (np.all(np.isfinite(t0)) and np.all(np.isfinite(t1))):
             return False
@@ -164,17 +180,137 @@ def _vanishes(system: System, s: Symbols, terms: tuple[ca.SX, ca.SX], seed: int)
     return True
 
 
-def build(system: System, seed: int = sampling.DEFAULT_SEED, derive_j2: bool = True, **options: str) -> Design:
+def build(system: System, seed: int = sampling.DEFAULT_SEED, derive_j2: bool = True, numeric: bool = False,
+          **options: str) -> Design:
     """Build the PCH form (12), the IDA-PBC (13)-(17), the iIDA-PBC (24)-(37), the
-    predictions and the residuals of ``system``. ``derive_j2=False`` sets J_2 = 0 instead of
-    deriving it (for tests: the checks must then refuse any system whose J_2 is not 0)."""
+    predictions and the residuals of ``system``. With a construction, M_d, z and V_d are
+    derived first (``constructive.derive``; ``numeric`` forces its series path) and the
+    domain of the shape coordinate is computed (``domain``). ``derive_j2=False`` sets
+    J_2 = 0 instead of deriving it (for tests: the checks must then refuse any system whose
+    J_2 is not 0)."""
     validate(system)
     for key, value in options.items():
         if key not in system.options or value not in system.options[key]:
             raise ValueError(f"{system.name}: unknown option {key}={value}; allowed: {system.options}")
     s = Symbols(system)
     m = system.model(s, **options)
-    d = Design(system, dict(options), s, m)
+    if m.construction is None:
+        if m.M_d is None or m.V_d is None:
+            raise ValueError(f"{system.name}: declare a construction (constructive.md §6), or M_d and V_d")
+        missing = [i.name for i in system.inputs if i.domain is None]
+        if missing:
+            raise ValueError(f"{system.name}: a declared design needs declared domains ({missing} have none)")
+        return _assemble(system, s, m, options, seed, derive_j2, None)
+    if m.M_d is not None or m.V_d is not None:
+        raise ValueError(f"{system.name}: declare a construction or M_d and V_d, not both")
+    return _constructed(system, s, m, options, seed, derive_j2, numeric)
+
+
+def _with_domain(system: System, name: str, dom: tuple[float, float]) -> System:
+    inputs = tuple(replace(i, domain=(float(dom[0]), float(dom[1]))) if i.name == name else i for i in system.inputs)
+    return replace(system, inputs=inputs)
+
+
+def _constructed(system: System, s: Symbols, m: Model, options, seed: int, derive_j2: bool, numeric: bool) -> Design:
+    """Derive M_d, z, V_d (constructive.md), compute the domain of s (§5), build the rest."""
+    c = m.construction
+    shape = next((i for i in system.inputs if i.name == c.shape), None)
+    if shape is None or shape.role != "q":
+        raise ValueError(f"{system.name}: the shape coordinate {c.shape!r} is not a configuration input")
+    qn = s.names["q"]
+    q_star = ca.DM.zeros(2, 1) if m.q_star is None else ca.evalf(ca.SX(m.q_star))
+    s_star = float(q_star[qn.index(c.shape)])
+    declared = shape.domain
+    # The scan looks for the interval's ends within ``search`` (wider than any declared domain,
+    # so that a declared domain past an end is caught); the construction is fitted and
+    # checked on the declared domain, or on the search range until the domain is computed.
+    search = shape.search or (s_star - np.pi, s_star + np.pi)
+    if declared:
+        search = (min(search[0], declared[0]), max(search[1], declared[1]))
+
+    def conditions(design: constructive.Designed, law: list[ca.SX]) -> list[domain.Condition]:
+        fn = constructive.function_of_shape(system, s, c.shape)
+        M_d = fn(design.M_d)
+
+        def lam_min(x, M_d=M_d):
+            v = M_d(x)
+            a, b, d2 = v[..., 0, 0], v[..., 0, 1], v[..., 1, 1]
+            return 0.5 * (a + d2) - np.sqrt(0.25 * (a - d2) ** 2 + b * b)
+
+        gs = fn(design.gamma_s)
+        sign = np.sign(gs(np.array([s_star]))[0, 0, 0]) or 1.0
+        out = [domain.Condition("M_d > 0", lam_min),
+               domain.Condition(f"γ_{c.shape} ≠ 0", lambda x, gs=gs, sign=sign: sign * gs(x)[..., 0, 0])]
+        if design.frozen or not declared:
+            # A series means nothing outside the interval it was fitted on; nor does a closed
+            # form past the singularity of an ODE coefficient or an integrand.
+            lo, hi = design.interval
+            out.append(domain.Condition("the construction's interval (where it was solved: its ODE coefficients "
+                                        "and integrands are finite there)", lambda x: np.minimum(x - lo, hi - x) + 0.0,
+                                        margin=False))
+        syms = [s[i.name] for i in system.inputs] + s.param_list()
+        for kind, e in domain.guarded_arguments(law, syms):
+            if ca.depends_on(e, s[c.shape]) and not any(ca.depends_on(e, s[i.name]) for i in system.inputs
+                                                         if i.name != c.shape):
+                g = fn(e)
+                g0 = g(np.array([s_star]))[0, 0, 0]
+                if not np.isfinite(g0) or g0 == 0:
+                    raise ValueError(f"{system.name}: the law's {kind} {e} vanishes at the equilibrium")
+                out.append(domain.Condition(f"the law's {kind} {e} ≠ 0",
+                                            lambda x, g=g, sg=np.sign(g0): sg * g(x)[..., 0, 0]))
+        return out
+
+    designed = constructive.derive(system, s, m, declared or search, numeric)
+    iv = domain.scan(conditions(designed, []), s_star, search)
+    provisional = declared or (domain.rounded(iv.margin_lo, s_star), domain.rounded(iv.margin_hi, s_star))
+    fitted = declared or search
+    for _ in range(3):
+        if provisional != tuple(fitted) and (numeric or designed.frozen):
+            designed = constructive.derive(system, s, m, provisional, numeric)
+            fitted = provisional
+        m_des = replace(m, M_d=designed.M_d, V_d=designed.V_d, inertia=_inertia(designed, m))
+        d = _assemble(_with_domain(system, c.shape, provisional), s, m_des, options, seed, derive_j2, designed)
+        law = [d.ex[k] for k in ("v", "zeta_dot", "H_d")]
+        iv = domain.scan(conditions(designed, law), s_star, search)
+        if declared:
+            lo, hi = iv.strict()
+            if declared[0] < lo or declared[1] > hi:
+                bound = iv.lo if declared[0] < lo else iv.hi
+                raise DomainError(system.name, c.shape, declared, bound.condition or "the search range",
+                                  bound.point, (lo, hi))
+            final = declared
+        else:
+            final = (domain.rounded(iv.margin_lo, s_star), domain.rounded(iv.margin_hi, s_star))
+        d.interval = iv
+        d.domain_source = "declared" if declared else "computed"
+        if final == provisional:
+            return d
+        provisional = final
+    raise AssertionError(f"{system.name}: the computed domain of {c.shape} does not settle")
+
+
+def as_declared(system: System, s: Symbols, m: Model, numeric: bool = False) -> Model:
+    """The model with its construction replaced by what it derives, declared: M_d, V_d and the
+    inertia ODE. For a test that doctors a derived design, or to compare a published one."""
+    shape = next(i for i in system.inputs if i.name == m.construction.shape)
+    designed = constructive.derive(system, s, m, shape.domain, numeric)
+    return replace(m, construction=None, M_d=designed.M_d, V_d=designed.V_d, inertia=_inertia(designed, m))
+
+
+def _inertia(designed: constructive.Designed, m: Model):
+    if designed.inertia is not None:
+        return designed.inertia
+    r, sc = designed.kinetic_residual
+    if kinetic.is_zero(r):
+        return None
+    return InertiaResidual(r, sc, "q", "(K), constructive.md §2",
+                           "Kinetic condition (K): −G⊥_s γᵀ (dM/ds) γ + γ_s d/ds(G⊥ M γ), γ = M⁻¹ M_d G⊥ᵀ.")
+
+
+def _assemble(system: System, s: Symbols, m: Model, options, seed: int, derive_j2: bool,
+              designed: constructive.Designed | None) -> Design:
+    """Everything downstream of M_d and V_d, the same for a declared or a derived design."""
+    d = Design(system, dict(options), s, m, designed=designed)
     ex = d.ex
     q, qd, P, zeta, dist = s.q, s.q_dot, s.p, s.zeta, s.d
     K_v, K_v_hat, c1, c2, c3 = (s[n] for n, *_ in LAW_GAINS)
@@ -210,7 +346,7 @@ def build(system: System, seed: int = sampling.DEFAULT_SEED, derive_j2: bool = T
     pivot, margin = _pivot(system, s, G, seed)
     sol = kinetic.solve(q, M_inv, M_d, G, G_perp, pivot)
     keep_a = derive_j2 and not kinetic.is_zero(sol.a)
-    keep_b = derive_j2 and not _vanishes(system, s, sol.b_terms, seed)
+    keep_b = derive_j2 and not _vanishes(system, s, sol.b_terms, seed, d.frozen)
     J2 = kinetic.j2(sol.a if keep_a else None, sol.b if keep_b else None, M_d_inv, G, P, sol.other)
     d.j2_solve, d.j2_kept = sol, (keep_a, keep_b)
 
@@ -264,7 +400,7 @@ def build(system: System, seed: int = sampling.DEFAULT_SEED, derive_j2: bool = T
         raise ValueError(f"{system.name}: the plant is not affine in the voltage and in d")
 
     named = dict(
-        G=G, G_perp=G_perp, D=D, M=M, M_inv=M_inv, V=m.V, g_d=g_d, M_d=M_d, M_d_inv=M_d_inv, V_d=V_d,
+        gamma=ca.mtimes(M_inv, ca.mtimes(M_d, G_perp.T)), G=G, G_perp=G_perp, D=D, M=M, M_inv=M_inv, V=m.V, g_d=g_d, M_d=M_d, M_d_inv=M_d_inv, V_d=V_d,
         H_d=H_d, grad_H_d=grad_H_d, J2=J2, u_es=u_es, u_di=u_di, u_c=u_c, zeta_dot=zeta_dot, eps=eps,
         u1=u1, v=v,
     )
@@ -361,7 +497,7 @@ def build(system: System, seed: int = sampling.DEFAULT_SEED, derive_j2: bool = T
          "Equilibria under a constant d: plain IDA-PBC's x_ida; iIDA-PBC's x_iida = (q*, 0) with ζ* (needs "
          "c1 c3 > 0); u1 → u* and v → v* in both.",
          "Remark 6", "check", (names["d"][0],),
-         [("x_ida", ca.vertcat(m.q_ida(dist), zeros2)), ("x_iida", ca.vertcat(q_star, zeros2)),
+         [("x_ida", ca.vertcat(m.q_ida(dist, d), zeros2)), ("x_iida", ca.vertcat(q_star, zeros2)),
           ("zeta_star", dist / (c1 * c3)), ("u_star", u_star), ("v_star", v_star)]))
     F(Fn("res_kinetic", "Kinetic matching PDE (14): its p₁², p₁p₂, p₂² coefficients.", "(14)", "residual", Q,
          [("residual", res_kin), ("scale", res_kin_scale)]))

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from . import __version__
+from . import __version__, symbolic
 from .core import Design, Fn
 
 FORMAT = "idapbc-graph"
@@ -113,7 +113,7 @@ def function_graph(fn: Fn, design: Design, ops: dict[int, str]) -> dict:
         if name in design.units:
             out["unit"] = design.units[name]
         outputs.append(out)
-    return {
+    out = {
         "name": fn.name,
         "doc": fn.doc,
         "equation": fn.equation,
@@ -122,6 +122,12 @@ def function_graph(fn: Fn, design: Design, ops: dict[int, str]) -> dict:
         "outputs": outputs,
         "nodes": nodes,
     }
+    if fn.role == "residual" and not design.frozen:  # a series' float coefficients cannot cancel exactly
+        syms = symbolic.symbols_of(design.system)
+        proof = symbolic.proof_of_zero(dict(fn.outputs)["residual"], syms, [syms[n] for n in design.s.names["q"]])
+        if proof is not None:
+            out["identically_zero"] = proof
+    return out
 
 
 def _input(i) -> dict:
@@ -180,6 +186,8 @@ def dumps(doc: dict) -> str:
     def function(fn: dict, indent: str) -> str:
         ind = indent + "  "
         items = [f"{one(k)}: {one(fn[k])}" for k in ("name", "doc", "equation", "role", "inputs")]
+        if "identically_zero" in fn:
+            items.append(f'"identically_zero": {one(fn["identically_zero"])}')
         items.append('"outputs": ' + list_lines([one(o) for o in fn["outputs"]], ind))
         items.append('"nodes": ' + list_lines([one(n) for n in fn["nodes"]], ind))
         return obj_lines(items, indent)

@@ -34,14 +34,16 @@ def defaults(system: System) -> dict[str, float]:
     return {p.name: p.default for p in system.parameters}
 
 
-def parameter_sets(system: System, seed: int, count: int = 3) -> list[dict[str, float]]:
+def parameter_sets(system: System, seed: int, count: int = 3, frozen: tuple[str, ...] = ()) -> list[dict[str, float]]:
     """The defaults, then ``count`` sets with every parameter scaled by U(0.5, 2): a
-    matching condition must hold for every parameter value, not only the defaults."""
+    matching condition must hold for every parameter value, not only the defaults. The
+    ``frozen`` parameters (those a Chebyshev series fixed, series.py) keep their defaults."""
     rng = np.random.default_rng(seed + 1)
     base = defaults(system)
     sets = [base]
     for _ in range(count):
-        sets.append({k: v * float(rng.uniform(0.5, 2.0)) for k, v in base.items()})
+        scaled = {k: v * float(rng.uniform(0.5, 2.0)) for k, v in base.items()}
+        sets.append({k: (base[k] if k in frozen else v) for k, v in scaled.items()})
     return sets
 
 

@@ -4,9 +4,11 @@ A system module (``systems/<name>.py``) builds one :class:`System`: its inputs a
 parameters with their units, meanings, defaults, constraints and domains, and a
 ``model`` function that, given the symbols, returns the :class:`Model` of
 ``docs/math/general.md`` section 1: M, V, G, G⊥, D, g_d, q*, the actuator map, and the
-designer's M_d and V_d. Everything that is the same for every system (u_es, u_di, ξ,
-J_2 from (14), the iIDA-PBC (24)-(37), the residuals, the predictions of Remark 6, the
-export) is the core's, never the module's.
+designer's choices: a :class:`Construction` from which the engine derives M_d, z and V_d
+(docs/math/constructive.md), or, for a published design or one outside that class, M_d
+and V_d themselves. Everything that is the same for every system (the construction, u_es,
+u_di, ξ, J_2 from (14), the iIDA-PBC (24)-(37), the residuals, the predictions of Remark 6,
+the export) is the core's, never the module's.
 """
 
 from __future__ import annotations
@@ -32,15 +34,18 @@ class Input:
 
     ``domain`` is the closed box the checks sample and the design is certified on. A
     ``guarded`` input is one where the law is only defined inside it (the cart-pole's θ:
-    M_d is singular at ±π/2, Remark 3): the controllers refuse a state outside.
+    M_d is singular at ±π/2, Remark 3): the controllers refuse a state outside. The shape
+    coordinate of a :class:`Construction` may leave its domain ``None``: the engine then
+    computes it (docs/math/constructive.md §5), searching ``search`` (default ±π around s*).
     """
 
     name: str
     unit: str
     doc: str
-    domain: tuple[float, float]
+    domain: tuple[float, float] | None
     role: str
     guarded: bool = False
+    search: tuple[float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -84,6 +89,41 @@ class InertiaResidual:
     doc: str
 
 
+@dataclass(frozen=True)
+class K1:
+    """The γ-construction (constructive.md §2, K1), for a constant G.
+
+    γ = M⁻¹ M_d G⊥ᵀ; the designer prescribes its shape component ``gamma_s`` (a constant,
+    or an expression of s, never 0 on the domain) and the other component's value at s*,
+    ``gamma_o0``; the engine solves (K) for γ_o. ``free`` is Gᵀ M_d G, the one entry of M_d
+    that (K) leaves free (a constant or an expression of s), chosen for M_d > 0."""
+
+    gamma_s: ca.SX
+    gamma_o0: ca.SX
+    free: ca.SX
+
+
+@dataclass(frozen=True)
+class K2:
+    """The rank-one construction (constructive.md §2, K2), for a constant M:
+    dM_d/ds = −φ(s) G Gᵀ with M_d(s₀) = ``M_d0`` (the cart-pole's Table II step 2)."""
+
+    phi: ca.SX
+    s0: float
+    M_d0: ca.SX
+
+
+@dataclass(frozen=True)
+class Construction:
+    """What the designer declares instead of M_d and V_d (constructive.md §6): the shape
+    coordinate s (an input name), K1 or K2, and Φ of V_d = ∫ G⊥∇V/γ_s + Φ(z) (§3); ``Phi``
+    None means (P/2) z² with the gain ``P``."""
+
+    shape: str
+    kinetic: K1 | K2
+    Phi: Callable[[ca.SX], ca.SX] | None = None
+
+
 @dataclass
 class Extra:
     """A closed form the system wants exported beside the standard functions, e.g. (9)."""
@@ -109,17 +149,20 @@ class Model:
     G_perp: ca.SX  # 1×2, G⊥ G = 0
     D: ca.SX  # 2×2 damping, ṗ = … − D M⁻¹ p
     g_d: ca.SX  # disturbance gain, > 0
-    M_d: ca.SX  # desired inertia, symmetric, > 0 on the domain
-    V_d: ca.SX  # desired potential, strict minimum at q*
     # The actuator map: the physical input (a voltage) from the generalised input u, and
     # back; both may use q and q̇ (a motor's back-EMF). ``voltage(u)`` is what the
     # controller applies, ``input_of(v)`` what the plant sees.
     voltage: Callable[[ca.SX], ca.SX]
     input_of: Callable[[ca.SX], ca.SX]
     # The equilibrium of plain IDA-PBC under a constant d, the system's closed form
-    # (for the cart-pole (21)); the core checks that it is one.
-    q_ida: Callable[[ca.SX], ca.SX]
+    # (for the cart-pole (21)); the core checks that it is one. It is called with d and the
+    # core's Design, whose ``ex`` holds the derived M_d, M and γ = M⁻¹ M_d G⊥ᵀ.
+    q_ida: Callable[[ca.SX, object], ca.SX]
     q_star: ca.SX | None = None  # the design's equilibrium; the origin if None
+    # The designer's choice: a construction (M_d, z, V_d derived), or M_d and V_d declared.
+    construction: Construction | None = None
+    M_d: ca.SX | None = None  # desired inertia, symmetric, > 0 on the domain
+    V_d: ca.SX | None = None  # desired potential, strict minimum at q*
     inertia: RankOneInertia | InertiaResidual | None = None
     extras: list[Extra] = field(default_factory=list)
     # Where the system's source numbers a standard function's construction, by function name

@@ -1,6 +1,8 @@
 """The design core, on every registered system: every check of the general spec's section 5
 passes, the law equals its expanded form, and a wrong design is refused by name."""
 
+from dataclasses import replace
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -59,12 +61,12 @@ def test_zeta_dot_and_u_es_equal_the_expanded_general_form(designs, name):
 
 
 def doctored(system, factor=1.1):
-    """The same system with the off-diagonal of M_d scaled: a design that cannot match."""
+    """The same system with the off-diagonal of its derived M_d scaled and declared: a design
+    that cannot match."""
     def model(s, **options) -> Model:
-        m = system.model(s, **options)
-        m.M_d = m.M_d * ca.DM([[1, factor], [factor, 1]])
-        return m
-    return type(system)(**{**system.__dict__, "model": model})
+        m = core.as_declared(system, s, system.model(s, **options))
+        return replace(m, M_d=m.M_d * ca.DM([[1, factor], [factor, 1]]))
+    return replace(system, model=model)
 
 
 @pytest.mark.parametrize("name", SYSTEMS)

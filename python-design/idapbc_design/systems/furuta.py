@@ -11,7 +11,7 @@ from __future__ import annotations
 import casadi as ca
 
 from ..core import law_gains
-from ..system import InertiaResidual, Input, Model, Parameter, System
+from ..system import K1, Construction, Input, Model, Parameter, System
 
 INPUTS = (
     Input("theta", "rad", "arm angle (actuated), q1", (-1.5, 1.5), "q"),
@@ -46,37 +46,26 @@ PARAMETERS = (
 
 
 def model(s) -> Model:
-    th, al, th_dot = s["theta"], s["alpha"], s["theta_dot"]
+    al, th_dot = s["alpha"], s["theta_dot"]
     Rm, kt, km, Mr, Lr, Mp, Lp, Dr, Dp, g = (
         s[n] for n in ("Rm", "kt", "km", "Mr", "Lr", "Mp", "Lp", "Dr", "Dp", "g"))
     g_g, A, a, P = (s[n] for n in ("g_g", "A", "a", "P"))
-    sin, cos = ca.sin(al), ca.cos(al)
+    cos = ca.cos(al)
     # The derived constants of docs/math/furuta.md section 1.
     J0 = Mr * Lr**2 / 12 + Mp * Lr**2
     Js = Mp * Lp**2 / 4
     Ja = Mp * Lp**2 / 12 + Mp * Lp**2 / 4
     K = Mp * Lr * Lp / 2
     mgl = Mp * g * Lp / 2
-    M = ca.blockcat([[J0 + Js * sin**2, -K * cos], [-K * cos, Ja]])
-    # The prescribed γ = (γ1(α), −g_g) and the closed-form solution of the inertia ODE:
-    # m = M_d e2 = M γᵀ = (b, c).
-    kappa = Js / (K * g_g)
-    gamma1 = cos / (kappa * cos**2 - kappa - A)
-    gamma2 = -g_g
-    b = (J0 + Js * sin**2) * gamma1 + K * g_g * cos
-    c = -K * cos * gamma1 - Ja * g_g
-    M_d = ca.blockcat([[a, b], [b, c]])
-    Z = ca.atan(sin * ca.sqrt(kappa / A)) / (g_g * ca.sqrt(A * kappa))
-    z = th - Z
-    # The inertia ODE, the y₂² coefficient of (14) in y = M_d⁻¹ p once γ is prescribed:
-    # mᵀ (dM⁻¹/dα) m + γ2 dc/dα = 0 (S₂₂ = 0; docs/math/furuta.md section 2).
-    M_inv_al = ca.jacobian(ca.vec(ca.inv(M)), al).reshape((2, 2))
-    mvec = ca.vertcat(b, c)
-    t1 = ca.mtimes([mvec.T, M_inv_al, mvec])
-    t2 = gamma2 * ca.jacobian(c, al)
-    # At α = 0: β = e1ᵀ M_d M⁻¹ (1, −γ1/γ2)ᵀ, and plain IDA-PBC settles at θ* = −g_d d/(P β).
-    at0 = lambda e: ca.substitute(e, al, 0)  # noqa: E731
-    beta = at0(ca.mtimes([ca.DM([[1, 0]]), M_d, ca.inv(M), ca.vertcat(1, -gamma1 / gamma2)]))
+    M = ca.blockcat([[J0 + Js * ca.sin(al) ** 2, -K * cos], [-K * cos, Ja]])
+
+    def beta(des):
+        """β = e1ᵀ M_d M⁻¹ (1, −γ1/γ2)ᵀ at α = 0: plain IDA-PBC settles at θ* = −g_d d/(P β)."""
+        ex = des.ex
+        gamma = ex["gamma"]
+        e = ca.mtimes([ca.DM([[1, 0]]), ex["M_d"], ca.inv(ex["M"]), ca.vertcat(1, -gamma[0] / gamma[1])])
+        return ca.substitute(e, al, 0)
+
     return Model(
         M=M,
         V=mgl * cos,
@@ -84,14 +73,13 @@ def model(s) -> Model:
         G_perp=ca.horzcat(0, 1),
         D=ca.diag(ca.vertcat(Dr, Dp)),
         g_d=ca.SX(1),
-        M_d=M_d,
-        V_d=mgl / g_g * (1 - cos) + P / 2 * z**2,
+        # docs/math/furuta.md section 2 as K1 (constructive.md §2): γ = (γ1(α), −g_g) with
+        # γ1(0) = −1/A, and the free entry M_d₁₁ = a; the engine solves (K), a Bernoulli ODE.
+        construction=Construction("alpha", K1(gamma_s=-g_g, gamma_o0=-1 / A, free=a)),
         # τ = (kt/Rm)(v − km θ̇); the feedback equivalence v = (Rm/kt) u + km θ̇ gives τ = u.
         voltage=lambda u: Rm / kt * u + km * th_dot,
         input_of=lambda v: kt / Rm * (v - km * th_dot),
-        q_ida=lambda d: ca.vertcat(-d / (P * beta), 0),
-        inertia=InertiaResidual(t1 + t2, ca.fabs(t1) + ca.fabs(t2), "q", "(14), y₂² (furuta.md §2)",
-                                "Inertia ODE residual mᵀ (dM⁻¹/dα) m + γ2 dc/dα, m = M_d e2 = M γᵀ."),
+        q_ida=lambda d, des: ca.vertcat(-d / (P * beta(des)), 0),
         input_unit="N*m",
     )
 

@@ -2,8 +2,9 @@
 
 An instance of the general class with a constant M, a constant G acting on both coordinates
 and a constant M_d (Ortega, Spong, Gómez-Estern and Blankenstein, IEEE TAC 2002), so the core
-derives J_2 = 0; the potential is not shifted to zero (V_d(0) = m3/γ1). The law, J_2 and the
-checks are the core's: this module only declares.
+derives J_2 = 0. M_d, z and V_d are derived by the constructive engine from the K1 choices
+below (docs/math/constructive.md); the law, J_2 and the checks are the core's: this module
+only declares.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ from __future__ import annotations
 import casadi as ca
 
 from ..core import law_gains
-from ..system import Input, Model, Parameter, System
+from ..system import K1, Construction, Input, Model, Parameter, System
 
 INPUTS = (
     Input("theta", "rad", "pendulum angle from upright, q1", (-1.5, 1.5), "q", guarded=True),
@@ -45,12 +46,7 @@ def model(s) -> Model:
     th, th_dot, phi_dot = s["theta"], s["theta_dot"], s["phi_dot"]
     I1, I2, m3, b1, b2, kt, R = (s[n] for n in ("I1", "I2", "m3", "b1", "b2", "kt", "R"))
     a1, a2, a3, P = (s[n] for n in ("a1", "a2", "a3", "P"))
-    q = s.q
     omega = phi_dot - th_dot  # the motor's relative speed
-    # γ = G⊥ M_d M⁻¹ and z of docs/math/iwp.md section 2.
-    gamma1, gamma2 = (a1 + a2) / I1, (a2 + a3) / I2
-    z = q[1] - gamma2 / gamma1 * th
-    M_d = ca.blockcat([[a1, a2], [a2, a3]])
     det = a1 * a3 - a2**2
     return Model(
         M=ca.diag(ca.vertcat(I1, I2)),
@@ -59,12 +55,15 @@ def model(s) -> Model:
         G_perp=ca.horzcat(1, 1),
         D=ca.diag(ca.vertcat(b1, b2)),
         g_d=ca.SX(1),
-        M_d=M_d,
-        V_d=m3 / gamma1 * ca.cos(th) + P / 2 * z**2,
+        # docs/math/iwp.md section 2 as K1 (constructive.md §2): M is constant, so any constant
+        # γ = M⁻¹ M_d G⊥ᵀ solves (K); γ = ((a1 + a2)/I1, (a2 + a3)/I2) and the free entry
+        # Gᵀ M_d G = a1 − 2 a2 + a3 give the constant M_d [[a1, a2], [a2, a3]].
+        construction=Construction("theta", K1(gamma_s=(a1 + a2) / I1, gamma_o0=(a2 + a3) / I2,
+                                              free=a1 - 2 * a2 + a3)),
         # τ = (kt/R)(v − kt ω); the feedback equivalence v = (R/kt) u + kt ω gives τ = u.
         voltage=lambda u: R / kt * u + kt * omega,
         input_of=lambda v: kt / R * (v - kt * omega),
-        q_ida=lambda d: ca.vertcat(0, -I2 * (a1 + a2) * d / (P * det)),
+        q_ida=lambda d, _: ca.vertcat(0, -I2 * (a1 + a2) * d / (P * det)),
         input_unit="N*m",
     )
 

@@ -1,24 +1,21 @@
 """The paper's cart-pole (UIPS) with its DC motor: model (9)-(12) and the Table II design.
 
-Everything here restates ``docs/math/uips.md``; equation numbers are the paper's. The law,
-J_2 and the checks are the core's (``idapbc_design.core``): this module only declares.
+Everything here restates ``docs/math/uips.md``; equation numbers are the paper's. M_d, z and
+Ω_d are derived by the constructive engine from Table II's choices (K2 with φ = k sin θ,
+docs/math/constructive.md); the law, J_2 and the checks are the core's: this module only
+declares.
 """
 
 from __future__ import annotations
 
-from typing import Callable
+import math
 
 import casadi as ca
 
 from ..core import law_gains
-from ..system import Extra, Input, Model, Parameter, RankOneInertia, System
+from ..system import K2, Construction, Extra, Input, Model, Parameter, System
 
 CONVENTIONS = ("paper", "first-principles")
-
-# The two designer-chosen quantities of Table II. A test may pass a deliberately wrong
-# one to show that the pipeline refuses it.
-InertiaFn = Callable[[ca.SX, ca.SX, ca.SX], ca.SX]  # (θ, k, l) -> M_d
-PotentialFn = Callable[[ca.SX, ca.SX, object], ca.SX]  # (x, θ, symbols) -> Ω_d
 
 INPUTS = (
     Input("x", "m", "cart position, q1", (-1.0, 1.0), "q"),
@@ -50,30 +47,8 @@ PARAMETERS = (
 )
 
 
-def table2_inertia(theta: ca.SX, k: ca.SX, l: ca.SX) -> ca.SX:
-    """M_d(θ) of Table II step 2 with φ(θ) = k sin θ."""
-    c = ca.cos(theta)
-    m12 = k / (2 * l) * c**2
-    return ca.blockcat([[k * c, m12], [m12, k / (3 * l**2) * c**3]])
-
-
-def table2_z(x: ca.SX, theta: ca.SX, l: ca.SX) -> ca.SX:
-    """z(q) = x − 3 l ln(sec θ + tan θ) (Table II step 4).
-
-    Written with sec θ + tan θ = (1 + sin θ)/cos θ: the same z, without a call to tan.
-    """
-    return x - 3 * l * ca.log((1 + ca.sin(theta)) / ca.cos(theta))
-
-
-def table2_potential(x: ca.SX, theta: ca.SX, s) -> ca.SX:
-    """Ω_d(q) = (3 g l / k)(sec²θ − 1) + (P/2) z(q)² (Table II step 4)."""
-    g, l, k, P = s["g"], s["l"], s["k"], s["P"]
-    sec = 1 / ca.cos(theta)
-    return 3 * g * l / k * (sec**2 - 1) + P / 2 * table2_z(x, theta, l) ** 2
-
-
-def make(inertia: InertiaFn = table2_inertia, potential: PotentialFn = table2_potential) -> System:
-    """The cart-pole system, with Table II's M_d and Ω_d unless others are given."""
+def make() -> System:
+    """The cart-pole system: model (9)-(12) and Table II's choices (K2, φ = k sin θ)."""
 
     def model(s, convention: str = "paper") -> Model:
         x, th, xd, thd = (s[n] for n in ("x", "theta", "x_dot", "theta_dot"))
@@ -108,13 +83,13 @@ def make(inertia: InertiaFn = table2_inertia, potential: PotentialFn = table2_po
             G_perp=ca.horzcat(-cos / l, 1),
             D=ca.diag(ca.vertcat(0, b2 / (m * l**2))),
             g_d=g_d,
-            M_d=inertia(th, k, l),
-            V_d=potential(x, th, s),
+            # Table II steps 2 and 4 as a construction (constructive.md §2, K2): the engine
+            # integrates dM_d/dθ = −k sin θ G Gᵀ down from M_d(π/2) = 0, and derives z and
+            # Ω_d (= V_d) from (15).
+            construction=Construction("theta", K2(phi=k * sin, s0=math.pi / 2, M_d0=ca.SX.zeros(2, 2))),
             voltage=lambda u1: (u1 - f1) / g1,  # (10)
             input_of=lambda v: f1 + g1 * v,
-            q_ida=lambda d: ca.vertcat(2 * g_d0 * d / (P * k), 0),  # (21)
-            inertia=RankOneInertia((ca.SX(0), k * sin), "Table II step 2",
-                                   "Inertia ODE residual dM_d/dθ + k sin θ G Gᵀ."),
+            q_ida=lambda d, _: ca.vertcat(2 * g_d0 * d / (P * k), 0),  # (21)
             extras=[
                 Extra("f1", "Drift of ẍ in the plant (9).", "(9)", "qp", [("f1", f1)]),
                 Extra("g1", "Input gain of ẍ in the plant (9): (kt/R)/Δ.", "(9)", "q", [("g1", g1)]),
@@ -122,7 +97,8 @@ def make(inertia: InertiaFn = table2_inertia, potential: PotentialFn = table2_po
                 Extra("g2", "Input gain of θ̈ in the plant (9): (cos θ / l) g1.", "(9)", "q", [("g2", g2)]),
             ],
             equations={"M_d": "Table II step 2", "M_d_inv": "Table II step 2", "V_d": "Table II step 4",
-                       "J2": "(14), Table II step 5", "equilibrium_check": "(17), Table II step 4"},
+                       "J2": "(14), Table II step 5", "equilibrium_check": "(17), Table II step 4",
+                       "res_inertia": "Table II step 2"},
             input_unit="m/s^2",
         )
 

@@ -1,5 +1,5 @@
-"""The inertia-wheel pendulum's design against docs/math/iwp.md: J_2 = 0 comes out of the
-general derivation, V_d is not shifted to zero, and the predictions are section 3's."""
+"""The inertia-wheel pendulum's design against docs/math/iwp.md: the engine derives the constant
+M_d and J_2 = 0, V_d up to iwp.md's constant m3/γ1, and the predictions are section 3's."""
 
 import numpy as np
 import pytest
@@ -26,7 +26,8 @@ def test_potential_and_its_minimum(design):
     g2 = (p["a2"] + p["a3"]) / p["I2"]
     pts = points(design, 500, 5)
     th, phi = pts["theta"], pts["phi"]
-    ref = p["m3"] / g1 * np.cos(th) + p["P"] / 2 * (phi - g2 / g1 * th) ** 2
+    # The engine's V_d is zero at q* (constructive.md §3); iwp.md's differs by m3/γ1.
+    ref = p["m3"] / g1 * (np.cos(th) - 1) + p["P"] / 2 * (phi - g2 / g1 * th) ** 2
     got = eval_expr(design, design.ex["V_d"], ("theta", "phi"), pts, p)[:, 0, 0]
     np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-15)
     assert g1 < 0  # a1 + a2 < 0: the origin is a minimum
@@ -35,7 +36,7 @@ def test_potential_and_its_minimum(design):
     assert np.all(grad == 0)
     assert np.linalg.det(hess) == pytest.approx(-p["P"] * p["m3"] / g1, rel=1e-12)
     v0 = eval_expr(design, design.ex["V_d"], ("theta", "phi"), {"theta": np.zeros(1), "phi": np.zeros(1)}, p)
-    assert v0[0, 0, 0] == pytest.approx(p["m3"] / g1, rel=1e-14)  # not shifted to zero
+    assert v0[0, 0, 0] == 0  # V_d(q*) = 0 by the construction
 
 
 def test_predictions_are_section_3(design):

@@ -1,5 +1,7 @@
 """The cart-pole's design against the closed forms of docs/math/uips.md, typed here independently."""
 
+from dataclasses import replace
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -59,7 +61,7 @@ def test_inertia_potential_and_z_equal_the_spec(design, i):
     ref = spec(pts, params)
     q = ("x", "theta")
     np.testing.assert_allclose(eval_expr(design, design.ex["M_d"], q, pts, params), ref["M_d"], rtol=1e-13)
-    z = uips.table2_z(design.s["x"], design.s["theta"], design.s["l"])
+    z = design.designed.z  # the engine's z of Table II step 4
     np.testing.assert_allclose(eval_expr(design, z, q, pts, params)[:, 0, 0], ref["z"], rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(eval_expr(design, design.ex["V_d"], q, pts, params)[:, 0, 0], ref["V_d"],
                                rtol=1e-12, atol=1e-14)
@@ -85,30 +87,41 @@ def test_plant_identity_and_the_plant_function(design):
     np.testing.assert_allclose(gd, -np.stack([gdist, np.cos(th) / l * gdist], -1), rtol=1e-12)
 
 
-def wrong_inertia(theta, k, l):
+def declared(change):
+    """The cart-pole with its derived M_d and Ω_d declared, then changed by ``change(m, s)``."""
+    system = uips.SYSTEM
+
+    def model(s, **options):
+        m = core.as_declared(system, s, system.model(s, **options))
+        return change(m, s)
+
+    return replace(system, model=model)
+
+
+def wrong_inertia(m, s):
     """Table II's M_d with the off-diagonal k/(2l) changed to k/(2.2 l)."""
-    c = ca.cos(theta)
+    c, k, l = ca.cos(s["theta"]), s["k"], s["l"]
     m12 = k / (2.2 * l) * c**2
-    return ca.blockcat([[k * c, m12], [m12, k / (3 * l**2) * c**3]])
+    return replace(m, M_d=ca.blockcat([[k * c, m12], [m12, k / (3 * l**2) * c**3]]))
 
 
-def wrong_potential(x, theta, s):
+def wrong_potential(m, s):
     """Ω_d with 3 l in z replaced by 2 l: breaks the potential PDE (15)."""
-    g, l, k, P = s["g"], s["l"], s["k"], s["P"]
+    g, l, k, P, x, theta = (s[n] for n in ("g", "l", "k", "P", "x", "theta"))
     z = x - 2 * l * ca.log(1 / ca.cos(theta) + ca.tan(theta))
-    return 3 * g * l / k * (1 / ca.cos(theta) ** 2 - 1) + P / 2 * z**2
+    return replace(m, V_d=3 * g * l / k * (1 / ca.cos(theta) ** 2 - 1) + P / 2 * z**2)
 
 
 def test_wrong_inertia_fails_the_kinetic_pde_itself():
     """With the inertia ODE out of the list, (14) alone still refuses the wrong M_d."""
-    design = core.build(uips.make(inertia=wrong_inertia))
+    design = core.build(declared(wrong_inertia))
     design.functions = [f for f in design.functions if f.name == "res_kinetic"]
     with pytest.raises(checks.DesignError, match=r"res_kinetic \(14\)"):
         checks.check_residuals(design, points=300)
 
 
 def test_wrong_potential_is_refused_by_name():
-    design = core.build(uips.make(potential=wrong_potential))
+    design = core.build(declared(wrong_potential))
     with pytest.raises(checks.DesignError, match=r"res_potential \(15\)"):
         checks.check_residuals(design, points=300)
 
@@ -118,7 +131,7 @@ def test_closed_form_gradient_is_checked_against_ad():
     not satisfy it, check_gradient refuses (the gradient is not SX's AD gradient of H_d)."""
     checks.check_gradient(core.build(uips.SYSTEM), points=300)
     with pytest.raises(checks.DesignError, match=r"grad_H_d \(17\)"):
-        checks.check_gradient(core.build(uips.make(inertia=wrong_inertia)), points=300)
+        checks.check_gradient(core.build(declared(wrong_inertia)), points=300)
 
 
 def test_predictions_are_21_and_remark_6(design):
