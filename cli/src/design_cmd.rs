@@ -29,6 +29,10 @@ pub struct Args {
     /// Print the registered systems and exit.
     #[arg(long)]
     pub list: bool,
+    /// Solve every ODE and quadrature of the construction by its Chebyshev series
+    /// (docs/math/constructive.md §4.2) instead of a closed form.
+    #[arg(long)]
+    pub numeric: bool,
 }
 
 /// The design script's folder, or a one-line reason why there is none.
@@ -125,6 +129,9 @@ pub fn run(args: &Args) -> Result<ExitCode> {
         cmd.args(["--model", &args.model]);
         for o in &args.options {
             cmd.args(["--option", o]);
+        }
+        if args.numeric {
+            cmd.arg("--numeric");
         }
         cmd.arg("--out").arg(&out);
     }

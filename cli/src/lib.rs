@@ -4,6 +4,7 @@
 
 pub mod codegen_cmd;
 pub mod design_cmd;
+pub mod eval_cmd;
 pub mod figures;
 pub mod montecarlo_cmd;
 pub mod output;

@@ -6,7 +6,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 use idapbc::{
-    codegen_cmd, design_cmd, montecarlo_cmd, reproduce_cmd, simulate_cmd, tune_cmd, verify_cmd,
+    codegen_cmd, design_cmd, eval_cmd, montecarlo_cmd, reproduce_cmd, simulate_cmd, tune_cmd,
+    verify_cmd,
 };
 
 #[derive(Parser)]
@@ -22,12 +23,14 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run the CasADi design script: build, check the matching residuals, write the JSON.
+    /// Run the design script: derive M_d, V_d, J_2 and the domain, check, write the JSON and its report.
     Design(design_cmd::Args),
     /// Write the generated model code as a standalone Rust file (needs only `core` and `libm`).
     Codegen(codegen_cmd::Args),
     /// Check the matching conditions of a model numerically: one row per residual.
     Verify(verify_cmd::Args),
+    /// Evaluate any function of a model file at given states (CSV in, CSV out).
+    Eval(eval_cmd::Args),
     /// Simulate one scenario with the generated controller: a CSV per case and a summary.
     Simulate(simulate_cmd::Args),
     /// Run every shipped case study: CSVs, SVG figures and report.md.
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         }),
+        Command::Eval(a) => eval_cmd::run(&a).map(|()| ExitCode::SUCCESS),
         Command::Simulate(a) => simulate_cmd::run(&a).map(|()| ExitCode::SUCCESS),
         Command::Reproduce(a) => reproduce_cmd::run(&a).map(|()| ExitCode::SUCCESS),
         Command::Tune(a) => tune_cmd::run(&a).map(|()| ExitCode::SUCCESS),
