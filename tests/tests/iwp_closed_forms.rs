@@ -36,7 +36,8 @@ fn inertia_potential_and_j2() {
                 let md = m.M_d(th, phi);
                 assert_eq!(md, [[p.a1, p.a2], [p.a2, p.a3]]);
                 let z = phi - g2 / g1 * th;
-                let vd = p.m3 / g1 * th.cos() + p.P / 2.0 * z * z;
+                // iwp.md's V_d less its value m3/γ1 at q*: the engine puts V_d(q*) = 0.
+                let vd = p.m3 / g1 * (th.cos() - 1.0) + p.P / 2.0 * z * z;
                 let scale = (p.m3 / g1).abs() + (p.P / 2.0 * z * z).abs();
                 assert!(rel(m.V_d(th, phi), vd, scale) < 1e-12, "V_d at {th}, {phi}");
                 for (thd, phd) in [(0.0, 0.0), (1.5, -200.0), (-4.0, 350.0)] {
