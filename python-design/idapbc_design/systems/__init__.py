@@ -3,6 +3,6 @@
 from __future__ import annotations
 
 from ..system import System
-from . import furuta, iwp, uips
+from . import furuta, iwp, nxt, uips
 
-REGISTRY: dict[str, System] = {s.name: s for s in (uips.SYSTEM, iwp.SYSTEM, furuta.SYSTEM)}
+REGISTRY: dict[str, System] = {s.name: s for s in (uips.SYSTEM, iwp.SYSTEM, furuta.SYSTEM, nxt.SYSTEM)}

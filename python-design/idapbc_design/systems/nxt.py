@@ -1,0 +1,124 @@
+"""The two-wheeled self-balancing robot, LEGO NXTway-GS, in its pitch plane (docs/math/nxt.md).
+
+Yamamoto's model (both wheels on the same voltage, no yaw) in the design coordinates
+q = (φ, ψ): φ = θ − ψ the motor angle (actuated, body to wheel), ψ the body pitch (the shape
+coordinate). M(ψ) depends on the unactuated angle, G = e₁ is constant, so the core's solve of
+the kinetic PDE (14) gives J_2 ≠ 0. The law, J_2 and the checks are the core's: this module
+declares the model, the K1 choices of the constructive design and the gains.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from ..core import law_gains
+from ..system import InertiaResidual, Input, Model, Parameter, System
+
+# ψ's domain: M_d > 0 exactly for |ψ| < 1.0286 rad (det M_d = 0 there; (M_d)_ψψ > 0 up to
+# 1.209 rad; det M > 0 and γ_ψ = −g_g ≠ 0 everywhere). λ_min(M_d) falls to 1 % of its value
+# at ψ = 0 at |ψ| = 1.0243; at the declared 1.0 it is 6.6 % (docs/math/nxt.md §2).
+PSI_MAX = 1.0
+
+INPUTS = (
+    Input("phi", "rad", "motor angle φ = θ − ψ, wheel relative to body (actuated), q1", (-20.0, 20.0), "q"),
+    Input("psi", "rad", f"body pitch from upright (unactuated), q2; M_d > 0 needs |ψ| < 1.0286, "
+          f"certified on |ψ| ≤ {PSI_MAX}", (-PSI_MAX, PSI_MAX), "q", guarded=True),
+    Input("phi_dot", "rad/s", "motor speed φ̇", (-40.0, 40.0), "q_dot"),
+    Input("psi_dot", "rad/s", "body pitch rate ψ̇", (-20.0, 20.0), "q_dot"),
+    Input("zeta", "N*m", "iIDA-PBC integral state ζ, the estimate of c2 Gᵀ p (25), (26)", (-1.0, 1.0), "zeta"),
+    Input("d", "N*m", "constant matched disturbance torque on the motor axis (−d on θ, +d on ψ), "
+          "for the predicted equilibria only", (-0.1, 0.1), "d"),
+)
+
+# Yamamoto, "NXTway-GS Model-Based Design" (2008), section 3 (docs/math/nxt.md, parameter
+# table); the gains of docs/math/nxt.md section 2 and nxt-cs2 case 2.
+PARAMETERS = (
+    Parameter("g", "m/s^2", "gravitational acceleration", 9.81, "physical", "positive"),
+    Parameter("m", "kg", "wheel mass", 0.03, "physical", "positive"),
+    Parameter("R", "m", "wheel radius", 0.04, "physical", "positive"),
+    Parameter("M", "kg", "body mass", 0.6, "physical", "positive"),
+    Parameter("H", "m", "body height (the centre of mass is L = H/2 above the axle)", 0.144, "physical",
+              "positive"),
+    Parameter("J_m", "kg*m^2", "DC motor inertia", 1e-5, "physical", "positive"),
+    Parameter("R_m", "ohm", "DC motor resistance", 6.69, "physical", "positive"),
+    Parameter("K_b", "V*s/rad", "DC motor back-EMF constant", 0.468, "physical", "positive"),
+    Parameter("K_t", "N*m/A", "DC motor torque constant", 0.317, "physical", "positive"),
+    Parameter("n", "1", "gear ratio", 1.0, "physical", "positive"),
+    Parameter("f_m", "N*m*s/rad", "friction between body and motor, on φ̇", 0.0022, "physical", "nonnegative"),
+    Parameter("f_w", "N*m*s/rad", "friction between wheel and floor, on θ̇", 0.0, "physical", "nonnegative"),
+    Parameter("g_g", "1", "γ_ψ = −g_g of the prescribed γ = M⁻¹ M_d G⊥ᵀ, g_g > 0", 1.0, "gain", "positive"),
+    Parameter("C", "1/(kg*m^2)", "initial value γ_φ(0) = C M12(0) of the γ-ODE", 2200.0, "gain",
+              "positive"),
+    Parameter("a", "kg*m^2", "the free entry (M_d)_φφ, a constant", 0.005, "gain", "positive"),
+    Parameter("P", "N*m", "potential shaping gain of Φ(z) = (P/2) z², P > 0", 0.005, "gain", "positive"),
+    *law_gains(K_v=1.0, K_v_hat=1.0, c1=1.0, c2=1.0, c3=1.0),
+)
+
+
+def model(s) -> Model:
+    psi, phi, phi_dot = s["psi"], s["phi"], s["phi_dot"]
+    g, m, R, Mb, H, J_m, R_m, K_b, K_t, n, f_m, f_w = (
+        s[k] for k in ("g", "m", "R", "M", "H", "J_m", "R_m", "K_b", "K_t", "n", "f_m", "f_w"))
+    g_g, C, a, P = (s[k] for k in ("g_g", "C", "a", "P"))
+    # The derived constants of docs/math/nxt.md section 1 (Yamamoto's J_w, L, J_ψ).
+    J_w = m * R**2 / 2
+    L = H / 2
+    J_psi = Mb * L**2 / 3
+    # Yamamoto's E(ψ) on (θ, ψ), and M = Tᵀ E T on (φ, ψ), T = [1 1; 0 1].
+    E11 = (2 * m + Mb) * R**2 + 2 * J_w + 2 * n**2 * J_m
+    E12 = Mb * L * R * ca.cos(psi) - 2 * n**2 * J_m
+    E22 = Mb * L**2 + J_psi + 2 * n**2 * J_m
+    M11, M12, M22 = E11, E11 + E12, E11 + 2 * E12 + E22
+    M = ca.blockcat([[M11, M12], [M12, M22]])
+    alpha = n * K_t / R_m  # Yamamoto's α: the motor's torque per volt
+
+    # --- temporary: the constructive engine (issue 21) derives these from the K1 declaration
+    # (s = ψ, γ_ψ ≡ −g_g, γ_φ(0) = C·M12(0), free entry (M_d)_φφ = a, Φ = (P/2) z²). Until
+    # then, the closed forms of docs/math/nxt.md section 2, exactly as stated there.
+    c0 = (2 * m + Mb) * R**2 + 2 * J_w
+    gamma = (C * M12, -g_g)
+    Md12 = M12 * (C * M11 - g_g)
+    M_d = ca.blockcat([[a, Md12], [Md12, C * M12**2 - g_g * M22]])
+    z = phi + C / g_g * (c0 * psi + Mb * L * R * ca.sin(psi))
+    V_d = Mb * g * L / g_g * (1 - ca.cos(psi)) + P / 2 * z**2
+    # The K1 condition (K) of (14) (S₂₂ = 0 in y = M_d⁻¹ p): with m = M_d e₂ = M γᵀ,
+    # mᵀ (dM⁻¹/dψ) m + γ_ψ d(M_d)_ψψ/dψ = 0. Since M11 is constant it is the linear γ-ODE
+    # γ_φ' = (M12'/M12) γ_φ, solved by γ_φ = C M12.
+    M_inv_psi = ca.jacobian(ca.vec(ca.inv(M)), psi).reshape((2, 2))
+    mvec = M_d[:, 1]
+    t1 = ca.mtimes([mvec.T, M_inv_psi, mvec])
+    t2 = gamma[1] * ca.jacobian(M_d[1, 1], psi)
+    # --- end of the temporary block.
+
+    # Plain IDA-PBC under a constant d (docs/math/nxt.md §3): ψ* = 0 and φ* = −d/(P β₀), with
+    # β₀ = e₁ᵀ M_d M⁻¹ (1, −γ_φ/γ_ψ)ᵀ at ψ = 0 (not Yamamoto's β, which is in the plant's D).
+    at0 = lambda e: ca.substitute(e, psi, 0)  # noqa: E731
+    beta0 = at0(ca.mtimes([ca.DM([[1, 0]]), M_d, ca.inv(M), ca.vertcat(1, -gamma[0] / gamma[1])]))
+    return Model(
+        M=M,
+        V=Mb * g * L * ca.cos(psi),
+        G=ca.vertcat(1, 0),
+        G_perp=ca.horzcat(0, 1),
+        # 2 f_m on φ̇ (body-motor), 2 f_w on θ̇ = φ̇ + ψ̇ (wheel-floor), both wheels.
+        D=2 * f_m * ca.DM([[1, 0], [0, 0]]) + 2 * f_w * ca.DM([[1, 1], [1, 1]]),
+        g_d=ca.SX(1),
+        M_d=M_d,
+        V_d=V_d,
+        # Both motors: u = 2α (v − n K_b φ̇); the feedback equivalence v = u/(2α) + n K_b φ̇.
+        voltage=lambda u: u / (2 * alpha) + n * K_b * phi_dot,
+        input_of=lambda v: 2 * alpha * (v - n * K_b * phi_dot),
+        q_ida=lambda d: ca.vertcat(-d / (P * beta0), 0),
+        inertia=InertiaResidual(t1 + t2, ca.fabs(t1) + ca.fabs(t2), "q", "(14), y₂² (nxt.md §2)",
+                                "K1 condition mᵀ (dM⁻¹/dψ) m + γ_ψ d(M_d)_ψψ/dψ, m = M_d e₂ = M γᵀ."),
+        input_unit="N*m",
+    )
+
+
+SYSTEM = System(
+    name="nxt",
+    title="the two-wheeled self-balancing robot LEGO NXTway-GS (pitch plane)",
+    spec="docs/math/nxt.md",
+    inputs=INPUTS,
+    parameters=PARAMETERS,
+    model=model,
+)
