@@ -26,10 +26,11 @@ pub fn write_csv(dir: &Path, name: &str, traj: &Trajectory, every: usize) -> Res
 
 /// A state or law column's name as a symbol (`theta` → `θ`), for tables and axes.
 pub fn symbol(name: &str) -> String {
-    const GREEK: [(&str, &str); 5] = [
+    const GREEK: [(&str, &str); 6] = [
         ("theta", "θ"),
         ("alpha", "α"),
         ("phi", "φ"),
+        ("psi", "ψ"),
         ("zeta", "ζ"),
         ("_dot", "̇"),
     ];

@@ -198,6 +198,67 @@ fn metrics_table(o: &mut String, system: &System, s: &Summary) {
     let _ = writeln!(o);
 }
 
+/// The plant's observables (`PlantModel::observables`, e.g. a wheeled robot's travel), when
+/// it declares any: each at the predicted equilibrium and at T, its largest magnitude, and its
+/// settling times as in the metrics table.
+fn observables_table(o: &mut String, s: &Summary) {
+    let Some(first) = s.cases.iter().find(|c| !c.observables.is_empty()) else {
+        return;
+    };
+    let decl: Vec<(&str, &str, &str)> = first
+        .observables
+        .0
+        .iter()
+        .map(|(n, x)| (n.as_str(), x.unit.as_str(), x.doc.as_str()))
+        .collect();
+    let docs: Vec<String> = decl
+        .iter()
+        .map(|(n, _, doc)| format!("{}: {doc}", symbol(n)))
+        .collect();
+    let _ = writeln!(o, "The plant's observables ({}):\n", docs.join("; "));
+    let predicted = s
+        .cases
+        .iter()
+        .any(|c| c.observables.0.iter().any(|(_, x)| x.predicted.is_some()));
+    let after = s.cases.iter().any(|c| {
+        c.observables
+            .0
+            .iter()
+            .any(|(_, x)| x.settling_after_disturbance.is_some())
+    });
+    let mut cols = vec!["case".to_string(), "label".into()];
+    for (n, u, _) in &decl {
+        let (n, u) = (symbol(n), unit(u));
+        if predicted {
+            cols.push(format!("{n}* [{u}]"));
+        }
+        cols.push(format!("{n}(T) [{u}]"));
+        cols.push(format!("max \\|{n}\\| [{u}]"));
+        cols.push(format!("t_s {n} [s]"));
+        if after {
+            cols.push(format!("t_s,d {n} [s]"));
+        }
+    }
+    header(o, &cols);
+    for c in &s.cases {
+        let mut cells = vec![c.case.to_string(), esc(&c.label)];
+        for (n, _, _) in &decl {
+            let x = c.observables.get(n);
+            if predicted {
+                cells.push(opt(x.and_then(|x| x.predicted)));
+            }
+            cells.push(opt(x.map(|x| x.last)));
+            cells.push(opt(x.map(|x| x.max_abs)));
+            cells.push(cell(x.map(|x| &x.settling_time)));
+            if after {
+                cells.push(cell(x.and_then(|x| x.settling_after_disturbance.as_ref())));
+            }
+        }
+        row(o, &cells);
+    }
+    let _ = writeln!(o);
+}
+
 fn amplitude_table(o: &mut String, system: &System, s: &Summary, window: f64) {
     let q = [system.state[0], system.state[1]];
     let _ = writeln!(
@@ -333,6 +394,7 @@ fn variant_section(o: &mut String, system: &System, v: &Variant, s: &Summary) {
         );
     }
     metrics_table(o, system, s);
+    observables_table(o, s);
     if let Some(w) = v.scenario.metrics.oscillation_window {
         amplitude_table(o, system, s, w);
     }

@@ -63,6 +63,9 @@ impl<V> Default for Named<V> {
 }
 
 impl<V> Named<V> {
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
     pub fn get(&self, name: &str) -> Option<&V> {
         self.0.iter().find(|(n, _)| n == name).map(|(_, v)| v)
     }
@@ -119,6 +122,24 @@ pub struct Predictions {
     pub v: f64,
 }
 
+/// A physical quantity of the plant that is not a state coordinate (its
+/// [`plant::PlantModel::observables`], such as a wheeled robot's travel), over one run.
+#[derive(Clone, Debug, Serialize)]
+pub struct ObservableSummary {
+    pub unit: String,
+    pub doc: String,
+    /// Its value at the predicted equilibrium (the predictions' q, at rest), when the
+    /// scenario has a constant d.
+    pub predicted: Option<f64>,
+    /// At t = T.
+    #[serde(rename = "final")]
+    pub last: f64,
+    pub max_abs: f64,
+    /// As [`CaseSummary::settling_time`] and [`CaseSummary::settling_after_disturbance`].
+    pub settling_time: Num,
+    pub settling_after_disturbance: Option<Num>,
+}
+
 /// The summary of one case.
 #[derive(Clone, Debug, Serialize)]
 pub struct CaseSummary {
@@ -149,6 +170,9 @@ pub struct CaseSummary {
     /// (max − min)/2 over the last `oscillation_window` seconds, if the scenario asks.
     pub oscillation_amplitude: Option<Named<Num>>,
     pub predictions: Option<Predictions>,
+    /// The plant's observables, by name (absent for a plant that declares none).
+    #[serde(skip_serializing_if = "Named::is_empty")]
+    pub observables: Named<ObservableSummary>,
 }
 
 /// The summary of a run of a scenario variant.
@@ -322,18 +346,29 @@ pub fn summarize(
     let split = onset
         .map(|t0| t.partition_point(|&ti| ti < t0))
         .unwrap_or(n);
+    // The settling time of a signal before the onset, and after it (counted from the onset).
+    let settling = |y: &[f64]| -> (Num, Option<Num>) {
+        let (t_a, y_a) = (&t[..split], &y[..split]);
+        let ts = metrics::steady_state(t_a, y_a, m.steady_state_window)
+            .and_then(|f| metrics::settling_time(t_a, y_a, f, m.settling_band));
+        let after = onset.map(|t0| {
+            let (t_b, y_b) = (&t[split..], &y[split..]);
+            let ts = metrics::steady_state(t_b, y_b, m.steady_state_window)
+                .and_then(|f| metrics::settling_time(t_b, y_b, f, m.settling_band));
+            settled(ts, t_b, m.steady_state_window).shifted(-t0)
+        });
+        (settled(ts, t_a, m.steady_state_window), after)
+    };
     let mut settling_time = Named::default();
     let mut settling_after = Named::default();
     let mut overshoot = Named::default();
     for s in q {
         let y = col(traj, s)?;
-        let (t_a, y_a) = (&t[..split], &y[..split]);
-        let ss = metrics::steady_state(t_a, y_a, m.steady_state_window);
-        let ts = ss
-            .clone()
-            .and_then(|f| metrics::settling_time(t_a, y_a, f, m.settling_band));
-        settling_time.push(s, settled(ts, t_a, m.steady_state_window));
-        let os = ss.and_then(|f| metrics::overshoot(y_a, f));
+        let (before, after) = settling(y);
+        settling_time.push(s, before);
+        let y_a = &y[..split];
+        let os = metrics::steady_state(&t[..split], y_a, m.steady_state_window)
+            .and_then(|f| metrics::overshoot(y_a, f));
         overshoot.push(
             s,
             OvershootOut {
@@ -341,11 +376,8 @@ pub fn summarize(
                 fraction: Num::of(os.map(|o| o.fraction)),
             },
         );
-        if let Some(t0) = onset {
-            let (t_b, y_b) = (&t[split..], &y[split..]);
-            let ts = metrics::steady_state(t_b, y_b, m.steady_state_window)
-                .and_then(|f| metrics::settling_time(t_b, y_b, f, m.settling_band));
-            settling_after.push(s, settled(ts, t_b, m.steady_state_window).shifted(-t0));
+        if let Some(after) = after {
+            settling_after.push(s, after);
         }
     }
     let oscillation_amplitude = match m.oscillation_window {
@@ -364,6 +396,7 @@ pub fn summarize(
     let predictions = constant_d(v)
         .map(|d| predictions_of(v, case, d))
         .transpose()?;
+    let observables = observables(v, traj, predictions.as_ref(), &settling)?;
     let mut gains = Named::default();
     for g in v.system.gains() {
         gains.push(g, case.gain(v.system, g));
@@ -385,7 +418,66 @@ pub fn summarize(
         max_abs_v_motor: max_abs(col(traj, crate::trajectory::V_MOTOR)?),
         oscillation_amplitude,
         predictions,
+        observables,
     })
+}
+
+/// The plant's observables along `traj`: final value, max |·|, settling (by `settling`, the
+/// state's own), and the value at the predicted equilibrium.
+fn observables(
+    v: &Variant,
+    traj: &Trajectory,
+    predictions: Option<&Predictions>,
+    settling: &dyn Fn(&[f64]) -> (Num, Option<Num>),
+) -> Result<Named<ObservableSummary>> {
+    let plant = &v.config.plant;
+    let decl = plant.observables();
+    let mut out = Named::default();
+    if decl.is_empty() {
+        return Ok(out);
+    }
+    let mut cols: Vec<Vec<f64>> = decl
+        .iter()
+        .map(|_| Vec::with_capacity(traj.len()))
+        .collect();
+    for i in 0..traj.len() {
+        let s = traj
+            .state(i)
+            .ok_or_else(|| anyhow!("internal: no state at row {i}"))?;
+        for (c, x) in cols.iter_mut().zip(plant.observe(&s)) {
+            c.push(x);
+        }
+    }
+    let at_rest = predictions
+        .map(|p| -> Result<Vec<f64>> {
+            let q = |k: usize| {
+                p.q.0
+                    .get(k)
+                    .map(|(_, x)| *x)
+                    .ok_or_else(|| anyhow!("internal: predicted q"))
+            };
+            Ok(plant.observe(&[q(0)?, q(1)?, 0.0, 0.0]))
+        })
+        .transpose()?;
+    for (k, (o, y)) in decl.iter().zip(&cols).enumerate() {
+        if y.len() != traj.len() {
+            bail!("{}: observe gave no value for {}", v.system.name, o.name);
+        }
+        let (before, after) = settling(y);
+        out.push(
+            o.name,
+            ObservableSummary {
+                unit: o.unit.to_string(),
+                doc: o.doc.to_string(),
+                predicted: at_rest.as_ref().and_then(|a| a.get(k).copied()),
+                last: y[y.len() - 1],
+                max_abs: max_abs(y),
+                settling_time: before,
+                settling_after_disturbance: after,
+            },
+        );
+    }
+    Ok(out)
 }
 
 /// The summary of the given cases of a variant from their trajectories (and partners').

@@ -35,11 +35,33 @@ pub trait PlantModel: Send + Sync + fmt::Debug {
     /// nominal model is built from these).
     fn params(&self) -> Vec<(&'static str, f64)>;
 
+    /// Physical quantities of the plant that are not state coordinates (a wheeled robot's
+    /// travel), which the report shows beside the state; none by default.
+    fn observables(&self) -> &'static [Observable] {
+        &[]
+    }
+
+    /// The values of [`PlantModel::observables`] at `s`, in their order.
+    fn observe(&self, _s: &State) -> Vec<f64> {
+        Vec::new()
+    }
+
     /// `d/dt (q, q̇)`.
     fn derivative(&self, s: &State, v: f64, d: f64) -> State {
         let a = self.accel(s, v, d);
         [s[2], s[3], a[0], a[1]]
     }
+}
+
+/// A physical quantity of a plant computed from its state (see [`PlantModel::observables`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Observable {
+    /// Its name in the report (not a state name).
+    pub name: &'static str,
+    /// Its SI unit.
+    pub unit: &'static str,
+    /// What it is, with its formula.
+    pub doc: &'static str,
 }
 
 /// `[plant]` of a scenario: a preset, overrides by parameter name, and the system's own
