@@ -21,4 +21,4 @@ macro_rules! systems {
     };
 }
 
-systems!($ uips, iwp, furuta);
+systems!($ uips, iwp, furuta, nxt);

@@ -3,4 +3,5 @@
 
 pub mod furuta;
 pub mod iwp;
+pub mod nxt;
 pub mod uips;
