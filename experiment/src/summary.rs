@@ -422,13 +422,16 @@ pub fn summarize(
     })
 }
 
+/// A signal's settling time before the disturbance onset, and after it (if there is one).
+type Settling<'a> = dyn Fn(&[f64]) -> (Num, Option<Num>) + 'a;
+
 /// The plant's observables along `traj`: final value, max |·|, settling (by `settling`, the
 /// state's own), and the value at the predicted equilibrium.
 fn observables(
     v: &Variant,
     traj: &Trajectory,
     predictions: Option<&Predictions>,
-    settling: &dyn Fn(&[f64]) -> (Num, Option<Num>),
+    settling: &Settling,
 ) -> Result<Named<ObservableSummary>> {
     let plant = &v.config.plant;
     let decl = plant.observables();
