@@ -2,7 +2,7 @@
 # Every test: the Python design tests, the drift check of every committed model JSON, the
 # Cortex-M4F cross build of the firmware (when scripts/setup-cross.sh can install its tools),
 # cargo test for the whole workspace (with the QEMU exchange test of the firmware and the
-# exhaustive tests of the f32 kernels), and two short processor-in-the-loop runs.
+# exhaustive tests of the f32 kernels), and three short processor-in-the-loop runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup-python.sh
@@ -37,11 +37,12 @@ echo "== cargo test --workspace"
 IDAPBC_PIL_REQUIRED=$pil_required cargo test --workspace --locked
 echo "== no_std build of the example firmware (no default features)"
 cargo build -p idapbc-firmware --no-default-features --locked
-echo "== processor in the loop: 2 s of cs2 case 5 and of furuta-cs2 case 4, QEMU against the host"
+echo "== processor in the loop: 2 s of cs2 case 5, furuta-cs2 case 4 and nxt-cs2 case 2, QEMU against the host"
 if [ "$pil_required" = 1 ]; then
   out=target/pil-smoke
   for run in "cs2 5 t,x,theta,x_dot,theta_dot,zeta,u1,v,d" \
-             "furuta-cs2 4 t,theta,alpha,theta_dot,alpha_dot,zeta,u1,v,d"; do
+             "furuta-cs2 4 t,theta,alpha,theta_dot,alpha_dot,zeta,u1,v,d" \
+             "nxt-cs2 2 t,phi,psi,phi_dot,psi_dot,zeta,u1,v,d"; do
     read -r scenario case header <<<"$run"
     mkdir -p "$out"
     rm -f "$out/$scenario-case$case.csv"
