@@ -23,8 +23,9 @@ INPUTS = (
     Input("phi", "rad", "motor angle φ = θ − ψ, wheel relative to body (actuated), q1", (-20.0, 20.0), "q"),
     Input("psi", "rad", f"body pitch from upright (unactuated), q2; M_d > 0 needs |ψ| < 1.0286, "
           f"certified on |ψ| ≤ {PSI_MAX}", (-PSI_MAX, PSI_MAX), "q", guarded=True),
-    Input("phi_dot", "rad/s", "motor speed φ̇", (-40.0, 40.0), "q_dot"),
-    Input("psi_dot", "rad/s", "body pitch rate ψ̇", (-20.0, 20.0), "q_dot"),
+    # The motor's no-load speed on the 8 V battery is 8 V / (n K_b) = 17 rad/s.
+    Input("phi_dot", "rad/s", "motor speed φ̇", (-20.0, 20.0), "q_dot"),
+    Input("psi_dot", "rad/s", "body pitch rate ψ̇", (-10.0, 10.0), "q_dot"),
     Input("zeta", "N*m", "iIDA-PBC integral state ζ, the estimate of c2 Gᵀ p (25), (26)", (-1.0, 1.0), "zeta"),
     Input("d", "N*m", "constant matched disturbance torque on the motor axis (−d on θ, +d on ψ), "
           "for the predicted equilibria only", (-0.1, 0.1), "d"),
