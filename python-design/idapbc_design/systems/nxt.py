@@ -4,7 +4,9 @@ Yamamoto's model (both wheels on the same voltage, no yaw) in the design coordin
 q = (φ, ψ): φ = θ − ψ the motor angle (actuated, body to wheel), ψ the body pitch (the shape
 coordinate). M(ψ) depends on the unactuated angle, G = e₁ is constant, so the core's solve of
 the kinetic PDE (14) gives J_2 ≠ 0. The law, J_2 and the checks are the core's: this module
-declares the model, the K1 choices of the constructive design and the gains.
+declares the model, the K1 choices of the constructive design and the gains. Until the core
+derives M_d and V_d from the K1 choices, their closed forms are typed in one marked block of
+``model``.
 """
 
 from __future__ import annotations
