@@ -73,6 +73,7 @@ class Designed:
     # Where the construction holds: the interval it was given, less where an ODE coefficient
     # or an integrand is not finite.
     interval: tuple[float, float] = (-np.inf, np.inf)
+    legend: dict[str, str] = field(default_factory=dict)  # the atoms the results name, and their values
 
 
 class _Context:
@@ -85,6 +86,7 @@ class _Context:
         self.numeric = numeric
         self.interval = interval
         self.syms = symbolic.symbols_of(system)
+        self.legend: dict[str, str] = {}  # atom name → its value, for the report
         self.defaults = {p.name: float(p.default) for p in system.parameters}
         # Declared parameter-only expressions (γ_s = (a1 + a2)/I1, say) are kept as atoms: a
         # result may then keep them whole, which is how the designer wrote them.
@@ -125,6 +127,15 @@ class _Context:
         self.atoms[a] = (value, ca.SX(e))
         return a
 
+    def show(self, e) -> str:
+        """e as text, its atoms by name (c0, γ_s, …): the report lists each atom's value."""
+        e = sp.sympify(e) if not isinstance(e, sp.MatrixBase) else e
+        used = [a for a in self.atoms if e.has(a)]
+        for a in used:
+            self.legend[str(a).lstrip("_")] = sp.sstr(self.atoms[a][0])
+        shown = e.xreplace({a: sp.Symbol(str(a).lstrip("_")) for a in used})
+        return sp.sstr(shown.tolist() if isinstance(shown, sp.MatrixBase) else shown)
+
     def expand_atoms(self, e):
         return e.subs({a: v for a, (v, _) in self.atoms.items()})
 
@@ -141,7 +152,12 @@ class _Context:
         subs = {self.syms[n]: v for n, v in self.defaults.items()}
         subs.update({self.syms[i.name]: 0.0 for i in self.system.inputs if i.name != self.s_name})
         g = sp.lambdify(self.s, full.subs(subs), "numpy")
-        return lambda x: np.broadcast_to(np.asarray(g(x), dtype=complex), np.shape(x))
+
+        def call(x):
+            with np.errstate(all="ignore"):  # a pole on the grid is a non-finite value, seen by the callers
+                return np.broadcast_to(np.asarray(g(x), dtype=complex), np.shape(x))
+
+        return call
 
     def points(self, n: int = 41, span: tuple[float, float] | None = None) -> np.ndarray:
         lo, hi = span or self.interval
@@ -276,7 +292,7 @@ def _antiderivatives(f: sp.Expr, x: sp.Symbol) -> list[sp.Expr]:
     return out
 
 
-def _rewrites(e: sp.Expr) -> list[sp.Expr]:
+def _rewrites(e: sp.Expr, state: frozenset[str]) -> list[sp.Expr]:
     """Equivalent forms of e that sympy offers; each is checked numerically before use."""
     forms = [e]
 
@@ -295,6 +311,19 @@ def _rewrites(e: sp.Expr) -> list[sp.Expr]:
         return r.replace(sp.log, lambda a: sp.log(sp.together(a)))
 
     add(sincos)
+
+    def collected(x):
+        """Expanded and collected over the functions of the state (ψ, sin ψ, cos ψ, …): each
+        coefficient is parameter-only, one hoisted value, even when it spans several atoms
+        (the two-wheeled robot's E11 − 2 n² J_m)."""
+        syms = [v for v in x.free_symbols if v.name in state]
+        if not syms:
+            return x
+        gens = sorted({f for f in sp.expand(x).atoms(sp.Function, sp.Pow) if f.free_symbols & set(syms)}
+                      | set(syms), key=sp.default_sort_key)
+        return sp.collect(sp.expand(x), gens)
+
+    add(collected)
     add(sp.trigsimp)
     add(sp.factor_terms)
     add(lambda x: sp.factor_terms(sp.trigsimp(x)))
@@ -372,7 +401,7 @@ class _Forms:
         bases = [b for x in exprs for b in ((x, ctx.expand_atoms(x)) if ctx.atoms else (x,))]
         forms_all = []
         for base in bases:
-            for form in _rewrites(base):
+            for form in _rewrites(base, frozenset(i.name for i in ctx.system.inputs)):
                 form = sp.factor_terms(form)
                 if form not in forms_all:
                     forms_all.append(form)
@@ -505,15 +534,32 @@ def _params_in(ctx: _Context, e: ca.SX) -> tuple[str, ...]:
 class _Builder:
     """One construction's steps, with the forms chooser and the report items."""
 
-    def __init__(self, ctx: _Context, forms: _Forms):
+    def __init__(self, ctx: _Context, forms: _Forms, model_entries: list[tuple[sp.Expr, ca.SX]]):
         self.ctx = ctx
         self.forms = forms
         self.items: list[Item] = []
         self.frozen: set[str] = set()
+        # The model's own state-dependent expressions (the entries of M, say), as sympy and as
+        # the module's SX: a derived piece proportional to one of them reuses its node.
+        self.model_entries = model_entries
 
     def closed(self, e: sp.Expr | list[sp.Expr], with_gradient: bool = False) -> Piece:
         first = e[0] if isinstance(e, list) else e
         best, sx = self.forms.best(e, self.ctx.numeric_fn(first), with_gradient)
+        # A piece that is a parameter-only multiple of a model expression (the two-wheeled
+        # robot's γ_φ = C M12) is written as that multiple of the model's own node, when that
+        # costs less per step (the node is computed anyway).
+        ctx, cost = self.ctx, self.forms.cost(sx, with_gradient)
+        state = {ctx.syms[i.name] for i in ctx.system.inputs}
+        for entry, entry_sx in self.model_entries:
+            ratio = sp.cancel(ctx.expand_atoms(first) / ctx.expand_atoms(entry))
+            if ratio.free_symbols & state or ratio == 0:
+                continue
+            factor, _ = self.forms.best(ratio, ctx.numeric_fn(ratio))
+            candidate = ctx.to_sx(factor) * entry_sx
+            c = self.forms.cost(candidate, with_gradient)
+            if c < cost:
+                cost, sx, best = c, candidate, factor * entry
         return Piece(best, sx)
 
     def quadrature(self, name: str, equation: str, integrand: Piece, lower: float,
@@ -532,7 +578,7 @@ class _Builder:
                                   sp.Abs(integrand.sym) + sp.Abs(sp.diff(piece.sym, ctx.s)) + 1e-300)
                 if record:
                     self.items.append(Item(name, equation, f"closed form (sympy), {check}",
-                                           sp.sstr(ctx.expand_atoms(piece.sym))))
+                                           ctx.show(piece.sym)))
                 return piece
         ser = series.quadrature(name, _sx_fn(ctx, integrand.sx), lower, ctx.interval,
                                 _params_in(ctx, integrand.sx), why)
@@ -555,7 +601,8 @@ def derive(system: System, s, model: Model, interval: tuple[float, float], numer
     q_syms = [ctx.syms[n] for n in s.names["q"]]
     gpv = sp.cancel((Gp * sp.Matrix([sp.diff(V, v) for v in q_syms]))[0, 0])
     gpv_sx = ca.mtimes(model.G_perp, ca.gradient(model.V, s.q))
-    b = _Builder(ctx, _Forms(ctx, [model.M, model.G, model.G_perp, ca.gradient(model.V, s.q)]))
+    entries = [(M[i, j], model.M[i, j]) for i, j in ((0, 0), (0, 1), (1, 1)) if ca.depends_on(model.M[i, j], S)]
+    b = _Builder(ctx, _Forms(ctx, [model.M, model.G, model.G_perp, ca.gradient(model.V, s.q)]), entries)
 
     g_at = _sx_fn(ctx, gpv_sx)
     scale = float(np.abs(g_at(ctx.points())).max())
@@ -585,21 +632,21 @@ def derive(system: System, s, model: Model, interval: tuple[float, float], numer
         for coefficient in (A, B, C):
             ctx.restrict(ctx.to_sx(coefficient), s_star)
         kind, go_sym, ser, method = _solve_riccati(ctx, A, B, C, go0, s_star)
-        eq = (f"(K) with γ_{s_word} = {sp.sstr(ctx.expand_atoms(gs))} and γ_{ctx.o_name}({s_star:g}) = "
-              f"{sp.sstr(ctx.expand_atoms(go0))}: γ_{ctx.o_name}' = A γ_{ctx.o_name}² + B γ_{ctx.o_name} + C, "
-              f"{kind} (A = {sp.sstr(ctx.expand_atoms(A))}, B = {sp.sstr(ctx.expand_atoms(B))}, "
-              f"C = {sp.sstr(ctx.expand_atoms(C))})")
+        eq = (f"(K) with γ_{s_word} = {ctx.show(gs)} and γ_{ctx.o_name}({s_star:g}) = "
+              f"{ctx.show(go0)}: γ_{ctx.o_name}' = A γ_{ctx.o_name}² + B γ_{ctx.o_name} + C, "
+              f"{kind} (A = {ctx.show(A)}, B = {ctx.show(B)}, "
+              f"C = {ctx.show(C)})")
         if ser is not None:
             b.frozen |= set(ser.frozen)
             go = Piece(None, ser.sx(S))
             b.items.append(Item(f"γ_{ctx.o_name}", eq, ser.method(), ser.describe(), ser))
         else:
             go = b.closed(go_sym)
-            b.items.append(Item(f"γ_{ctx.o_name}", eq, method, sp.sstr(ctx.expand_atoms(go.sym))))
+            b.items.append(Item(f"γ_{ctx.o_name}", eq, method, ctx.show(go.sym)))
         gs_piece = Piece(gs, ctx.to_sx(gs))
         gamma = _vec2(si, gs_piece.sx, go.sx)
         # M_d from M_d G⊥ᵀ = M γ and Gᵀ M_d G = f, in the basis {G, G⊥ᵀ} (constructive.md §2).
-        md_eq = f"M_d G⊥ᵀ = M γ, Gᵀ M_d G = {sp.sstr(ctx.expand_atoms(free))}"
+        md_eq = f"M_d G⊥ᵀ = M γ, Gᵀ M_d G = {ctx.show(free)}"
         if go.sym is not None:
             Md = _md_from_gamma(M, G, Gp, sp.Matrix(_vec2(si, gs, go.sym, sympy=True)), free)
             entries = {ij: b.closed(Md[ij]) for ij in ((0, 0), (0, 1), (1, 1))}
@@ -609,10 +656,10 @@ def derive(system: System, s, model: Model, interval: tuple[float, float], numer
             algebra = _md_from_gamma_sx(model.M, model.G, model.G_perp, gamma, ctx.to_sx(free))
             costs = [b.forms.cost(e, True) for e in (simplified, algebra)]
             M_d = simplified if costs[0] <= costs[1] else algebra
-            shown = sp.Matrix(2, 2, lambda i, j: ctx.expand_atoms(entries[min(i, j), max(i, j)].sym))
+            shown = sp.Matrix(2, 2, lambda i, j: entries[min(i, j), max(i, j)].sym)
             form = "the entries simplified" if M_d is simplified else "M γ on the chosen γ"
             b.items.append(Item("M_d", md_eq, f"algebra on γ (closed form; {form}, the cheaper per step)",
-                                sp.sstr(shown.tolist())))
+                                ctx.show(shown)))
         else:
             M_d = _md_from_gamma_sx(model.M, model.G, model.G_perp, gamma, ctx.to_sx(free))
             b.items.append(Item("M_d", md_eq, "algebra on the series γ", "the same algebra on the series"))
@@ -680,7 +727,7 @@ def derive(system: System, s, model: Model, interval: tuple[float, float], numer
                         f"∫ G⊥∇V/γ_{s_word} + " + ("(P/2) z²" if c.Phi is None else "Φ(z)")))
     return Designed(M_d=M_d, V_d=V_d, z=z, gamma=gamma, gamma_s=gs_piece.sx, inertia=inertia,
                     kinetic_residual=kinetic_residual, items=b.items, shape=ctx.s_name, other=ctx.o_name,
-                    frozen=tuple(sorted(b.frozen)), interval=ctx.interval)
+                    frozen=tuple(sorted(b.frozen)), interval=ctx.interval, legend=dict(sorted(ctx.legend.items())))
 
 
 def series_method(b: _Builder) -> str:

@@ -289,6 +289,22 @@ def _constructed(system: System, s: Symbols, m: Model, options, seed: int, deriv
     raise AssertionError(f"{system.name}: the computed domain of {c.shape} does not settle")
 
 
+def z_gain(design: Design) -> ca.SX:
+    """G⁺ M_d M⁻¹ ∇z at q*, for a construction with Φ = (P/2) z².
+
+    Plain IDA-PBC under a constant d rests where M_d M⁻¹ ∇V_d = −G g_d d (general.md §4). At
+    s = s* (where G⊥∇V and the first quadrature's slope vanish) ∇V_d = P z ∇z, whose G⊥ part
+    γᵀ∇z is 0 by construction, so the G part gives z = −g_d d / (P · this): the offset of
+    the other coordinate (the cart-pole's (21) is 2 g_d d/(P k), the Furuta's and the
+    two-wheeled robot's −d/(P β))."""
+    ex, s = design.ex, design.s
+    grad_z = ca.gradient(design.designed.z, s.q)
+    G = ex["G"]
+    e = ca.mtimes([ca.solve(ca.mtimes(G.T, G), G.T), ex["M_d"], ca.inv(ex["M"]), grad_z])
+    q_star = design.model.q_star if design.model.q_star is not None else ca.DM.zeros(2, 1)
+    return ca.substitute(e, s.q, q_star)
+
+
 def as_declared(system: System, s: Symbols, m: Model, numeric: bool = False) -> Model:
     """The model with its construction replaced by what it derives, declared: M_d, V_d and the
     inertia ODE. For a test that doctors a derived design, or to compare a published one."""

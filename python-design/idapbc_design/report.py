@@ -37,6 +37,9 @@ def markdown(design: Design, json_name: str, identically_zero: dict[str, str]) -
         for it in d.items:
             lines.append(f"| {_cell(it.name)} | {_cell(it.equation)} | {_cell(it.method)} | `{_cell(it.result)}` |")
         lines.append("")
+        if d.legend:
+            lines += ["where the model's own parameter-only expressions (kept whole) are "
+                      + "; ".join(f"`{k} = {v}`" for k, v in d.legend.items()) + ".", ""]
         if d.frozen:
             lines += [f"**Series at the default parameters.** The series above fix {', '.join(d.frozen)} at their "
                       "defaults: the design holds for those values only, and the residual checks run at them.", ""]

@@ -195,12 +195,18 @@ def to_casadi(expr, symbols: Mapping[str, ca.SX], state: frozenset[str] = frozen
                 raise SymbolicError(f"non-finite constant {e}")
             return ca.SX(float(e))
         if e.is_Add:
-            # A positive constant leads (1 + sin θ), a negative one trails as a subtraction
-            # (sec²θ − 1): the order in which the modules write such sums.
+            # The parameter-only terms first, so that their sum is one hoisted value and not a
+            # chain of per-step additions; a positive constant leads (1 + sin θ), a negative
+            # one trails as a subtraction (sec²θ − 1) unless other parameter terms absorb it:
+            # the order in which the modules write such sums.
             terms = e.as_ordered_terms()
             consts = [t for t in terms if t.is_Number]
-            rest = [t for t in terms if not t.is_Number]
-            terms = [c for c in consts if c > 0] + rest + [c for c in consts if c < 0]
+            params = [t for t in terms if not t.is_Number and not is_state(t)]
+            rest = [t for t in terms if not t.is_Number and is_state(t)]
+            if params:
+                terms = consts + params + rest
+            else:
+                terms = [c for c in consts if c > 0] + rest + [c for c in consts if c < 0]
             out = None
             for t in terms:
                 neg = t.could_extract_minus_sign()

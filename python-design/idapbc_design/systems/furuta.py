@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ..core import law_gains
+from ..core import law_gains, z_gain
 from ..system import K1, Construction, Input, Model, Parameter, System
 
 INPUTS = (
@@ -59,13 +59,6 @@ def model(s) -> Model:
     mgl = Mp * g * Lp / 2
     M = ca.blockcat([[J0 + Js * ca.sin(al) ** 2, -K * cos], [-K * cos, Ja]])
 
-    def beta(des):
-        """β = e1ᵀ M_d M⁻¹ (1, −γ1/γ2)ᵀ at α = 0: plain IDA-PBC settles at θ* = −g_d d/(P β)."""
-        ex = des.ex
-        gamma = ex["gamma"]
-        e = ca.mtimes([ca.DM([[1, 0]]), ex["M_d"], ca.inv(ex["M"]), ca.vertcat(1, -gamma[0] / gamma[1])])
-        return ca.substitute(e, al, 0)
-
     return Model(
         M=M,
         V=mgl * cos,
@@ -79,7 +72,9 @@ def model(s) -> Model:
         # τ = (kt/Rm)(v − km θ̇); the feedback equivalence v = (Rm/kt) u + km θ̇ gives τ = u.
         voltage=lambda u: Rm / kt * u + km * th_dot,
         input_of=lambda v: kt / Rm * (v - km * th_dot),
-        q_ida=lambda d, des: ca.vertcat(-d / (P * beta(des)), 0),
+        # Plain IDA-PBC rests at α* = 0, θ* = −g_d d/(P β), β = e1ᵀ M_d M⁻¹ (1, −γ1/γ2)ᵀ at α = 0
+        # (furuta.md §3), which is G⁺ M_d M⁻¹ ∇z there (core.z_gain).
+        q_ida=lambda d, des: ca.vertcat(-d / (P * z_gain(des)), 0),
         input_unit="N*m",
     )
 
