@@ -182,7 +182,16 @@ class _Context:
                 continue  # singular at s* itself: the checks refuse it later, by name
             conditions.append(domain.Condition(f"{kind} {arg}", lambda x, g=g, sg=np.sign(g0): sg * g(x)))
         if conditions:
-            self.interval = domain.scan(conditions, s_star, self.interval).strict()
+            iv = domain.scan(conditions, s_star, self.interval)
+            lo, hi = iv.strict()
+            if self.numeric:
+                # A series cannot follow a pole at the end of its interval: stay at 90 % of
+                # the distance to it (the domain scan then bounds the design inside anyway).
+                if iv.lo.condition is not None:
+                    lo = s_star + 0.9 * (lo - s_star)
+                if iv.hi.condition is not None:
+                    hi = s_star + 0.9 * (hi - s_star)
+            self.interval = (lo, hi)
 
     def finite_span(self, f: Callable[[np.ndarray], np.ndarray], s_star: float) -> tuple[float, float]:
         """The part of the interval around s* where f is finite (shrunk by 5 %): a closed form

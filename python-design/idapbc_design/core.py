@@ -298,7 +298,16 @@ def z_gain(design: Design) -> ca.SX:
     the other coordinate (the cart-pole's (21) is 2 g_d d/(P k), the Furuta's and the
     two-wheeled robot's −d/(P β))."""
     ex, s = design.ex, design.s
-    grad_z = ca.gradient(design.designed.z, s.q)
+    # ∇z = e_o − (γ_o/γ_s) e_s: γᵀ∇z = 0 and ∂z/∂q_o = 1 (constructive.md §3), from γ alone, so
+    # that a declared design (the shape coordinate is its guarded input) has it too.
+    qn = s.names["q"]
+    shape = design.designed.shape if design.designed is not None else next(
+        i.name for i in design.system.inputs if i.role == "q" and i.guarded)
+    si = qn.index(shape)
+    gamma = ex["gamma"]
+    grad_z = [None, None]
+    grad_z[si], grad_z[1 - si] = -gamma[1 - si] / gamma[si], ca.SX(1)
+    grad_z = ca.vertcat(*grad_z)
     G = ex["G"]
     e = ca.mtimes([ca.solve(ca.mtimes(G.T, G), G.T), ex["M_d"], ca.inv(ex["M"]), grad_z])
     q_star = design.model.q_star if design.model.q_star is not None else ca.DM.zeros(2, 1)
@@ -309,7 +318,9 @@ def as_declared(system: System, s: Symbols, m: Model, numeric: bool = False) -> 
     """The model with its construction replaced by what it derives, declared: M_d, V_d and the
     inertia ODE. For a test that doctors a derived design, or to compare a published one."""
     shape = next(i for i in system.inputs if i.name == m.construction.shape)
-    designed = constructive.derive(system, s, m, shape.domain, numeric)
+    interval = shape.domain or next(i.domain for i in build(system, numeric=numeric).system.inputs
+                                    if i.name == shape.name)
+    designed = constructive.derive(system, s, m, interval, numeric)
     return replace(m, construction=None, M_d=designed.M_d, V_d=designed.V_d, inertia=_inertia(designed, m))
 
 

@@ -70,8 +70,6 @@ def scan(conditions: list[Condition], s_star: float, search: tuple[float, float]
                 first_bad, which = int(bad[0]), c
             if c.margin and low.size:
                 first_margin = min(first_margin, int(low[0]))
-            elif bad.size:
-                first_margin = min(first_margin, int(bad[0]))
         margin_point = s_star if first_margin == 0 else (xs[first_margin - 1] if first_margin < len(xs) else end)
         if which is None:
             return Bound(end, None), margin_point
@@ -86,6 +84,10 @@ def scan(conditions: list[Condition], s_star: float, search: tuple[float, float]
                 good = mid
             else:
                 bad_x = mid
+        # The margin interval never reaches past the strict one (a hard end, such as the
+        # interval a series was fitted on, bounds both).
+        if abs(margin_point - s_star) > abs(bad_x - s_star):
+            margin_point = bad_x
         return Bound(float(bad_x), which.name), float(margin_point)
 
     lo, mlo = side(search[0])
@@ -99,7 +101,8 @@ def rounded(x: float, s_star: float) -> float:
     if d == 0:
         return x
     q = 10.0 ** (math.floor(math.log10(abs(d))) - 2)
-    return s_star + math.copysign(math.floor(abs(d) / q) * q, d)
+    # (1e-9: 1.02 / 0.01 is 101.99999999999999 in floating point, and 1.02 must stay 1.02.)
+    return s_star + math.copysign(math.floor(abs(d) / q + 1e-9) * q, d)
 
 
 _SCALAR_ARGS = {"DIV": ("denominator", 1), "INV": ("denominator", 0), "LOG": ("log argument", 0),

@@ -39,6 +39,14 @@ class Series:
     frozen: tuple[str, ...]
     why: str  # why the series path was taken
 
+    def chopped(self) -> "Series":
+        """Without the trailing coefficients below BOUND·eps of the largest (rounding noise):
+        a constant solution becomes a constant, not a polynomial of noise."""
+        c = self.coef
+        keep = np.flatnonzero(np.abs(c) > 1e-3 * BOUND * np.abs(c).max())
+        n = int(keep[-1]) + 1 if keep.size else 1
+        return Series(self.name, self.lo, self.hi, c[:n].copy(), self.bound, self.what, self.frozen, self.why)
+
     @property
     def degree(self) -> int:
         return len(self.coef) - 1
@@ -96,7 +104,7 @@ def quadrature(name: str, f: Callable[[np.ndarray], np.ndarray], lower: float, i
                 offset = float((f(mid + half * x) * w).sum() * half)
             coef = integ.convert(kind=C.Chebyshev, domain=[lo, hi]).coef.copy()
             coef[0] += offset
-            return Series(name, lo, hi, coef, err, "integrand interpolation error", frozen, why)
+            return Series(name, lo, hi, coef, err, "integrand interpolation error", frozen, why).chopped()
     raise SeriesError(f"{name}: no Chebyshev degree up to {DEGREES[-1]} interpolates the integrand to {BOUND:.0e}")
 
 
@@ -138,7 +146,7 @@ def riccati(name: str, A: Callable, B: Callable, Cc: Callable, y0: float, s_star
         scale = np.abs(dy) + np.abs(Ax * y**2) + np.abs(Bx * y) + np.abs(Cx) + np.abs(y) / (hi - lo)
         err = float((res / np.maximum(scale, 1e-300 + scale.max() * 1e-3)).max())
         if err <= BOUND and np.all(np.isfinite(y)):
-            return Series(name, lo, hi, coef, err, "ODE residual", frozen, why)
+            return Series(name, lo, hi, coef, err, "ODE residual", frozen, why).chopped()
     raise SeriesError(f"{name}: no Chebyshev degree up to {DEGREES[-1]} solves the ODE to {BOUND:.0e}")
 
 

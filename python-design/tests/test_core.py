@@ -66,7 +66,8 @@ def doctored(system, factor=1.1):
     def model(s, **options) -> Model:
         m = core.as_declared(system, s, system.model(s, **options))
         return replace(m, M_d=m.M_d * ca.DM([[1, factor], [factor, 1]]))
-    return replace(system, model=model)
+    # A declared design declares its domains: the engine's, where it computed one.
+    return replace(core.build(system).system, model=model)
 
 
 @pytest.mark.parametrize("name", SYSTEMS)
