@@ -5,8 +5,9 @@ must keep its sign: M_d > 0 (its smallest eigenvalue), γ_s ≠ 0, and every den
 log or sqrt argument) of the law that depends on s. The largest interval around s* where all
 of them hold is the design's; a declared domain must lie inside it (else ``DomainError``
 names the condition and the point), and without a declaration the engine writes the part
-where each condition keeps at least ``MARGIN`` of its value at s*, rounded inwards to three
-significant digits, so that the law stays well conditioned and a certificate can prove
+where each condition keeps at least ``MARGIN`` of its value at s*, rounded inwards to two
+significant digits, so that the law stays well conditioned (in f32 too: at 1 % the
+two-wheeled robot's u_es loses three digits near the edge) and a certificate can prove
 M_d > 0 on the closed box.
 """
 
@@ -19,7 +20,7 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-MARGIN = 0.01
+MARGIN = 0.05
 STEPS = 4000
 
 
@@ -96,13 +97,15 @@ def scan(conditions: list[Condition], s_star: float, search: tuple[float, float]
 
 
 def rounded(x: float, s_star: float) -> float:
-    """x rounded towards s* to three significant digits of its distance from s*."""
+    """x rounded towards s* to two significant digits of its distance from s*, as the
+    shortest decimal (0.99, not 0.9900000000000001)."""
     d = x - s_star
     if d == 0:
         return x
-    q = 10.0 ** (math.floor(math.log10(abs(d))) - 2)
-    # (1e-9: 1.02 / 0.01 is 101.99999999999999 in floating point, and 1.02 must stay 1.02.)
-    return s_star + math.copysign(math.floor(abs(d) / q + 1e-9) * q, d)
+    digits = 1 - math.floor(math.log10(abs(d)))
+    # (1e-9: 1.02 · 100 is 101.99999999999999 in floating point, and 1.02 must stay 1.02.)
+    kept = math.floor(abs(d) * 10.0**digits + 1e-9)
+    return s_star + math.copysign(float(f"{kept}e{-digits}"), d)
 
 
 _SCALAR_ARGS = {"DIV": ("denominator", 1), "INV": ("denominator", 0), "LOG": ("log argument", 0),

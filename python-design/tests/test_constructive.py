@@ -114,8 +114,9 @@ def test_without_a_declared_domain_the_engine_writes_the_margin_interval():
     alpha = next(i for i in d.system.inputs if i.name == "alpha")
     assert d.domain_source == "computed"
     lo, hi = alpha.domain
-    # λ_min(M_d) keeps ≥ 1 % of its value at α = 0 up to 0.4901; rounded inwards: 0.49.
-    assert (lo, hi) == (-0.49, 0.49)
+    # Every condition keeps ≥ 5 % of its value at α = 0 up to 0.4775; rounded inwards: 0.47.
+    assert 0.477 < d.interval.margin_hi < 0.478
+    assert (lo, hi) == (-0.47, 0.47)
     checks.check_inertia_pd(d, points=300)
     checks.check_residuals(d, points=300)
 

@@ -166,18 +166,18 @@ fn predictions_are_section_3() {
 
 #[test]
 fn outside_the_domain_is_an_error_never_a_voltage() {
-    // The engine's domain of ψ (nxt.design.md): |ψ| ≤ 1.02, inside M_d > 0 (|ψ| < 1.0286).
+    // The engine's domain of ψ (nxt.design.md): |ψ| ≤ 0.99, inside M_d > 0 (|ψ| < 1.0286).
     let [lo_psi, hi_psi] = <Model as controller::Law>::GUARD[1];
-    assert_eq!((lo_psi, hi_psi), (-1.02, 1.02));
+    assert_eq!((lo_psi, hi_psi), (-0.99, 0.99));
     let mut c = IIdaPbc::<Model>::new(&Params::DEFAULT, Config::default()).unwrap();
-    for psi in [1.02, -1.02, 1.0199999] {
+    for psi in [0.99, -0.99, 0.9899999] {
         assert!(
             c.step(&[0.1, psi, 0.0, 0.0], 1e-3).unwrap().v.is_finite(),
             "inside at {psi}"
         );
     }
     // Beyond |ψ| = 1.0286 M_d is not even positive definite.
-    for psi in [1.0200001, -1.0200001, 1.03, -1.5, 3.0] {
+    for psi in [0.9900001, -0.9900001, 1.03, -1.5, 3.0] {
         let e = c.step(&[0.1, psi, 0.0, 0.0], 1e-3).unwrap_err();
         assert!(
             matches!(e, StepError::OutOfDomain { name: "psi", lo, hi, .. } if lo == lo_psi && hi == hi_psi),

@@ -106,7 +106,7 @@ def test_md_positive_on_the_domain_with_the_margin_and_not_far_beyond(design):
     lam0 = min_eig(np.zeros(1))[0]
     lo, hi = next(i.domain for i in design.system.inputs if i.name == "psi")
     inside = min_eig(np.linspace(lo, hi, 2001))
-    assert np.all(inside >= 0.01 * lam0)  # constructive.md §5's margin
+    assert np.all(inside >= 0.05 * lam0)  # constructive.md §5's margin
     # det M_d = 0 at |ψ| = 1.0286: M_d > 0 fails just past the domain, on both sides.
     assert np.all(min_eig(np.array([-1.03, 1.03])) < 0)
     assert np.all(min_eig(np.array([-1.028, 1.028])) > 0)
@@ -114,10 +114,10 @@ def test_md_positive_on_the_domain_with_the_margin_and_not_far_beyond(design):
 
 def test_the_domain_of_psi_is_computed_and_bounded_by_md_positive(design):
     """The module declares none: the engine's interval ends where det M_d = 0 (|ψ| = 1.02855),
-    and it writes the 1 % margin interval rounded inwards (constructive.md §5)."""
+    and it writes the 5 % margin interval rounded inwards (constructive.md §5)."""
     psi = next(i for i in design.system.inputs if i.name == "psi")
     assert design.domain_source == "computed"
-    assert psi.guarded and psi.domain == (-1.02, 1.02)
+    assert psi.guarded and psi.domain == (-0.99, 0.99)
     lo, hi = design.interval.strict()
     assert design.interval.hi.condition == "M_d > 0" and abs(hi - 1.028552) < 1e-6 and lo == -hi
     assert [i.name for i in design.system.inputs if i.guarded] == ["psi"]
