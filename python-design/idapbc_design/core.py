@@ -381,6 +381,12 @@ def build(system: System, seed: int = sampling.DEFAULT_SEED, derive_j2: bool = T
          "residual", QP, [("residual", at_state(res_match)), ("scale", at_state(res_match_scale))]))
     F(Fn("equilibrium_check", "∇V_d and ∇²V_d at q*: zero and positive definite.", "(17)", "check", (),
          [("grad", at_q_star(grad_V_d_eq)), ("hessian", at_q_star(hess_V_d))]))
+    # Along (16), Ḣ_d = −yᵀ R_d y with y = M_d⁻¹ p and R_d = damping_gain G Gᵀ + friction
+    # (docs/math/general.md §3); G⊥ D = 0 when the friction is matched. For `verify --certify`.
+    DMM = ca.mtimes(D, ca.mtimes(M_inv, M_d))
+    F(Fn("R_d", "Dissipation of (16): R_d = damping_gain G Gᵀ + friction, friction = sym(D M⁻¹ M_d); G⊥ D.",
+         "(5), (16)", "check", Q, [("damping_gain", K_v), ("G", G), ("friction", 0.5 * (DMM + DMM.T)),
+                                   ("G_perp_D", ca.mtimes(G_perp, D))]))
     ex["q_star"] = q_star
     z_unit = next(i.unit for i in system.inputs if i.role == "zeta")
     d.units = {**{n: m.input_unit for n in ("u1", "u_es", "u_di", "u_c", "u_star")},

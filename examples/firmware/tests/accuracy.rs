@@ -76,6 +76,7 @@ flat_struct!(res_potentialOut: residual, scale);
 flat_struct!(res_inertiaOut: residual, scale);
 flat_struct!(res_matchingOut: residual, scale);
 flat_struct!(equilibrium_checkOut: grad, hessian);
+flat_struct!(R_dOut: damping_gain, G, friction, G_perp_D);
 
 /// A sample point: (x, θ, ẋ, θ̇, ζ, d), f32 values.
 type Point = [f32; 6];
@@ -121,6 +122,7 @@ fn evaluate(a: &m32::Model, b: &m64::Model, p: &Point) -> Vec<(&'static str, Vec
     f!(res_inertia(x, th; x6, th6));
     f!(res_matching(x, th, xd, thd; x6, th6, xd6, thd6));
     f!(equilibrium_check(;));
+    f!(R_d(x, th; x6, th6));
     rows
 }
 
