@@ -259,6 +259,19 @@ pub enum Error {
         /// What the constraint requires.
         requirement: &'static str,
     },
+    /// `identically_zero` on a function whose role is not `residual`: only a residual has an
+    /// output that the design engine can prove identically zero.
+    #[error("{path}: `identically_zero: \"{proof}\"` on function `{function}` of role `{role}`; only a `residual` function can carry it")]
+    ZeroProofRole {
+        /// JSON path of the key.
+        path: String,
+        /// The function.
+        function: String,
+        /// The proof it names.
+        proof: &'static str,
+        /// The function's role.
+        role: &'static str,
+    },
     /// An output whose `nodes` has not `rows*cols` entries, or whose shape has a zero.
     #[error("{path}: output of shape {rows}x{cols} needs {expected} node(s), found {found}")]
     ShapeMismatch {
@@ -356,6 +369,7 @@ impl Error {
             | Error::LawInput { path, .. }
             | Error::NonFiniteConstant { path, .. }
             | Error::DefaultOutOfRange { path, .. }
+            | Error::ZeroProofRole { path, .. }
             | Error::ShapeMismatch { path, .. }
             | Error::ConstPowExponent { path }
             | Error::TooLarge { path, .. }

@@ -615,6 +615,26 @@ impl Role {
     }
 }
 
+/// How the design engine proved a residual function identically zero (the JSON's optional
+/// `identically_zero`, graph-format.md "Residual functions").
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum ZeroProof {
+    /// Every entry of `residual` is a structural zero of CasADi's expression graph.
+    Structural,
+    /// sympy simplified every entry of `residual` to 0.
+    Sympy,
+}
+
+impl ZeroProof {
+    /// The JSON name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ZeroProof::Structural => "structural",
+            ZeroProof::Sympy => "sympy",
+        }
+    }
+}
+
 /// One output of a function: a `rows`×`cols` matrix of nodes, row-major.
 #[derive(Clone, PartialEq, Eq, Debug)]
 pub struct Output {
@@ -641,6 +661,9 @@ pub struct Function {
     pub equation: String,
     /// Its role.
     pub role: Role,
+    /// For a residual function only: how the design engine proved every entry of its
+    /// `residual` output identically zero, if it did (`idapbc verify --certify` reports it).
+    pub identically_zero: Option<ZeroProof>,
     /// The declared state inputs, in the model's order.
     pub inputs: Vec<InputId>,
     /// The outputs, in order.

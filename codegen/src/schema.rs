@@ -14,7 +14,7 @@ use sha2::{Digest, Sha256};
 use crate::error::{f64Display, Error};
 use crate::ir::{
     BinOp, Const, Constraint, Function, Generator, Graph, Id, InputDecl, InputId, InputRole, Model,
-    Node, Op, Output, ParamDecl, ParamId, ParamKind, ParamRole, Role,
+    Node, Op, Output, ParamDecl, ParamId, ParamKind, ParamRole, Role, ZeroProof,
 };
 
 /// The one version of the format this reader knows.
@@ -180,6 +180,14 @@ enum RawRole {
     Check,
 }
 
+#[derive(Deserialize, Debug, Clone, Copy)]
+enum RawZeroProof {
+    #[serde(rename = "structural")]
+    Structural,
+    #[serde(rename = "sympy")]
+    Sympy,
+}
+
 #[derive(Deserialize, Debug)]
 #[serde(deny_unknown_fields)]
 struct RawFunction {
@@ -187,6 +195,8 @@ struct RawFunction {
     doc: String,
     equation: String,
     role: RawRole,
+    #[serde(default)]
+    identically_zero: Option<RawZeroProof>,
     inputs: Vec<String>,
     outputs: Vec<Obj<RawOutput>>,
     nodes: Vec<Obj<RawNode>>,
@@ -709,16 +719,31 @@ fn validate_function(
         });
     }
 
+    let role = match f.role {
+        RawRole::Model => Role::Model,
+        RawRole::Control => Role::Control,
+        RawRole::Residual => Role::Residual,
+        RawRole::Check => Role::Check,
+    };
+    let identically_zero = f.identically_zero.map(|p| match p {
+        RawZeroProof::Structural => ZeroProof::Structural,
+        RawZeroProof::Sympy => ZeroProof::Sympy,
+    });
+    if let (Some(proof), false) = (identically_zero, role == Role::Residual) {
+        return Err(Error::ZeroProofRole {
+            path: format!("{fp}.identically_zero"),
+            function: f.name.clone(),
+            proof: proof.name(),
+            role: role.name(),
+        });
+    }
+
     Ok(Function {
         name: f.name.clone(),
         doc: f.doc.clone(),
         equation: f.equation.clone(),
-        role: match f.role {
-            RawRole::Model => Role::Model,
-            RawRole::Control => Role::Control,
-            RawRole::Residual => Role::Residual,
-            RawRole::Check => Role::Check,
-        },
+        role,
+        identically_zero,
         inputs: declared,
         outputs,
         graph,

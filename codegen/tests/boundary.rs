@@ -840,3 +840,40 @@ fn output_units_are_optional_text() {
     });
     assert!(matches!(e, Error::Schema { .. }), "{e}");
 }
+
+const ZERO_PROOFS: &str = include_str!("fixtures/zero_proofs.json");
+
+#[test]
+fn a_residual_may_record_how_the_design_proved_it_identically_zero() {
+    use idapbc_codegen::ir::ZeroProof;
+    let m = parse(ZERO_PROOFS.as_bytes()).unwrap();
+    let proof = |name: &str| m.function(name).unwrap().identically_zero;
+    assert_eq!(proof("res_structural"), Some(ZeroProof::Structural));
+    assert_eq!(proof("res_sympy"), Some(ZeroProof::Sympy));
+    assert_eq!(proof("res_bounded"), None);
+    // The key survives the passes (the compiled program's functions keep it).
+    let p = idapbc_codegen::compile(&m, &idapbc_codegen::CompileOptions::default()).unwrap();
+    let kept: Vec<_> = p.optimized.iter().map(|f| f.identically_zero).collect();
+    assert_eq!(
+        kept,
+        [Some(ZeroProof::Structural), Some(ZeroProof::Sympy), None]
+    );
+}
+
+#[test]
+fn identically_zero_is_refused_off_a_residual_and_outside_its_two_values() {
+    let e = err("functions[3].identically_zero", |v| {
+        v["functions"][3]["identically_zero"] = json!("sympy")
+    });
+    assert!(
+        matches!(&e, Error::ZeroProofRole { function, proof: "sympy", role: "check", .. } if function == "pair"),
+        "{e}"
+    );
+    let mut v: Value = serde_json::from_str(ZERO_PROOFS).unwrap();
+    v["functions"][1]["identically_zero"] = json!("numeric");
+    let e = parse_value(&v).unwrap_err();
+    assert!(
+        matches!(&e, Error::Schema { path, .. } if path == "functions[1].identically_zero"),
+        "{e}"
+    );
+}

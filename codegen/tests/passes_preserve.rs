@@ -97,6 +97,7 @@ fn random_function(rng: &mut Rng, size: usize) -> Function {
         doc: String::new(),
         equation: String::new(),
         role: Role::Check,
+        identically_zero: None,
         inputs: vec![x, theta],
         outputs: vec![Output {
             name: "o".into(),
@@ -196,6 +197,7 @@ fn eval_prelude(h: &hoist::Hoisted, params: &[f64]) -> Vec<f64> {
         doc: String::new(),
         equation: String::new(),
         role: Role::Check,
+        identically_zero: None,
         inputs: vec![],
         outputs: vec![Output {
             name: "h".into(),

@@ -157,6 +157,7 @@ pub(crate) fn with_outputs(f: &Function, graph: Graph, nodes: Vec<Vec<Id>>) -> F
         doc: f.doc.clone(),
         equation: f.equation.clone(),
         role: f.role,
+        identically_zero: f.identically_zero,
         inputs: f.inputs.clone(),
         outputs,
         graph,
@@ -201,6 +202,7 @@ pub(crate) mod testutil {
                 doc: String::new(),
                 equation: String::new(),
                 role: Role::Model,
+                identically_zero: None,
                 inputs: (0..n_inputs).map(InputId::new).collect(),
                 outputs: vec![Output {
                     name: "out".into(),
