@@ -1,18 +1,12 @@
-//! `idapbc verify`: the matching conditions, checked numerically before a design is trusted.
-//!
-//! Every function with role `residual` in the JSON (the kinetic PDE (14), the potential
-//! PDE (15), an inertia ODE, the matching of (12) with (16)) is evaluated by codegen's IR
-//! interpreter, without compiling anything, at a deterministic spread of points of the
-//! inputs' declared domains. Also checked: M_d > 0 at every point, and that q* is a strict
-//! minimum of V_d (`equilibrium_check`). Nothing here knows a system.
+//! `idapbc verify`: the arguments and the printing. The checks are `idapbc_verify`'s: the
+//! sampled ones by default, the certificate over the whole domain with `--certify`
+//! (docs/certificate.md).
 
-use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
 
-use anyhow::{anyhow, bail, Context, Result};
-use idapbc_codegen::interface;
-use idapbc_codegen::ir::{Function, Model, Role};
+use anyhow::{Context, Result};
+use idapbc_verify::{Certificate, Damping, Options, Status, REL_TOL};
 
 /// `idapbc verify`.
 #[derive(clap::Args, Debug)]
@@ -23,308 +17,162 @@ pub struct Args {
     /// A TOML table `name = value` overriding the JSON's parameter defaults.
     #[arg(long)]
     pub params: Option<PathBuf>,
-    /// Points of the domain to evaluate each residual at.
+    /// Points of the domain to evaluate each residual at (sampled checks).
     #[arg(long, default_value_t = 4096)]
     pub points: usize,
     /// Seed of the point generator (printed, so a run can be repeated).
     #[arg(long, default_value_t = 20250612)]
     pub seed: u64,
+    /// Prove the closed loop's conditions over the whole domain instead of sampling, and
+    /// state a region of attraction.
+    #[arg(long)]
+    pub certify: bool,
+    /// With --certify: write the certificate (JSON) here.
+    #[arg(long, requires = "certify")]
+    pub out: Option<PathBuf>,
+    /// With --certify: the most boxes one check may evaluate.
+    #[arg(long, requires = "certify", default_value_t = Options::default().max_boxes)]
+    pub max_boxes: u64,
+    /// With --certify: the most boxes a residual's bound may evaluate.
+    #[arg(long, requires = "certify", default_value_t = Options::default().residual_boxes)]
+    pub residual_boxes: u64,
+    /// With --certify: the time limit of the whole certificate, in seconds.
+    #[arg(long, requires = "certify", default_value_t = Options::default().time.as_secs_f64())]
+    pub time: f64,
+    /// With --certify: `model` (the friction as given) or `none` (the plant's friction
+    /// parameters set to 0, a stated assumption).
+    #[arg(long, requires = "certify", value_enum, default_value_t = DampingArg::Model)]
+    pub damping: DampingArg,
 }
 
-/// Relative residual above which a check fails (the design script uses the same bound).
-pub const REL_TOL: f64 = 1e-9;
-
-/// One row of the table.
-#[derive(Clone, Debug)]
-pub struct Row {
-    pub name: String,
-    pub equation: String,
-    pub max_abs: f64,
-    pub max_rel: f64,
-    pub worst: Vec<(String, f64)>,
-    pub pass: bool,
+/// `--damping`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DampingArg {
+    /// The model's friction.
+    Model,
+    /// No plant friction.
+    None,
 }
 
-/// The whole verification.
-#[derive(Clone, Debug)]
-pub struct Report {
-    pub seed: u64,
-    pub points: usize,
-    pub rows: Vec<Row>,
-}
-
-impl Report {
-    pub fn failed(&self) -> Vec<&Row> {
-        self.rows.iter().filter(|r| !r.pass).collect()
-    }
-
-    /// The table, fixed-width, one row per check.
-    pub fn table(&self) -> String {
-        let mut s = String::new();
-        let _ = writeln!(
-            s,
-            "{:<18} {:<22} {:>10} {:>10}  {:<62} result",
-            "check", "equation", "max |r|", "max rel", "worst point"
-        );
-        for r in &self.rows {
-            let worst: Vec<String> = r
-                .worst
-                .iter()
-                .map(|(n, v)| format!("{n}={v:+.4}"))
-                .collect();
-            let _ = writeln!(
-                s,
-                "{:<18} {:<22} {:>10.3e} {:>10.3e}  {:<62} {}",
-                r.name,
-                r.equation,
-                r.max_abs,
-                r.max_rel,
-                worst.join(" "),
-                if r.pass { "pass" } else { "FAIL" }
-            );
+fn load(
+    model_path: &Path,
+    params_path: Option<&Path>,
+) -> Result<(idapbc_codegen::Model, Vec<f64>)> {
+    let bytes = std::fs::read(model_path)
+        .with_context(|| format!("cannot read {}", model_path.display()))?;
+    let model = idapbc_codegen::schema::parse(&bytes)
+        .with_context(|| format!("{}", model_path.display()))?;
+    let values = match params_path {
+        None => model.default_params(),
+        Some(p) => {
+            let text = std::fs::read_to_string(p)
+                .with_context(|| format!("cannot read {}", p.display()))?;
+            idapbc_verify::params::from_toml(&model, &text, &p.display().to_string())?
         }
-        s.push_str("(M_d > 0: max |r| is the smallest eigenvalue seen, max rel its ratio to the larger one)\n");
-        s
-    }
-}
-
-/// splitmix64: a tiny, well-known generator, so that a seed names the points exactly.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
-/// `points` points of every input's domain; the first three put every guarded input at its
-/// two edges and at the middle, where the law is closest to singular.
-pub fn sample(model: &Model, points: usize, seed: u64) -> Vec<Vec<f64>> {
-    let mut rng = SplitMix(seed);
-    (0..points)
-        .map(|k| {
-            model
-                .inputs
-                .iter()
-                .map(|d| {
-                    let [lo, hi] = d.domain;
-                    let u = rng.next_f64();
-                    match (d.guarded, k) {
-                        (true, 0) => lo,
-                        (true, 1) => hi,
-                        (true, 2) => 0.5 * (lo + hi),
-                        _ => lo + (hi - lo) * u,
-                    }
-                })
-                .collect()
-        })
-        .collect()
-}
-
-/// Parameter values: the JSON defaults, overridden by a TOML table `name = value`.
-pub fn params(model: &Model, file: Option<&Path>) -> Result<Vec<f64>> {
-    let mut values = model.default_params();
-    let Some(file) = file else { return Ok(values) };
-    let text =
-        std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
-    let table: BTreeMap<String, toml::Value> = toml::from_str(&text)
-        .with_context(|| format!("{}: not a TOML table of parameters", file.display()))?;
-    for (name, value) in table {
-        let Some(i) = model.params.iter().position(|p| p.name == name) else {
-            let known: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
-            bail!(
-                "{}: unknown parameter `{name}`; the model has: {}",
-                file.display(),
-                known.join(", ")
-            );
-        };
-        let v = match value {
-            toml::Value::Float(f) => f,
-            toml::Value::Integer(n) => n as f64,
-            other => bail!(
-                "{}: parameter `{name}` must be a number, not {other}",
-                file.display()
-            ),
-        };
-        values[i] = v;
-    }
-    check_param_rules(model, &values)
-        .with_context(|| format!("{}: parameter refused", file.display()))?;
-    Ok(values)
-}
-
-/// Every parameter must satisfy the `constraint` its JSON declaration states.
-pub fn check_param_rules(model: &Model, values: &[f64]) -> Result<()> {
-    for (p, &v) in model.params.iter().zip(values) {
-        if !p.constraint.holds(v) {
-            bail!(
-                "parameter `{}` = {v} must be {} ({})",
-                p.name,
-                p.constraint.requirement(),
-                p.doc
-            );
-        }
-    }
-    Ok(())
-}
-
-fn eval(f: &Function, pt: &[f64], params: &[f64]) -> Result<Vec<Vec<f64>>> {
-    let args: Vec<f64> = f.inputs.iter().map(|&i| pt[i.index()]).collect();
-    idapbc_codegen::interp::eval(f, &args, params).map_err(|e| anyhow!("{}: {e}", f.name))
-}
-
-fn point_of(model: &Model, f: &Function, pt: &[f64]) -> Vec<(String, f64)> {
-    f.inputs
-        .iter()
-        .map(|&i| (model.inputs[i.index()].name.clone(), pt[i.index()]))
-        .collect()
-}
-
-/// Runs every check. Never stops early: the table shows them all.
-pub fn verify(model: &Model, params: &[f64], points: usize, seed: u64) -> Result<Report> {
-    let pts = sample(model, points, seed);
-    let mut rows = Vec::new();
-    for f in model.functions.iter().filter(|f| f.role == Role::Residual) {
-        let (Some(res), Some(scale)) = (
-            f.outputs.iter().position(|o| o.name == "residual"),
-            f.outputs.iter().position(|o| o.name == "scale"),
-        ) else {
-            bail!("{}: a residual function needs outputs `residual` and `scale` (docs/graph-format.md)", f.name);
-        };
-        let mut row = Row {
-            name: f.name.clone(),
-            equation: f.equation.clone(),
-            max_abs: 0.0,
-            max_rel: 0.0,
-            worst: Vec::new(),
-            pass: true,
-        };
-        for pt in &pts {
-            let out = eval(f, pt, params)?;
-            for (r, s) in out[res].iter().zip(&out[scale]) {
-                let rel = if r.is_finite() && s.is_finite() {
-                    r.abs() / s.max(1e-300)
-                } else {
-                    f64::INFINITY
-                };
-                row.max_abs = row.max_abs.max(if r.is_finite() {
-                    r.abs()
-                } else {
-                    f64::INFINITY
-                });
-                if rel > row.max_rel || row.worst.is_empty() {
-                    row.max_rel = rel;
-                    row.worst = point_of(model, f, pt);
-                }
-            }
-        }
-        row.pass = row.max_rel <= REL_TOL;
-        rows.push(row);
-    }
-    if let Some(f) = model.function(interface::M_D) {
-        rows.push(inertia_pd(model, f, &pts, params)?);
-    }
-    if let Some(f) = model.function(interface::EQUILIBRIUM) {
-        rows.push(equilibrium(model, f, params)?);
-    }
-    Ok(Report { seed, points, rows })
-}
-
-/// M_d > 0 at every point: the smaller eigenvalue of the symmetric 2×2, relative to the larger.
-fn inertia_pd(model: &Model, f: &Function, pts: &[Vec<f64>], params: &[f64]) -> Result<Row> {
-    let mut row = Row {
-        name: "M_d > 0".into(),
-        equation: f.equation.clone(),
-        max_abs: f64::INFINITY,
-        max_rel: f64::INFINITY,
-        worst: Vec::new(),
-        pass: true,
     };
-    for pt in pts {
-        let m = &eval(f, pt, params)?[0];
-        let [a, b, c, d] = [m[0], m[1], m[2], m[3]];
-        let det = a * d - b * c;
-        let hi = (a + d) / 2.0 + (((a - d) / 2.0).powi(2) + b * c).max(0.0).sqrt();
-        // The smaller eigenvalue as det/hi: no cancellation, unlike (tr − disc)/2.
-        let lo = det / hi;
-        let margin = if a > 0.0 && det > 0.0 && (lo / hi).is_finite() {
-            lo / hi
-        } else {
-            -1.0
-        };
-        if margin < row.max_rel {
-            row.max_rel = margin;
-            row.max_abs = lo;
-            row.worst = point_of(model, f, pt);
-        }
-    }
-    // max |r| shows the smallest eigenvalue seen, max rel its ratio to the larger one.
-    row.pass = row.max_rel > 0.0;
-    Ok(row)
+    Ok((model, values))
 }
 
-/// The design's equilibrium q*, by the names of the configuration inputs, from the model's
-/// `predictions` (`x_iida`); empty if the model has none.
-fn q_star(model: &Model, params: &[f64]) -> Vec<(String, f64)> {
-    let Some(f) = model.function(interface::PREDICTIONS) else {
-        return Vec::new();
-    };
-    let Some(k) = f.outputs.iter().position(|o| o.name == "x_iida") else {
-        return Vec::new();
-    };
-    let Ok(out) = idapbc_codegen::interp::eval(f, &[0.0], params) else {
-        return Vec::new();
-    };
-    model
-        .inputs
-        .iter()
-        .filter(|i| i.role == Some(idapbc_codegen::ir::InputRole::Q))
-        .zip(&out[k])
-        .map(|(i, v)| (i.name.clone(), *v))
-        .collect()
-}
-
-/// ∇V_d(q*) = 0 and ∇²V_d(q*) > 0.
-fn equilibrium(model: &Model, f: &Function, params: &[f64]) -> Result<Row> {
-    let out =
-        idapbc_codegen::interp::eval(f, &[], params).map_err(|e| anyhow!("{}: {e}", f.name))?;
-    let (grad, h) = (&out[0], &out[1]);
-    let scale = h.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
-    let gmax = grad.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let pd = h.len() == 4 && h[0] > 0.0 && h[0] * h[3] - h[1] * h[2] > 0.0;
-    Ok(Row {
-        name: f.name.clone(),
-        equation: f.equation.clone(),
-        max_abs: gmax,
-        max_rel: gmax / scale,
-        worst: q_star(model, params),
-        pass: pd && gmax / scale <= REL_TOL && grad.iter().all(|g| g.is_finite()),
-    })
-}
-
-/// The `idapbc verify` command.
+/// The `idapbc verify` command: true when every check passed (or was proved).
 pub fn run(args: &Args) -> Result<bool> {
+    if args.certify {
+        let (model, values) = load(&args.model, args.params.as_deref())?;
+        if !(args.time.is_finite() && args.time > 0.0) {
+            anyhow::bail!(
+                "--time must be a positive number of seconds, not {}",
+                args.time
+            );
+        }
+        let opts = Options {
+            max_boxes: args.max_boxes,
+            residual_boxes: args.residual_boxes,
+            time: Duration::from_secs_f64(args.time),
+            damping: match args.damping {
+                DampingArg::Model => Damping::Model,
+                DampingArg::None => Damping::None,
+            },
+        };
+        let cert = idapbc_verify::certify(&model, &values, &opts)?;
+        print!("{}", summary(&args.model, &cert));
+        if let Some(out) = &args.out {
+            let json =
+                serde_json::to_string_pretty(&cert).context("cannot serialise the certificate")?;
+            std::fs::write(out, json + "\n")
+                .with_context(|| format!("cannot write {}", out.display()))?;
+            println!("wrote {}", out.display());
+        }
+        return Ok(cert.all_proved());
+    }
     check(&args.model, args.params.as_deref(), args.points, args.seed)
 }
 
-/// [`run`] with its arguments spelt out: prints the table, and whether every check passed.
+/// The certificate as text: one line per check, then the region of attraction.
+pub fn summary(model_path: &Path, c: &Certificate) -> String {
+    let mut s = format!(
+        "idapbc verify --certify: {} ({}), damping {}{}, {} boxes in {:.2} s\n",
+        model_path.display(),
+        c.model,
+        match c.damping {
+            Damping::Model => "as in the model",
+            Damping::None => "none",
+        },
+        if c.zeroed_parameters.is_empty() {
+            String::new()
+        } else {
+            format!(" ({} = 0)", c.zeroed_parameters.join(", "))
+        },
+        c.boxes,
+        c.seconds
+    );
+    s.push_str(&format!(
+        "{:<22} {:<8} {:>13} {:>10} {:>8}  message\n",
+        "check", "status", "margin", "boxes", "seconds"
+    ));
+    for k in &c.checks {
+        s.push_str(&format!(
+            "{:<22} {:<8} {:>13} {:>10} {:>8.2}  {}\n",
+            k.name,
+            match k.status {
+                Status::Proved => "proved",
+                Status::Refuted => "REFUTED",
+                Status::Unknown => "unknown",
+            },
+            k.margin.map_or("-".to_string(), |m| format!("{m:.4e}")),
+            k.boxes,
+            k.seconds,
+            k.message
+        ));
+    }
+    match (c.roa_level, &c.rest_bound, &c.roa) {
+        (Some(level), rest, Some(roa)) => {
+            s.push_str(&format!(
+                "region of attraction: H_d < {level:.6e} (V_d(q*) ∈ [{:.6e}, {:.6e}])",
+                roa.v_d_star[0], roa.v_d_star[1]
+            ));
+            if let Some(r) = rest {
+                s.push_str(&format!("; from rest, |{}| ≤ {:.6}", r.input, r.value));
+            }
+            s.push_str(&format!("\n  convergence: {}\n", roa.convergence));
+        }
+        _ => s.push_str("region of attraction: not certified (see the checks above)\n"),
+    }
+    s.push_str(if c.all_proved() {
+        "every condition is proved\n"
+    } else {
+        "not every condition is proved\n"
+    });
+    s
+}
+
+/// The sampled checks: prints the table, and whether every check passed.
 pub fn check(
     model_path: &Path,
     params_path: Option<&Path>,
     points: usize,
     seed: u64,
 ) -> Result<bool> {
-    let bytes = std::fs::read(model_path)
-        .with_context(|| format!("cannot read {}", model_path.display()))?;
-    let model = idapbc_codegen::schema::parse(&bytes)
-        .with_context(|| format!("{}", model_path.display()))?;
-    let values = params(&model, params_path)?;
-    let report = verify(&model, &values, points, seed)?;
+    let (model, values) = load(model_path, params_path)?;
+    let report = idapbc_verify::verify(&model, &values, points, seed)?;
     println!(
         "idapbc verify: {} ({}), {} points, seed {}, relative tolerance {:.0e}",
         model_path.display(),

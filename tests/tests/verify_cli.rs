@@ -1,9 +1,8 @@
-//! `idapbc verify` as a library: the committed model passes, a doctored one fails by name.
+//! The sampled verification as a library (`idapbc_verify::verify`): the committed model
+//! passes, a doctored one fails by name.
 //! The command's exit codes and parameter files are tested in `cli/tests/verify.rs`.
 
 use std::path::PathBuf;
-
-use idapbc::verify_cmd;
 
 fn committed() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../controller/model/uips.json")
@@ -16,7 +15,7 @@ fn load(bytes: &[u8]) -> idapbc_codegen::ir::Model {
 #[test]
 fn the_committed_model_passes_every_check() {
     let model = load(&std::fs::read(committed()).unwrap());
-    let report = verify_cmd::verify(&model, &model.default_params(), 1000, 1).unwrap();
+    let report = idapbc_verify::verify(&model, &model.default_params(), 1000, 1).unwrap();
     let names: Vec<&str> = report.rows.iter().map(|r| r.name.as_str()).collect();
     for want in [
         "res_kinetic",
@@ -55,7 +54,7 @@ fn doctored() -> String {
 #[test]
 fn a_doctored_inertia_fails_the_matching_pdes_by_name() {
     let model = load(doctored().as_bytes());
-    let report = verify_cmd::verify(&model, &model.default_params(), 500, 1).unwrap();
+    let report = idapbc_verify::verify(&model, &model.default_params(), 500, 1).unwrap();
     let failed: Vec<&str> = report.failed().iter().map(|r| r.name.as_str()).collect();
     assert!(
         failed.contains(&"res_kinetic") || failed.contains(&"res_potential"),

@@ -1,0 +1,78 @@
+//! The errors of the verifier: a bad parameter file, a model that lacks what a check needs.
+
+use thiserror::Error;
+
+/// Why a verification could not run (a condition that fails is a result, not an error).
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum VerifyError {
+    /// A parameter file that is not a TOML table.
+    #[error("{origin}: not a TOML table of parameters: {message}")]
+    ParamsSyntax {
+        /// Where the text came from (a file name).
+        origin: String,
+        /// The TOML parser's message.
+        message: String,
+    },
+    /// A parameter file naming a parameter the model does not have.
+    #[error("{origin}: unknown parameter `{name}`; the model has: {known}")]
+    UnknownParam {
+        /// Where the text came from.
+        origin: String,
+        /// The name.
+        name: String,
+        /// The model's parameters, comma-separated.
+        known: String,
+    },
+    /// A parameter value that is not a number.
+    #[error("{origin}: parameter `{name}` must be a number, not {found}")]
+    ParamNotNumber {
+        /// Where the text came from.
+        origin: String,
+        /// The parameter.
+        name: String,
+        /// What the file gives.
+        found: String,
+    },
+    /// A parameter value outside the model's `constraint`.
+    #[error(
+        "{origin}: parameter refused: parameter `{name}` = {value} must be {requirement} ({doc})"
+    )]
+    ParamRefused {
+        /// Where the value came from.
+        origin: String,
+        /// The parameter.
+        name: String,
+        /// The value.
+        value: f64,
+        /// What its constraint requires.
+        requirement: &'static str,
+        /// The parameter's description.
+        doc: String,
+    },
+    /// The model lacks a function a check needs.
+    #[error("the model has no function `{name}`: {why}")]
+    MissingFunction {
+        /// The function.
+        name: String,
+        /// What needs it.
+        why: String,
+    },
+    /// A function without the shape or inputs a check needs.
+    #[error("function `{function}`: {reason}")]
+    BadFunction {
+        /// The function.
+        function: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A model that `--certify` does not handle (no roles, not two `q` inputs).
+    #[error("--certify: {reason}")]
+    Unsupported {
+        /// Why.
+        reason: String,
+    },
+    /// The interpreter refused an evaluation.
+    #[error(transparent)]
+    Eval(#[from] idapbc_codegen::Error),
+}

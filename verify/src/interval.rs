@@ -1,0 +1,697 @@
+//! Outward-rounded interval arithmetic on `f64`: every operation returns an interval that
+//! contains the exact real result for every real in its arguments (docs/certificate.md,
+//! "Enclosures").
+//!
+//! * `+ − × ÷ √` are correctly rounded in IEEE 754, so moving the rounded bound one ulp
+//!   outward (`next_down`/`next_up`) encloses the exact value. A zero operand, where the
+//!   result is exact, is not moved: exact zeros stay exact (a frictionless model's friction
+//!   is `[0, 0]`).
+//! * The elementary functions come from the `libm` crate (the musl and FreeBSD algorithms,
+//!   whose documented error is below 1 ulp) and are moved [`ULPS`] ulps outward, then clamped
+//!   to the function's range. `verify/oracle/enclosures.py` checks them against mpmath at
+//!   many points and intervals, box edges and extrema included.
+//! * Over an interval, a monotone function is evaluated at the two ends; `sin` and `cos` also
+//!   take ±1 whenever the interval may contain an extremum.
+//!
+//! An interval is `lo ≤ hi`, never NaN; a bound may be infinite. Whether an operation is
+//! defined on its arguments (a denominator excluding 0, a logarithm's argument > 0) is the
+//! caller's question ([`crate::tape`]); here an undefined case returns [`Interval::ENTIRE`].
+
+use core::f64::consts::PI;
+
+/// How many ulps the result of a `libm` elementary function is moved outward.
+pub const ULPS: u32 = 4;
+
+/// A closed interval `[lo, hi]` of the extended reals, `lo ≤ hi`.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub struct Interval {
+    /// The lower bound.
+    pub lo: f64,
+    /// The upper bound.
+    pub hi: f64,
+}
+
+/// The next `f64` above `x` (`+∞` stays; `−∞` goes to `−MAX`).
+pub fn next_up(x: f64) -> f64 {
+    if x.is_nan() || x == f64::INFINITY {
+        x
+    } else if x == 0.0 {
+        f64::from_bits(1)
+    } else if x > 0.0 {
+        f64::from_bits(x.to_bits() + 1)
+    } else {
+        f64::from_bits(x.to_bits() - 1)
+    }
+}
+
+/// The next `f64` below `x`.
+pub fn next_down(x: f64) -> f64 {
+    -next_up(-x)
+}
+
+fn down_n(mut x: f64, n: u32) -> f64 {
+    for _ in 0..n {
+        x = next_down(x);
+    }
+    x
+}
+
+fn up_n(mut x: f64, n: u32) -> f64 {
+    for _ in 0..n {
+        x = next_up(x);
+    }
+    x
+}
+
+/// π as an enclosing interval (`PI` is below π by less than one ulp).
+pub const PI_IV: Interval = Interval {
+    lo: PI,
+    hi: 3.141_592_653_589_793_6,
+};
+/// π/2 enclosed.
+const HALF_PI_HI: f64 = 1.570_796_326_794_896_8;
+
+// Named methods rather than operator traits: every one rounds outward, and the call reads as
+// the interval operation it is.
+#[allow(clippy::should_implement_trait)]
+impl Interval {
+    /// The whole extended line.
+    pub const ENTIRE: Interval = Interval {
+        lo: f64::NEG_INFINITY,
+        hi: f64::INFINITY,
+    };
+    /// `[0, 0]`.
+    pub const ZERO: Interval = Interval { lo: 0.0, hi: 0.0 };
+    /// `[1, 1]`.
+    pub const ONE: Interval = Interval { lo: 1.0, hi: 1.0 };
+
+    /// `[lo, hi]`; a NaN bound or `lo > hi` gives [`Interval::ENTIRE`].
+    pub fn new(lo: f64, hi: f64) -> Interval {
+        if lo <= hi {
+            Interval { lo, hi }
+        } else {
+            Interval::ENTIRE
+        }
+    }
+
+    /// `[x, x]`.
+    pub fn point(x: f64) -> Interval {
+        Interval::new(x, x)
+    }
+
+    /// True if `x` is in the interval.
+    pub fn contains(self, x: f64) -> bool {
+        self.lo <= x && x <= self.hi
+    }
+
+    /// True if 0 is in the interval.
+    pub fn contains_zero(self) -> bool {
+        self.contains(0.0)
+    }
+
+    /// True for `[0, 0]`.
+    pub fn is_zero(self) -> bool {
+        self.lo == 0.0 && self.hi == 0.0
+    }
+
+    /// True if both bounds are finite.
+    pub fn is_finite(self) -> bool {
+        self.lo.is_finite() && self.hi.is_finite()
+    }
+
+    /// True for a single point.
+    pub fn is_point(self) -> bool {
+        self.lo == self.hi
+    }
+
+    /// `hi − lo` (rounded up).
+    pub fn width(self) -> f64 {
+        next_up(self.hi - self.lo).max(0.0)
+    }
+
+    /// A point inside (the midpoint, for finite bounds).
+    pub fn mid(self) -> f64 {
+        match (self.lo.is_finite(), self.hi.is_finite()) {
+            (true, true) => {
+                let m = 0.5 * self.lo + 0.5 * self.hi;
+                m.clamp(self.lo, self.hi)
+            }
+            (true, false) => self.lo.max(0.0),
+            (false, true) => self.hi.min(0.0),
+            (false, false) => 0.0,
+        }
+    }
+
+    /// The largest magnitude, `max(|lo|, |hi|)`.
+    pub fn mag(self) -> f64 {
+        self.lo.abs().max(self.hi.abs())
+    }
+
+    /// The smallest magnitude (0 if the interval contains 0).
+    pub fn mig(self) -> f64 {
+        if self.contains_zero() {
+            0.0
+        } else {
+            self.lo.abs().min(self.hi.abs())
+        }
+    }
+
+    /// The smallest interval containing both.
+    pub fn hull(self, o: Interval) -> Interval {
+        Interval {
+            lo: self.lo.min(o.lo),
+            hi: self.hi.max(o.hi),
+        }
+    }
+
+    /// The intersection, or `None` if it is empty.
+    pub fn intersect(self, o: Interval) -> Option<Interval> {
+        let (lo, hi) = (self.lo.max(o.lo), self.hi.min(o.hi));
+        (lo <= hi).then_some(Interval { lo, hi })
+    }
+
+    /// `−x` (exact).
+    pub fn neg(self) -> Interval {
+        Interval {
+            lo: -self.hi,
+            hi: -self.lo,
+        }
+    }
+
+    /// `x + y`.
+    pub fn add(self, o: Interval) -> Interval {
+        Interval::new(add_down(self.lo, o.lo), add_up(self.hi, o.hi))
+    }
+
+    /// `x − y`.
+    pub fn sub(self, o: Interval) -> Interval {
+        self.add(o.neg())
+    }
+
+    /// `x · y`.
+    pub fn mul(self, o: Interval) -> Interval {
+        let (a, b, c, d) = (self.lo, self.hi, o.lo, o.hi);
+        let p = [(a, c), (a, d), (b, c), (b, d)];
+        let mut lo = f64::INFINITY;
+        let mut hi = f64::NEG_INFINITY;
+        for (x, y) in p {
+            lo = lo.min(mul_down(x, y));
+            hi = hi.max(mul_up(x, y));
+        }
+        Interval::new(lo, hi)
+    }
+
+    /// `2x` (exact unless it overflows).
+    pub fn twice(self) -> Interval {
+        self.add(self)
+    }
+
+    /// `x · x`, which is never negative.
+    pub fn sq(self) -> Interval {
+        let m = self.mig();
+        let lo = if m == 0.0 { 0.0 } else { mul_down(m, m) };
+        let mg = self.mag();
+        Interval::new(lo, mul_up(mg, mg))
+    }
+
+    /// `1/x`; [`Interval::ENTIRE`] if `x` contains 0.
+    pub fn inv(self) -> Interval {
+        Interval::ONE.div(self)
+    }
+
+    /// `x / y`; [`Interval::ENTIRE`] if `y` contains 0.
+    pub fn div(self, o: Interval) -> Interval {
+        if o.contains_zero() {
+            return Interval::ENTIRE;
+        }
+        let (a, b, c, d) = (self.lo, self.hi, o.lo, o.hi);
+        let mut lo = f64::INFINITY;
+        let mut hi = f64::NEG_INFINITY;
+        for (x, y) in [(a, c), (a, d), (b, c), (b, d)] {
+            lo = lo.min(div_down(x, y));
+            hi = hi.max(div_up(x, y));
+        }
+        Interval::new(lo, hi)
+    }
+
+    /// `√x` over the part of `x` that is ≥ 0 ([`Interval::ENTIRE`] if there is none).
+    pub fn sqrt(self) -> Interval {
+        if self.hi < 0.0 {
+            return Interval::ENTIRE;
+        }
+        let lo = if self.lo <= 0.0 {
+            0.0
+        } else {
+            let s = self.lo.sqrt();
+            next_down(s).max(0.0)
+        };
+        let s = self.hi.sqrt();
+        let hi = if self.hi == 0.0 { 0.0 } else { next_up(s) };
+        Interval::new(lo, hi)
+    }
+
+    /// `|x|` (exact).
+    pub fn abs(self) -> Interval {
+        if self.lo >= 0.0 {
+            self
+        } else if self.hi <= 0.0 {
+            self.neg()
+        } else {
+            Interval::new(0.0, self.mag())
+        }
+    }
+
+    /// The smaller of the two, elementwise.
+    pub fn min(self, o: Interval) -> Interval {
+        Interval::new(self.lo.min(o.lo), self.hi.min(o.hi))
+    }
+
+    /// The larger of the two, elementwise.
+    pub fn max(self, o: Interval) -> Interval {
+        Interval::new(self.lo.max(o.lo), self.hi.max(o.hi))
+    }
+
+    /// An increasing `libm` function `f` over `self`, widened, clamped to `range`.
+    fn increasing(self, f: fn(f64) -> f64, exact: Option<(f64, f64)>, range: Interval) -> Interval {
+        let lo = widen_down(f, self.lo, exact);
+        let hi = widen_up(f, self.hi, exact);
+        clamp(Interval::new(lo, hi), range)
+    }
+
+    /// A decreasing `libm` function.
+    fn decreasing(self, f: fn(f64) -> f64, exact: Option<(f64, f64)>, range: Interval) -> Interval {
+        let lo = widen_down(f, self.hi, exact);
+        let hi = widen_up(f, self.lo, exact);
+        clamp(Interval::new(lo, hi), range)
+    }
+
+    /// `eˣ`.
+    pub fn exp(self) -> Interval {
+        self.increasing(
+            libm::exp,
+            Some((0.0, 1.0)),
+            Interval::new(0.0, f64::INFINITY),
+        )
+    }
+
+    /// `ln x` over the part of `x` that is > 0.
+    pub fn log(self) -> Interval {
+        if self.hi <= 0.0 {
+            return Interval::ENTIRE;
+        }
+        let lo = if self.lo <= 0.0 {
+            f64::NEG_INFINITY
+        } else {
+            widen_down(libm::log, self.lo, Some((1.0, 0.0)))
+        };
+        Interval::new(lo, widen_up(libm::log, self.hi, Some((1.0, 0.0))))
+    }
+
+    /// `sin x`.
+    pub fn sin(self) -> Interval {
+        // Maxima at π/2 + 2kπ, minima at 3π/2 + 2kπ.
+        self.periodic(libm::sin, 0.5, 1.5, Some((0.0, 0.0)))
+    }
+
+    /// `cos x`.
+    pub fn cos(self) -> Interval {
+        // Maxima at 2kπ, minima at π + 2kπ.
+        self.periodic(libm::cos, 0.0, 1.0, Some((0.0, 1.0)))
+    }
+
+    /// `f = sin` or `cos` over `self`: maxima at `(max_at + 2k)π`, minima at `(min_at + 2k)π`.
+    fn periodic(
+        self,
+        f: fn(f64) -> f64,
+        max_at: f64,
+        min_at: f64,
+        exact: Option<(f64, f64)>,
+    ) -> Interval {
+        let unit = Interval::new(-1.0, 1.0);
+        if !self.is_finite() || self.mag() > 1e9 || self.hi - self.lo >= 6.0 {
+            return unit;
+        }
+        // Between two consecutive extrema the function is monotone, so without an extremum
+        // inside, the range is the hull of the two end values.
+        let mut lo = widen_down(f, self.lo, exact).min(widen_down(f, self.hi, exact));
+        let mut hi = widen_up(f, self.lo, exact).max(widen_up(f, self.hi, exact));
+        if may_contain_multiple(self, max_at) {
+            hi = 1.0;
+        }
+        if may_contain_multiple(self, min_at) {
+            lo = -1.0;
+        }
+        clamp(Interval::new(lo, hi), unit)
+    }
+
+    /// `tan x`; [`Interval::ENTIRE`] if `x` may contain a pole (π/2 + kπ).
+    pub fn tan(self) -> Interval {
+        if !self.is_finite()
+            || self.mag() > 1e9
+            || self.hi - self.lo >= 3.0
+            || may_contain_tan_pole(self)
+        {
+            return Interval::ENTIRE;
+        }
+        self.increasing(libm::tan, Some((0.0, 0.0)), Interval::ENTIRE)
+    }
+
+    /// `asin x` over `x ∩ [−1, 1]`.
+    pub fn asin(self) -> Interval {
+        let Some(x) = self.intersect(Interval::new(-1.0, 1.0)) else {
+            return Interval::ENTIRE;
+        };
+        x.increasing(
+            libm::asin,
+            Some((0.0, 0.0)),
+            Interval::new(-HALF_PI_HI, HALF_PI_HI),
+        )
+    }
+
+    /// `acos x` over `x ∩ [−1, 1]`.
+    pub fn acos(self) -> Interval {
+        let Some(x) = self.intersect(Interval::new(-1.0, 1.0)) else {
+            return Interval::ENTIRE;
+        };
+        x.decreasing(libm::acos, Some((1.0, 0.0)), Interval::new(0.0, PI_IV.hi))
+    }
+
+    /// `atan x`.
+    pub fn atan(self) -> Interval {
+        self.increasing(
+            libm::atan,
+            Some((0.0, 0.0)),
+            Interval::new(-HALF_PI_HI, HALF_PI_HI),
+        )
+    }
+
+    /// `sinh x`.
+    pub fn sinh(self) -> Interval {
+        self.increasing(libm::sinh, Some((0.0, 0.0)), Interval::ENTIRE)
+    }
+
+    /// `cosh x` (≥ 1, smallest at 0).
+    pub fn cosh(self) -> Interval {
+        let range = Interval::new(1.0, f64::INFINITY);
+        if self.lo >= 0.0 {
+            self.increasing(libm::cosh, Some((0.0, 1.0)), range)
+        } else if self.hi <= 0.0 {
+            self.decreasing(libm::cosh, Some((0.0, 1.0)), range)
+        } else {
+            let hi = widen_up(libm::cosh, self.lo, None).max(widen_up(libm::cosh, self.hi, None));
+            clamp(Interval::new(1.0, hi), range)
+        }
+    }
+
+    /// `tanh x`.
+    pub fn tanh(self) -> Interval {
+        self.increasing(libm::tanh, Some((0.0, 0.0)), Interval::new(-1.0, 1.0))
+    }
+
+    /// `xⁿ` for an integer `n` (`x` must exclude 0 when `n < 0`; else [`Interval::ENTIRE`]).
+    pub fn powi(self, n: i32) -> Interval {
+        if n == 0 {
+            return Interval::ONE;
+        }
+        if n < 0 {
+            if self.contains_zero() {
+                return Interval::ENTIRE;
+            }
+            return self.powi(-n).inv();
+        }
+        if n == 1 {
+            return self;
+        }
+        if n == 2 {
+            return self.sq();
+        }
+        let p = |x: f64| libm::pow(x, f64::from(n));
+        if n % 2 == 0 {
+            let (m, g) = (self.mig(), self.mag());
+            let lo = if m == 0.0 {
+                0.0
+            } else {
+                down_n(p(m), ULPS).max(0.0)
+            };
+            Interval::new(lo, up_n(p(g), ULPS))
+        } else {
+            let lo = if self.lo == 0.0 {
+                0.0
+            } else {
+                down_n(p(self.lo), ULPS)
+            };
+            let hi = if self.hi == 0.0 {
+                0.0
+            } else {
+                up_n(p(self.hi), ULPS)
+            };
+            Interval::new(lo, hi)
+        }
+    }
+
+    /// `xʸ` for `x > 0` (over the part of `x` that is ≥ 0, `0ʸ = 0` for `y > 0`).
+    pub fn pow(self, y: Interval) -> Interval {
+        if self.hi < 0.0 || (self.lo <= 0.0 && y.lo <= 0.0) {
+            return Interval::ENTIRE;
+        }
+        let x = Interval::new(self.lo.max(0.0), self.hi);
+        // Monotone in each argument on x > 0: the extremes are at the corners.
+        let mut lo = f64::INFINITY;
+        let mut hi = f64::NEG_INFINITY;
+        for a in [x.lo, x.hi] {
+            for b in [y.lo, y.hi] {
+                let v = libm::pow(a, b);
+                if v.is_nan() {
+                    return Interval::ENTIRE;
+                }
+                let exact = a == 1.0 || b == 0.0 || a == 0.0;
+                lo = lo.min(if exact { v } else { down_n(v, ULPS) });
+                hi = hi.max(if exact { v } else { up_n(v, ULPS) });
+            }
+        }
+        Interval::new(lo.max(0.0), hi)
+    }
+}
+
+/// Clamps an enclosure to the function's known range.
+fn clamp(x: Interval, range: Interval) -> Interval {
+    x.intersect(range).unwrap_or(x)
+}
+
+/// `f(x)` moved [`ULPS`] down, unless `(x, f(x))` is an exact pair such as `sin 0 = 0`.
+fn widen_down(f: fn(f64) -> f64, x: f64, exact: Option<(f64, f64)>) -> f64 {
+    if let Some((ex, ey)) = exact {
+        if x == ex {
+            return ey;
+        }
+    }
+    let y = f(x);
+    if y.is_nan() {
+        f64::NEG_INFINITY
+    } else {
+        down_n(y, ULPS)
+    }
+}
+
+fn widen_up(f: fn(f64) -> f64, x: f64, exact: Option<(f64, f64)>) -> f64 {
+    if let Some((ex, ey)) = exact {
+        if x == ex {
+            return ey;
+        }
+    }
+    let y = f(x);
+    if y.is_nan() {
+        f64::INFINITY
+    } else {
+        up_n(y, ULPS)
+    }
+}
+
+/// Whether `x` may contain a pole of `tan`, `π/2 + kπ` (false only if surely not).
+pub fn may_contain_tan_pole(x: Interval) -> bool {
+    !x.is_finite() || x.mag() > 1e9 || x.hi - x.lo >= 3.0 || may_contain_multiple_mod(x, 0.5, 1.0)
+}
+
+/// Whether `x` may contain a point `(at + 2k)π` for an integer `k` (false only if surely not).
+fn may_contain_multiple(x: Interval, at: f64) -> bool {
+    may_contain_multiple_mod(x, at, 2.0)
+}
+
+/// Whether `x` may contain `(at + period·k)π`: `k` ranges over
+/// `[(x.lo/π − at)/period, (x.hi/π − at)/period]`, computed outward.
+fn may_contain_multiple_mod(x: Interval, at: f64, period: f64) -> bool {
+    let t = x
+        .div(PI_IV)
+        .sub(Interval::point(at))
+        .div(Interval::point(period));
+    // A little more outward, for safety against the bounds' own rounding.
+    let (klo, khi) = (down_n(t.lo, 4), up_n(t.hi, 4));
+    klo.ceil() <= khi.floor()
+}
+
+/// The rounding error of `s = a + b` (Knuth's TwoSum: exact for finite `s`), so that the
+/// exact sum is `s + err`.
+fn two_sum_err(a: f64, b: f64, s: f64) -> f64 {
+    let bb = s - a;
+    (a - (s - bb)) + (b - bb)
+}
+
+/// `a + b` rounded down: exact when the sum is (TwoSum), in particular when an operand is 0.
+fn add_down(a: f64, b: f64) -> f64 {
+    if a == 0.0 {
+        return b;
+    }
+    if b == 0.0 {
+        return a;
+    }
+    let s = a + b;
+    if s.is_nan() {
+        return f64::NEG_INFINITY;
+    }
+    if s.is_finite() && two_sum_err(a, b, s) >= 0.0 {
+        return s;
+    }
+    next_down(s)
+}
+
+fn add_up(a: f64, b: f64) -> f64 {
+    if a == 0.0 {
+        return b;
+    }
+    if b == 0.0 {
+        return a;
+    }
+    let s = a + b;
+    if s.is_nan() {
+        return f64::INFINITY;
+    }
+    if s.is_finite() && two_sum_err(a, b, s) <= 0.0 {
+        return s;
+    }
+    next_up(s)
+}
+
+/// `a · b` rounded down: 0 when an operand is 0 (even against an infinite bound), exact for
+/// ±1.
+fn mul_down(a: f64, b: f64) -> f64 {
+    if a == 0.0 || b == 0.0 {
+        return 0.0;
+    }
+    let p = a * b;
+    if a.abs() == 1.0 || b.abs() == 1.0 {
+        return p;
+    }
+    next_down(p)
+}
+
+fn mul_up(a: f64, b: f64) -> f64 {
+    if a == 0.0 || b == 0.0 {
+        return 0.0;
+    }
+    let p = a * b;
+    if a.abs() == 1.0 || b.abs() == 1.0 {
+        return p;
+    }
+    next_up(p)
+}
+
+/// `a / b` rounded down (`b ≠ 0`): exact for `a = 0` and `b = ±1`.
+fn div_down(a: f64, b: f64) -> f64 {
+    if a == 0.0 {
+        return 0.0;
+    }
+    let q = a / b;
+    if q.is_nan() {
+        // ±∞/±∞: the bound could be anything of that sign.
+        return if (a < 0.0) != (b < 0.0) {
+            f64::NEG_INFINITY
+        } else {
+            0.0
+        };
+    }
+    if b.abs() == 1.0 {
+        return q;
+    }
+    next_down(q)
+}
+
+fn div_up(a: f64, b: f64) -> f64 {
+    if a == 0.0 {
+        return 0.0;
+    }
+    let q = a / b;
+    if q.is_nan() {
+        return if (a < 0.0) != (b < 0.0) {
+            0.0
+        } else {
+            f64::INFINITY
+        };
+    }
+    if b.abs() == 1.0 {
+        return q;
+    }
+    next_up(q)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn next_up_and_down_step_one_ulp_and_saturate() {
+        assert_eq!(next_up(1.0), 1.0 + f64::EPSILON);
+        assert_eq!(next_down(1.0), 1.0 - f64::EPSILON / 2.0);
+        assert_eq!(next_up(0.0), f64::from_bits(1));
+        assert_eq!(next_down(0.0), -f64::from_bits(1));
+        assert_eq!(next_up(-f64::from_bits(1)), -0.0);
+        assert_eq!(next_down(f64::INFINITY), f64::MAX);
+        assert_eq!(next_up(f64::NEG_INFINITY), -f64::MAX);
+        assert_eq!(next_up(f64::INFINITY), f64::INFINITY);
+    }
+
+    #[test]
+    fn zeros_stay_exact_and_overflow_is_enclosed() {
+        let z = Interval::ZERO;
+        let x = Interval::new(-3.0, 7.5);
+        assert_eq!(z.mul(x), z);
+        assert_eq!(z.mul(Interval::ENTIRE), z);
+        assert_eq!(z.add(z), z);
+        assert_eq!(z.div(x.add(Interval::point(10.0))), z);
+        let big = Interval::point(f64::MAX);
+        let s = big.add(big);
+        assert_eq!((s.lo, s.hi), (f64::MAX, f64::INFINITY));
+    }
+
+    #[test]
+    fn a_denominator_containing_zero_gives_the_whole_line() {
+        assert_eq!(
+            Interval::ONE.div(Interval::new(-1.0, 1.0)),
+            Interval::ENTIRE
+        );
+        let l = Interval::new(-1.0, 2.0).log();
+        assert_eq!(l.lo, f64::NEG_INFINITY);
+        assert!(l.hi >= libm::log(2.0));
+        assert_eq!(Interval::new(-2.0, -1.0).sqrt(), Interval::ENTIRE);
+    }
+
+    #[test]
+    fn sin_and_cos_take_their_extrema_inside_an_interval() {
+        let s = Interval::new(1.0, 2.0).sin();
+        assert_eq!(s.hi, 1.0);
+        assert!(s.lo <= libm::sin(1.0) && s.lo > 0.8);
+        let c = Interval::new(-0.5, 0.5).cos();
+        assert_eq!(c.hi, 1.0);
+        assert!(c.lo <= libm::cos(0.5));
+        let c = Interval::new(3.0, 3.5).cos();
+        assert_eq!(c.lo, -1.0);
+        assert_eq!(Interval::point(0.0).sin(), Interval::ZERO);
+        assert_eq!(Interval::point(0.0).cos(), Interval::ONE);
+        assert_eq!(Interval::new(0.0, 10.0).sin(), Interval::new(-1.0, 1.0));
+    }
+
+    #[test]
+    fn tan_refuses_a_pole() {
+        assert_eq!(Interval::new(1.5, 1.6).tan(), Interval::ENTIRE);
+        assert!(Interval::new(-1.0, 1.0).tan().is_finite());
+    }
+}

@@ -1,0 +1,152 @@
+//! The interval evaluation of whole graphs against codegen's f64 interpreter: on random boxes
+//! of every function of every shipped model, the value at points of the box lies in the
+//! box's enclosure (plain and centered), and finite differences of the value lie in the
+//! gradient's enclosure. (The operations' own soundness is checked against exact and mpmath
+//! oracles by verify/oracle/enclosures.py.)
+
+use idapbc_codegen::ir::{Function, Model};
+use idapbc_verify::interval::Interval;
+use idapbc_verify::tape::{center_box, Slot, Tape};
+
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+fn models() -> Vec<(String, Model)> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../controller/model");
+    let mut v: Vec<(String, Model)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .map(|p| {
+            let m = idapbc_codegen::parse(&std::fs::read(&p).unwrap()).unwrap();
+            (p.file_stem().unwrap().to_string_lossy().into_owned(), m)
+        })
+        .collect();
+    v.sort_by(|a, b| a.0.cmp(&b.0));
+    v
+}
+
+/// A slack for the f64 interpreter's own rounding.
+fn slack(x: Interval) -> f64 {
+    1e-9 * x.mag().min(f64::MAX) + 1e-200
+}
+
+fn within(v: f64, x: Interval) -> bool {
+    x.lo - slack(x) <= v && v <= x.hi + slack(x)
+}
+
+fn check_function<const N: usize>(name: &str, m: &Model, f: &Function, rng: &mut Rng) -> usize {
+    let p = m.default_params();
+    let t = Tape::new(m, f, &p).unwrap();
+    let dom: Vec<[f64; 2]> = f.inputs.iter().map(|&i| m.input(i).domain).collect();
+    let mut checked = 0;
+    for _ in 0..12 {
+        // A box of relative width 10⁻³…10⁻¹ somewhere in the domain.
+        let rel = 10f64.powf(-3.0 + 2.0 * rng.next());
+        let b: Vec<Interval> = dom
+            .iter()
+            .map(|d| {
+                let w = (d[1] - d[0]) * rel;
+                let lo = d[0] + (d[1] - d[0] - w) * rng.next();
+                Interval::new(lo, lo + w)
+            })
+            .collect();
+        let c: Vec<f64> = b.iter().map(|x| x.mid()).collect();
+        let (mut plain, mut at_c, mut cent) = (
+            Vec::<Slot<N>>::new(),
+            Vec::<Slot<N>>::new(),
+            Vec::<Slot<N>>::new(),
+        );
+        t.eval::<N>(&b, &mut plain);
+        t.eval::<N>(&center_box(&b, &c, N), &mut at_c);
+        t.eval_centered::<N>(&b, &c, &at_c, &mut cent);
+        for _ in 0..8 {
+            let x: Vec<f64> = b
+                .iter()
+                .map(|i| i.lo + (i.hi - i.lo) * rng.next())
+                .collect();
+            let Ok(out) = idapbc_codegen::interp::eval(f, &x, &p) else {
+                continue;
+            };
+            for (o, vals) in f.outputs.iter().zip(&out) {
+                for (id, &v) in o.nodes.iter().zip(vals) {
+                    for s in [&plain[id.index()], &cent[id.index()]] {
+                        if s.ok {
+                            assert!(
+                                v.is_finite(),
+                                "{name}.{}: defined on the box, {v} at {x:?}",
+                                f.name
+                            );
+                            assert!(
+                                within(v, s.j.v),
+                                "{name}.{}.{}: {v} at {x:?} outside {:?} of {b:?}",
+                                f.name,
+                                o.name,
+                                s.j.v
+                            );
+                            checked += 1;
+                        }
+                    }
+                    // The gradient: a central difference inside the box.
+                    let s = &cent[id.index()];
+                    if s.ok && s.smooth {
+                        for k in 0..N {
+                            let h = 1e-6 * (b[k].hi - b[k].lo);
+                            let (mut xp, mut xm) = (x.clone(), x.clone());
+                            xp[k] = (x[k] + h).min(b[k].hi);
+                            xm[k] = (x[k] - h).max(b[k].lo);
+                            let (Ok(yp), Ok(ym)) = (
+                                idapbc_codegen::interp::eval(f, &xp, &p),
+                                idapbc_codegen::interp::eval(f, &xm, &p),
+                            ) else {
+                                continue;
+                            };
+                            let oi = f.outputs.iter().position(|q| q.name == o.name).unwrap();
+                            let j = o.nodes.iter().position(|q| q == id).unwrap();
+                            let fd = (yp[oi][j] - ym[oi][j]) / (xp[k] - xm[k]);
+                            let g = s.j.g[k];
+                            // The difference quotient's own error: rounding of the values over h,
+                            // and the curvature over h.
+                            let err = 1e-8 * (v.abs() + 1.0) / (xp[k] - xm[k])
+                                + s.j.h[k][k].mag().min(1e300) * (xp[k] - xm[k]);
+                            assert!(
+                                g.lo - err - slack(g) <= fd && fd <= g.hi + err + slack(g),
+                                "{name}.{}.{} ∂/∂x{k}: {fd} outside {g:?} at {x:?}",
+                                f.name,
+                                o.name
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+    checked
+}
+
+#[test]
+fn every_function_of_every_shipped_model_is_enclosed_on_random_boxes() {
+    let mut rng = Rng(7);
+    let mut checked = 0;
+    for (name, m) in models() {
+        for f in &m.functions {
+            checked += match f.inputs.len() {
+                0 => check_function::<0>(&name, &m, f, &mut rng),
+                1 => check_function::<1>(&name, &m, f, &mut rng),
+                2 => check_function::<2>(&name, &m, f, &mut rng),
+                3 => check_function::<3>(&name, &m, f, &mut rng),
+                4 => check_function::<4>(&name, &m, f, &mut rng),
+                _ => check_function::<5>(&name, &m, f, &mut rng),
+            };
+        }
+    }
+    assert!(checked > 10_000, "{checked} values checked");
+}
