@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Every test: the Python design tests, the drift check of every committed model JSON, the
 # Cortex-M4F cross build of the firmware (when scripts/setup-cross.sh can install its tools),
-# cargo test for the whole workspace (with the QEMU exchange test of the firmware and the
-# exhaustive tests of the f32 kernels), and two short processor-in-the-loop runs.
+# cargo test for the whole workspace (with the QEMU exchange test of the firmware, the
+# exhaustive tests of the f32 kernels and the certificates of idapbc-verify), the interval
+# enclosures against mpmath, and two short processor-in-the-loop runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup-python.sh
@@ -35,6 +36,8 @@ else
 fi
 echo "== cargo test --workspace"
 IDAPBC_PIL_REQUIRED=$pil_required cargo test --workspace --locked
+echo "== the interval enclosures of idapbc-verify against exact and mpmath oracles"
+.venv/bin/python verify/oracle/enclosures.py
 echo "== no_std build of the example firmware (no default features)"
 cargo build -p idapbc-firmware --no-default-features --locked
 echo "== processor in the loop: 2 s of cs2 case 5 and of furuta-cs2 case 4, QEMU against the host"

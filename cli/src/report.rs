@@ -2,7 +2,8 @@
 //! file's `predictions`: the system's closed form for plain IDA-PBC, Remark 6 for iIDA-PBC)
 //! beside the simulated values, the metric tables of the paper (NMAE, NRMSE as plain
 //! fractions), settling, overshoot, the residual oscillation amplitudes, the comparison of a
-//! scenario run with several actuators, and the figures by relative path.
+//! scenario run with several actuators, the figures by relative path, and each system's
+//! certificate summary (`idapbc verify --certify`).
 //!
 //! Deterministic: the same runs give the same bytes (no dates, no timings).
 
@@ -10,6 +11,7 @@ use std::fmt::Write as _;
 
 use idapbc_experiment::summary::{fmt, fmt_num, CaseSummary, Num, Summary, SET_POINT};
 use idapbc_experiment::{ControlMode, System, Variant};
+use idapbc_verify::certify::{Certificate, Damping, Status};
 
 use crate::output::{symbol, unit};
 
@@ -339,7 +341,97 @@ fn variant_section(o: &mut String, system: &System, v: &Variant, s: &Summary) {
 }
 
 /// The whole report; figures are at `figures/<variant>.svg`, CSVs beside the report.
-pub fn render(plan: &[Variant], summaries: &[Summary]) -> String {
+/// The certificates' section: per system and damping, each check's status and margin, and the
+/// region of attraction. No seconds: the report is deterministic.
+fn certificates(o: &mut String, certs: &[Certificate], residual_boxes: u64) {
+    if certs.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        o,
+        "## Certificates over the whole domain
+"
+    );
+    let _ = writeln!(
+        o,
+        "Made by `idapbc verify --certify` (docs/certificate.md in the repository) on each \
+         system's model file with its default parameters: each condition is proved over the whole \
+         domain box, refuted with a witness, or unknown within the limits (the residuals' bounds \
+         here at {residual_boxes} boxes each; the full runs are `idapbc verify --model \
+         controller/model/<system>.json --certify`). Where the model's own friction makes the \
+         dissipation fail, the frictionless plant's certificate (`--damping none`) follows.\n"
+    );
+    for c in certs {
+        let _ = writeln!(
+            o,
+            "### `{}`, {}\n",
+            c.model,
+            match c.damping {
+                Damping::Model => "damping as in the model".to_string(),
+                Damping::None => format!("damping none ({} = 0)", c.zeroed_parameters.join(", ")),
+            }
+        );
+        header(
+            o,
+            &[
+                "check".into(),
+                "status".into(),
+                "margin".into(),
+                "boxes".into(),
+            ],
+        );
+        for k in &c.checks {
+            row(
+                o,
+                &[
+                    format!("`{}`", k.name),
+                    match k.status {
+                        Status::Proved => "proved".into(),
+                        Status::Refuted => "**refuted**".into(),
+                        Status::Unknown => "unknown".into(),
+                    },
+                    k.margin.map_or("—".into(), |m| format!("{m:.4e}")),
+                    k.boxes.to_string(),
+                ],
+            );
+        }
+        let _ = writeln!(o);
+        for k in c.checks.iter().filter(|k| k.status == Status::Refuted) {
+            let _ = writeln!(o, "- `{}`: {}", k.name, esc(&k.message));
+        }
+        match (c.roa_level, &c.rest_bound, &c.roa) {
+            (Some(level), rest, Some(roa)) => {
+                let _ = writeln!(
+                    o,
+                    "- Region of attraction: `H_d < {level:.6e}` (`V_d(q*)` = {:.6e}){}. Convergence: {}.",
+                    roa.v_d_star[1],
+                    rest.as_ref().map_or(String::new(), |r| format!(
+                        "; from rest, every `|{} − {}*| ≤ {:.4}` is inside",
+                        r.input, r.input, r.value
+                    )),
+                    roa.convergence
+                );
+            }
+            _ => {
+                let why = c
+                    .check("critical_points")
+                    .map(|k| k.message.trim_start_matches("not computed: ").to_string())
+                    .unwrap_or_default();
+                let _ = writeln!(o, "- Region of attraction: not certified ({why}).");
+            }
+        }
+        let _ = writeln!(o);
+    }
+}
+
+/// The whole report; `certs` are the systems' certificates (their residual bounds at
+/// `residual_boxes` boxes), in the report's order.
+pub fn render(
+    plan: &[Variant],
+    summaries: &[Summary],
+    certs: &[Certificate],
+    residual_boxes: u64,
+) -> String {
     let mut o = String::new();
     let _ = writeln!(o, "# The case studies, reproduced\n");
     let _ = writeln!(
@@ -433,5 +525,6 @@ pub fn render(plan: &[Variant], summaries: &[Summary]) -> String {
             }
         }
     }
+    certificates(&mut o, certs, residual_boxes);
     o
 }

@@ -1,5 +1,5 @@
-//! `idapbc reproduce`: every shipped case study of every system, with CSVs, SVG figures and
-//! `report.md`.
+//! `idapbc reproduce`: every shipped case study of every system, with CSVs, SVG figures,
+//! `report.md`, and each system's certificate (`certificates/<system>.json`).
 //!
 //! The plan is the shipped scenarios whose `[reproduce]` table includes them, each also run
 //! with the actuators it lists (EXP with an ideal one, where the predictions hold). Every
@@ -15,12 +15,57 @@ use idapbc_experiment::summary::{summary, Summary};
 use idapbc_experiment::{
     load_scenario, run_variant_case, shipped_names, Case, Trajectory, Variant,
 };
+use idapbc_verify::certify::{Certificate, Damping, Options, Status};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
 use crate::figures::{self, Line};
 use crate::output::{print_out, write_csv};
 use crate::report;
+
+/// The residuals' bound of the certificates that `reproduce` runs, in boxes per residual (the
+/// closed-loop checks run in full). `idapbc verify --certify` bounds them further by default.
+pub const CERTIFY_RESIDUAL_BOXES: u64 = 1000;
+
+/// The certificate of every system of the plan, in its order: as the model is, and where its
+/// friction refutes the dissipation, also with `--damping none`.
+pub fn certificates(plan: &[Variant]) -> Result<Vec<Certificate>> {
+    let mut systems: Vec<&'static idapbc_experiment::System> = Vec::new();
+    for v in plan {
+        if !systems.iter().any(|s| std::ptr::eq(*s, v.system)) {
+            systems.push(v.system);
+        }
+    }
+    let opts = |damping| Options {
+        residual_boxes: CERTIFY_RESIDUAL_BOXES,
+        damping,
+        ..Options::default()
+    };
+    let per_system: Vec<Result<Vec<Certificate>>> = systems
+        .par_iter()
+        .map(|s| {
+            let m = s.model();
+            let given = idapbc_verify::certify(m, &m.default_params(), &opts(Damping::Model))
+                .with_context(|| format!("certificate of {}", s.name))?;
+            let refuted = given
+                .check("dissipation")
+                .is_some_and(|k| k.status == Status::Refuted);
+            let mut v = vec![given];
+            if refuted {
+                v.push(
+                    idapbc_verify::certify(m, &m.default_params(), &opts(Damping::None))
+                        .with_context(|| format!("certificate of {} (damping none)", s.name))?,
+                );
+            }
+            Ok(v)
+        })
+        .collect();
+    let mut out = Vec::new();
+    for r in per_system {
+        out.extend(r?);
+    }
+    Ok(out)
+}
 
 /// The CSV row step of `reproduce` by default: every 10th output step (10 ms for the shipped
 /// 1 ms grids). The numbers of the report are computed on the full grid either way.
@@ -72,6 +117,7 @@ pub struct Output {
     pub figures: Vec<PathBuf>,
     pub csvs: Vec<PathBuf>,
     pub summaries: Vec<Summary>,
+    pub certificates: Vec<Certificate>,
 }
 
 /// The colours and dash of the lines of a scenario: a case and the `compare_to` partner it is
@@ -111,7 +157,7 @@ pub fn lines<'a>(v: &Variant, trajs: &'a BTreeMap<u32, Trajectory>) -> Vec<Line<
 }
 
 /// Runs a plan into `out`: CSVs (every `csv_every`-th row), `figures/<variant>.svg`,
-/// `summary.json`, `report.md`.
+/// `summary.json`, `certificates/<system>[-damping-none].json`, `report.md`.
 pub fn reproduce(plan: &[Variant], out: &Path, csv_every: usize, progress: bool) -> Result<Output> {
     std::fs::create_dir_all(out.join("figures"))
         .with_context(|| format!("cannot create {}", out.join("figures").display()))?;
@@ -186,7 +232,20 @@ pub fn reproduce(plan: &[Variant], out: &Path, csv_every: usize, progress: bool)
     let json_path = out.join("summary.json");
     std::fs::write(&json_path, json)
         .with_context(|| format!("cannot write {}", json_path.display()))?;
-    let md = report::render(plan, &summaries);
+    let certs = certificates(plan)?;
+    let dir = out.join("certificates");
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    for c in &certs {
+        let name = match c.damping {
+            Damping::Model => format!("{}.json", c.model),
+            Damping::None => format!("{}-damping-none.json", c.model),
+        };
+        let text =
+            serde_json::to_string_pretty(c).context("cannot serialise a certificate")? + "\n";
+        std::fs::write(dir.join(&name), text)
+            .with_context(|| format!("cannot write {}", dir.join(&name).display()))?;
+    }
+    let md = report::render(plan, &summaries, &certs, CERTIFY_RESIDUAL_BOXES);
     let report = out.join("report.md");
     std::fs::write(&report, md).with_context(|| format!("cannot write {}", report.display()))?;
     Ok(Output {
@@ -194,6 +253,7 @@ pub fn reproduce(plan: &[Variant], out: &Path, csv_every: usize, progress: bool)
         figures: figs,
         csvs,
         summaries,
+        certificates: certs,
     })
 }
 
@@ -204,7 +264,7 @@ pub fn run(args: &Args) -> Result<()> {
     let every = if args.full_rate { 1 } else { DEFAULT_CSV_EVERY };
     let o = reproduce(&plan, &args.out, every, true)?;
     print_out(&format!(
-        "idapbc reproduce: {} scenario variants, {} runs in {:.2} s: {} CSVs ({}), {} figures, {}\n",
+        "idapbc reproduce: {} scenario variants, {} runs in {:.2} s: {} CSVs ({}), {} figures, {} certificates, {}\n",
         plan.len(),
         o.csvs.len(),
         t0.elapsed().as_secs_f64(),
@@ -215,6 +275,7 @@ pub fn run(args: &Args) -> Result<()> {
             format!("every {every}th output step; --full-rate for all")
         },
         o.figures.len(),
+        o.certificates.len(),
         o.report.display()
     ))
 }

@@ -108,3 +108,102 @@ fn every_committed_model_verifies() {
     }
     assert!(n >= 1);
 }
+
+fn certify(model: &std::path::Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_idapbc"))
+        .args(["verify", "--certify", "--residual-boxes", "50", "--model"])
+        .arg(model)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn certify_writes_its_certificate_and_exits_1_when_a_condition_is_refuted() {
+    // The cart-pole's pivot friction refutes the dissipation (docs/math/certificate.md).
+    let dir = tempfile::tempdir().unwrap();
+    let cert = dir.path().join("uips.cert.json");
+    let out = certify(
+        &root().join("controller/model/uips.json"),
+        &["--out", cert.to_str().unwrap()],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(1), "{stdout}");
+    for needle in [
+        "M_d_positive",
+        "proved",
+        "dissipation",
+        "REFUTED",
+        "not every condition is proved",
+    ] {
+        assert!(stdout.contains(needle), "missing {needle} in\n{stdout}");
+    }
+    let v: serde_json::Value = serde_json::from_slice(&std::fs::read(&cert).unwrap()).unwrap();
+    assert_eq!(v["format"], "idapbc-certificate");
+    assert_eq!(v["model"], "uips");
+    let d = v["checks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == "dissipation")
+        .unwrap();
+    assert_eq!(d["status"], "refuted");
+    assert!(d["witness"]["direction"].is_array(), "{d}");
+    assert!(v["roa_level"].is_null());
+}
+
+#[test]
+fn certify_with_damping_none_states_the_region_of_attraction() {
+    let out = certify(
+        &root().join("controller/model/uips.json"),
+        &["--damping", "none"],
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("damping none (b2 = 0)"), "{stdout}");
+    assert!(
+        stdout.contains("region of attraction: H_d <") && stdout.contains("from rest, |theta| ≤"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn certify_exits_0_when_every_condition_is_proved() {
+    // The inertia-wheel pendulum as given, with its residuals recorded as proved by the design
+    // (the key the design engine writes, docs/graph-format.md).
+    let mut doc: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(root().join("controller/model/iwp.json")).unwrap())
+            .unwrap();
+    for f in doc["functions"].as_array_mut().unwrap() {
+        if f["role"] == "residual" {
+            f.as_object_mut()
+                .unwrap()
+                .insert("identically_zero".into(), "sympy".into());
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("iwp.json");
+    std::fs::write(&file, serde_json::to_string(&doc).unwrap()).unwrap();
+    let out = certify(&file, &[]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    assert!(
+        stdout.contains("every condition is proved") && !stdout.contains("not every"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("proved by the design"), "{stdout}");
+}
+
+#[test]
+fn certify_options_need_certify_and_a_positive_time() {
+    let model = root().join("controller/model/iwp.json");
+    let out = Command::new(env!("CARGO_BIN_EXE_idapbc"))
+        .args(["verify", "--max-boxes", "10", "--model"])
+        .arg(&model)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--certify"));
+    let out = certify(&model, &["--time=0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--time must be a positive"));
+}

@@ -525,6 +525,13 @@ fn reproduce_smoke_test_on_a_tiny_scenario() {
         "### tiny: the actuators side by side",
         "![tiny trajectories](figures/tiny.svg)",
         "![tiny-rig trajectories](figures/tiny-rig.svg)",
+        // The certificate of the plan's system (idapbc verify --certify), with the frictionless
+        // plant's after it: the pivot friction refutes the dissipation.
+        "## Certificates over the whole domain",
+        "### `uips`, damping as in the model",
+        "| `dissipation` | **refuted** |",
+        "### `uips`, damping none (b2 = 0)",
+        "- Region of attraction: `H_d < ",
     ] {
         assert!(report.contains(needle), "report.md lacks {needle:?}:\n{report}");
     }
@@ -543,6 +550,12 @@ fn reproduce_smoke_test_on_a_tiny_scenario() {
             .unwrap()
             > 0.0
     );
+
+    // The certificates are written beside the report (with their seconds: not compared).
+    let cert: serde_json::Value =
+        serde_json::from_str(&read(&out.join("certificates/uips.json"))).unwrap();
+    assert_eq!(cert["format"], "idapbc-certificate");
+    assert!(out.join("certificates/uips-damping-none.json").exists());
 
     // Deterministic: a second run gives the same bytes.
     let out2 = dir.path().join("out2");

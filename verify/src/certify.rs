@@ -1672,13 +1672,13 @@ pub fn certify(model: &Model, params: &[f64], opts: &Options) -> Result<Certific
     } else if pot.status != Status::Proved {
         Err("potential_minimum is not proved".to_string())
     } else if diss.status != Status::Proved {
-        Err(format!(
-            "dissipation is {} (try --damping none)",
-            match diss.status {
-                Status::Refuted => "refuted",
-                _ => "not proved",
+        Err(match diss.status {
+            Status::Refuted => {
+                "dissipation is refuted; --damping none certifies the frictionless plant"
+                    .to_string()
             }
-        ))
+            _ => "dissipation is not proved".to_string(),
+        })
     } else {
         Ok(kind)
     };
