@@ -403,13 +403,14 @@ fn certificates(o: &mut String, certs: &[Certificate], residual_boxes: u64) {
             (Some(level), rest, Some(roa)) => {
                 let _ = writeln!(
                     o,
-                    "- Region of attraction: `H_d < {level:.6e}` (`V_d(q*)` = {:.6e}){}. Convergence: {}.",
+                    "- Region of attraction: `H_d < {level:.6e}` (`V_d(q*)` = {:.6e}){}. Convergence: {}. Matching: {}.",
                     roa.v_d_star[1],
                     rest.as_ref().map_or(String::new(), |r| format!(
                         "; from rest, every `|{} − {}*| ≤ {:.4}` is inside",
                         r.input, r.input, r.value
                     )),
-                    roa.convergence
+                    roa.convergence,
+                    roa.matching
                 );
             }
             _ => {

@@ -152,7 +152,10 @@ pub fn summary(model_path: &Path, c: &Certificate) -> String {
             if let Some(r) = rest {
                 s.push_str(&format!("; from rest, |{}| ≤ {:.6}", r.input, r.value));
             }
-            s.push_str(&format!("\n  convergence: {}\n", roa.convergence));
+            s.push_str(&format!(
+                "\n  convergence: {}\n  matching: {}\n",
+                roa.convergence, roa.matching
+            ));
         }
         _ => s.push_str("region of attraction: not certified (see the checks above)\n"),
     }

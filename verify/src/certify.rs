@@ -181,6 +181,9 @@ pub struct Roa {
     pub boundary_min_at: Named,
     /// Whether convergence to `(q*, 0)` is proved, or rests on an assumption (stated).
     pub convergence: String,
+    /// Whether the closed loop is (16): the residual checks' verdict. The region is a
+    /// statement about (16), which the law gives where the matching residuals vanish.
+    pub matching: String,
 }
 
 /// A parameter value the certificate used.
@@ -1002,6 +1005,17 @@ fn check_potential(ctx: &Ctx, qstar: &[f64]) -> Result<(Check, Option<Ball>), Ve
         }
     );
     Ok(match proof {
+        // With ∇V_d(q*) only enclosed around 0, V_d's minimum is in B but not proved at q*.
+        Proof::Proved(m) if !grad_exact => (
+            mk(
+                Status::Unknown,
+                Some(m),
+                None,
+                format!("unknown: V_d − V_d(q*) ≥ {m:.6e} outside B and V_d is strictly convex on B, but ∇V_d(q*) is not proved 0, so the minimum in B may be beside q*; {ball_desc}"),
+                boxes,
+            ),
+            None,
+        ),
         Proof::Proved(m) => (
             mk(
                 Status::Proved,
@@ -1352,8 +1366,17 @@ fn bound_residual<const N: usize>(
                         direction: None,
                         function: None,
                         node: Some(ri),
-                        value: [rel, f64::INFINITY],
-                        detail: "relative residual |residual| / scale".into(),
+                        value: [
+                            rel,
+                            if sp.mig() > 0.0 {
+                                Interval::point(p.j.v.mag())
+                                    .div(Interval::point(sp.mig()))
+                                    .hi
+                            } else {
+                                f64::MAX
+                            },
+                        ],
+                        detail: "relative residual |residual| / scale, enclosed".into(),
                     });
                     return (f64::NEG_INFINITY, f64::INFINITY, c, 0);
                 }
@@ -1548,6 +1571,7 @@ fn region_of_attraction(
             boundary_min_upper: min.upper,
             boundary_min_at: ctx.named(f, &min.at),
             convergence,
+            matching: String::new(),
         }),
         critical,
     })
@@ -1687,6 +1711,24 @@ pub fn certify(model: &Model, params: &[f64], opts: &Options) -> Result<Certific
     for f in model.functions.iter().filter(|f| f.role == Role::Residual) {
         checks.push(check_residual(&ctx, f)?);
     }
+    let mut roa_info = roa.roa;
+    if let Some(r) = roa_info.as_mut() {
+        let open: Vec<&str> = checks
+            .iter()
+            .filter(|k| k.name.starts_with("res_") && k.status != Status::Proved)
+            .map(|k| k.name.as_str())
+            .collect();
+        r.matching = if open.is_empty() {
+            "proved: every matching residual is proved zero, so the law gives the closed loop (16)"
+                .into()
+        } else {
+            format!(
+                "assumed: the law gives the closed loop (16) where the matching residuals vanish, and {} {} bounded here, not proved identically zero (the design engine's identically_zero proves them)",
+                open.join(", "),
+                if open.len() == 1 { "is" } else { "are" }
+            )
+        };
+    }
     let boxes = checks.iter().map(|c| c.boxes).sum();
     Ok(Certificate {
         format: FORMAT,
@@ -1720,7 +1762,7 @@ pub fn certify(model: &Model, params: &[f64], opts: &Options) -> Result<Certific
         checks,
         roa_level: roa.level,
         rest_bound: roa.rest,
-        roa: roa.roa,
+        roa: roa_info,
         max_boxes: opts.max_boxes,
         residual_boxes: opts.residual_boxes,
         time_limit: opts.time.as_secs_f64(),

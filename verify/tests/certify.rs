@@ -369,3 +369,55 @@ fn iwp_certificate_in_full() {
         c.boxes, c.seconds
     );
 }
+
+#[test]
+fn the_certificate_has_the_fields_of_its_schema() {
+    let schema: Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../docs/certificate.schema.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let keys = |v: &Value| -> Vec<String> {
+        let mut k: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+        k.sort();
+        k
+    };
+    let names = |v: &Value| -> Vec<String> {
+        let mut k: Vec<String> = v
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|s| s.as_str().unwrap().to_string())
+            .collect();
+        k.sort();
+        k
+    };
+    // A certificate with a refutation (uips: dissipation) and a region (--damping none).
+    let m = parse(&std::fs::read(model_dir().join("uips.json")).unwrap());
+    for damping in [Damping::Model, Damping::None] {
+        let c = serde_json::to_value(run(&m, &limited(damping))).unwrap();
+        assert_eq!(keys(&c), names(&schema["required"]));
+        assert_eq!(keys(&c), keys(&schema["properties"]));
+        let check = &schema["$defs"]["check"];
+        for k in c["checks"].as_array().unwrap() {
+            assert_eq!(keys(k), names(&check["required"]));
+            let status = k["status"].as_str().unwrap();
+            assert!(["proved", "refuted", "unknown"].contains(&status));
+            if let Some(w) = k["witness"].as_object() {
+                let allowed = keys(&schema["$defs"]["witness"]["properties"]);
+                assert!(w.keys().all(|key| allowed.contains(key)), "{w:?}");
+                for r in names(&schema["$defs"]["witness"]["required"]) {
+                    assert!(w.contains_key(&r), "{r}");
+                }
+            }
+        }
+        if damping == Damping::None {
+            assert_eq!(
+                keys(&c["roa"]),
+                names(&schema["properties"]["roa"]["oneOf"][1]["required"])
+            );
+        }
+    }
+}
