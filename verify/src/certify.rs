@@ -1104,21 +1104,38 @@ fn check_dissipation(ctx: &Ctx) -> Result<(Check, Dissipation), VerifyError> {
     let kf = output(&t, "friction", 2, 2)?;
     let kp = output(&t, "G_perp_D", 1, 2)?;
     let deps = t.output_deps(kg) | t.output_deps(kgv) | t.output_deps(kf);
-    // Over the whole domain at once: is the friction exactly 0, is it matched?
-    let mut s0 = Vec::new();
-    t.eval::<0>(&ctx.qdom, &mut s0);
+    // Is the friction exactly 0 on the whole domain, is it matched (G⊥ D = 0)? Decided on
+    // boxes, since a single enclosure of the whole domain may not be defined.
     let val = |k: usize, i: usize, s: &[Slot<0>]| s[t.f.outputs[k].nodes[i].index()].j.v;
-    let all_ok =
-        t.f.outputs
-            .iter()
-            .all(|o| o.nodes.iter().all(|id| s0[id.index()].ok));
-    let frictionless = all_ok && (0..4).all(|i| val(kf, i, &s0).is_zero());
-    let matched = all_ok && (0..2).all(|i| val(kp, i, &s0).is_zero());
+    let zero_everywhere = |k: usize, n: usize| -> (bool, u64) {
+        let (p, boxes) = bnb::prove::<()>(
+            ctx.qdom.clone(),
+            ctx.limits(ctx.opts.max_boxes.min(4096)),
+            |b| {
+                let mut s = Vec::new();
+                t.eval::<0>(b, &mut s);
+                let ok = t.f.outputs[k].nodes.iter().all(|id| s[id.index()].ok);
+                if ok && (0..n).all(|i| val(k, i, &s).is_zero()) {
+                    Step::Done(0.0)
+                } else if ok {
+                    Step::Refuted(())
+                } else {
+                    Step::Split(t.culprit_mask(&s).unwrap_or(u32::MAX))
+                }
+            },
+        );
+        (matches!(p, Proof::Proved(_)), boxes)
+    };
+    let (frictionless, b1) = zero_everywhere(kf, 4);
+    let (matched, b2) = zero_everywhere(kp, 2);
+    let mut s0 = Vec::new();
+    t.eval::<0>(&point_box(&bnb::center(&ctx.qdom)), &mut s0);
     let gain = val(kg, 0, &s0);
-    if frictionless {
+    // K_v is a parameter: one value, wherever it is read.
+    if frictionless && t.output_deps(kg) == 0 {
         return Ok(if gain.lo >= 0.0 {
             (
-                mk(Status::Proved, Some(0.0), None, format!("proved: the friction is 0, so R_d = K_v G Gᵀ ⪰ 0 with K_v ∈ [{:.6e}, {:.6e}]: Ḣ_d = −K_v (Gᵀ y)² ≤ 0 (rank one: no decrease along Gᵀ y = 0)", gain.lo, gain.hi), 1),
+                mk(Status::Proved, Some(0.0), None, format!("proved: the friction is 0, so R_d = K_v G Gᵀ ⪰ 0 with K_v ∈ [{:.6e}, {:.6e}]: Ḣ_d = −K_v (Gᵀ y)² ≤ 0 (rank one: no decrease along Gᵀ y = 0)", gain.lo, gain.hi), b1 + b2),
                 Dissipation::RankOne,
             )
         } else {
@@ -1195,7 +1212,7 @@ fn check_dissipation(ctx: &Ctx) -> Result<(Check, Dissipation), VerifyError> {
     });
     Ok(match proof {
         Proof::Proved(m) => (
-            mk(Status::Proved, Some(m), None, format!("proved: λ_min(R_d) ≥ {m:.6e} > 0 on the whole domain: Ḣ_d < 0 unless p = 0; {friction_note}"), boxes),
+            mk(Status::Proved, Some(m), None, format!("proved: λ_min(R_d) ≥ {m:.6e} > 0 on the whole domain: Ḣ_d < 0 unless p = 0; {friction_note}"), boxes + b1 + b2),
             Dissipation::Definite,
         ),
         Proof::Refuted(w) => (
@@ -1204,12 +1221,12 @@ fn check_dissipation(ctx: &Ctx) -> Result<(Check, Dissipation), VerifyError> {
                 Some(w.value[1]),
                 None,
                 format!("refuted: yᵀ R_d y ∈ [{:.6e}, {:.6e}] at {} with y = ({:.6}, {:.6}); {}", w.value[0], w.value[1], show(&w.point), w.direction.as_ref().map_or(0.0, |d| d[0]), w.direction.as_ref().map_or(0.0, |d| d[1]), friction_note),
-                boxes,
+                boxes + b1 + b2,
             )
             .with_witness(w),
             Dissipation::No,
         ),
-        Proof::Unknown(why, b) => (mk(Status::Unknown, None, None, format!("{}; {friction_note}", unknown_message(&why, &b, &names)), boxes), Dissipation::No),
+        Proof::Unknown(why, b) => (mk(Status::Unknown, None, None, format!("{}; {friction_note}", unknown_message(&why, &b, &names)), boxes + b1 + b2), Dissipation::No),
     })
 }
 

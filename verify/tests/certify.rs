@@ -80,7 +80,7 @@ fn every_shipped_model_has_m_d_and_the_law_proved_and_every_condition_decided() 
             // Without friction it holds, and the region of attraction follows.
             if damping == Damping::None {
                 assert_eq!(d.status, Status::Proved, "{ctx}");
-                assert!(!c.zeroed_parameters.is_empty(), "{ctx}");
+                assert_eq!(c.zeroed_parameters, friction_parameters(&m), "{ctx}");
             }
             if d.status == Status::Proved {
                 assert_eq!(status(&c, "critical_points"), Status::Proved, "{ctx}");
@@ -89,8 +89,18 @@ fn every_shipped_model_has_m_d_and_the_law_proved_and_every_condition_decided() 
                 assert!(level > roa.v_d_star[1], "{ctx}");
                 // The level is below what V_d reaches on the boundary.
                 assert!(level <= roa.boundary_min_upper, "{ctx}");
-                let rest = c.rest_bound.as_ref().expect("a guarded input");
-                assert!(rest.value > 0.0, "{ctx}");
+                // From rest along the first guarded q input, if the model guards one.
+                let guarded = m
+                    .interface
+                    .as_ref()
+                    .unwrap()
+                    .q
+                    .iter()
+                    .any(|&i| m.input(i).guarded);
+                assert_eq!(c.rest_bound.is_some(), guarded, "{ctx}");
+                if let Some(rest) = &c.rest_bound {
+                    assert!(rest.value > 0.0, "{ctx}");
+                }
             } else {
                 assert!(c.roa_level.is_none(), "{ctx}");
             }
@@ -128,7 +138,7 @@ fn r_d_at(m: &Model, q: &[f64], params: &[f64]) -> ([[f64; 2]; 2], [f64; 2]) {
 }
 
 #[test]
-fn a_refuted_dissipation_names_a_direction_where_h_d_grows_and_the_unmatched_friction() {
+fn a_refuted_dissipation_names_a_direction_where_h_d_grows_and_whether_the_friction_is_matched() {
     let mut refuted = 0;
     for (name, bytes) in shipped() {
         let m = parse(&bytes);
@@ -146,11 +156,16 @@ fn a_refuted_dissipation_names_a_direction_where_h_d_grows_and_the_unmatched_fri
             quad < 0.0 && quad >= w.value[0] - 1e-12 && quad <= w.value[1] + 1e-12,
             "{name}: {quad} {w:?}"
         );
-        assert!(
-            gpd.iter().any(|v| *v != 0.0),
-            "{name}: the friction is unmatched"
-        );
-        assert!(d.message.contains("not matched"), "{name}: {}", d.message);
+        // G⊥ D at the witness decides the message: 0 (matched, along G) or not.
+        if gpd.iter().any(|v| *v != 0.0) {
+            assert!(
+                d.message.contains("is not matched"),
+                "{name}: {}",
+                d.message
+            );
+        } else {
+            assert!(d.message.contains("is matched"), "{name}: {}", d.message);
+        }
     }
     assert!(refuted > 0, "some shipped model has pivot friction");
 }
@@ -160,7 +175,6 @@ fn damping_none_zeroes_exactly_the_friction_parameters() {
     for (name, bytes) in shipped() {
         let m = parse(&bytes);
         let zeroed = friction_parameters(&m);
-        assert!(!zeroed.is_empty(), "{name}");
         let mut p = m.default_params();
         for z in &zeroed {
             let d = m.params.iter().find(|q| &q.name == z).unwrap();
@@ -185,7 +199,8 @@ fn damping_none_zeroes_exactly_the_friction_parameters() {
             let before = idapbc_codegen::interp::eval(f, &q, &m.default_params()).unwrap();
             nonzero_before |= before[2].iter().any(|v| *v != 0.0);
         }
-        assert!(nonzero_before, "{name}: the model's friction is not 0");
+        // The parameters found are the friction's: with friction, there are some.
+        assert_eq!(nonzero_before, !zeroed.is_empty(), "{name}: {zeroed:?}");
     }
 }
 
