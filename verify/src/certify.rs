@@ -1258,22 +1258,6 @@ fn check_residual(ctx: &Ctx, f: &Function) -> Result<Check, VerifyError> {
         boxes,
         seconds: timer.secs(),
     };
-    if let Some(p) = f.identically_zero {
-        return Ok(mk(
-            Status::Proved,
-            None,
-            None,
-            format!(
-                "proved by the design: every entry is identically 0 ({})",
-                match p {
-                    idapbc_codegen::ir::ZeroProof::Structural =>
-                        "a structural zero of CasADi's graph",
-                    idapbc_codegen::ir::ZeroProof::Sympy => "sympy simplified it to 0",
-                }
-            ),
-            0,
-        ));
-    }
     let t = ctx.tape(f)?;
     let root: Boxn = f
         .inputs
@@ -1283,10 +1267,42 @@ fn check_residual(ctx: &Ctx, f: &Function) -> Result<Check, VerifyError> {
             Interval::new(lo, hi)
         })
         .collect();
-    let mut s = Vec::new();
-    t.eval::<0>(&root, &mut s);
     let rnodes: Vec<usize> = f.outputs[kr].nodes.iter().map(|i| i.index()).collect();
     let snodes: Vec<usize> = f.outputs[ks].nodes.iter().map(|i| i.index()).collect();
+    if let Some(p) = f.identically_zero {
+        // The design's proof is of the graph it wrote: a graph changed since (by hand, or by
+        // a tool) must not keep the claim. A grid of points, each enclosed, checks it.
+        if let Some(w) = contradicted(ctx, f, &t, &root, &rnodes, &snodes) {
+            let at = show(&w.point);
+            let rel = w.value[0];
+            return Ok(mk(
+                Status::Refuted,
+                Some(rel),
+                None,
+                format!(
+                    "refuted: the file claims `identically_zero`, but the relative residual is ≥ {rel:.3e} > {REL_TOL:e} at {at}: the graph is not the one the design engine proved"
+                ),
+                0,
+            )
+            .with_witness(w));
+        }
+        return Ok(mk(
+            Status::Proved,
+            None,
+            None,
+            format!(
+                "proved by the design: every entry is identically 0 ({}; consistent at every point of a grid)",
+                match p {
+                    idapbc_codegen::ir::ZeroProof::Structural =>
+                        "a structural zero of CasADi's graph",
+                    idapbc_codegen::ir::ZeroProof::Sympy => "sympy simplified it to 0",
+                }
+            ),
+            0,
+        ));
+    }
+    let mut s = Vec::new();
+    t.eval::<0>(&root, &mut s);
     if rnodes.iter().all(|&i| s[i].ok && s[i].j.v.is_zero()) {
         return Ok(mk(
             Status::Proved,
@@ -1331,6 +1347,52 @@ enum Bound {
         converged: bool,
     },
     Undefined(u64),
+}
+
+/// A point of a grid over the function's box (5 per input for up to 2 inputs, else 3: the
+/// ends and the middle) where the residual's enclosure is certainly not 0 relative to its
+/// scale, as `bound_residual` refutes: the witness against a stale `identically_zero`.
+fn contradicted(
+    ctx: &Ctx,
+    f: &Function,
+    t: &Tape,
+    root: &Boxn,
+    rnodes: &[usize],
+    snodes: &[usize],
+) -> Option<Witness> {
+    let per = if root.len() <= 2 { 5 } else { 3 };
+    let total = (per as usize).pow(root.len() as u32);
+    let mut s = Vec::new();
+    for k in 0..total {
+        let mut rest = k;
+        let point: Vec<f64> = root
+            .iter()
+            .map(|iv| {
+                let j = rest % per;
+                rest /= per;
+                iv.lo + (iv.hi - iv.lo) * j as f64 / (per - 1) as f64
+            })
+            .collect();
+        let b: Boxn = point.iter().map(|&x| Interval::point(x)).collect();
+        t.eval::<0>(&b, &mut s);
+        for (&ri, &si) in rnodes.iter().zip(snodes) {
+            let (r, sc) = (&s[ri], &s[si]);
+            if r.ok && sc.ok && r.j.v.mig() > REL_TOL * sc.j.v.mag() {
+                let rel = Interval::point(r.j.v.mig())
+                    .div(Interval::point(sc.j.v.mag()))
+                    .lo;
+                return Some(Witness {
+                    point: ctx.named(f, &point),
+                    direction: None,
+                    function: None,
+                    node: Some(ri),
+                    value: [rel, f64::MAX],
+                    detail: "relative residual |residual| / scale, enclosed (lower bound)".into(),
+                });
+            }
+        }
+    }
+    None
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -104,11 +104,17 @@ fn every_shipped_model_has_m_d_and_the_law_proved_and_every_condition_decided() 
             } else {
                 assert!(c.roa_level.is_none(), "{ctx}");
             }
-            // Nothing is proved that is only bounded: a residual without the design's record
-            // is proved only if it is 0 in the graph.
+            // Nothing is proved that is only bounded: a residual is proved only if it is 0 in
+            // the graph, or the file carries the design engine's proof of it.
             for k in c.checks.iter().filter(|k| k.name.starts_with("res_")) {
                 if k.status == Status::Proved {
-                    assert!(k.message.contains("constant 0 in the graph"), "{ctx}");
+                    let claimed = m.function(&k.name).unwrap().identically_zero.is_some();
+                    assert!(
+                        k.message.contains("constant 0 in the graph")
+                            || (claimed && k.message.starts_with("proved by the design")),
+                        "{ctx}: {}",
+                        k.message
+                    );
                 }
             }
             assert_eq!(
@@ -324,6 +330,15 @@ fn a_doctored_design_refutes_the_matching_residuals() {
         .collect();
     assert!(
         refuted.contains(&"res_kinetic") || refuted.contains(&"res_potential"),
+        "{:#?}",
+        c.checks
+    );
+    // The file still carries the design's identically_zero claims: they are contradicted, not
+    // trusted.
+    assert!(
+        c.checks
+            .iter()
+            .any(|k| k.status == Status::Refuted && k.message.contains("claims `identically_zero`")),
         "{:#?}",
         c.checks
     );
