@@ -6,7 +6,7 @@
 #
 # <scenario> is what `idapbc simulate` takes (a shipped name such as cs2, exp, furuta-cs2, or a
 # TOML file). Builds the image (scripts/cross.sh, with its no-f64 check; its output goes to
-# standard error), then runs the `pil` binary of examples/pil, which simulates the scenario's
+# standard error), then runs the `pil` binary of tools/pil, which simulates the scenario's
 # plant with a zero-order hold, exchanges one sample per period with the firmware, writes
 # DIR/<scenario>-case<N>.csv (the columns of `idapbc simulate`), and prints as its last line
 # the largest voltage difference against the host's software in the loop. docs/firmware.md §6.

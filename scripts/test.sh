@@ -17,7 +17,7 @@ done
 echo "== drift check: the f32 kernels' constants (codegen/src/kernels/f32.rs) against a fresh fit"
 .venv/bin/python codegen/src/kernels/fit.py --check codegen/src/kernels/f32.rs | tail -1
 echo "== cross build of the firmware for the Cortex-M4F (thumbv7em-none-eabihf), no-f64 check"
-# The QEMU exchange test (examples/pil/tests/exchange.rs, in cargo test below) must run when the
+# The QEMU exchange test (tools/pil/tests/exchange.rs, in cargo test below) must run when the
 # cross build did; without the tools both print `skipped: <why>`.
 pil_required=0
 cross_skipped="the cross tools are missing"

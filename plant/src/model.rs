@@ -175,7 +175,7 @@ pub struct Family {
 }
 
 /// A system's rig: what a firmware configuration needs besides the sample rate and the
-/// plant's geometry (`examples/pil`; the software-in-the-loop tests use the same encoders).
+/// plant's geometry (`tools/pil`; the software-in-the-loop tests use the same encoders).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rig {
     /// What it is, in words.

@@ -1,5 +1,5 @@
 //! The example firmware on QEMU's mps2-an386 (a Cortex-M4 with FPU): the firmware's
-//! `ControlLoop` on a generated f32 file of `examples/firmware/src/systems/`, fed one encoder
+//! `ControlLoop` on a generated f32 file of `firmware/src/systems/`, fed one encoder
 //! sample per control period by the host, over ARM semihosting (`docs/firmware.md`, "Processor
 //! in the loop on QEMU").
 //!

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use idapbc_codegen::{compile, emit_file, parse, CompileOptions, EmitOptions, Float, Math};
 
 fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
 /// `(name, checked-in file)` for every system of the controller's registry.
@@ -46,10 +46,10 @@ fn checked_in_f32_files_equal_a_fresh_generation() {
                     |i| i + 1,
                 );
             panic!(
-                "examples/firmware/src/systems/{name}.rs is stale (first difference at line {line}; \
+                "firmware/src/systems/{name}.rs is stale (first difference at line {line}; \
                  {} lines checked in, {} generated). Regenerate it from the workspace root:\n    \
                  cargo run --release -p idapbc -- codegen --model controller/model/{name}.json \
-                 --float f32 --out examples/firmware/src/systems/{name}.rs",
+                 --float f32 --out firmware/src/systems/{name}.rs",
                 checked_in.lines().count(),
                 fresh.lines().count(),
             );

@@ -1,7 +1,7 @@
 //! The wire format of the host ↔ firmware sample exchange (processor in the loop): one sample
 //! of encoder counts in, one command out, per control period. `no_std`, no heap; shared by the
 //! board crate (`examples/board-mps2`, the firmware side) and the host transport
-//! (`examples/pil`, which spawns QEMU). The protocol is described in `docs/firmware.md`.
+//! (`tools/pil`, which spawns QEMU). The protocol is described in `docs/firmware.md`.
 //!
 //! Every frame is little-endian and ends with a 32-bit FNV-1a check of the bytes before it:
 //!

@@ -19,7 +19,7 @@
 //!   board's sample sequence ([`Sensors::sequence`]) is [`Fault::MissedSample`].
 //! * [`exchange`] is the wire format of the processor-in-the-loop link (one sample in, one
 //!   command out per period), shared by the QEMU board (`examples/board-mps2`) and the host
-//!   (`examples/pil`).
+//!   (`tools/pil`).
 //!
 //! ```
 //! use idapbc_firmware::systems::uips::{Model, Params};

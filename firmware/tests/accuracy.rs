@@ -139,10 +139,7 @@ fn halton(mut i: u64, b: u64) -> f64 {
 
 /// The model as parsed by codegen: input domains, function names and roles.
 fn json_model() -> idapbc_codegen::Model {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../controller/model/uips.json"
-    );
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../controller/model/uips.json");
     idapbc_codegen::parse(&std::fs::read(path).expect("uips.json")).expect("parses")
 }
 
