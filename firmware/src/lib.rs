@@ -17,9 +17,10 @@
 //! * Before the law runs, every sample is checked against the previous one: a count that
 //!   moved by more than [`Config::max_rate`] allows is [`Fault::CountJump`], a gap in the
 //!   board's sample sequence ([`Sensors::sequence`]) is [`Fault::MissedSample`].
-//! * [`exchange`] is the wire format of the processor-in-the-loop link (one sample in, one
-//!   command out per period), shared by the QEMU board (`examples/board-mps2`) and the host
-//!   (`tools/pil`).
+//!
+//! The crate knows nothing of the processor-in-the-loop rig: its wire format is the crate
+//! `idapbc-pil-protocol` (`pil-protocol/`), shared by the QEMU board (`examples/board-mps2`)
+//! and the host (`tools/pil`).
 //!
 //! ```
 //! use idapbc_firmware::systems::uips::{Model, Params};
@@ -50,7 +51,6 @@
 #[cfg(feature = "std")]
 extern crate std;
 
-pub mod exchange;
 pub mod systems;
 pub mod velocity;
 

@@ -28,11 +28,11 @@ mod semihost;
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::debug;
-use idapbc_firmware::exchange::{
+use idapbc_firmware::{Actuator, Command, ControlLoop, Counts, Law, SensorFault, Sensors, Status};
+use idapbc_pil_protocol::{
     name_bytes, name_str, Decoded, Hello, Reply, Sample, Setup, SetupHead, SystemInfo, MAX_SYSTEMS,
     SETUP_ACCEPTED, SETUP_REFUSED, SETUP_UNKNOWN_SYSTEM,
 };
-use idapbc_firmware::{Actuator, Command, ControlLoop, Counts, Law, SensorFault, Sensors, Status};
 
 /// Encoder channels (the two configuration coordinates).
 const N: usize = 2;

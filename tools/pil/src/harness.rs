@@ -22,8 +22,8 @@ use idapbc_experiment::{
     load_scenario, simulate_sampled, ControlError, ControlMode, DiscreteController, SampleOutput,
     SimConfig, Trajectory, Variant,
 };
-use idapbc_firmware::exchange::{name_bytes, Reply, Sample, Setup};
 use idapbc_firmware::{Config, ControlLoop, Counts, Law, Status};
+use idapbc_pil_protocol::{name_bytes, Reply, Sample, Setup};
 use plant::{IntegratorConfig, Method};
 
 use crate::rig::{rig, Rig};

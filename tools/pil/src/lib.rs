@@ -4,7 +4,7 @@
 //! the firmware's semihosting standard input and output.
 //!
 //! ```no_run
-//! use idapbc_firmware::exchange::{name_bytes, Sample, Setup};
+//! use idapbc_pil_protocol::{name_bytes, Sample, Setup};
 //! use idapbc_firmware::systems::uips::Params;
 //! use idapbc_firmware::Config;
 //! use idapbc_pil::Firmware;
@@ -37,7 +37,7 @@ use std::process::{Child, ChildStdin, Command, ExitStatus, Stdio};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::time::Duration;
 
-use idapbc_firmware::exchange::{
+use idapbc_pil_protocol::{
     encode_end, name_str, Decoded, Hello, Reply, Sample, Setup, SetupHead, SETUP_ACCEPTED,
     SETUP_UNKNOWN_SYSTEM, VERSION,
 };
@@ -245,10 +245,10 @@ impl Firmware {
                 version: 0,
                 channels: 0,
                 count: 0,
-                systems: [idapbc_firmware::exchange::SystemInfo {
-                    name: [0; idapbc_firmware::exchange::NAME_LEN],
+                systems: [idapbc_pil_protocol::SystemInfo {
+                    name: [0; idapbc_pil_protocol::NAME_LEN],
                     params: 0,
-                }; idapbc_firmware::exchange::MAX_SYSTEMS],
+                }; idapbc_pil_protocol::MAX_SYSTEMS],
             },
             waiting_len: SetupHead::LEN,
         };

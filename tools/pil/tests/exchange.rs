@@ -11,10 +11,10 @@
 
 use std::f64::consts::TAU;
 
-use idapbc_firmware::exchange::{name_bytes, Sample, Setup};
 use idapbc_firmware::systems::uips::{Model, Params};
 use idapbc_firmware::{Config, ControlLoop, Status};
 use idapbc_pil::{Firmware, PilError};
+use idapbc_pil_protocol::{name_bytes, Sample, Setup};
 
 type ControlLoopF32 = ControlLoop<Model>;
 
@@ -131,7 +131,7 @@ fn qemu_firmware_gives_the_host_loops_bits() {
 /// Runs `good` periods of the fixed sequence, then `bad` (the fault), then `after` good
 /// periods; returns the statuses and voltages of the replies from the fault on.
 fn faulted(
-    bad: impl FnOnce(&mut Firmware, u32, [i32; 2]) -> idapbc_firmware::exchange::Reply,
+    bad: impl FnOnce(&mut Firmware, u32, [i32; 2]) -> idapbc_pil_protocol::Reply,
 ) -> Option<Vec<(u8, f32)>> {
     let mut fw = firmware()?;
     fw.setup(&setup()).unwrap();

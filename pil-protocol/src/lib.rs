@@ -19,7 +19,11 @@
 //! [`Decoded::Corrupt`]; the firmware then reports a sensor fault for that period (the reading
 //! cannot be trusted) rather than guessing.
 
-use crate::Config;
+#![no_std]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+use idapbc_firmware::Config;
 
 /// The protocol version in [`Hello`].
 pub const VERSION: u8 = 2;
@@ -495,7 +499,7 @@ pub struct Reply {
     pub zeta: f32,
     /// The law's u1 (37) at this period (that of the last successful step after a fault).
     pub u1: f32,
-    /// [`crate::Status::code`]; after [`Setup`]: [`SETUP_ACCEPTED`], [`SETUP_UNKNOWN_SYSTEM`]
+    /// [`idapbc_firmware::Status::code`]; after [`Setup`]: [`SETUP_ACCEPTED`], [`SETUP_UNKNOWN_SYSTEM`]
     /// or [`SETUP_REFUSED`].
     pub status: u8,
     /// SysTick ticks the period took on the firmware (read, step, apply), 0 if not measured.
