@@ -38,8 +38,10 @@ echo "== cargo test --workspace"
 IDAPBC_PIL_REQUIRED=$pil_required cargo test --workspace --locked
 echo "== the interval enclosures of idapbc-verify against exact and mpmath oracles"
 .venv/bin/python verify/oracle/enclosures.py
-echo "== no_std build of the example firmware (no default features)"
-cargo build -p idapbc-firmware --no-default-features --locked
+echo "== the firmware's embedded-hal feature: its tests, and its no_std build (no default features)"
+cargo test -p idapbc-firmware --features embedded-hal --lib --test hal --locked
+cargo build -p idapbc-firmware -p idapbc-pil-protocol --no-default-features --locked
+cargo build -p idapbc-firmware --no-default-features --features embedded-hal --locked
 echo "== processor in the loop: 2 s of cs2 case 5, furuta-cs2 case 4 and nxt-cs2 case 2, QEMU against the host"
 if [ "$pil_required" = 1 ]; then
   out=target/pil-smoke

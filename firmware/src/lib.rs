@@ -24,7 +24,9 @@
 //!
 //! ```
 //! use idapbc_firmware::systems::uips::{Model, Params};
-//! use idapbc_firmware::{Actuator, Command, Config, ControlLoop, Counts, SensorFault, Sensors};
+//! use idapbc_firmware::{
+//!     Actuator, ActuatorFault, Command, Config, ControlLoop, Counts, SensorFault, Sensors,
+//! };
 //!
 //! struct Encoders { x: i32, theta: i32 }
 //! impl Sensors for Encoders {
@@ -34,8 +36,9 @@
 //! }
 //! struct Pwm { duty: f32 }
 //! impl Actuator<f32> for Pwm {
-//!     fn apply(&mut self, c: &Command<f32>) {
+//!     fn apply(&mut self, c: &Command<f32>) -> Result<(), ActuatorFault> {
 //!         self.duty = c.duty;                            // a board sets its H-bridge here
+//!         Ok(())                                         // (or `hal::HBridge`, embedded-hal)
 //!     }
 //! }
 //!
@@ -51,6 +54,8 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+#[cfg(feature = "embedded-hal")]
+pub mod hal;
 pub mod systems;
 pub mod velocity;
 
@@ -105,12 +110,16 @@ pub trait Sensors {
     }
 }
 
+/// The motor drive could not be set (a board-defined failure: a PWM or GPIO driver error).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ActuatorFault;
+
 /// The board's motor drive. Called once per control period, from [`ControlLoop::tick`],
 /// also after a fault (with 0 V).
 pub trait Actuator<T> {
     /// Applies `command`: `volts` in `[−v_max, v_max]`, or equivalently `duty` in `[−1, 1]`
-    /// of the supply.
-    fn apply(&mut self, command: &Command<T>);
+    /// of the supply. An error latches [`Fault::Actuator`]: the loop then asks for 0 V.
+    fn apply(&mut self, command: &Command<T>) -> Result<(), ActuatorFault>;
 }
 
 /// Why the loop is not running the law. Latched: the output stays 0 V until
@@ -132,6 +141,8 @@ pub enum Fault {
     /// The sample's sequence number ([`Sensors::sequence`]) is not the previous one + 1: a
     /// sample was missed or repeated.
     MissedSample,
+    /// [`Actuator::apply`] failed: the drive may not be doing what the law asked.
+    Actuator,
 }
 
 /// What one control period did.
@@ -153,7 +164,7 @@ impl Status {
 
     /// A one-byte code for a status register or telemetry: 0 running, 1 saturated, 2 out of
     /// domain, 3 non-finite input, 4 non-finite output, 5 sensor fault, 6 count jump, 7 missed
-    /// sample.
+    /// sample, 8 actuator fault.
     pub fn code(self) -> u8 {
         match self {
             Status::Running => 0,
@@ -164,6 +175,7 @@ impl Status {
             Status::Fault(Fault::Sensor) => 5,
             Status::Fault(Fault::CountJump) => 6,
             Status::Fault(Fault::MissedSample) => 7,
+            Status::Fault(Fault::Actuator) => 8,
         }
     }
 }
@@ -177,6 +189,7 @@ impl fmt::Display for Fault {
             Fault::Sensor => "the encoders could not be read",
             Fault::CountJump => "an encoder count jumped by more than max_rate allows",
             Fault::MissedSample => "a sample was missed or repeated (sequence gap)",
+            Fault::Actuator => "the motor drive could not be set",
         })
     }
 }
@@ -191,6 +204,15 @@ impl fmt::Display for SensorFault {
 impl std::error::Error for Fault {}
 #[cfg(feature = "std")]
 impl std::error::Error for SensorFault {}
+
+impl fmt::Display for ActuatorFault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("the motor drive could not be set")
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for ActuatorFault {}
 
 /// The voltage for one control period.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -513,6 +535,10 @@ where
     /// One control period on the board: reads `sensors`, [`ControlLoop::step`]s, applies the
     /// command to `actuator` (0 V after a fault), returns the status. Call it from the timer
     /// interrupt at [`Config::rate_hz`].
+    ///
+    /// If the actuator refuses a command, [`Fault::Actuator`] latches (unless a fault already
+    /// had: the first cause is kept) and 0 V is applied at once, best effort: a drive that
+    /// fails again is left as it is, and the status says why the loop stopped.
     pub fn tick<S: Sensors, A: Actuator<L::T>>(
         &mut self,
         sensors: &mut S,
@@ -525,8 +551,18 @@ where
                 Command::off(Fault::Sensor)
             }
         };
-        actuator.apply(&command);
-        command.status
+        match actuator.apply(&command) {
+            Ok(()) => command.status,
+            Err(ActuatorFault) => {
+                let fault = *self.fault.get_or_insert(Fault::Actuator);
+                let off = Command::off(fault);
+                if command != off {
+                    // Best effort: the status already says the drive failed.
+                    let _ = actuator.apply(&off);
+                }
+                off.status
+            }
+        }
     }
 
     /// Restarts: ζ = 0, rate filters from rest, fault cleared. Call it with the system held

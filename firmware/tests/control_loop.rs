@@ -6,7 +6,8 @@ use std::f64::consts::TAU;
 use idapbc_firmware::systems::uips::{Model, Params};
 use idapbc_firmware::velocity::VelocityFilter;
 use idapbc_firmware::{
-    Actuator, Command, Config, ControlLoop, Counts, Fault, SensorFault, Sensors, Status, StepError,
+    Actuator, ActuatorFault, Command, Config, ControlLoop, Counts, Fault, SensorFault, Sensors,
+    Status, StepError,
 };
 
 type ControlLoopF32 = ControlLoop<Model>;
@@ -175,8 +176,9 @@ impl Sensors for Fixed {
 }
 struct Recorder(Vec<Command<f32>>);
 impl Actuator<f32> for Recorder {
-    fn apply(&mut self, c: &Command<f32>) {
+    fn apply(&mut self, c: &Command<f32>) -> Result<(), ActuatorFault> {
         self.0.push(*c);
+        Ok(())
     }
 }
 

@@ -28,7 +28,9 @@ mod semihost;
 use cortex_m::peripheral::syst::SystClkSource;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::debug;
-use idapbc_firmware::{Actuator, Command, ControlLoop, Counts, Law, SensorFault, Sensors, Status};
+use idapbc_firmware::{
+    Actuator, ActuatorFault, Command, ControlLoop, Counts, Law, SensorFault, Sensors, Status,
+};
 use idapbc_pil_protocol::{
     name_bytes, name_str, Decoded, Hello, Reply, Sample, Setup, SetupHead, SystemInfo, MAX_SYSTEMS,
     SETUP_ACCEPTED, SETUP_REFUSED, SETUP_UNKNOWN_SYSTEM,
@@ -61,8 +63,9 @@ pub struct HostDrive {
 }
 
 impl Actuator<f32> for HostDrive {
-    fn apply(&mut self, c: &Command<f32>) {
+    fn apply(&mut self, c: &Command<f32>) -> Result<(), ActuatorFault> {
         self.last = *c;
+        Ok(())
     }
 }
 

@@ -20,7 +20,8 @@ use idapbc_experiment::{
     SimConfig, Trajectory, Variant,
 };
 use idapbc_firmware::{
-    Actuator, Command, Config, ControlLoop, Counts, Float, Real, SensorFault, Sensors,
+    Actuator, ActuatorFault, Command, Config, ControlLoop, Counts, Float, Real, SensorFault,
+    Sensors,
 };
 use plant::{IntegratorConfig, Method, Sensor};
 
@@ -53,9 +54,10 @@ struct SimDrive {
 }
 
 impl<T: Real> Actuator<T> for SimDrive {
-    fn apply(&mut self, c: &Command<T>) {
+    fn apply(&mut self, c: &Command<T>) -> Result<(), ActuatorFault> {
         self.volts = c.volts.to_f64();
         self.duty = c.duty.to_f64();
+        Ok(())
     }
 }
 

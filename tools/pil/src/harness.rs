@@ -148,6 +148,7 @@ pub fn status_name(code: u8) -> &'static str {
         5 => "sensor fault",
         6 => "count jump",
         7 => "missed sample",
+        8 => "actuator fault",
         _ => "unknown status",
     }
 }
