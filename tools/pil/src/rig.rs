@@ -1,7 +1,7 @@
 //! The rig each system runs on in the processor-in-the-loop harness (each system's plant
 //! family declares it): what the firmware's [`Config`] needs besides the sample rate and the
 //! plant's geometry. The encoders are the
-//! ones the software-in-the-loop tests use (`firmware/tests/sil*.rs`); a scenario's
+//! ones the software-in-the-loop tests use (`firmware/tests/sil.rs`); a scenario's
 //! `[sensor] counts_per_rev` overrides them per coordinate.
 
 use idapbc_firmware::Config;
