@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Install what the Cortex-M4F cross build and the QEMU runs need, when it is missing.
 #
-#   rustc-web, rust-web-src   Debian's rustc 1.96 with its library source: `-Zbuild-std=core`
+#   rustc-web, rust-web-src   Debian's rustc (1.85 here) with its library source: `-Zbuild-std=core`
 #                              for thumbv7em-none-eabihf (the rustup toolchain has no thumb target)
 #   cargo-web                 the cargo of the same release (/usr/bin/cargo)
 #   gcc-arm-none-eabi,        arm-none-eabi-ld links the Rust binaries (rust-lld is not shipped),
