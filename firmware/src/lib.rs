@@ -1,8 +1,9 @@
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
-//! Example firmware for any generated 2-DOF model: the f32 iIDA-PBC on encoder counts, at a
-//! fixed rate, with no heap and no panic. See `docs/firmware.md`.
+//! The firmware core for any generated 2-DOF model: the f32 iIDA-PBC on encoder counts, at a
+//! fixed rate, with no heap and no panic. A board crate depends on it (`examples/board-mps2`
+//! is one) and supplies two traits. See `docs/firmware.md`.
 //!
 //! * [`systems`] holds the standalone files that `idapbc codegen --float f32` writes, one per
 //!   system ([`systems::uips`] for the cart-pole), checked in and kept equal to a fresh
@@ -14,6 +15,8 @@
 //!   the generated model, every error a [`Status`], never a panic.
 //! * A board provides two traits: [`Sensors`] (read the encoders) and [`Actuator`] (apply a
 //!   [`Command`]), and calls [`ControlLoop::tick`] from a timer at [`Config::rate_hz`].
+//!   With the feature `embedded-hal`, `hal::HBridge` is an [`Actuator`] for an H-bridge on an
+//!   embedded-hal 1.0 PWM channel and direction pins.
 //! * Before the law runs, every sample is checked against the previous one: a count that
 //!   moved by more than [`Config::max_rate`] allows is [`Fault::CountJump`], a gap in the
 //!   board's sample sequence ([`Sensors::sequence`]) is [`Fault::MissedSample`].
