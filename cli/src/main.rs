@@ -33,7 +33,7 @@ enum Command {
     /// Run every shipped case study: CSVs, SVG figures and report.md.
     Reproduce(reproduce_cmd::Args),
     /// Tune some gains of a case by a CMA-ES search, each evaluation a simulation.
-    Tune(tune_cmd::Args),
+    Tune(Box<tune_cmd::Args>),
     /// Run a case on plants drawn around the nominal (the controller nominal): robustness.
     Montecarlo(montecarlo_cmd::Args),
 }

@@ -9,6 +9,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use idapbc_experiment::catch::Catch;
 use idapbc_experiment::montecarlo::{self, Ending, McResult, McRun, McSpec};
 use idapbc_experiment::summary::fmt;
 use idapbc_experiment::trajectory::fmt_num;
@@ -40,6 +41,11 @@ pub struct Args {
     /// Replace the scenario's actuator by a preset of its system.
     #[arg(long)]
     pub actuator: Option<String>,
+    /// Also classify each plant as catchable or not, whatever the gains: can the supply's full
+    /// voltage, held in one direction from the start, bring the unactuated coordinate to its
+    /// equilibrium before it leaves its domain (the physical bound, docs/tuning.md)?
+    #[arg(long)]
+    pub catchable: bool,
     #[arg(long, default_value = "out/montecarlo")]
     pub out: PathBuf,
     /// No progress bar.
@@ -70,10 +76,20 @@ fn runs_csv(res: &McResult, q: [&str; 2], state: [&str; 4]) -> String {
     for s in state {
         let _ = write!(o, ",{s}_final");
     }
-    let _ = writeln!(
+    let _ = write!(
         o,
         ",zeta_final,max_abs_v,amplitude_{},amplitude_{},badness",
         q[0], q[1]
+    );
+    let catch = res.catch.is_some();
+    let _ = writeln!(
+        o,
+        "{}",
+        if catch {
+            ",catchable,catch_t,catch_peak"
+        } else {
+            ""
+        }
     );
     for r in &res.runs {
         let _ = write!(o, "{}", r.index);
@@ -88,7 +104,7 @@ fn runs_csv(res: &McResult, q: [&str; 2], state: [&str; 4]) -> String {
         for v in r.finals {
             let _ = write!(o, ",{}", fmt_num(v));
         }
-        let _ = writeln!(
+        let _ = write!(
             o,
             ",{},{},{},{},{}",
             fmt_num(r.zeta),
@@ -97,6 +113,22 @@ fn runs_csv(res: &McResult, q: [&str; 2], state: [&str; 4]) -> String {
             fmt_num(r.amplitude[1]),
             fmt_num(r.badness)
         );
+        // The catch: whether, when and how far from the equilibrium the full voltage took the
+        // unactuated coordinate (empty when not caught or not bounded).
+        match r.catch {
+            Some(Catch::Caught { t, peak, .. }) => {
+                let _ = writeln!(o, ",true,{},{}", fmt_num(t), fmt_num(peak));
+            }
+            Some(c) => {
+                let _ = writeln!(o, ",{},,", c.catchable());
+            }
+            None if catch => {
+                let _ = writeln!(o, ",,,");
+            }
+            None => {
+                let _ = writeln!(o);
+            }
+        }
     }
     o
 }
@@ -107,7 +139,9 @@ pub fn run(args: &Args) -> Result<()> {
     let name = sc.name.clone();
     let v = Variant::new(&name, sc, args.actuator.as_deref())?;
     let case = v.case(args.case)?.clone();
-    let output_dt = args.output_dt.unwrap_or(v.config.output_dt.max(0.01));
+    let output_dt = args
+        .output_dt
+        .unwrap_or_else(|| montecarlo::default_output_dt(&v));
     let spec = McSpec {
         case: args.case,
         spread: args.spread,
@@ -115,6 +149,8 @@ pub fn run(args: &Args) -> Result<()> {
         seed: args.seed,
         keep: args.keep.iter().map(|k| k.trim().to_string()).collect(),
         output_dt: Some(output_dt),
+        catchable: args.catchable,
+        objective: None,
     };
     let bar = if args.quiet {
         ProgressBar::hidden()
@@ -283,6 +319,19 @@ pub fn run(args: &Args) -> Result<()> {
         "\nSettled: each configuration coordinate inside the band of {} of its largest deviation from its final value (the mean over the last {} s) before that last window.\n",
         v.scenario.metrics.settling_band, v.scenario.metrics.steady_state_window
     );
+    if let Some(c) = &res.catch {
+        let catchable = count(&|r| r.catchable() == Some(true));
+        let both = count(&|r| r.stable() && r.catchable() == Some(true));
+        let beyond = count(&|r| r.stable() && r.catchable() == Some(false));
+        let _ = writeln!(
+            md,
+            "**The physical bound.** Stable {} against catchable {} ({catchable} of {n} plants): the case keeps {} of the plants any controller could catch ({both} of {catchable}). Stable runs on plants called not catchable (runs that beat the bound): {beyond}.\n\nA plant is {}. It depends on the plant only, not on the gains (docs/tuning.md).\n",
+            fmt(stable),
+            fmt(catchable as f64 / n as f64),
+            if catchable > 0 { fmt(both as f64 / catchable as f64) } else { "—".into() },
+            c.describe(),
+        );
+    }
     let stats = |x: &[f64]| -> String {
         if x.is_empty() {
             return "—".into();
@@ -371,8 +420,15 @@ pub fn run(args: &Args) -> Result<()> {
     let md_path = out.join("montecarlo.md");
     std::fs::write(&md_path, md).with_context(|| format!("cannot write {}", md_path.display()))?;
 
+    let catchable = match &res.catch {
+        Some(_) => format!(
+            "; catchable {}",
+            fmt(res.fraction(|r| r.catchable() == Some(true)))
+        ),
+        None => String::new(),
+    };
     print_out(&format!(
-        "idapbc montecarlo: {} case {}: {n} runs in {seconds:.2} s; stable {} ({} in the domain); worst run {} ({}); wrote {}, runs.csv, histograms.svg, worst.toml\n",
+        "idapbc montecarlo: {} case {}: {n} runs in {seconds:.2} s; stable {} ({} in the domain{catchable}); worst run {} ({}); wrote {}, runs.csv, histograms.svg, worst.toml\n",
         v.name,
         case.number,
         fmt(stable),

@@ -160,4 +160,127 @@ fn bad_requests_are_named_errors() {
         &["montecarlo", "cs2", "--case", "9", "--runs", "2"],
     ));
     assert!(e.contains("no case 9"), "{e}");
+    let robust = |extra: &[&str]| {
+        let mut a = vec!["tune", "cs1", "--budget", "4", "--robust", "0.2"];
+        a.extend_from_slice(extra);
+        failed(&idapbc(dir.path(), &a))
+    };
+    let e = robust(&["--risk", "median"]);
+    assert!(e.contains("expected mean, worst or cvar:Q"), "{e}");
+    let e = robust(&["--risk", "cvar:1.2"]);
+    assert!(e.contains("Q must be in [0, 1)"), "{e}");
+    let e = robust(&["--check-seed", "1"]);
+    assert!(e.contains("is the search's seed"), "{e}");
+    let e = robust(&["--draws", "0"]);
+    assert!(e.contains("draws must be at least 1"), "{e}");
+}
+
+#[test]
+fn a_20_candidate_robust_tune_reports_the_check_and_its_command_reproduces_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let args = [
+        "tune",
+        "cs1",
+        "--case",
+        "1",
+        "--gains",
+        "k,P,K_v",
+        "--budget",
+        "20",
+        "--seed",
+        "3",
+        "--v-limit",
+        "12",
+        "--robust",
+        "0.2",
+        "--draws",
+        "4",
+        "--check-runs",
+        "8",
+        "--out",
+        "r",
+        "--quiet",
+    ];
+    let out = ok(&idapbc(dir.path(), &args));
+    assert!(out.contains("robust evaluations in"), "{out}");
+    assert!(out.contains("nominal search: "), "{out}");
+    let md = std::fs::read_to_string(dir.path().join("r/tune.md")).unwrap();
+    for want in [
+        "**Robust objective.** the mean of J over the draws, J on each of 4 plants",
+        "**On the nominal plant:**",
+        "Nominal performance lost against the nominal winner",
+        "**On a fresh Monte Carlo:** 8 plants, every physical parameter within ±20.00 % of nominal, seed 4 (the search used seed 3)",
+        "| run | stable | catchable | stable / catchable | stable, not catchable | median J | 95th percentile J |",
+        "| robust |",
+        "| nominal winner |",
+        "| baseline |",
+    ] {
+        assert!(md.contains(want), "tune.md lacks {want}:\n{md}");
+    }
+    // tuned.toml: the robust winner, the nominal winner, the baseline; its first line is the
+    // command with the spread, the draws, the risk and the seed.
+    let toml = std::fs::read_to_string(dir.path().join("r/tuned.toml")).unwrap();
+    let first = toml.lines().next().unwrap();
+    let command = first
+        .strip_prefix("# Written by `")
+        .and_then(|l| l.split('`').next())
+        .unwrap();
+    assert!(
+        command.contains("--seed 3") && command.contains("--robust 0.2 --draws 4 --risk mean"),
+        "{command}"
+    );
+    let sim = ok(&idapbc(
+        dir.path(),
+        &["simulate", "r/tuned.toml", "--out", "s", "--format", "json"],
+    ));
+    let json: serde_json::Value = serde_json::from_str(&sim).unwrap();
+    let cases = json["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 3);
+    assert!(cases[0]["label"]
+        .as_str()
+        .unwrap()
+        .starts_with("robust-tuned: k="));
+    assert!(cases[1]["label"]
+        .as_str()
+        .unwrap()
+        .starts_with("nominal-tuned: k="));
+    assert_eq!(cases[2]["gains"]["k"], 1.0);
+    // The recorded command reproduces the search.
+    let mut again: Vec<&str> = command.split_whitespace().skip(1).collect();
+    again.extend(["--check-runs", "8", "--out", "r2", "--quiet"]);
+    ok(&idapbc(dir.path(), &again));
+    let toml2 = std::fs::read_to_string(dir.path().join("r2/tuned.toml")).unwrap();
+    assert_eq!(toml, toml2);
+}
+
+#[test]
+fn montecarlo_classifies_the_plants_by_the_catch_test() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = ok(&idapbc(
+        dir.path(),
+        &[
+            "montecarlo",
+            "cs2",
+            "--case",
+            "6",
+            "--runs",
+            "10",
+            "--catchable",
+            "--out",
+            "m",
+            "--quiet",
+        ],
+    ));
+    // CS2's actuator is ideal: no supply, every plant catchable.
+    assert!(out.contains("catchable 1.000"), "{out}");
+    let csv = std::fs::read_to_string(dir.path().join("m/runs.csv")).unwrap();
+    assert!(csv
+        .lines()
+        .next()
+        .unwrap()
+        .ends_with(",badness,catchable,catch_t,catch_peak"));
+    assert!(csv.lines().skip(1).all(|l| l.ends_with(",true,,")), "{csv}");
+    let md = std::fs::read_to_string(dir.path().join("m/montecarlo.md")).unwrap();
+    assert!(md.contains("**The physical bound.** Stable"), "{md}");
+    assert!(md.contains("the actuator does not saturate"), "{md}");
 }

@@ -9,13 +9,18 @@
 //! * [`run`]: finding scenarios (the shipped ones are embedded), running cases in parallel.
 //! * [`trajectory`], [`metrics`], [`summary`]: the rows, the paper's metrics and the rest.
 //! * [`tune`]: a CMA-ES search over a case's gains, each evaluation a simulation.
-//! * [`montecarlo`]: the case on plants drawn around the nominal, the controller nominal.
+//! * [`montecarlo`]: the case on plants drawn around the nominal ([`draws`]), the controller
+//!   nominal; [`catch`]: the gain-free test of whether a drawn plant can be caught at all.
+//! * [`robust`]: the tuner's robust objective, a risk measure over drawn plants.
 //!
 //! The command line (`idapbc`) only parses arguments, prints and writes files on top of this.
 
+pub mod catch;
+pub mod draws;
 pub mod law;
 pub mod metrics;
 pub mod montecarlo;
+pub mod robust;
 pub mod run;
 pub mod scenario;
 pub mod sim;

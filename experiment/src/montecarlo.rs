@@ -1,20 +1,22 @@
 //! Robustness under parameter spread: every physical parameter of the simulated plant drawn
-//! uniformly within ±spread of its nominal value, the controller kept on the nominal values
-//! (its model is the design's, the plant is not). Each run is the scenario's case with that
-//! plant; runs go in parallel, and each run's draw depends only on the seed and its index, so
-//! the result is the same whatever order rayon runs them in.
-
-use std::sync::Arc;
+//! uniformly within ±spread of its nominal value ([`crate::draws`]), the controller kept on the
+//! nominal values (its model is the design's, the plant is not). Each run is the scenario's
+//! case with that plant; runs go in parallel, and each run's draw depends only on the seed and
+//! its index, so the result is the same whatever order rayon runs them in. Optionally each
+//! plant is also classified by the gain-free catch test ([`crate::catch`]), and each run scored
+//! by a tuner's objective.
 
 use anyhow::{anyhow, bail, Context, Result};
 use rayon::prelude::*;
 
+use crate::catch::{Catch, CatchTest};
+use crate::draws::DrawSpec;
 use crate::run::{run_case, Variant};
 use crate::scenario::{Case, Scenario};
 use crate::sim::SimError;
 use crate::summary;
 use crate::trajectory::Trajectory;
-use crate::tune::{self, FAIL_COST, SETTLE_PENALTY};
+use crate::tune::{self, Objective, Targets, FAIL_COST, SETTLE_PENALTY};
 
 /// What to draw and run.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,6 +31,42 @@ pub struct McSpec {
     /// The output grid of each run (coarser is faster; the settling test uses it); `None`:
     /// the scenario's.
     pub output_dt: Option<f64>,
+    /// Classify each plant by the catch test (the physical bound).
+    pub catchable: bool,
+    /// Score each run by this objective too (the tuner's, [`tune::score_run`]).
+    pub objective: Option<Objective>,
+}
+
+impl McSpec {
+    /// `runs` runs of `case`, every parameter drawn within ±`spread`, on the scenario's grid,
+    /// nothing kept, no catch test, no objective.
+    pub fn new(case: u32, spread: f64, runs: usize, seed: u64) -> Self {
+        Self {
+            case,
+            spread,
+            runs,
+            seed,
+            keep: Vec::new(),
+            output_dt: None,
+            catchable: false,
+            objective: None,
+        }
+    }
+
+    /// The plants' draws.
+    pub fn draws(&self) -> DrawSpec {
+        DrawSpec {
+            spread: self.spread,
+            seed: self.seed,
+            keep: self.keep.clone(),
+        }
+    }
+}
+
+/// The Monte Carlo's default output grid: the scenario's, or 10 ms if that is finer (the
+/// settling test needs no finer grid, and the runs are several times faster).
+pub fn default_output_dt(v: &Variant) -> f64 {
+    v.config.output_dt.max(0.01)
 }
 
 /// How a run ended.
@@ -61,6 +99,10 @@ pub struct McRun {
     /// The tuner's ITAE objective about q* plus its penalties: how bad the run is (the worst
     /// run is the one that maximises it).
     pub badness: f64,
+    /// The catch test's outcome for the plant ([`McSpec::catchable`]), gain-free.
+    pub catch: Option<Catch>,
+    /// The run's score by [`McSpec::objective`].
+    pub cost: Option<f64>,
 }
 
 impl McRun {
@@ -76,6 +118,10 @@ impl McRun {
     pub fn in_domain(&self) -> bool {
         matches!(self.ending, Ending::Completed { .. })
     }
+    /// Whether the plant passed the catch test (`None`: not tested).
+    pub fn catchable(&self) -> Option<bool> {
+        self.catch.map(|c| c.catchable())
+    }
 }
 
 /// Every run, and what the nominal design predicts.
@@ -88,6 +134,8 @@ pub struct McResult {
     pub q_final: [f64; 2],
     /// The drawn parameters' names and nominal values.
     pub nominal: Vec<(String, f64)>,
+    /// The catch test, if the plants were classified.
+    pub catch: Option<CatchTest>,
 }
 
 impl McResult {
@@ -140,27 +188,16 @@ impl McResult {
     }
 }
 
-/// The draw of run `index`, parameter `k`: uniform in [−1, 1], from the seed alone.
-fn draw(seed: u64, index: usize, k: usize) -> f64 {
-    let mut s = seed
-        ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        ^ (k as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
-    2.0 * tune::uniform(&mut s) - 1.0
-}
-
 fn completed(v: &Variant, traj: &Trajectory, q_star: [f64; 2]) -> Result<McRun> {
     let m = &v.scenario.metrics;
     let t = &traj.t;
-    let q = traj.q_names();
-    let mut settled = [false; 2];
+    let settled = settled(v, traj)?;
     let mut amplitude = [0.0; 2];
     let window = m.oscillation_window.unwrap_or(m.steady_state_window);
-    for (i, n) in q.iter().enumerate() {
+    for (i, n) in traj.q_names().iter().enumerate() {
         let y = traj
             .column(n)
             .ok_or_else(|| anyhow!("internal: no column {n}"))?;
-        let fin = crate::metrics::steady_state(t, y, m.steady_state_window)?;
-        settled[i] = tune::settling_to(t, y, fin, m.settling_band, m.steady_state_window).is_some();
         amplitude[i] = crate::metrics::oscillation_amplitude(t, y, window)?;
     }
     let last = traj.len() - 1;
@@ -181,6 +218,8 @@ fn completed(v: &Variant, traj: &Trajectory, q_star: [f64; 2]) -> Result<McRun> 
         max_abs_v,
         amplitude,
         badness: criterion + SETTLE_PENALTY * unsettled as f64 / 2.0,
+        catch: None,
+        cost: None,
     })
 }
 
@@ -209,26 +248,32 @@ fn failed(v: &Variant, e: &anyhow::Error) -> McRun {
         max_abs_v: f64::NAN,
         amplitude: [f64::NAN; 2],
         badness: FAIL_COST + (1.0 - done).clamp(0.0, 1.0),
+        catch: None,
+        cost: None,
     }
 }
 
-/// The plant spec of a run: the scenario's, every drawn parameter as an override.
-pub fn perturbed_spec(v: &Variant, params: &[(String, f64, f64)]) -> plant::PlantSpec {
-    let mut spec = v.scenario.plant.clone();
-    for (n, val, _) in params {
-        spec.overrides.insert(n.clone(), *val);
+/// Whether each configuration coordinate of a completed run settles: into the band of the
+/// scenario's `settling_band` of its largest deviation from its own final value (the mean over
+/// the last `steady_state_window`), before that window.
+pub fn settled(v: &Variant, traj: &Trajectory) -> Result<[bool; 2]> {
+    let m = &v.scenario.metrics;
+    let t = &traj.t;
+    let mut settled = [false; 2];
+    for (i, n) in traj.q_names().iter().enumerate() {
+        let y = traj
+            .column(n)
+            .ok_or_else(|| anyhow!("internal: no column {n}"))?;
+        let fin = crate::metrics::steady_state(t, y, m.steady_state_window)?;
+        settled[i] = tune::settling_to(t, y, fin, m.settling_band, m.steady_state_window).is_some();
     }
-    spec
+    Ok(settled)
 }
 
 /// Runs the Monte Carlo; `done()` after each run (from rayon's threads).
 pub fn montecarlo(v: &Variant, spec: &McSpec, done: &(dyn Fn() + Sync)) -> Result<McResult> {
-    if !(spec.spread.is_finite() && spec.spread >= 0.0 && spec.spread < 1.0) {
-        bail!(
-            "spread {} must be in [0, 1): a parameter must keep its sign",
-            spec.spread
-        );
-    }
+    let draws = spec.draws();
+    draws.nominal(v)?;
     if spec.runs == 0 {
         bail!("runs must be at least 1");
     }
@@ -240,25 +285,7 @@ pub fn montecarlo(v: &Variant, spec: &McSpec, done: &(dyn Fn() + Sync)) -> Resul
             .validate()
             .with_context(|| format!("output_dt {dt}"))?;
     }
-    let nominal_all = base.config.plant.params();
-    for k in &spec.keep {
-        if !nominal_all.iter().any(|(n, _)| n == k) {
-            bail!(
-                "keep {k:?}: not a physical parameter of the {} plant ({})",
-                v.system.name,
-                nominal_all
-                    .iter()
-                    .map(|(n, _)| *n)
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            );
-        }
-    }
-    let nominal: Vec<(String, f64)> = nominal_all
-        .iter()
-        .filter(|(n, _)| !spec.keep.iter().any(|k| k == n))
-        .map(|(n, x)| (n.to_string(), *x))
-        .collect();
+    let nominal = draws.nominal(&base)?;
     // The controller: nominal parameters, the scenario's [controller] settings.
     let params = base.params(&case)?;
     let config = base.scenario.controller.config();
@@ -269,41 +296,56 @@ pub fn montecarlo(v: &Variant, spec: &McSpec, done: &(dyn Fn() + Sync)) -> Resul
         .map(|d| summary::predictions_of(&base, &case, d))
         .transpose()?
         .and_then(|p| p.zeta);
+    let catch = spec
+        .catchable
+        .then(|| CatchTest::new(&base, &case))
+        .transpose()?;
+    let targets = spec
+        .objective
+        .as_ref()
+        .map(|o| -> Result<_> {
+            o.validate(&base)?;
+            Targets::of(&base, &case)
+        })
+        .transpose()?;
     let runs: Vec<McRun> = (0..spec.runs)
         .into_par_iter()
-        .map(|index| {
-            let drawn: Vec<(String, f64, f64)> = nominal
-                .iter()
-                .enumerate()
-                .map(|(k, (n, x))| {
-                    let u = draw(spec.seed, index, k);
-                    (n.clone(), x * (1.0 + spec.spread * u), u)
-                })
-                .collect();
-            let plant = (base.system.plant.build)(&perturbed_spec(&base, &drawn));
-            let result = plant
+        .map(|index| -> Result<McRun> {
+            let drawn = draws.plant(&base, &nominal, index);
+            let result = drawn
+                .plant
+                .clone()
                 .map_err(anyhow::Error::from)
                 .and_then(|p| {
                     let mut cfg = base.config.clone();
-                    cfg.plant = Arc::from(p);
+                    cfg.plant = p;
                     run_case(base.system, &cfg, &params, config)
-                })
-                .and_then(|traj| completed(&base, &traj, q_star));
-            let mut run = match result {
+                });
+            let cost = match (&spec.objective, &targets) {
+                (Some(o), Some(t)) => Some(tune::score_run(o, &base, t, &result)?.cost),
+                _ => None,
+            };
+            let mut run = match result.and_then(|traj| completed(&base, &traj, q_star)) {
                 Ok(r) => r,
                 Err(e) => failed(&base, &e),
             };
             run.index = index;
-            run.params = drawn;
+            run.catch = catch.as_ref().map(|c| match &drawn.plant {
+                Ok(p) => c.run(&**p),
+                Err(_) => Catch::NotCaught { left: [None; 2] },
+            });
+            run.cost = cost;
+            run.params = drawn.params;
             done();
-            run
+            Ok(run)
         })
-        .collect();
+        .collect::<Result<_>>()?;
     Ok(McResult {
         runs,
         zeta_star,
         q_final,
         nominal,
+        catch,
     })
 }
 
@@ -316,7 +358,7 @@ pub fn replay_scenario(v: &Variant, case: &Case, run: &McRun, notes: String) -> 
         v.scenario.description, case.number, run.index
     );
     sc.notes = notes;
-    sc.plant = perturbed_spec(v, &run.params);
+    sc.plant = crate::draws::perturbed_spec(v, &run.params);
     // The controller keeps the nominal model.
     if sc.controller.model.is_none() {
         sc.controller.model = Some(v.scenario.plant.clone());

@@ -10,13 +10,14 @@
 //! response can score better; they are reported beside it.
 
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use anyhow::{anyhow, bail, Result};
 use cmaes::{CMAESOptions, DVector};
 use idapbc_codegen::ir::{Constraint, ParamKind};
 
+use crate::robust::{RobustEval, RobustScore, RobustSpec};
 use crate::run::{run_variant_case, Variant};
 use crate::scenario::Case;
 use crate::summary::{self, CaseSummary};
@@ -305,10 +306,45 @@ pub(crate) fn criterion(
     Ok(num / den)
 }
 
-/// Scores one case of a variant (a full simulation). Never fails for a bad response: a failed
-/// run is a score; an error is an internal problem (a missing column, a bad metric window).
-pub fn score(obj: &Objective, v: &Variant, case: &Case) -> Result<(Score, Option<CaseSummary>)> {
-    let traj = match run_variant_case(v, case) {
+/// What a case's response is scored against: q* (the criterion's zero) and the predicted final
+/// values (settling, overshoot). Both are the nominal design's, so they depend on the case and
+/// the controller's model only, never on the simulated plant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Targets {
+    pub q_star: [f64; 2],
+    pub finals: [f64; 2],
+}
+
+impl Targets {
+    pub fn of(v: &Variant, case: &Case) -> Result<Self> {
+        Ok(Self {
+            q_star: summary::q_star(v, case)?,
+            finals: final_values(v, case)?,
+        })
+    }
+}
+
+/// The score of a run that failed at the fraction `done` of T, with its cause.
+fn failed_score(done: f64, why: String) -> Score {
+    Score {
+        cost: FAIL_COST + (1.0 - done).clamp(0.0, 1.0),
+        criterion: f64::INFINITY,
+        settling: vec![None; 2],
+        overshoot: vec![f64::INFINITY; 2],
+        max_abs_v: f64::INFINITY,
+        failure: Some(why),
+    }
+}
+
+/// Scores a run of a case: a failed simulation is a failed score; an error is an internal
+/// problem (a missing column, a bad metric window).
+pub fn score_run(
+    obj: &Objective,
+    v: &Variant,
+    targets: &Targets,
+    run: &Result<Trajectory>,
+) -> Result<Score> {
+    let traj = match run {
         Ok(t) => t,
         Err(e) => {
             let done = e
@@ -316,23 +352,10 @@ pub fn score(obj: &Objective, v: &Variant, case: &Case) -> Result<(Score, Option
                 .and_then(SimError::time)
                 .map(|t| t / v.config.duration)
                 .unwrap_or(0.0);
-            return Ok((
-                Score {
-                    cost: FAIL_COST + (1.0 - done).clamp(0.0, 1.0),
-                    criterion: f64::INFINITY,
-                    settling: vec![None; 2],
-                    overshoot: vec![f64::INFINITY; 2],
-                    max_abs_v: f64::INFINITY,
-                    failure: Some(format!("{e:#}")),
-                },
-                None,
-            ));
+            return Ok(failed_score(done, format!("{e:#}")));
         }
     };
-    let s = summary::summarize(v, case, &traj, None, None)?;
-    let q_star = summary::q_star(v, case)?;
-    let target = final_values(v, case)?;
-    let c = criterion(obj, v, &traj, q_star)?;
+    let c = criterion(obj, v, traj, targets.q_star)?;
     let m = &v.scenario.metrics;
     let q = traj.q_names();
     let mut settling = Vec::new();
@@ -342,14 +365,15 @@ pub fn score(obj: &Objective, v: &Variant, case: &Case) -> Result<(Score, Option
         let y = traj
             .column(n)
             .ok_or_else(|| anyhow!("internal: no column {n}"))?;
+        let target = targets.finals[i];
         settling.push(settling_to(
             &traj.t,
             y,
-            target[i],
+            target,
             m.settling_band,
             m.steady_state_window,
         ));
-        let os = metrics::overshoot(y, target[i]).ok();
+        let os = metrics::overshoot(y, target).ok();
         overshoot.push(os.map(|o| o.absolute).unwrap_or(0.0));
         if let Some(w) = obj.overshoot.get(*n) {
             cost += w * os.map(|o| o.fraction).unwrap_or(0.0);
@@ -365,22 +389,36 @@ pub fn score(obj: &Objective, v: &Variant, case: &Case) -> Result<(Score, Option
             .fold(0.0, f64::max);
         cost += obj.settling * ts / big_t;
     }
+    let max_abs_v = traj
+        .column("v")
+        .ok_or_else(|| anyhow!("internal: no column v"))?
+        .iter()
+        .fold(0.0f64, |m, x| m.max(x.abs()));
     if let Some(l) = obj.v_limit {
-        if s.max_abs_v > l {
-            cost += VOLTAGE_PENALTY + (s.max_abs_v - l) / l;
+        if max_abs_v > l {
+            cost += VOLTAGE_PENALTY + (max_abs_v - l) / l;
         }
     }
-    Ok((
-        Score {
-            cost,
-            criterion: c,
-            settling,
-            overshoot,
-            max_abs_v: s.max_abs_v,
-            failure: None,
-        },
-        Some(s),
-    ))
+    Ok(Score {
+        cost,
+        criterion: c,
+        settling,
+        overshoot,
+        max_abs_v,
+        failure: None,
+    })
+}
+
+/// Scores one case of a variant (a full simulation). Never fails for a bad response: a failed
+/// run is a score; an error is an internal problem (a missing column, a bad metric window).
+pub fn score(obj: &Objective, v: &Variant, case: &Case) -> Result<(Score, Option<CaseSummary>)> {
+    let run = run_variant_case(v, case);
+    let summary = match &run {
+        Ok(traj) => Some(summary::summarize(v, case, traj, None, None)?),
+        Err(_) => None,
+    };
+    let s = score_run(obj, v, &Targets::of(v, case)?, &run)?;
+    Ok((s, summary))
 }
 
 /// One tuned gain: its search interval and how it is searched.
@@ -437,6 +475,9 @@ pub struct TuneSpec {
     /// chattering loop, scores as failed); default [`default_max_steps`].
     pub max_steps: Option<u64>,
     pub objective: Objective,
+    /// Score each candidate on drawn plants instead of the nominal one ([`crate::robust`]);
+    /// the draws are the seed's.
+    pub robust: Option<RobustSpec>,
 }
 
 impl TuneSpec {
@@ -452,6 +493,7 @@ impl TuneSpec {
             population: None,
             max_steps: None,
             objective: Objective::default(),
+            robust: None,
         }
     }
 }
@@ -653,12 +695,40 @@ pub struct TuneResult {
     pub dims: Vec<Dimension>,
     /// The best gains, by name, in `dims` order.
     pub best: Vec<(String, f64)>,
+    /// The best and the start gains on the nominal plant (the scenario's grid and step cap).
     pub best_score: Score,
     pub start_score: Score,
+    /// Candidates evaluated.
     pub evals: usize,
     /// CMA-ES runs (1 + restarts).
     pub runs: usize,
+    /// The best score (robust when the search is) against candidates evaluated.
     pub history: Vec<HistoryPoint>,
+    /// What a robust search adds.
+    pub robust: Option<RobustOutcome>,
+}
+
+/// The robust scores of the best and the start gains (every draw run), and the search's work.
+#[derive(Debug, Clone)]
+pub struct RobustOutcome {
+    pub best: RobustScore,
+    pub start: RobustScore,
+    /// Simulations run (draws of all candidates).
+    pub sims: usize,
+    /// Candidates abandoned before their last batch.
+    pub abandoned: usize,
+    /// The grid and the step budget of each draw's run.
+    pub output_dt: f64,
+    pub max_steps: u64,
+}
+
+/// Where the search is, after each candidate (for a progress bar).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// The best score so far.
+    pub best: f64,
+    /// A robust search: the fraction of the best candidate's draws that are stable.
+    pub stable: Option<f64>,
 }
 
 /// splitmix64: the restart points' uniform numbers (the search itself uses the crate's RNG).
@@ -684,10 +754,19 @@ pub fn default_max_steps(v: &Variant) -> u64 {
     (10.0 * (rows + samples)).ceil().min(u64::MAX as f64) as u64
 }
 
-/// Runs the search. `on_eval(best_so_far)` is called after every simulation (from rayon's
-/// threads; for a progress bar).
-pub fn tune(v: &Variant, spec: &TuneSpec, on_eval: &(dyn Fn(f64) + Sync)) -> Result<TuneResult> {
+/// Runs the search. `on_eval` is called after every candidate (from rayon's threads; for a
+/// progress bar).
+pub fn tune(
+    v: &Variant,
+    spec: &TuneSpec,
+    on_eval: &(dyn Fn(&Progress) + Sync),
+) -> Result<TuneResult> {
     spec.objective.validate(v)?;
+    let robust = spec
+        .robust
+        .as_ref()
+        .map(|r| RobustEval::new(v, r, spec.seed, spec.max_steps))
+        .transpose()?;
     let mut capped = v.clone();
     let cap = spec.max_steps.unwrap_or_else(|| default_max_steps(v));
     if cap == 0 {
@@ -736,29 +815,60 @@ pub fn tune(v: &Variant, spec: &TuneSpec, on_eval: &(dyn Fn(f64) + Sync)) -> Res
             })
             .sum()
     };
+    // One candidate's cost, and its stable fraction when robust; `incumbent` is the best
+    // score before its generation (for abandoning a robust candidate).
+    let sims = AtomicUsize::new(0);
+    let abandoned = AtomicUsize::new(0);
+    let cost_of = |c: &Case, incumbent: f64| -> Result<(f64, Option<f64>)> {
+        match &robust {
+            Some(r) => {
+                let s = r.score(&spec.objective, c, incumbent)?;
+                sims.fetch_add(s.draws.len(), Ordering::Relaxed);
+                if s.abandoned {
+                    abandoned.fetch_add(1, Ordering::Relaxed);
+                }
+                Ok((s.cost, Some(s.stable_fraction())))
+            }
+            None => {
+                sims.fetch_add(1, Ordering::Relaxed);
+                Ok((score(&spec.objective, v, c)?.0.cost, None))
+            }
+        }
+    };
     let evals = AtomicUsize::new(0);
-    let best_seen = Mutex::new(f64::INFINITY);
+    let incumbent = AtomicU64::new(f64::INFINITY.to_bits());
+    let best_seen = Mutex::new((f64::INFINITY, None::<f64>));
     let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    let report = |cost: f64, stable: Option<f64>| {
+        let p = {
+            let mut b = best_seen.lock().unwrap_or_else(|p| p.into_inner());
+            if cost < b.0 {
+                *b = (cost, stable);
+            }
+            Progress {
+                best: b.0,
+                stable: b.1,
+            }
+        };
+        on_eval(&p);
+    };
     let evaluate = |x: &[f64]| -> f64 {
         let gains = gains_of(x);
         let c = with_gains(&case, &gains, &spec.ties, String::new());
-        let cost = match score(&spec.objective, v, &c) {
-            Ok((s, _)) => s.cost + outside(x),
+        let penalty = outside(x);
+        let bound = f64::from_bits(incumbent.load(Ordering::Relaxed)) - penalty;
+        let (cost, stable) = match cost_of(&c, bound) {
+            Ok((cost, stable)) => (cost + penalty, stable),
             Err(e) => {
                 failure
                     .lock()
                     .unwrap_or_else(|p| p.into_inner())
                     .get_or_insert(e);
-                f64::INFINITY
+                (f64::INFINITY, None)
             }
         };
         evals.fetch_add(1, Ordering::Relaxed);
-        let best = {
-            let mut b = best_seen.lock().unwrap_or_else(|p| p.into_inner());
-            *b = b.min(cost);
-            *b
-        };
-        on_eval(best);
+        report(cost, stable);
         // cmaes rejects NaN only; an internal error is +inf (the search moves away) and is
         // reported after the run.
         cost
@@ -767,9 +877,24 @@ pub fn tune(v: &Variant, spec: &TuneSpec, on_eval: &(dyn Fn(f64) + Sync)) -> Res
     let x0: Vec<f64> = dims.iter().map(|d| d.to_search(d.start)).collect();
     let start_case = with_gains(&case, &gains_of(&x0), &spec.ties, String::new());
     let (start_score, _) = score(&spec.objective, v, &start_case)?;
+    let start_robust = robust
+        .as_ref()
+        .map(|r| r.score(&spec.objective, &start_case, f64::INFINITY))
+        .transpose()?;
     evals.fetch_add(1, Ordering::Relaxed);
+    sims.fetch_add(
+        start_robust.as_ref().map(|s| s.draws.len()).unwrap_or(1),
+        Ordering::Relaxed,
+    );
     let mut best_x = x0.clone();
-    let mut best_cost = start_score.cost;
+    let mut best_cost = start_robust
+        .as_ref()
+        .map(|s| s.cost)
+        .unwrap_or(start_score.cost);
+    report(
+        best_cost,
+        start_robust.as_ref().map(|s| s.stable_fraction()),
+    );
     let mut history = vec![HistoryPoint {
         evals: 1,
         best: best_cost,
@@ -808,6 +933,7 @@ pub fn tune(v: &Variant, spec: &TuneSpec, on_eval: &(dyn Fn(f64) + Sync)) -> Res
             .map_err(|e| anyhow!("CMA-ES options: {e:?}"))?;
         runs += 1;
         loop {
+            incumbent.store(best_cost.to_bits(), Ordering::Relaxed);
             let stop = cma.next_parallel();
             if let Some(b) = cma.overall_best_individual() {
                 if b.value < best_cost {
@@ -838,6 +964,17 @@ pub fn tune(v: &Variant, spec: &TuneSpec, on_eval: &(dyn Fn(f64) + Sync)) -> Res
     let best = gains_of(&best_x);
     let best_case = with_gains(&case, &best, &spec.ties, String::new());
     let (best_score, _) = score(&spec.objective, v, &best_case)?;
+    let robust = match (robust, start_robust) {
+        (Some(r), Some(start)) => Some(RobustOutcome {
+            best: r.score(&spec.objective, &best_case, f64::INFINITY)?,
+            start,
+            sims: sims.load(Ordering::Relaxed),
+            abandoned: abandoned.load(Ordering::Relaxed),
+            output_dt: r.base.config.output_dt,
+            max_steps: r.base.config.integrator.max_steps,
+        }),
+        _ => None,
+    };
     Ok(TuneResult {
         dims,
         best,
@@ -846,5 +983,6 @@ pub fn tune(v: &Variant, spec: &TuneSpec, on_eval: &(dyn Fn(f64) + Sync)) -> Res
         evals: evals.load(Ordering::Relaxed),
         runs,
         history,
+        robust,
     })
 }

@@ -1,7 +1,9 @@
 //! `tune` and `montecarlo` on short budgets: each does what it says, is deterministic for a
 //! seed, and refuses bad requests by name.
 
+use idapbc_experiment::catch::{Catch, CatchTest};
 use idapbc_experiment::montecarlo::{self, Ending, McSpec};
+use idapbc_experiment::robust::{Risk, RobustEval, RobustSpec, BATCH};
 use idapbc_experiment::tune::{self, Criterion, Objective, TuneSpec};
 use idapbc_experiment::{load_scenario, run_variant_case, Scenario, Variant};
 
@@ -168,12 +170,9 @@ fn default_gains_are_the_ones_the_voltage_depends_on() {
 fn cs2_mc(runs: usize, spread: f64) -> (Variant, McSpec) {
     let v = variant("cs2");
     let spec = McSpec {
-        case: 5,
-        spread,
-        runs,
-        seed: 3,
         keep: vec!["g".into()],
         output_dt: Some(0.01),
+        ..McSpec::new(5, spread, runs, 3)
     };
     (v, spec)
 }
@@ -270,4 +269,183 @@ fn monte_carlo_requests_are_refused_by_name() {
     assert!(err(&|s| s.keep = vec!["gravity".into()]).contains("not a physical parameter"));
     assert!(err(&|s| s.case = 9).contains("no case 9"));
     assert!(err(&|s| s.output_dt = Some(0.007)).contains("output_dt"));
+}
+
+fn robust_spec(budget: usize, seed: u64) -> TuneSpec {
+    let mut s = cs1_spec(budget);
+    s.seed = seed;
+    s.robust = Some(RobustSpec {
+        spread: 0.2,
+        draws: 4,
+        risk: Risk::Mean,
+        keep: Vec::new(),
+    });
+    s
+}
+
+#[test]
+fn a_20_candidate_robust_tune_repeats_for_a_seed_on_the_monte_carlo_s_draws() {
+    let v = variant("cs1");
+    let spec = robust_spec(20, 7);
+    let a = tune::tune(&v, &spec, &|_| {}).unwrap();
+    let b = tune::tune(&v, &spec, &|_| {}).unwrap();
+    let (ra, rb) = (a.robust.as_ref().unwrap(), b.robust.as_ref().unwrap());
+    assert!(a.evals <= 20, "{} candidates", a.evals);
+    assert_eq!(a.best, b.best, "same seed, different result");
+    assert_eq!(ra.best, rb.best);
+    assert_eq!((ra.sims, ra.abandoned), (rb.sims, rb.abandoned));
+    let hist = |r: &tune::TuneResult| -> Vec<(usize, u64)> {
+        r.history
+            .iter()
+            .map(|h| (h.evals, h.best.to_bits()))
+            .collect()
+    };
+    assert_eq!(hist(&a), hist(&b));
+    // The history is the robust score: a non-increasing staircase from the start's to the
+    // best's, which is the mean of its draws' objectives.
+    assert_eq!(a.history[0].best, ra.start.cost);
+    assert!(a.history.windows(2).all(|w| w[1].best <= w[0].best));
+    assert!(ra.best.cost <= ra.start.cost);
+    assert!(!ra.best.abandoned && ra.best.draws.len() == 4);
+    let costs: Vec<f64> = ra.best.draws.iter().map(|d| d.cost).collect();
+    assert_eq!(ra.best.cost, Risk::Mean.of(&costs));
+    // The draws are the Monte Carlo's of the tune's seed: the same plants, the same runs, and
+    // each draw's cost is the objective of that Monte Carlo run.
+    let case = tune::with_gains(v.case(1).unwrap(), &a.best, &[], "best".into());
+    let mut mv = v.clone();
+    mv.scenario.cases = vec![case];
+    mv.scenario.cases[0].number = 1;
+    let mc = McSpec {
+        output_dt: Some(montecarlo::default_output_dt(&v)),
+        objective: Some(spec.objective.clone()),
+        ..McSpec::new(1, 0.2, 4, 7)
+    };
+    let res = montecarlo::montecarlo(&mv, &mc, &|| {}).unwrap();
+    for (d, r) in ra.best.draws.iter().zip(&res.runs) {
+        assert_eq!(d.index, r.index);
+        assert_eq!(
+            d.cost.to_bits(),
+            r.cost.unwrap().to_bits(),
+            "draw {}",
+            d.index
+        );
+        assert_eq!(d.stable, r.stable());
+    }
+    // Another seed draws other plants and searches differently.
+    let c = tune::tune(&v, &robust_spec(20, 8), &|_| {}).unwrap();
+    assert_ne!(c.robust.unwrap().start.cost, ra.start.cost);
+}
+
+#[test]
+fn a_candidate_is_abandoned_after_a_batch_only_when_it_cannot_beat_the_incumbent() {
+    let v = variant("cs1");
+    let spec = RobustSpec {
+        spread: 0.2,
+        draws: BATCH + 2,
+        risk: Risk::Mean,
+        keep: Vec::new(),
+    };
+    let r = RobustEval::new(&v, &spec, 5, None).unwrap();
+    assert_eq!(r.plants().len(), BATCH + 2);
+    let case = v.case(4).unwrap();
+    let obj = Objective::default();
+    let all = r.score(&obj, case, f64::INFINITY).unwrap();
+    assert!(!all.abandoned);
+    assert_eq!(all.draws.len(), BATCH + 2);
+    // Above the incumbent after the first batch even with the rest at 0: abandoned there,
+    // scored by the risk of the draws it ran, which is above the incumbent too.
+    let costs: Vec<f64> = all.draws.iter().map(|d| d.cost).collect();
+    let bound = Risk::Mean.lower_bound(&costs[..BATCH], BATCH + 2);
+    let cut = r.score(&obj, case, 0.99 * bound).unwrap();
+    assert!(cut.abandoned);
+    assert_eq!(cut.draws, all.draws[..BATCH]);
+    assert_eq!(cut.cost, Risk::Mean.of(&costs[..BATCH]));
+    assert!(cut.cost > 0.99 * bound);
+    // An incumbent it might still beat: every draw runs.
+    let kept = r.score(&obj, case, 1.01 * bound).unwrap();
+    assert_eq!(kept, all);
+    // Requests refused by name.
+    let bad = |f: &dyn Fn(&mut RobustSpec)| {
+        let mut s = spec.clone();
+        f(&mut s);
+        format!("{:#}", RobustEval::new(&v, &s, 5, None).unwrap_err())
+    };
+    assert!(bad(&|s| s.draws = 0).contains("draws"));
+    assert!(bad(&|s| s.spread = 1.5).contains("spread"));
+    assert!(bad(&|s| s.risk = Risk::Cvar(1.0)).contains("[0, 1)"));
+    assert!(bad(&|s| s.keep = vec!["gravity".into()]).contains("not a physical parameter"));
+}
+
+/// EXP with the compensation, cut to its first 3 s: the catch is over by then.
+fn exp_short() -> Variant {
+    let mut v = variant("exp-compensated");
+    v.config.duration = 3.0;
+    v.scenario.duration = 3.0;
+    v.scenario.metrics.steady_state_window = 0.5;
+    v.scenario.metrics.oscillation_window = Some(0.5);
+    v
+}
+
+#[test]
+fn the_catch_test_reads_the_supply_and_the_unactuated_domain() {
+    let v = exp_short();
+    let case = v.case(2).unwrap();
+    let test = CatchTest::new(&v, case).unwrap();
+    // uips: θ is the guarded coordinate; the rig's 12 V supply.
+    assert_eq!((test.name, test.coordinate), ("theta", 1));
+    assert_eq!(test.v_max, Some(12.0));
+    assert_eq!(test.target, 0.0);
+    // The rig's plant is caught, pushing the cart towards the fall, without θ growing
+    // much past its start.
+    match test.run(&*v.config.plant) {
+        Catch::Caught { t, peak, .. } => {
+            assert!(t > 0.0 && t < 1.0, "{t}");
+            assert!((0.3..0.5).contains(&peak), "{peak}");
+        }
+        c => panic!("{c:?}"),
+    }
+    // Half the motor's torque constant: 12 V cannot catch θ₀ = 0.3 rad either way.
+    let mut spec = v.scenario.plant.clone();
+    spec.overrides.insert("kt".into(), 0.5 * 0.065);
+    let weak = (v.system.plant.build)(&spec).unwrap();
+    assert!(matches!(
+        test.run(&*weak),
+        Catch::NotCaught {
+            left: [Some(_), Some(_)]
+        }
+    ));
+    // No supply, no bound.
+    let cs2 = variant("cs2");
+    let t2 = CatchTest::new(&cs2, cs2.case(6).unwrap()).unwrap();
+    assert_eq!(t2.run(&*cs2.config.plant), Catch::Unbounded);
+}
+
+#[test]
+fn no_run_stays_in_the_domain_on_a_plant_the_catch_test_calls_uncatchable() {
+    let v = exp_short();
+    let spec = McSpec {
+        output_dt: Some(0.01),
+        catchable: true,
+        ..McSpec::new(2, 0.2, 12, 1)
+    };
+    let res = montecarlo::montecarlo(&v, &spec, &|| {}).unwrap();
+    let lost = res
+        .runs
+        .iter()
+        .filter(|r| r.catchable() == Some(false))
+        .count();
+    assert!(
+        lost > 0 && lost < 12,
+        "{lost} of 12 not catchable: the test shows nothing"
+    );
+    for r in &res.runs {
+        if r.catchable() == Some(false) {
+            assert!(
+                !r.in_domain(),
+                "run {} beat the bound: {:?}",
+                r.index,
+                r.ending
+            );
+        }
+    }
 }
