@@ -414,6 +414,18 @@ fn the_catch_test_reads_the_supply_and_the_unactuated_domain() {
             left: [Some(_), Some(_)]
         }
     ));
+    // The other systems, from their own declarations: the guarded coordinate, the supply of
+    // the rig's actuator.
+    for (name, actuator, q_u, at, supply) in [
+        ("iwp-cs2", "supply", "theta", 0, 24.0),
+        ("furuta-cs2", "qube", "alpha", 1, 10.0),
+    ] {
+        let sc = load_scenario(name).unwrap();
+        let v = Variant::new(name, sc, Some(actuator)).unwrap();
+        let t = CatchTest::new(&v, v.case(2).unwrap()).unwrap();
+        assert_eq!((t.name, t.coordinate, t.v_max), (q_u, at, Some(supply)));
+        assert!(t.run(&*v.config.plant).catchable(), "{name}");
+    }
     // No supply, no bound.
     let cs2 = variant("cs2");
     let t2 = CatchTest::new(&cs2, cs2.case(6).unwrap()).unwrap();
