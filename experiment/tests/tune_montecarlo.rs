@@ -276,7 +276,7 @@ fn robust_spec(budget: usize, seed: u64) -> TuneSpec {
     s.seed = seed;
     s.robust = Some(RobustSpec {
         spread: 0.2,
-        draws: 4,
+        draws: 2 * BATCH,
         risk: Risk::Mean,
         keep: Vec::new(),
     });
@@ -288,12 +288,23 @@ fn a_20_candidate_robust_tune_repeats_for_a_seed_on_the_monte_carlo_s_draws() {
     let v = variant("cs1");
     let spec = robust_spec(20, 7);
     let a = tune::tune(&v, &spec, &|_| {}).unwrap();
-    let b = tune::tune(&v, &spec, &|_| {}).unwrap();
+    // The same on one thread: nothing depends on the order the draws finish in.
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let b = one.install(|| tune::tune(&v, &spec, &|_| {}).unwrap());
     let (ra, rb) = (a.robust.as_ref().unwrap(), b.robust.as_ref().unwrap());
     assert!(a.evals <= 20, "{} candidates", a.evals);
     assert_eq!(a.best, b.best, "same seed, different result");
     assert_eq!(ra.best, rb.best);
     assert_eq!((ra.sims, ra.abandoned), (rb.sims, rb.abandoned));
+    // Some candidates were abandoned after their first batch, and that too repeats.
+    assert!(
+        ra.abandoned > 0,
+        "no candidate abandoned: the test shows nothing"
+    );
+    assert!(ra.sims < 2 * BATCH * a.evals, "{} simulations", ra.sims);
     let hist = |r: &tune::TuneResult| -> Vec<(usize, u64)> {
         r.history
             .iter()
@@ -306,7 +317,7 @@ fn a_20_candidate_robust_tune_repeats_for_a_seed_on_the_monte_carlo_s_draws() {
     assert_eq!(a.history[0].best, ra.start.cost);
     assert!(a.history.windows(2).all(|w| w[1].best <= w[0].best));
     assert!(ra.best.cost <= ra.start.cost);
-    assert!(!ra.best.abandoned && ra.best.draws.len() == 4);
+    assert!(!ra.best.abandoned && ra.best.draws.len() == 2 * BATCH);
     let costs: Vec<f64> = ra.best.draws.iter().map(|d| d.cost).collect();
     assert_eq!(ra.best.cost, Risk::Mean.of(&costs));
     // The draws are the Monte Carlo's of the tune's seed: the same plants, the same runs, and
@@ -318,7 +329,7 @@ fn a_20_candidate_robust_tune_repeats_for_a_seed_on_the_monte_carlo_s_draws() {
     let mc = McSpec {
         output_dt: Some(montecarlo::default_output_dt(&v)),
         objective: Some(spec.objective.clone()),
-        ..McSpec::new(1, 0.2, 4, 7)
+        ..McSpec::new(1, 0.2, 2 * BATCH, 7)
     };
     let res = montecarlo::montecarlo(&mv, &mc, &|| {}).unwrap();
     for (d, r) in ra.best.draws.iter().zip(&res.runs) {
