@@ -623,6 +623,11 @@ pub enum ZeroProof {
     Structural,
     /// sympy simplified every entry of `residual` to 0.
     Sympy,
+    /// sympy simplified every entry of `residual` to 0 with every parameter at its default
+    /// (as the exact rational of its `f64`) but those of the damping `D`, kept symbolic: an
+    /// identity in the inputs and the friction at the other defaults only, for a residual too
+    /// large to simplify with all its parameters symbolic.
+    SympyAtDefaults,
 }
 
 impl ZeroProof {
@@ -631,6 +636,7 @@ impl ZeroProof {
         match self {
             ZeroProof::Structural => "structural",
             ZeroProof::Sympy => "sympy",
+            ZeroProof::SympyAtDefaults => "sympy_defaults",
         }
     }
 }

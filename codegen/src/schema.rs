@@ -186,6 +186,8 @@ enum RawZeroProof {
     Structural,
     #[serde(rename = "sympy")]
     Sympy,
+    #[serde(rename = "sympy_defaults")]
+    SympyAtDefaults,
 }
 
 #[derive(Deserialize, Debug)]
@@ -728,6 +730,7 @@ fn validate_function(
     let identically_zero = f.identically_zero.map(|p| match p {
         RawZeroProof::Structural => ZeroProof::Structural,
         RawZeroProof::Sympy => ZeroProof::Sympy,
+        RawZeroProof::SympyAtDefaults => ZeroProof::SympyAtDefaults,
     });
     if let (Some(proof), false) = (identically_zero, role == Role::Residual) {
         return Err(Error::ZeroProofRole {

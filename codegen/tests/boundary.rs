@@ -851,6 +851,15 @@ fn a_residual_may_record_how_the_design_proved_it_identically_zero() {
     assert_eq!(proof("res_structural"), Some(ZeroProof::Structural));
     assert_eq!(proof("res_sympy"), Some(ZeroProof::Sympy));
     assert_eq!(proof("res_bounded"), None);
+    // The proof at the default parameters only (a residual too large for symbolic parameters).
+    let mut v: Value = serde_json::from_str(ZERO_PROOFS).unwrap();
+    v["functions"][1]["identically_zero"] = json!("sympy_defaults");
+    let at = parse_value(&v).unwrap();
+    assert_eq!(
+        at.function("res_sympy").unwrap().identically_zero,
+        Some(ZeroProof::SympyAtDefaults)
+    );
+    assert_eq!(ZeroProof::SympyAtDefaults.name(), "sympy_defaults");
     // The key survives the passes (the compiled program's functions keep it).
     let p = idapbc_codegen::compile(&m, &idapbc_codegen::CompileOptions::default()).unwrap();
     let kept: Vec<_> = p.optimized.iter().map(|f| f.identically_zero).collect();
@@ -861,7 +870,7 @@ fn a_residual_may_record_how_the_design_proved_it_identically_zero() {
 }
 
 #[test]
-fn identically_zero_is_refused_off_a_residual_and_outside_its_two_values() {
+fn identically_zero_is_refused_off_a_residual_and_outside_its_values() {
     let e = err("functions[3].identically_zero", |v| {
         v["functions"][3]["identically_zero"] = json!("sympy")
     });

@@ -124,7 +124,12 @@ def function_graph(fn: Fn, design: Design, ops: dict[int, str]) -> dict:
     }
     if fn.role == "residual" and not design.frozen:  # a series' float coefficients cannot cancel exactly
         syms = symbolic.symbols_of(design.system)
-        proof = symbolic.proof_of_zero(dict(fn.outputs)["residual"], syms, [syms[n] for n in design.s.names["q"]])
+        # At the defaults, the damping's parameters (those of D) kept symbolic: a certificate
+        # with the friction set to 0 (`verify --certify --damping none`) is still covered.
+        damping = {v.name() for v in ca.symvar(ca.SX(design.model.D))}
+        defaults = {p.name: p.default for p in design.system.parameters if p.name not in damping}
+        proof = symbolic.proof_of_zero(dict(fn.outputs)["residual"], syms, [syms[n] for n in design.s.names["q"]],
+                                       defaults)
         if proof is not None:
             out["identically_zero"] = proof
     return out

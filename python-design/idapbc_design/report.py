@@ -70,7 +70,10 @@ def markdown(design: Design, json_name: str, identically_zero: dict[str, str]) -
     for fn in design.functions:
         if fn.role == "residual":
             how = identically_zero.get(fn.name)
-            verdict = {"structural": "zero structurally (CasADi)", "sympy": "zero exactly (sympy)"}.get(
+            verdict = {"structural": "zero structurally (CasADi)", "sympy": "zero exactly (sympy)",
+                       "sympy_defaults": "zero exactly (sympy) for any friction (D's parameters symbolic) "
+                                         "with every other parameter at its default (too large to simplify "
+                                         "with all of them symbolic)"}.get(
                 how, "not proved symbolically: checked on the sampled domain (and by `idapbc verify --certify`)")
             lines.append(f"- `{fn.name}` {fn.equation}: {verdict}")
     return "\n".join(lines) + "\n"

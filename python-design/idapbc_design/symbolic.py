@@ -294,20 +294,32 @@ def is_identically_zero(e: sp.Expr, angles) -> bool:
 
 
 # Beyond this many operations (sympy's count, before cancelling) a residual is not put to the
-# exact zero test: its cancellation would take minutes (the Furuta's kinetic residual, about
-# 15 000). Such a residual is left to the sampled checks and to ``verify --certify``.
+# exact zero test with its parameters symbolic: the cancellation would take minutes (the
+# Furuta's kinetic residual, about 15 000 ops, took 250 s). It is then tested with every
+# parameter at its default instead (seconds: the Furuta's two large residuals in 11 and 15 s),
+# up to PROOF_MAX_OPS_AT_DEFAULTS.
 PROOF_MAX_OPS = 3000
+PROOF_MAX_OPS_AT_DEFAULTS = 20000
 
 
-def proof_of_zero(residual: ca.SX, symbols: Mapping[str, sp.Symbol], angles) -> str | None:
+def proof_of_zero(residual: ca.SX, symbols: Mapping[str, sp.Symbol], angles,
+                  defaults: Mapping[str, float] | None = None) -> str | None:
     """How ``residual`` (every entry) is proved identically zero: "structural" when CasADi's
-    own simplification already gives 0, "sympy" when :func:`is_identically_zero` decides it
-    (for every value of every input and parameter), None when neither proves it."""
+    own simplification already gives 0; "sympy" when :func:`is_identically_zero` decides it
+    for every value of every input and parameter; "sympy_defaults" when it is too large for
+    that and decides it for every input (and every parameter left out of ``defaults``) with
+    each parameter of ``defaults`` at its value (the exact rational of the f64); None when
+    none proves it."""
     r = ca.SX(residual)
     if r.is_zero():
         return "structural"
     e = to_sympy(r, symbols)
     entries = list(e) if isinstance(e, sp.MatrixBase) else [e]
-    if sum(sp.count_ops(x) for x in entries) > PROOF_MAX_OPS:
+    ops = sum(sp.count_ops(x) for x in entries)
+    if ops <= PROOF_MAX_OPS:
+        return "sympy" if all(is_identically_zero(x, angles) for x in entries) else None
+    if defaults is None or ops > PROOF_MAX_OPS_AT_DEFAULTS:
         return None
-    return "sympy" if all(is_identically_zero(x, angles) for x in entries) else None
+    exact = {symbols[n]: sp.Rational(v) for n, v in defaults.items()}
+    entries = [x.xreplace(exact) for x in entries]
+    return "sympy_defaults" if all(is_identically_zero(x, angles) for x in entries) else None

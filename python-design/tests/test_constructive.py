@@ -159,7 +159,9 @@ def test_the_committed_json_records_the_proved_residuals(name):
     doc = json.loads(committed(name).read_text())
     proofs = {f["name"]: f.get("identically_zero") for f in doc["functions"] if f["role"] == "residual"}
     assert proofs["res_potential"] in ("structural", "sympy")
-    assert all(p in (None, "structural", "sympy") for p in proofs.values())
+    # Every residual of the four systems is proved, the long ones at the default parameters
+    # (symbolic.PROOF_MAX_OPS); none is left to the sampled checks alone.
+    assert all(p in ("structural", "sympy", "sympy_defaults") for p in proofs.values()), proofs
     assert not any("identically_zero" in f for f in doc["functions"] if f["role"] != "residual")
 
 

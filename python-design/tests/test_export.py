@@ -16,7 +16,10 @@ def cmd(name):
     return [sys.executable, "-m", "idapbc_design", "--model", name, "--quiet"]
 
 
-@pytest.mark.parametrize("name", SYSTEMS)
+# Two of the systems: the drift check (scripts/test.sh) compares a fresh generation of every
+# system with its committed file, which covers the others; the Furuta's and the robot's runs
+# take half a minute each (their proofs at the defaults).
+@pytest.mark.parametrize("name", ["iwp", "uips"])
 def test_two_runs_are_byte_identical(tmp_path, name):
     a, b = tmp_path / "a.json", tmp_path / "b.json"
     for out in (a, b):

@@ -1269,7 +1269,21 @@ fn check_residual(ctx: &Ctx, f: &Function) -> Result<Check, VerifyError> {
         .collect();
     let rnodes: Vec<usize> = f.outputs[kr].nodes.iter().map(|i| i.index()).collect();
     let snodes: Vec<usize> = f.outputs[ks].nodes.iter().map(|i| i.index()).collect();
-    if let Some(p) = f.identically_zero {
+    // A proof at the defaults holds only there (the friction's parameters, which the design
+    // kept symbolic, excepted): with other parameters the residual is bounded like one the
+    // design did not prove.
+    let friction = friction_parameters(ctx.model);
+    let at_defaults = ctx
+        .model
+        .params
+        .iter()
+        .zip(ctx.params.iter().zip(ctx.model.default_params()))
+        .all(|(p, (v, d))| *v == d || friction.contains(&p.name));
+    let claim = match f.identically_zero {
+        Some(idapbc_codegen::ir::ZeroProof::SympyAtDefaults) if !at_defaults => None,
+        other => other,
+    };
+    if let Some(p) = claim {
         // The design's proof is of the graph it wrote: a graph changed since (by hand, or by
         // a tool) must not keep the claim. A grid of points, each enclosed, checks it.
         if let Some(w) = contradicted(ctx, f, &t, &root, &rnodes, &snodes) {
@@ -1296,6 +1310,8 @@ fn check_residual(ctx: &Ctx, f: &Function) -> Result<Check, VerifyError> {
                     idapbc_codegen::ir::ZeroProof::Structural =>
                         "a structural zero of CasADi's graph",
                     idapbc_codegen::ir::ZeroProof::Sympy => "sympy simplified it to 0",
+                    idapbc_codegen::ir::ZeroProof::SympyAtDefaults =>
+                        "sympy simplified it to 0 with every parameter at its default, the parameters here",
                 }
             ),
             0,

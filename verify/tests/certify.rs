@@ -451,3 +451,34 @@ fn the_certificate_has_the_fields_of_its_schema() {
         }
     }
 }
+
+#[test]
+fn a_proof_at_the_default_parameters_holds_there_only() {
+    // The Furuta's kinetic and matching residuals are too large for sympy with symbolic
+    // parameters: the engine proved them at the defaults (`sympy_defaults`).
+    let m = parse(&serde_json::to_vec(&json_of("furuta")).unwrap());
+    let f = m.function("res_kinetic").unwrap();
+    assert_eq!(
+        f.identically_zero,
+        Some(idapbc_codegen::ir::ZeroProof::SympyAtDefaults)
+    );
+    for damping in [Damping::Model, Damping::None] {
+        // Damping none sets the friction to 0, which the design's proof keeps symbolic.
+        let at = run(&m, &limited(damping));
+        let k = at.check("res_kinetic").unwrap();
+        assert_eq!(k.status, Status::Proved, "{k:#?}");
+        assert!(k.message.contains("at its default"), "{}", k.message);
+    }
+    // With another parameter the claim does not apply: the residual is bounded, not proved.
+    let mut params = m.default_params();
+    let i = m.params.iter().position(|p| p.name == "Mr").unwrap();
+    params[i] *= 1.1;
+    let other = idapbc_verify::certify(&m, &params, &limited(Damping::Model)).unwrap();
+    let k = other.check("res_kinetic").unwrap();
+    assert_ne!(k.status, Status::Proved, "{k:#?}");
+    assert!(
+        !k.message.starts_with("proved by the design"),
+        "{}",
+        k.message
+    );
+}
