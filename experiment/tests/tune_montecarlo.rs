@@ -430,6 +430,7 @@ fn the_catch_test_reads_the_supply_and_the_unactuated_domain() {
     for (name, actuator, q_u, at, supply) in [
         ("iwp-cs2", "supply", "theta", 0, 24.0),
         ("furuta-cs2", "qube", "alpha", 1, 10.0),
+        ("nxt-cs2", "nxt", "psi", 1, 8.0),
     ] {
         let sc = load_scenario(name).unwrap();
         let v = Variant::new(name, sc, Some(actuator)).unwrap();
