@@ -24,21 +24,10 @@ pub fn write_csv(dir: &Path, name: &str, traj: &Trajectory, every: usize) -> Res
     Ok(path)
 }
 
-/// A state or law column's name as a symbol (`theta` → `θ`), for tables and axes.
+/// A state or law column's name as a symbol (`theta` → `θ`), for tables and axes: the
+/// symbol the model files give it ([`idapbc_experiment::system::symbol`]).
 pub fn symbol(name: &str) -> String {
-    const GREEK: [(&str, &str); 6] = [
-        ("theta", "θ"),
-        ("alpha", "α"),
-        ("phi", "φ"),
-        ("psi", "ψ"),
-        ("zeta", "ζ"),
-        ("_dot", "̇"),
-    ];
-    let mut s = name.to_string();
-    for (from, to) in GREEK {
-        s = s.replace(from, to);
-    }
-    s
+    idapbc_experiment::system::symbol(name).to_string()
 }
 
 /// A unit as the model file writes it (`m/s^2`, `N*m`), for a reader (`m/s²`, `N·m`).

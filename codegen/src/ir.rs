@@ -517,6 +517,8 @@ impl ParamRole {
 pub struct InputDecl {
     /// Name, a Rust identifier.
     pub name: String,
+    /// How a reader writes it (`θ`, `θ̇`), for tables and axes, if the model gives it.
+    pub symbol: Option<String>,
     /// Unit, free text.
     pub unit: String,
     /// One-line description.

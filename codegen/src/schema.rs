@@ -107,6 +107,8 @@ struct RawGenerator {
 #[serde(deny_unknown_fields)]
 struct RawInput {
     name: String,
+    #[serde(default)]
+    symbol: Option<String>,
     unit: String,
     doc: String,
     domain: [f64; 2],
@@ -478,6 +480,7 @@ fn validate(raw: RawFile, sha256: String) -> Result<Model, Error> {
         }
         inputs.push(InputDecl {
             name: inp.name.clone(),
+            symbol: inp.symbol.clone(),
             unit: inp.unit.clone(),
             doc: inp.doc.clone(),
             domain: inp.domain,

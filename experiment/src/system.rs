@@ -105,6 +105,14 @@ pub fn names() -> Vec<&'static str> {
     SYSTEMS.iter().map(|s| s.name).collect()
 }
 
+/// How a reader writes a state or column name (`theta` → `θ`): the `symbol` a registered
+/// model file gives the input of that name, else the name itself. A name means the same
+/// quantity in every system (a test checks that the models agree), so a plant's observable
+/// named like another system's input (the robot's wheel angle `theta`) is written alike.
+pub fn symbol(name: &str) -> &str {
+    SYSTEMS.iter().find_map(|s| s.symbol(name)).unwrap_or(name)
+}
+
 impl System {
     /// The model file's metadata (units, docs, domains, parameters) and its functions, for
     /// the interpreter. The same bytes were validated when `model!` expanded them at compile
@@ -127,6 +135,15 @@ impl System {
             .and_then(|f| f.outputs.iter().find(|o| o.name == name))
             .and_then(|o| o.unit.as_deref())
             .unwrap_or("")
+    }
+
+    /// The display symbol the model file gives its input `name`, if it gives one.
+    pub fn symbol(&self, name: &str) -> Option<&str> {
+        self.model()
+            .inputs
+            .iter()
+            .find(|i| i.name == name)
+            .and_then(|i| i.symbol.as_deref())
     }
 
     /// The names of the integral gains (c1, c2, c3).
@@ -227,5 +244,45 @@ impl System {
     ) -> Result<Vec<Vec<f64>>, idapbc_codegen::Error> {
         let values: Vec<f64> = params.iter().map(|(_, v)| *v).collect();
         self.model().eval(function, inputs, &values)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_input_has_a_symbol_and_a_name_has_one_symbol_in_every_system() {
+        let mut seen: BTreeMap<&str, (&str, &str)> = BTreeMap::new();
+        for s in &SYSTEMS {
+            for i in &s.model().inputs {
+                let sym = i.symbol.as_deref().unwrap_or_else(|| {
+                    panic!(
+                        "{}: input {} has no symbol in its model file",
+                        s.name, i.name
+                    )
+                });
+                assert!(
+                    !sym.is_empty(),
+                    "{}: input {}: empty symbol",
+                    s.name,
+                    i.name
+                );
+                if let Some((other, first)) = seen.insert(&i.name, (s.name, sym)) {
+                    assert_eq!(
+                        first, sym,
+                        "{} is {first} in {other} but {sym} in {}",
+                        i.name, s.name
+                    );
+                }
+            }
+        }
+        assert_eq!(symbol("theta_dot"), "θ\u{307}");
+        assert_eq!(symbol("psi"), "ψ");
+        assert_eq!(
+            symbol("u1"),
+            "u1",
+            "a name no model declares stays as it is"
+        );
     }
 }

@@ -136,8 +136,8 @@ def function_graph(fn: Fn, design: Design, ops: dict[int, str]) -> dict:
 
 
 def _input(i) -> dict:
-    d = {"name": i.name, "unit": i.unit, "doc": i.doc, "domain": [float(i.domain[0]), float(i.domain[1])],
-         "role": i.role}
+    d = {"name": i.name, "symbol": i.symbol, "unit": i.unit, "doc": i.doc,
+         "domain": [float(i.domain[0]), float(i.domain[1])], "role": i.role}
     if i.guarded:
         d["guarded"] = True
     return d

@@ -37,6 +37,7 @@ class Input:
     M_d is singular at ±π/2, Remark 3): the controllers refuse a state outside. The shape
     coordinate of a :class:`Construction` may leave its domain ``None``: the engine then
     computes it (docs/math/constructive.md §5), searching ``search`` (default ±π around s*).
+    ``symbol`` is how a reader writes it (``θ``, ``θ̇``): the tools' tables and axes show it.
     """
 
     name: str
@@ -46,6 +47,7 @@ class Input:
     role: str
     guarded: bool = False
     search: tuple[float, float] | None = None
+    symbol: str = field(kw_only=True)
 
 
 @dataclass(frozen=True)

@@ -14,14 +14,15 @@ from ..core import law_gains, z_gain
 from ..system import K1, Construction, Input, Model, Parameter, System
 
 INPUTS = (
-    Input("theta", "rad", "arm angle (actuated), q1", (-1.5, 1.5), "q"),
+    Input("theta", "rad", "arm angle (actuated), q1", (-1.5, 1.5), "q", symbol="θ"),
     Input("alpha", "rad", "pendulum angle from upright (unactuated), q2; M_d > 0 needs |α| ≤ 0.45",
-          (-0.45, 0.45), "q", guarded=True),
-    Input("theta_dot", "rad/s", "arm rate", (-10.0, 10.0), "q_dot"),
-    Input("alpha_dot", "rad/s", "pendulum rate", (-10.0, 10.0), "q_dot"),
-    Input("zeta", "N*m", "iIDA-PBC integral state ζ, the estimate of c2 Gᵀ p (25), (26)", (-1.0, 1.0), "zeta"),
+          (-0.45, 0.45), "q", guarded=True, symbol="α"),
+    Input("theta_dot", "rad/s", "arm rate", (-10.0, 10.0), "q_dot", symbol="θ\u0307"),
+    Input("alpha_dot", "rad/s", "pendulum rate", (-10.0, 10.0), "q_dot", symbol="α\u0307"),
+    Input("zeta", "N*m", "iIDA-PBC integral state ζ, the estimate of c2 Gᵀ p (25), (26)",
+          (-1.0, 1.0), "zeta", symbol="ζ"),
     Input("d", "N*m", "constant matched disturbance torque on the arm, for the predicted equilibria only",
-          (-0.05, 0.05), "d"),
+          (-0.05, 0.05), "d", symbol="d"),
 )
 
 # Quanser's qube2_rotpen_param.m (docs/math/furuta.md, parameter table); the gains of

@@ -15,12 +15,14 @@ from ..core import law_gains
 from ..system import K1, Construction, Input, Model, Parameter, System
 
 INPUTS = (
-    Input("theta", "rad", "pendulum angle from upright, q1", (-1.5, 1.5), "q", guarded=True),
-    Input("phi", "rad", "absolute wheel angle, q2", (-100.0, 100.0), "q"),
-    Input("theta_dot", "rad/s", "pendulum rate", (-10.0, 10.0), "q_dot"),
-    Input("phi_dot", "rad/s", "absolute wheel speed", (-400.0, 400.0), "q_dot"),
-    Input("zeta", "N*m", "iIDA-PBC integral state ζ, the estimate of c2 Gᵀ p (25), (26)", (-5.0, 5.0), "zeta"),
-    Input("d", "N*m", "constant matched disturbance torque, for the predicted equilibria only", (-1.0, 1.0), "d"),
+    Input("theta", "rad", "pendulum angle from upright, q1", (-1.5, 1.5), "q", guarded=True, symbol="θ"),
+    Input("phi", "rad", "absolute wheel angle, q2", (-100.0, 100.0), "q", symbol="φ"),
+    Input("theta_dot", "rad/s", "pendulum rate", (-10.0, 10.0), "q_dot", symbol="θ\u0307"),
+    Input("phi_dot", "rad/s", "absolute wheel speed", (-400.0, 400.0), "q_dot", symbol="φ\u0307"),
+    Input("zeta", "N*m", "iIDA-PBC integral state ζ, the estimate of c2 Gᵀ p (25), (26)",
+          (-5.0, 5.0), "zeta", symbol="ζ"),
+    Input("d", "N*m", "constant matched disturbance torque, for the predicted equilibria only",
+          (-1.0, 1.0), "d", symbol="d"),
 )
 
 # Sirichotiyakul and Satici's reaction-wheel pendulum, kt of the same group's rig; R and the

@@ -16,16 +16,18 @@ from ..core import law_gains, z_gain
 from ..system import K1, Construction, Input, Model, Parameter, System
 
 INPUTS = (
-    Input("phi", "rad", "motor angle φ = θ − ψ, wheel relative to body (actuated), q1", (-20.0, 20.0), "q"),
+    Input("phi", "rad", "motor angle φ = θ − ψ, wheel relative to body (actuated), q1",
+          (-20.0, 20.0), "q", symbol="φ"),
     # ψ's domain is the engine's (constructive.md §5): M_d > 0 bounds it (nxt.md §2).
     Input("psi", "rad", "body pitch from upright (unactuated), q2, the shape coordinate", None, "q",
-          guarded=True),
+          guarded=True, symbol="ψ"),
     # The motor's no-load speed on the 8 V battery is 8 V / (n K_b) = 17 rad/s.
-    Input("phi_dot", "rad/s", "motor speed φ̇", (-20.0, 20.0), "q_dot"),
-    Input("psi_dot", "rad/s", "body pitch rate ψ̇", (-10.0, 10.0), "q_dot"),
-    Input("zeta", "N*m", "iIDA-PBC integral state ζ, the estimate of c2 Gᵀ p (25), (26)", (-1.0, 1.0), "zeta"),
+    Input("phi_dot", "rad/s", "motor speed φ̇", (-20.0, 20.0), "q_dot", symbol="φ\u0307"),
+    Input("psi_dot", "rad/s", "body pitch rate ψ̇", (-10.0, 10.0), "q_dot", symbol="ψ\u0307"),
+    Input("zeta", "N*m", "iIDA-PBC integral state ζ, the estimate of c2 Gᵀ p (25), (26)",
+          (-1.0, 1.0), "zeta", symbol="ζ"),
     Input("d", "N*m", "constant matched disturbance torque on the motor axis (−d on θ, +d on ψ), "
-          "for the predicted equilibria only", (-0.1, 0.1), "d"),
+          "for the predicted equilibria only", (-0.1, 0.1), "d", symbol="d"),
 )
 
 # Yamamoto, "NXTway-GS Model-Based Design" (2008), section 3 (docs/math/nxt.md, parameter

@@ -18,14 +18,15 @@ from ..system import K2, Construction, Extra, Input, Model, Parameter, System
 CONVENTIONS = ("paper", "first-principles")
 
 INPUTS = (
-    Input("x", "m", "cart position, q1", (-1.0, 1.0), "q"),
+    Input("x", "m", "cart position, q1", (-1.0, 1.0), "q", symbol="x"),
     Input("theta", "rad", "pendulum angle from upright, q2; the law needs |θ| < π/2", (-1.5, 1.5), "q",
-          guarded=True),
-    Input("x_dot", "m/s", "cart velocity, p1 = ẋ since M_t = I (12)", (-2.0, 2.0), "q_dot"),
-    Input("theta_dot", "rad/s", "pendulum rate, p2 = θ̇ since M_t = I (12)", (-6.0, 6.0), "q_dot"),
+          guarded=True, symbol="θ"),
+    Input("x_dot", "m/s", "cart velocity, p1 = ẋ since M_t = I (12)", (-2.0, 2.0), "q_dot", symbol="x\u0307"),
+    Input("theta_dot", "rad/s", "pendulum rate, p2 = θ̇ since M_t = I (12)", (-6.0, 6.0), "q_dot", symbol="θ\u0307"),
     Input("zeta", "m/s", "iIDA-PBC integral state ζ, the estimate of c2 G_cᵀ x_p (25), (26)", (-20.0, 20.0),
-          "zeta"),
-    Input("d", "N", "constant matched disturbance of (9), for the predicted equilibria only", (-1.0, 1.0), "d"),
+          "zeta", symbol="ζ"),
+    Input("d", "N", "constant matched disturbance of (9), for the predicted equilibria only",
+          (-1.0, 1.0), "d", symbol="d"),
 )
 
 # The paper's simulation values (docs/math/uips.md section 1); gains of CS2 case 5.
