@@ -10,7 +10,8 @@
 //! ```
 //!
 //! The path is relative to the `CARGO_MANIFEST_DIR` of the crate that uses the macro (an
-//! absolute path is taken as it is). The expansion is the generated API documented in
+//! absolute path is taken as it is); a bare name, `model!(uips)`, is `model!("model/uips.json")`
+//! (the controller crate's systems list). The expansion is the generated API documented in
 //! `idapbc_codegen` (`Params` with `get`/`set`, `Model`, one method per JSON function,
 //! `<Name>Out` structs, and, for a model whose inputs declare roles, the standard interface:
 //! `STATE`, `GUARD`, `INTEGRAL_GAINS`, `Params::without_integral`, `Model::law_step` and
@@ -128,7 +129,14 @@ impl Parse for Args {
                 input.error("expected the path of a model JSON, e.g. model!(\"model/uips.json\")")
             );
         }
-        args.path = Some(input.parse()?);
+        // A bare name stands for the registry's file of that system (the controller crate's
+        // systems list names each system once): `model!(iwp)` is `model!("model/iwp.json")`.
+        args.path = Some(if input.peek(Ident) && !input.peek2(Token![=]) {
+            let name: Ident = input.parse()?;
+            LitStr::new(&format!("model/{name}.json"), name.span())
+        } else {
+            input.parse()?
+        });
         while !input.is_empty() {
             input.parse::<Token![,]>()?;
             if input.is_empty() {

@@ -3,13 +3,43 @@
 //! through [`impl_law!`](crate::impl_law), and the JSON's bytes (`MODEL_JSON`) for tools that
 //! read its metadata.
 //!
-//! The list below is the Rust side's registry of systems: adding a system adds its module
-//! file and its name here. [`with_systems!`](crate::with_systems) hands the list to other
-//! crates (the experiment layer's registry, the tests that run for every system).
+//! Each `<name>::f64` / `<name>::f32` holds `Params` (one field per JSON parameter, same names,
+//! `Params::DEFAULT` the JSON defaults), `Model` (built from `&Params`; it computes the
+//! parameter-only values once), one `Model` method per JSON function, and the standard
+//! interface (`STATE`, `GUARD`, `law_step`, …; see `idapbc_codegen`). In `f32`, parameters,
+//! constants and per-step arithmetic are `f32`; the hoisted (parameter-only) values are
+//! computed in `f64` by `Model::new` and then rounded. Editing a JSON rebuilds this crate.
+//!
+//! The list below is the Rust side's registry of systems: adding a system adds one entry, its
+//! name and its parameters. The parameter list is an assertion: if the JSON's parameters
+//! change, the list stops compiling, here, instead of `Params` changing silently.
+//! [`with_systems!`](crate::with_systems) hands the names to other crates (the experiment
+//! layer's registry, the tests that run for every system).
 
 macro_rules! systems {
-    ($d:tt $($name:ident),*) => {
-        $(pub mod $name;)*
+    ($d:tt $($(#[$doc:meta])* $name:ident: [$($p:ident),* $(,)?],)*) => {
+        $(
+            $(#[$doc])*
+            #[doc = concat!("\n\nGenerated from `model/", stringify!($name), ".json`.")]
+            pub mod $name {
+                /// The model file, for tools that read its metadata (units, domains, residuals).
+                pub const MODEL_JSON: &[u8] =
+                    include_bytes!(concat!("../../model/", stringify!($name), ".json"));
+
+                /// The model in `f64`.
+                pub mod f64 {
+                    idapbc_derive::model!($name, float = f64, params = [$($p),*]);
+                    crate::impl_law!();
+                }
+
+                /// The model in `f32` (hoisted values computed in `f64` by `Model::new`, then
+                /// rounded).
+                pub mod f32 {
+                    idapbc_derive::model!($name, float = f32, params = [$($p),*]);
+                    crate::impl_law!();
+                }
+            }
+        )*
 
         /// Calls `m!(uips, …)` with the name of every system, in the registry's order.
         #[macro_export]
@@ -21,4 +51,13 @@ macro_rules! systems {
     };
 }
 
-systems!($ uips, iwp, furuta, nxt);
+systems! {$
+    /// The paper's cart-pole (docs/math/uips.md).
+    uips: [g, r, R, B, kt, l, b1, b2, J, m, M, k, P, K_v, K_v_hat, c1, c2, c3],
+    /// The inertia-wheel pendulum with a DC motor on the wheel (docs/math/iwp.md).
+    iwp: [I1, I2, m3, b1, b2, kt, R, a1, a2, a3, P, K_v, K_v_hat, c1, c2, c3],
+    /// The rotary (Furuta) pendulum on QUBE-Servo 2 parameters (docs/math/furuta.md).
+    furuta: [Rm, kt, km, Mr, Lr, Mp, Lp, Dr, Dp, g, g_g, A, a, P, K_v, K_v_hat, c1, c2, c3],
+    /// The two-wheeled self-balancing robot LEGO NXTway-GS (docs/math/nxt.md).
+    nxt: [g, m, R, M, H, J_m, R_m, K_b, K_t, n, f_m, f_w, g_g, C, a, P, K_v, K_v_hat, c1, c2, c3],
+}

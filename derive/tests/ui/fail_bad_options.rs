@@ -14,6 +14,7 @@ mod d {
     idapbc_derive::model!();
 }
 
+// A bare name is the registry's `model/<name>.json`: here there is none.
 mod e {
     idapbc_derive::model!(tiny);
 }
