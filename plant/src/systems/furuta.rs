@@ -18,12 +18,8 @@
 
 use std::f64::consts::TAU;
 
-use serde::{Deserialize, Serialize};
-
 use crate::actuator::Actuator;
-use crate::model::{
-    apply_overrides, check_params, Family, PlantError, PlantModel, PlantSpec, Range, Rig, State,
-};
+use crate::model::{apply_overrides, Family, PlantError, PlantModel, PlantSpec, Rig, State};
 
 /// The rotary pendulum's plant family: preset `qube` (Quanser's `qube2_rotpen_param.m`),
 /// actuator `qube` (the amplifier's ±10 V).
@@ -56,96 +52,27 @@ fn build(spec: &PlantSpec) -> Result<Box<dyn PlantModel>, PlantError> {
     Ok(Box::new(Furuta::new(p)?))
 }
 
-/// Parameters of the QUBE-Servo 2 rotary pendulum, SI units; the spec's symbols.
-#[allow(non_snake_case)]
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FurutaParams {
-    /// Armature resistance (Ω).
-    pub Rm: f64,
-    /// Torque constant (N m/A).
-    pub kt: f64,
-    /// Back-EMF constant (V s/rad).
-    pub km: f64,
-    /// Arm mass (kg) and length (m).
-    pub Mr: f64,
-    pub Lr: f64,
-    /// Pendulum mass (kg) and length (m).
-    pub Mp: f64,
-    pub Lp: f64,
-    /// Arm and pendulum viscous friction (N m s/rad).
-    pub Dr: f64,
-    pub Dp: f64,
-    /// Gravity (m/s²).
-    pub g: f64,
-}
-
-impl Default for FurutaParams {
+params! {
+    /// Parameters of the QUBE-Servo 2 rotary pendulum, SI units; the spec's symbols. Defaults:
     /// Quanser's `qube2_rotpen_param.m` (docs/math/furuta.md).
-    fn default() -> Self {
-        Self {
-            Rm: 8.4,
-            kt: 0.042,
-            km: 0.042,
-            Mr: 0.095,
-            Lr: 0.085,
-            Mp: 0.024,
-            Lp: 0.129,
-            Dr: 0.0015,
-            Dp: 0.0005,
-            g: 9.81,
-        }
-    }
-}
-
-impl FurutaParams {
-    /// `(name, value)` for every field, in the spec's table order.
-    pub fn fields(&self) -> [(&'static str, f64); 10] {
-        [
-            ("Rm", self.Rm),
-            ("kt", self.kt),
-            ("km", self.km),
-            ("Mr", self.Mr),
-            ("Lr", self.Lr),
-            ("Mp", self.Mp),
-            ("Lp", self.Lp),
-            ("Dr", self.Dr),
-            ("Dp", self.Dp),
-            ("g", self.g),
-        ]
-    }
-
-    /// The fields by name, mutable (for overrides).
-    pub fn fields_mut(&mut self) -> [(&'static str, &mut f64); 10] {
-        [
-            ("Rm", &mut self.Rm),
-            ("kt", &mut self.kt),
-            ("km", &mut self.km),
-            ("Mr", &mut self.Mr),
-            ("Lr", &mut self.Lr),
-            ("Mp", &mut self.Mp),
-            ("Lp", &mut self.Lp),
-            ("Dr", &mut self.Dr),
-            ("Dp", &mut self.Dp),
-            ("g", &mut self.g),
-        ]
-    }
-
-    /// All finite; frictions ≥ 0, the rest > 0.
-    pub fn validate(&self) -> Result<(), PlantError> {
-        let v: Vec<_> = self
-            .fields()
-            .into_iter()
-            .map(|(n, x)| {
-                let r = if matches!(n, "Dr" | "Dp") {
-                    Range::Nonnegative
-                } else {
-                    Range::Positive
-                };
-                (n, x, r)
-            })
-            .collect();
-        check_params(&v)
+    pub struct FurutaParams {
+        /// Armature resistance (Ω).
+        Rm: Positive = 8.4,
+        /// Torque constant (N m/A).
+        kt: Positive = 0.042,
+        /// Back-EMF constant (V s/rad).
+        km: Positive = 0.042,
+        /// Arm mass (kg) and length (m).
+        Mr: Positive = 0.095,
+        Lr: Positive = 0.085,
+        /// Pendulum mass (kg) and length (m).
+        Mp: Positive = 0.024,
+        Lp: Positive = 0.129,
+        /// Arm and pendulum viscous friction (N m s/rad).
+        Dr: Nonnegative = 0.0015,
+        Dp: Nonnegative = 0.0005,
+        /// Gravity (m/s²).
+        g: Positive = 9.81,
     }
 }
 

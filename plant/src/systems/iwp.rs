@@ -15,12 +15,8 @@
 
 use std::f64::consts::TAU;
 
-use serde::{Deserialize, Serialize};
-
 use crate::actuator::Actuator;
-use crate::model::{
-    apply_overrides, check_params, Family, PlantError, PlantModel, PlantSpec, Range, Rig, State,
-};
+use crate::model::{apply_overrides, Family, PlantError, PlantModel, PlantSpec, Rig, State};
 
 /// The inertia-wheel pendulum's plant family: preset `default` (docs/math/iwp.md's table),
 /// actuator `supply` (the assumed 24 V supply, no dead zone).
@@ -53,85 +49,25 @@ fn build(spec: &PlantSpec) -> Result<Box<dyn PlantModel>, PlantError> {
     Ok(Box::new(Iwp::new(p)?))
 }
 
-/// Parameters of the inertia-wheel pendulum, SI units; field names are the spec's symbols.
-#[allow(non_snake_case)]
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct IwpParams {
-    /// Pendulum inertia about the pivot, the wheel's mass included (kg m²).
-    pub I1: f64,
-    /// Wheel inertia (kg m²).
-    pub I2: f64,
-    /// m g l of the whole pendulum (N m).
-    pub m3: f64,
-    /// Pivot friction on θ̇ (N m s).
-    pub b1: f64,
-    /// Wheel friction on the absolute speed φ̇ (N m s).
-    pub b2: f64,
-    /// Motor torque constant = back-EMF constant (N m/A = V s/rad).
-    pub kt: f64,
-    /// Armature resistance (Ω), assumed.
-    pub R: f64,
-}
-
-impl Default for IwpParams {
-    /// Sirichotiyakul and Satici's reaction-wheel pendulum; kt of the same group's rig; R
-    /// assumed (docs/math/iwp.md).
-    fn default() -> Self {
-        Self {
-            I1: 0.0455,
-            I2: 0.00425,
-            m3: 0.183 * 9.81,
-            b1: 0.005,
-            b2: 0.01,
-            kt: 0.230,
-            R: 2.0,
-        }
-    }
-}
-
-impl IwpParams {
-    /// `(name, value)` for every field, in the spec's table order.
-    pub fn fields(&self) -> [(&'static str, f64); 7] {
-        [
-            ("I1", self.I1),
-            ("I2", self.I2),
-            ("m3", self.m3),
-            ("b1", self.b1),
-            ("b2", self.b2),
-            ("kt", self.kt),
-            ("R", self.R),
-        ]
-    }
-
-    /// The fields by name, mutable (for overrides).
-    pub fn fields_mut(&mut self) -> [(&'static str, &mut f64); 7] {
-        [
-            ("I1", &mut self.I1),
-            ("I2", &mut self.I2),
-            ("m3", &mut self.m3),
-            ("b1", &mut self.b1),
-            ("b2", &mut self.b2),
-            ("kt", &mut self.kt),
-            ("R", &mut self.R),
-        ]
-    }
-
-    /// All finite; inertias, m3, kt, R > 0; frictions ≥ 0.
-    pub fn validate(&self) -> Result<(), PlantError> {
-        let v: Vec<_> = self
-            .fields()
-            .into_iter()
-            .map(|(n, x)| {
-                let r = if matches!(n, "b1" | "b2") {
-                    Range::Nonnegative
-                } else {
-                    Range::Positive
-                };
-                (n, x, r)
-            })
-            .collect();
-        check_params(&v)
+params! {
+    /// Parameters of the inertia-wheel pendulum, SI units; field names are the spec's symbols.
+    /// Defaults: Sirichotiyakul and Satici's reaction-wheel pendulum; kt of the same group's
+    /// rig; R assumed (docs/math/iwp.md).
+    pub struct IwpParams {
+        /// Pendulum inertia about the pivot, the wheel's mass included (kg m²).
+        I1: Positive = 0.0455,
+        /// Wheel inertia (kg m²).
+        I2: Positive = 0.00425,
+        /// m g l of the whole pendulum (N m).
+        m3: Positive = 0.183 * 9.81,
+        /// Pivot friction on θ̇ (N m s).
+        b1: Nonnegative = 0.005,
+        /// Wheel friction on the absolute speed φ̇ (N m s).
+        b2: Nonnegative = 0.01,
+        /// Motor torque constant = back-EMF constant (N m/A = V s/rad).
+        kt: Positive = 0.230,
+        /// Armature resistance (Ω), assumed.
+        R: Positive = 2.0,
     }
 }
 

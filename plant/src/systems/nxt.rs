@@ -21,12 +21,9 @@
 
 use std::f64::consts::TAU;
 
-use serde::{Deserialize, Serialize};
-
 use crate::actuator::Actuator;
 use crate::model::{
-    apply_overrides, check_params, Family, Observable, PlantError, PlantModel, PlantSpec, Range,
-    Rig, State,
+    apply_overrides, Family, Observable, PlantError, PlantModel, PlantSpec, Rig, State,
 };
 
 /// The robot's plant family: preset `nxtway-gs` (Yamamoto's parameters), actuator `nxt` (the
@@ -77,104 +74,29 @@ pub mod coordinates {
     }
 }
 
-/// Yamamoto's parameters (SI units; the field names are the design script's).
-#[allow(non_snake_case)]
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NxtParams {
-    /// Gravity (m/s²).
-    pub g: f64,
-    /// Wheel mass (kg) and radius (m).
-    pub m: f64,
-    pub R: f64,
-    /// Body mass (kg) and height (m).
-    pub M: f64,
-    pub H: f64,
-    /// DC motor inertia (kg m²).
-    pub J_m: f64,
-    /// DC motor resistance (Ω), back-EMF constant (V s/rad), torque constant (N m/A).
-    pub R_m: f64,
-    pub K_b: f64,
-    pub K_t: f64,
-    /// Gear ratio.
-    pub n: f64,
-    /// Friction between body and motor, and between wheel and floor (N m s/rad).
-    pub f_m: f64,
-    pub f_w: f64,
-}
-
-impl Default for NxtParams {
+params! {
+    /// Yamamoto's parameters (SI units; the field names are the design script's). Defaults:
     /// Yamamoto, "NXTway-GS Model-Based Design" (2008), section 3 (docs/math/nxt.md).
-    fn default() -> Self {
-        Self {
-            g: 9.81,
-            m: 0.03,
-            R: 0.04,
-            M: 0.6,
-            H: 0.144,
-            J_m: 1e-5,
-            R_m: 6.69,
-            K_b: 0.468,
-            K_t: 0.317,
-            n: 1.0,
-            f_m: 0.0022,
-            f_w: 0.0,
-        }
-    }
-}
-
-impl NxtParams {
-    /// `(name, value)` for every field, in the spec's table order.
-    pub fn fields(&self) -> [(&'static str, f64); 12] {
-        [
-            ("g", self.g),
-            ("m", self.m),
-            ("R", self.R),
-            ("M", self.M),
-            ("H", self.H),
-            ("J_m", self.J_m),
-            ("R_m", self.R_m),
-            ("K_b", self.K_b),
-            ("K_t", self.K_t),
-            ("n", self.n),
-            ("f_m", self.f_m),
-            ("f_w", self.f_w),
-        ]
-    }
-
-    /// The fields by name, mutable (for overrides).
-    pub fn fields_mut(&mut self) -> [(&'static str, &mut f64); 12] {
-        [
-            ("g", &mut self.g),
-            ("m", &mut self.m),
-            ("R", &mut self.R),
-            ("M", &mut self.M),
-            ("H", &mut self.H),
-            ("J_m", &mut self.J_m),
-            ("R_m", &mut self.R_m),
-            ("K_b", &mut self.K_b),
-            ("K_t", &mut self.K_t),
-            ("n", &mut self.n),
-            ("f_m", &mut self.f_m),
-            ("f_w", &mut self.f_w),
-        ]
-    }
-
-    /// All finite; frictions ≥ 0, the rest > 0.
-    pub fn validate(&self) -> Result<(), PlantError> {
-        let v: Vec<_> = self
-            .fields()
-            .into_iter()
-            .map(|(n, x)| {
-                let r = if matches!(n, "f_m" | "f_w") {
-                    Range::Nonnegative
-                } else {
-                    Range::Positive
-                };
-                (n, x, r)
-            })
-            .collect();
-        check_params(&v)
+    pub struct NxtParams {
+        /// Gravity (m/s²).
+        g: Positive = 9.81,
+        /// Wheel mass (kg) and radius (m).
+        m: Positive = 0.03,
+        R: Positive = 0.04,
+        /// Body mass (kg) and height (m).
+        M: Positive = 0.6,
+        H: Positive = 0.144,
+        /// DC motor inertia (kg m²).
+        J_m: Positive = 1e-5,
+        /// DC motor resistance (Ω), back-EMF constant (V s/rad), torque constant (N m/A).
+        R_m: Positive = 6.69,
+        K_b: Positive = 0.468,
+        K_t: Positive = 0.317,
+        /// Gear ratio.
+        n: Positive = 1.0,
+        /// Friction between body and motor, and between wheel and floor (N m s/rad).
+        f_m: Nonnegative = 0.0022,
+        f_w: Nonnegative = 0.0,
     }
 }
 

@@ -29,9 +29,7 @@ use std::f64::consts::TAU;
 use serde::{Deserialize, Serialize};
 
 use crate::actuator::Actuator;
-use crate::model::{
-    apply_overrides, check_params, Family, PlantError, PlantModel, PlantSpec, Range, Rig, State,
-};
+use crate::model::{apply_overrides, Family, PlantError, PlantModel, PlantSpec, Rig, State};
 
 /// The cart-pole's plant family: presets `paper` (the simulation values) and `rig`; option
 /// `convention`; actuator `rig` (12 V supply, 2 V dead zone).
@@ -85,51 +83,40 @@ pub enum Convention {
     FirstPrinciples,
 }
 
-/// Parameters of (9), SI units. Field names are the spec's symbols.
-#[allow(non_snake_case)]
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct UipsParams {
-    /// Gravity (m/s²).
-    pub g: f64,
-    /// Pulley radius (m).
-    pub r: f64,
-    /// Armature resistance (Ω).
-    pub R: f64,
-    /// Motor viscous friction (N m s).
-    pub B: f64,
-    /// Motor torque / back-EMF constant (N m/A).
-    pub kt: f64,
-    /// Pendulum length (pivot to centre of mass) (m).
-    pub l: f64,
-    /// Cart viscous friction (N s/m).
-    pub b1: f64,
-    /// Pivot viscous friction (N m s).
-    pub b2: f64,
-    /// Motor and pulley inertia (kg m²).
-    pub J: f64,
-    /// Pendulum mass (kg).
-    pub m: f64,
-    /// Cart mass (kg).
-    pub M: f64,
+params! {
+    /// Parameters of (9), SI units. Field names are the spec's symbols. Defaults: the paper's
+    /// simulation values (docs/math/uips.md §1 table). `g, r, R, kt, l, m, M > 0` (they divide
+    /// or set the scale); frictions `B, b1, b2` and the inertia `J` may be 0.
+    pub struct UipsParams {
+        /// Gravity (m/s²).
+        g: Positive = 9.81,
+        /// Pulley radius (m).
+        r: Positive = 0.019099,
+        /// Armature resistance (Ω).
+        R: Positive = 0.32828,
+        /// Motor viscous friction (N m s).
+        B: Nonnegative = 5.4207e-4,
+        /// Motor torque / back-EMF constant (N m/A).
+        kt: Positive = 0.077166,
+        /// Pendulum length (pivot to centre of mass) (m).
+        l: Positive = 0.12419,
+        /// Cart viscous friction (N s/m).
+        b1: Nonnegative = 0.85151,
+        /// Pivot viscous friction (N m s).
+        b2: Nonnegative = 2.0887e-5,
+        /// Motor and pulley inertia (kg m²).
+        J: Nonnegative = 4.6843e-5,
+        /// Pendulum mass (kg).
+        m: Positive = 0.040796,
+        /// Cart mass (kg).
+        M: Positive = 0.029392,
+    }
 }
 
 impl UipsParams {
     /// The paper's simulation values (docs/math/uips.md §1 table).
     pub const fn paper() -> Self {
-        Self {
-            g: 9.81,
-            r: 0.019099,
-            R: 0.32828,
-            B: 5.4207e-4,
-            kt: 0.077166,
-            l: 0.12419,
-            b1: 0.85151,
-            b2: 2.0887e-5,
-            J: 4.6843e-5,
-            m: 0.040796,
-            M: 0.029392,
-        }
+        Self::DEFAULT
     }
 
     /// The paper's rig: `M`, `J`, `kt`, `R` as printed for the experiment;
@@ -143,64 +130,6 @@ impl UipsParams {
             R: 0.7878,
             ..Self::paper()
         }
-    }
-
-    /// `(name, value)` for every field, in the spec's table order.
-    pub fn fields(&self) -> [(&'static str, f64); 11] {
-        [
-            ("g", self.g),
-            ("r", self.r),
-            ("R", self.R),
-            ("B", self.B),
-            ("kt", self.kt),
-            ("l", self.l),
-            ("b1", self.b1),
-            ("b2", self.b2),
-            ("J", self.J),
-            ("m", self.m),
-            ("M", self.M),
-        ]
-    }
-
-    /// The fields by name, mutable (for overrides).
-    pub fn fields_mut(&mut self) -> [(&'static str, &mut f64); 11] {
-        [
-            ("g", &mut self.g),
-            ("r", &mut self.r),
-            ("R", &mut self.R),
-            ("B", &mut self.B),
-            ("kt", &mut self.kt),
-            ("l", &mut self.l),
-            ("b1", &mut self.b1),
-            ("b2", &mut self.b2),
-            ("J", &mut self.J),
-            ("m", &mut self.m),
-            ("M", &mut self.M),
-        ]
-    }
-
-    /// All finite; `g, r, R, kt, l, m, M > 0` (they divide or set the scale);
-    /// frictions `B, b1, b2` and the inertia `J` may be 0 but not negative.
-    pub fn validate(&self) -> Result<(), PlantError> {
-        let v: Vec<_> = self
-            .fields()
-            .into_iter()
-            .map(|(name, value)| {
-                let range = if matches!(name, "B" | "b1" | "b2" | "J") {
-                    Range::Nonnegative
-                } else {
-                    Range::Positive
-                };
-                (name, value, range)
-            })
-            .collect();
-        check_params(&v)
-    }
-}
-
-impl Default for UipsParams {
-    fn default() -> Self {
-        Self::paper()
     }
 }
 
