@@ -62,7 +62,7 @@ pub fn load_scenario(arg: &str) -> Result<Scenario> {
                         shipped_names().join(", ")
                     )
                 })?;
-            Scenario::from_toml_str(text)
+            Scenario::from_shipped(path, text)
                 .with_context(|| format!("shipped scenario scenarios/{path}"))?
         };
     check_name(&sc.name)?;

@@ -2,6 +2,10 @@
 //! the disturbance, actuator, sensor, control mode, integrator, metrics, and the numbered
 //! cases, whose gains are checked by name against the system's model. Unknown keys are
 //! errors, so a typo cannot be ignored.
+//!
+//! A file's `name` and `system` come from its path, `scenarios/<system>/<name>.toml`: the
+//! shipped files state neither. A file elsewhere states `system` (and may state `name`, else
+//! its stem is the name). A case names only the gains that differ from the model's defaults.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -18,9 +22,12 @@ use crate::trajectory::{LAW_COLUMNS, TIME, V_MOTOR};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
-    /// Short id, e.g. `cs2`; it names the CSV files.
+    /// Short id, e.g. `cs2`; it names the CSV files. From the file's stem unless stated.
+    #[serde(default)]
     pub name: String,
-    /// The registered system (`uips`, …).
+    /// The registered system (`uips`, …). From the file's directory
+    /// (`scenarios/<system>/`) unless stated.
+    #[serde(default)]
     pub system: String,
     #[serde(default)]
     pub description: String,
@@ -314,6 +321,18 @@ pub enum ScenarioError {
     BadSensor { name: String, what: String },
     #[error("scenario {name}: bad metrics: {what}")]
     BadMetrics { name: String, what: String },
+    #[error("{path}: `{key} = {stated:?}` but its path says {from_path:?} (scenarios/<system>/<name>.toml): leave the key out")]
+    PathMismatch {
+        path: PathBuf,
+        key: &'static str,
+        stated: String,
+        from_path: String,
+    },
+    #[error("{}a scenario must state `{key}` when {}", path.as_ref().map(|p| format!("{}: ", p.display())).unwrap_or_default(), if path.is_some() { "its directory is not a system's (scenarios/<system>/<name>.toml)" } else { "it is not read from a file" })]
+    Unnamed {
+        path: Option<PathBuf>,
+        key: &'static str,
+    },
     #[error("scenario {name}: the plant's state {plant:?} is not the law's {law:?}")]
     StateMismatch {
         name: String,
@@ -323,9 +342,46 @@ pub enum ScenarioError {
 }
 
 impl Scenario {
-    /// Parses and validates TOML text.
+    /// Parses and validates TOML text, which must state `name` and `system`.
     pub fn from_toml_str(s: &str) -> Result<Self, ScenarioError> {
         Self::parse(s, None)
+    }
+
+    /// Parses and validates a shipped file's text; `rel` is its path under `scenarios/`
+    /// (`iwp/iwp-cs2.toml`), which gives its name and system.
+    pub fn from_shipped(rel: &str, s: &str) -> Result<Self, ScenarioError> {
+        Self::parse(s, Some(&Path::new("scenarios").join(rel)))
+    }
+
+    /// Fills `name` and `system` from `scenarios/<system>/<name>.toml`, refusing a stated
+    /// value the path contradicts. The directory gives the system only if it is a
+    /// registered system's name (a file elsewhere states its system).
+    fn name_from_path(&mut self, path: &Path) -> Result<(), ScenarioError> {
+        let part = |p: Option<&std::ffi::OsStr>| p.and_then(|s| s.to_str()).map(str::to_string);
+        let stem = part(path.file_stem());
+        let dir = part(path.parent().and_then(Path::file_name))
+            .filter(|d| system::names().contains(&d.as_str()));
+        for (key, field, from_path) in [
+            ("system", &mut self.system, dir.clone()),
+            ("name", &mut self.name, stem.filter(|_| dir.is_some())),
+        ] {
+            match from_path {
+                Some(p) if field.is_empty() => *field = p,
+                Some(p) if *field != p => {
+                    return Err(ScenarioError::PathMismatch {
+                        path: path.to_owned(),
+                        key,
+                        stated: field.clone(),
+                        from_path: p,
+                    })
+                }
+                _ => {}
+            }
+        }
+        if self.name.is_empty() {
+            self.name = part(path.file_stem()).unwrap_or_default();
+        }
+        Ok(())
     }
 
     /// Reads, parses and validates a scenario file.
@@ -339,10 +395,21 @@ impl Scenario {
     }
 
     fn parse(text: &str, path: Option<&Path>) -> Result<Self, ScenarioError> {
-        let sc: Self = toml::from_str(text).map_err(|source| ScenarioError::Parse {
+        let mut sc: Self = toml::from_str(text).map_err(|source| ScenarioError::Parse {
             path: path.map(Path::to_owned),
             source,
         })?;
+        if let Some(p) = path {
+            sc.name_from_path(p)?;
+        }
+        for (key, v) in [("system", &sc.system), ("name", &sc.name)] {
+            if v.is_empty() {
+                return Err(ScenarioError::Unnamed {
+                    path: path.map(Path::to_owned),
+                    key,
+                });
+            }
+        }
         sc.validate()?;
         Ok(sc)
     }
@@ -617,6 +684,66 @@ c3 = 0.0
         let short = MINIMAL.replacen("k = 1.0\n", "", 1);
         let s = Scenario::from_toml_str(&short).unwrap();
         assert_eq!(s.cases[0].gain(s.system().unwrap(), "k"), 5.0);
+    }
+
+    #[test]
+    fn name_and_system_come_from_the_path() {
+        let body = MINIMAL.replacen("name = \"t\"\nsystem = \"uips\"\n", "", 1);
+        assert_ne!(body, MINIMAL);
+        let s = Scenario::from_shipped("uips/cs9.toml", &body).unwrap();
+        assert_eq!((s.name.as_str(), s.system.as_str()), ("cs9", "uips"));
+        // A stated key the path contradicts is refused, naming the key.
+        let e = Scenario::from_shipped("iwp/t.toml", MINIMAL).unwrap_err();
+        assert!(
+            matches!(&e, ScenarioError::PathMismatch { key: "system", stated, from_path, .. }
+                if stated == "uips" && from_path == "iwp"),
+            "{e}"
+        );
+        let e = Scenario::from_shipped("uips/other.toml", MINIMAL).unwrap_err();
+        assert!(
+            matches!(e, ScenarioError::PathMismatch { key: "name", .. }),
+            "{e}"
+        );
+        // Elsewhere (a directory that is not a system's) the file states its system.
+        let dir = std::env::temp_dir().join(format!("idapbc-scn-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("mine.toml");
+        std::fs::write(&f, &body).unwrap();
+        let e = Scenario::load(&f).unwrap_err();
+        assert!(
+            matches!(e, ScenarioError::Unnamed { key: "system", .. }),
+            "{e}"
+        );
+        std::fs::write(&f, format!("system = \"uips\"\n{body}")).unwrap();
+        assert_eq!(Scenario::load(&f).unwrap().name, "mine");
+        std::fs::write(&f, MINIMAL).unwrap();
+        assert_eq!(
+            Scenario::load(&f).unwrap().name,
+            "t",
+            "a stated name is kept"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert!(matches!(
+            err_of(&body),
+            ScenarioError::Unnamed { path: None, .. }
+        ));
+    }
+
+    #[test]
+    fn the_shipped_files_state_neither_name_nor_system() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+        let mut n = 0;
+        for dir in std::fs::read_dir(&root).unwrap().flatten() {
+            for f in std::fs::read_dir(dir.path()).unwrap().flatten() {
+                let text = std::fs::read_to_string(f.path()).unwrap();
+                let v: toml::Table = toml::from_str(&text).unwrap();
+                for key in ["name", "system"] {
+                    assert!(!v.contains_key(key), "{}: states {key}", f.path().display());
+                }
+                n += 1;
+            }
+        }
+        assert!(n >= 13, "{n} shipped files");
     }
 
     fn err_of(text: &str) -> ScenarioError {

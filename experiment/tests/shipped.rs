@@ -7,7 +7,7 @@ use idapbc_experiment::{load_scenario, shipped_names, Scenario, SHIPPED};
 fn every_shipped_file_parses_and_builds_a_config() {
     assert!(!SHIPPED.is_empty());
     for (path, text) in SHIPPED {
-        let sc = Scenario::from_toml_str(text).unwrap_or_else(|e| panic!("{path}: {e}"));
+        let sc = Scenario::from_shipped(path, text).unwrap_or_else(|e| panic!("{path}: {e}"));
         let (folder, file) = path.split_once('/').unwrap();
         assert_eq!(folder, sc.system, "{path}: in the folder of its system");
         assert_eq!(
@@ -44,7 +44,8 @@ fn an_unknown_name_lists_the_shipped_ones() {
 
 #[test]
 fn an_edited_copy_runs_through_the_same_path() {
-    // What a user does: copy a file, change a value, load it.
+    // What a user does: copy a file into a folder of its system's name, change a value, load
+    // it (the folder gives the system, the file name the scenario's name).
     let (_, text) = SHIPPED
         .iter()
         .find(|(p, _)| p.ends_with("/cs2.toml"))
@@ -52,9 +53,11 @@ fn an_edited_copy_runs_through_the_same_path() {
     let edited = text.replacen("\nd = 0.1 ", "\nd = 0.05 ", 1);
     assert_ne!(&edited, text);
     let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("mine.toml");
+    std::fs::create_dir(dir.path().join("uips")).unwrap();
+    let path = dir.path().join("uips").join("mine.toml");
     std::fs::write(&path, &edited).unwrap();
     let sc = load_scenario(path.to_str().unwrap()).unwrap();
+    assert_eq!((sc.name.as_str(), sc.system.as_str()), ("mine", "uips"));
     assert_eq!(
         sc.disturbance,
         plant::Disturbance::Step { d: 0.05, t0: 15.0 }

@@ -29,9 +29,18 @@ fn common_settings() {
             sc.plant.options.get("convention").and_then(|v| v.as_str()),
             Some("paper")
         );
-        // Every gain is written out in the file: nothing rests on the model's defaults.
+        // A case names only the gains that differ from the model's defaults (the values,
+        // defaults included, are checked against the spec below).
+        let s = sc.system().unwrap();
         for c in &sc.cases {
-            assert_eq!(c.gains.len(), 7, "{n} case {}", c.number);
+            for (g, v) in &c.gains {
+                let p = s.model().params.iter().find(|p| &p.name == g).unwrap();
+                assert_ne!(
+                    *v, p.default,
+                    "{n} case {}: {g} restates the default",
+                    c.number
+                );
+            }
         }
     }
 }
