@@ -321,7 +321,7 @@ pub enum ScenarioError {
     BadSensor { name: String, what: String },
     #[error("scenario {name}: bad metrics: {what}")]
     BadMetrics { name: String, what: String },
-    #[error("{path}: `{key} = {stated:?}` but its path says {from_path:?} (scenarios/<system>/<name>.toml): leave the key out")]
+    #[error("{path}: `{key} = {stated:?}` but its directory says {from_path:?} (scenarios/<system>/<name>.toml): leave the key out")]
     PathMismatch {
         path: PathBuf,
         key: &'static str,
@@ -353,30 +353,26 @@ impl Scenario {
         Self::parse(s, Some(&Path::new("scenarios").join(rel)))
     }
 
-    /// Fills `name` and `system` from `scenarios/<system>/<name>.toml`, refusing a stated
-    /// value the path contradicts. The directory gives the system only if it is a
-    /// registered system's name (a file elsewhere states its system).
+    /// Fills `name` and `system` from `scenarios/<system>/<name>.toml`. The directory gives
+    /// the system only if it is a registered system's name (a file elsewhere states its
+    /// system), and a stated system it contradicts is refused (a copied file). A stated name
+    /// is kept (`tuned.toml` replays its scenario under its own name); the shipped files
+    /// state none (a test checks it).
     fn name_from_path(&mut self, path: &Path) -> Result<(), ScenarioError> {
         let part = |p: Option<&std::ffi::OsStr>| p.and_then(|s| s.to_str()).map(str::to_string);
-        let stem = part(path.file_stem());
         let dir = part(path.parent().and_then(Path::file_name))
             .filter(|d| system::names().contains(&d.as_str()));
-        for (key, field, from_path) in [
-            ("system", &mut self.system, dir.clone()),
-            ("name", &mut self.name, stem.filter(|_| dir.is_some())),
-        ] {
-            match from_path {
-                Some(p) if field.is_empty() => *field = p,
-                Some(p) if *field != p => {
-                    return Err(ScenarioError::PathMismatch {
-                        path: path.to_owned(),
-                        key,
-                        stated: field.clone(),
-                        from_path: p,
-                    })
-                }
-                _ => {}
+        match dir {
+            Some(d) if self.system.is_empty() => self.system = d,
+            Some(d) if self.system != d => {
+                return Err(ScenarioError::PathMismatch {
+                    path: path.to_owned(),
+                    key: "system",
+                    stated: self.system.clone(),
+                    from_path: d,
+                })
             }
+            _ => {}
         }
         if self.name.is_empty() {
             self.name = part(path.file_stem()).unwrap_or_default();
@@ -699,10 +695,11 @@ c3 = 0.0
                 if stated == "uips" && from_path == "iwp"),
             "{e}"
         );
-        let e = Scenario::from_shipped("uips/other.toml", MINIMAL).unwrap_err();
-        assert!(
-            matches!(e, ScenarioError::PathMismatch { key: "name", .. }),
-            "{e}"
+        assert_eq!(
+            Scenario::from_shipped("uips/other.toml", MINIMAL)
+                .unwrap()
+                .name,
+            "t"
         );
         // Elsewhere (a directory that is not a system's) the file states its system.
         let dir = std::env::temp_dir().join(format!("idapbc-scn-{}", std::process::id()));
