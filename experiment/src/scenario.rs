@@ -407,7 +407,23 @@ impl Scenario {
             }
         }
         sc.validate()?;
+        sc.inherit_default_gains()?;
         Ok(sc)
+    }
+
+    /// Writes the model's default into every case for each gain the case does not name, so
+    /// that a loaded case lists all its gains (what `tune` shows and writes back), while the
+    /// file names only those that differ.
+    fn inherit_default_gains(&mut self) -> Result<(), ScenarioError> {
+        let system = self.system()?;
+        for c in &mut self.cases {
+            for p in &system.model().params {
+                if p.kind == idapbc_codegen::ir::ParamKind::Gain {
+                    c.gains.entry(p.name.clone()).or_insert(p.default);
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The registered system.

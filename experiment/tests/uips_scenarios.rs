@@ -29,16 +29,23 @@ fn common_settings() {
             sc.plant.options.get("convention").and_then(|v| v.as_str()),
             Some("paper")
         );
-        // A case names only the gains that differ from the model's defaults (the values,
-        // defaults included, are checked against the spec below).
+        // The file names only the gains that differ from the model's defaults; the loaded
+        // case lists all seven (the values, defaults included, are checked against the spec
+        // below).
         let s = sc.system().unwrap();
-        for c in &sc.cases {
-            for (g, v) in &c.gains {
-                let p = s.model().params.iter().find(|p| &p.name == g).unwrap();
+        let path = format!("{}/../scenarios/uips/{n}.toml", env!("CARGO_MANIFEST_DIR"));
+        let raw: toml::Table = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        for (c, r) in sc.cases.iter().zip(raw["cases"].as_array().unwrap()) {
+            assert_eq!(c.gains.len(), 7, "{n} case {}", c.number);
+            for p in s.model().params.iter().filter(|p| r.get(&p.name).is_some()) {
+                let v = r[&p.name]
+                    .as_float()
+                    .or(r[&p.name].as_integer().map(|i| i as f64));
+                let v = v.unwrap();
                 assert_ne!(
-                    *v, p.default,
-                    "{n} case {}: {g} restates the default",
-                    c.number
+                    v, p.default,
+                    "{n} case {}: {} restates the default",
+                    c.number, p.name
                 );
             }
         }
