@@ -116,8 +116,13 @@ fn the_engines_models_give_the_hand_designs_functions() {
             let q: Vec<String> = ["x", "theta", "phi", "alpha"]
                 .iter()
                 .filter(|n| {
-                    let doc = std::fs::read_to_string(model).unwrap();
-                    doc.contains(&format!("\"name\": \"{n}\", \"unit\""))
+                    let doc: serde_json::Value =
+                        serde_json::from_slice(&std::fs::read(model).unwrap()).unwrap();
+                    doc["inputs"]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .any(|i| i["name"] == **n)
                 })
                 .map(|n| format!("{n}=0"))
                 .collect();
