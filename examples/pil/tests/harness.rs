@@ -84,10 +84,13 @@ fn a_scenario_becomes_the_sampled_loop_of_its_rig() {
 
 /// A scenario file: a shipped one's text, edited.
 fn scenario_file(name: &str, edit: impl Fn(&str) -> String) -> PathBuf {
-    let (_, text) = SHIPPED
+    let (rel, text) = SHIPPED
         .iter()
         .find(|(p, _)| p.ends_with(&format!("/{name}.toml")))
         .unwrap();
+    // Outside `scenarios/<system>/`, a file states its system (and here keeps its name).
+    let system = rel.split('/').next().unwrap();
+    let text = &format!("system = \"{system}\"\nname = \"{name}\"\n{text}");
     let dir = std::env::temp_dir().join(format!("idapbc-pil-harness-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(format!("{name}-edited-{}.toml", text.len() % 997));
