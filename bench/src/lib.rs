@@ -60,16 +60,9 @@ pub const N_STATES: usize = 1024;
 /// x ∈ [−0.5, 0.5], θ ∈ [−1.2, 1.2], ẋ ∈ [−2, 2], θ̇ ∈ [−6, 6], ζ ∈ [−20, 20] (splitmix64).
 #[must_use]
 pub fn states(n: usize) -> Vec<[f64; 5]> {
-    let mut seed: u64 = 0x1da9_bc00_5eed_0001;
-    let mut next = move || {
-        seed = seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = seed;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
-        // Uniform in [-1, 1).
-        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    };
+    let mut rng = idapbc_rng::SplitMix64::new(0x1da9_bc00_5eed_0001);
+    // Uniform in [-1, 1).
+    let mut next = move || (rng.next_u64() >> 11) as f64 / (1u64 << 52) as f64 - 1.0;
     (0..n)
         .map(|_| {
             [

@@ -133,7 +133,7 @@ fn assert_same_values(a: &Function, b: &Function, what: &str, rng: &mut Rng) {
 
 #[test]
 fn each_pass_preserves_values_on_random_graphs() {
-    let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+    let mut rng = Rng(idapbc_rng::GAMMA);
     for case in 0..300 {
         let size = 6 + rng.below(40);
         let f = random_function(&mut rng, size);

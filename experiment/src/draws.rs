@@ -9,7 +9,6 @@ use anyhow::{bail, Result};
 use plant::{PlantError, PlantModel, PlantSpec};
 
 use crate::run::Variant;
-use crate::tune;
 
 /// How plants are drawn.
 #[derive(Debug, Clone, PartialEq)]
@@ -33,10 +32,10 @@ pub struct Drawn {
 
 /// The draw of index `index`, parameter `k`: uniform in [−1, 1], from the seed alone.
 fn draw(seed: u64, index: usize, k: usize) -> f64 {
-    let mut s = seed
-        ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+    let s = seed
+        ^ (index as u64).wrapping_mul(idapbc_rng::GAMMA)
         ^ (k as u64).wrapping_mul(0xC2B2_AE3D_27D4_EB4F);
-    2.0 * tune::uniform(&mut s) - 1.0
+    2.0 * idapbc_rng::SplitMix64::new(s).next_f64() - 1.0
 }
 
 impl DrawSpec {

@@ -731,16 +731,6 @@ pub struct Progress {
     pub stable: Option<f64>,
 }
 
-/// splitmix64: the restart points' uniform numbers (the search itself uses the crate's RNG).
-pub(crate) fn uniform(state: &mut u64) -> f64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    (z >> 11) as f64 / (1u64 << 53) as f64
-}
-
 /// Ten integrator steps per output row and per control sample: a good design needs a few
 /// per row; a gain set that makes the loop stiff would otherwise take up to the scenario's
 /// `max_steps` (20 million by default) and stall the search.
@@ -899,7 +889,8 @@ pub fn tune(
         evals: 1,
         best: best_cost,
     }];
-    let mut rng = spec.seed ^ 0xD1B5_4A32_D192_ED03;
+    // The restart points' uniform numbers (the search itself uses the cmaes crate's RNG).
+    let mut rng = idapbc_rng::SplitMix64::new(spec.seed ^ 0xD1B5_4A32_D192_ED03);
     let mut runs = 0;
     let mut mean = x0.clone();
     // One e-fold for log gains; a fifth of the interval for linear ones.
@@ -957,7 +948,7 @@ pub fn tune(
             .iter()
             .map(|d| {
                 let (lo, hi) = d.bounds();
-                lo + (hi - lo) * uniform(&mut rng)
+                lo + (hi - lo) * rng.next_f64()
             })
             .collect();
     }

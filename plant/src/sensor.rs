@@ -80,23 +80,12 @@ impl Sensor {
     }
 }
 
-/// SplitMix64's output function (Steele, Lea, Flood 2014) used as a hash.
-///
-/// Hand-written rather than a `rand` dependency: a counter-based generator
-/// makes each noise sample a pure function of `(seed, channel, k)`, which
-/// keeps results independent of how many samples were drawn before, and it
-/// is ten lines.
-fn splitmix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
-/// A uniform draw in `[0, 1)` with 53 random bits.
+/// A uniform draw in `[0, 1)` with 53 random bits: splitmix64 as a counter-based hash
+/// ([`idapbc_rng::hash`]), so that each noise sample is a pure function of
+/// `(seed, channel, k)`, independent of how many samples were drawn before.
 fn uniform(seed: u64, channel: u64, k: u64, j: u64) -> f64 {
-    let h = splitmix64(splitmix64(splitmix64(seed ^ (channel << 2 | j)) ^ k));
-    (h >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    use idapbc_rng::hash;
+    idapbc_rng::unit_f64(hash(hash(hash(seed ^ (channel << 2 | j)) ^ k)))
 }
 
 /// A standard normal draw by Box–Muller.

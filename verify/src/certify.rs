@@ -1376,8 +1376,8 @@ fn contradicted(
     rnodes: &[usize],
     snodes: &[usize],
 ) -> Option<Witness> {
-    let per = if root.len() <= 2 { 5 } else { 3 };
-    let total = (per as usize).pow(root.len() as u32);
+    let per: usize = if root.len() <= 2 { 5 } else { 3 };
+    let total = per.pow(root.len() as u32);
     let mut s = Vec::new();
     for k in 0..total {
         let mut rest = k;

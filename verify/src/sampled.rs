@@ -80,24 +80,11 @@ impl Report {
     }
 }
 
-/// splitmix64: a tiny, well-known generator, so that a seed names the points exactly.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next_f64(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// `points` points of every input's domain; the first three put every guarded input at its
 /// two edges and at the middle, where the law is closest to singular.
 pub fn sample(model: &Model, points: usize, seed: u64) -> Vec<Vec<f64>> {
-    let mut rng = SplitMix(seed);
+    // splitmix64: a tiny, well-known generator, so that a seed names the points exactly.
+    let mut rng = idapbc_rng::SplitMix64::new(seed);
     (0..points)
         .map(|k| {
             model

@@ -33,15 +33,8 @@ pub trait Step {
 
 /// The host benchmark's states (`idapbc_bench::states`), rounded to f32.
 pub fn states() -> [[f32; 5]; STATES] {
-    let mut seed: u64 = 0x1da9_bc00_5eed_0001;
-    let mut next = move || {
-        seed = seed.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = seed;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    };
+    let mut rng = idapbc_rng::SplitMix64::new(0x1da9_bc00_5eed_0001);
+    let mut next = move || (rng.next_u64() >> 11) as f64 / (1u64 << 52) as f64 - 1.0;
     let mut out = [[0.0f32; 5]; STATES];
     for s in out.iter_mut() {
         *s = [
