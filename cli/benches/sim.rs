@@ -9,11 +9,11 @@ use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use idapbc::reproduce_cmd;
-use idapbc_experiment::{load_scenario, run_variant_case, Variant};
+use idapbc_experiment::{load_scenario, run_variant_case, Prepared};
 
 fn cs2_case(c: &mut Criterion) {
     let sc = load_scenario("cs2").expect("the shipped cs2");
-    let v = Variant::new("cs2", sc, None).expect("cs2 settings");
+    let v = Prepared::new("cs2", sc, None).expect("cs2 settings");
     let case = v.scenario.case(3).expect("case 3");
     c.bench_function("cs2 case 3, 30 s, 1 ms output (Dopri5, continuous)", |b| {
         b.iter(|| {

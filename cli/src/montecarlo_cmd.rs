@@ -13,7 +13,7 @@ use idapbc_experiment::catch::Catch;
 use idapbc_experiment::montecarlo::{self, Ending, McResult, McRun, McSpec};
 use idapbc_experiment::summary::fmt;
 use idapbc_experiment::trajectory::fmt_num;
-use idapbc_experiment::{load_scenario, Scenario, Variant};
+use idapbc_experiment::{load_scenario, Prepared, Scenario};
 
 use crate::figures::{self, Histogram};
 use crate::output::{print_out, symbol, unit};
@@ -137,7 +137,7 @@ fn runs_csv(res: &McResult, q: [&str; 2], state: [&str; 4]) -> String {
 pub fn run(args: &Args) -> Result<()> {
     let sc = load_scenario(&args.scenario)?;
     let name = sc.name.clone();
-    let v = Variant::new(&name, sc, args.actuator.as_deref())?;
+    let v = Prepared::new(&name, sc, args.actuator.as_deref())?;
     let case = v.case(args.case)?.clone();
     let output_dt = args
         .output_dt
@@ -255,7 +255,7 @@ pub fn run(args: &Args) -> Result<()> {
         ending_word(worst),
         fmt(worst.badness)
     );
-    let replay = montecarlo::replay_scenario(&v, &case, worst, notes);
+    let replay = idapbc_experiment::replay::replay_scenario(&v, &case, worst, notes);
     let text = toml::to_string(&replay).context("cannot serialise the worst run")?;
     let text = format!(
         "# The worst run of `idapbc montecarlo {}`: replay with `idapbc simulate <this file>`.\n{text}",

@@ -10,7 +10,7 @@
 use std::fmt::Write as _;
 
 use idapbc_experiment::summary::{fmt, fmt_num, CaseSummary, Num, Summary, SET_POINT};
-use idapbc_experiment::{ControlMode, System, Variant};
+use idapbc_experiment::{ControlMode, Prepared, System};
 use idapbc_verify::certify::{Certificate, Damping, Status};
 
 use crate::output::{symbol, unit};
@@ -60,7 +60,7 @@ fn opt(v: Option<f64>) -> String {
     v.map(fmt).unwrap_or_else(|| "—".into())
 }
 
-fn predictions(o: &mut String, system: &System, group: &[(&Variant, &Summary)]) {
+fn predictions(o: &mut String, system: &System, group: &[(&Prepared, &Summary)]) {
     let q = [system.state[0], system.state[1]];
     let _ = writeln!(o, "### Predicted and simulated equilibria\n");
     let _ = writeln!(
@@ -292,7 +292,7 @@ fn amplitude_table(o: &mut String, system: &System, s: &Summary, window: f64) {
 }
 
 /// A column's name and how a run fills it.
-type Which<'a> = (&'a str, &'a dyn Fn(&Variant, &Summary) -> String);
+type Which<'a> = (&'a str, &'a dyn Fn(&Prepared, &Summary) -> String);
 
 /// Runs of the same cases side by side, one row per case and run: the variants of one
 /// scenario file with different actuators (EXP), or a scenario and the one it names in
@@ -302,7 +302,7 @@ fn side_by_side(
     system: &System,
     title: &str,
     which: Which,
-    group: &[(&Variant, &Summary)],
+    group: &[(&Prepared, &Summary)],
 ) {
     let q = [system.state[0], system.state[1]];
     let base = &group[0].0.scenario;
@@ -354,7 +354,7 @@ fn side_by_side(
     let _ = writeln!(o);
 }
 
-fn variant_section(o: &mut String, system: &System, v: &Variant, s: &Summary) {
+fn variant_section(o: &mut String, system: &System, v: &Prepared, s: &Summary) {
     let _ = writeln!(
         o,
         "<a id=\"{}\"></a>\n\n### {}: {}\n",
@@ -490,7 +490,7 @@ fn certificates(o: &mut String, certs: &[Certificate], residual_boxes: u64) {
 /// The whole report; `certs` are the systems' certificates (their residual bounds at
 /// `residual_boxes` boxes), in the report's order.
 pub fn render(
-    plan: &[Variant],
+    plan: &[Prepared],
     summaries: &[Summary],
     certs: &[Certificate],
     residual_boxes: u64,
@@ -538,7 +538,7 @@ pub fn render(
         }
     }
     for system in systems {
-        let group: Vec<(&Variant, &Summary)> = plan
+        let group: Vec<(&Prepared, &Summary)> = plan
             .iter()
             .zip(summaries)
             .filter(|(v, _)| std::ptr::eq(v.system, system))
@@ -551,7 +551,7 @@ pub fn render(
             variant_section(&mut o, system, v, s);
             // After the last variant of a scenario file run with several actuators: the comparison.
             let base = v.scenario.name.as_str();
-            let same: Vec<(&Variant, &Summary)> = group
+            let same: Vec<(&Prepared, &Summary)> = group
                 .iter()
                 .filter(|(w, _)| w.scenario.name == base)
                 .copied()

@@ -13,7 +13,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use idapbc_experiment::summary::{summary, Summary};
 use idapbc_experiment::{
-    load_scenario, run_variant_case, shipped_names, Case, Trajectory, Variant,
+    load_scenario, run_variant_case, shipped_names, Case, Prepared, Trajectory,
 };
 use idapbc_verify::certify::{Certificate, Damping, Options, Status};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -29,7 +29,7 @@ pub const CERTIFY_RESIDUAL_BOXES: u64 = 1000;
 
 /// The certificate of every system of the plan, in its order: as the model is, and where its
 /// friction refutes the dissipation, also with `--damping none`.
-pub fn certificates(plan: &[Variant]) -> Result<Vec<Certificate>> {
+pub fn certificates(plan: &[Prepared]) -> Result<Vec<Certificate>> {
     let mut systems: Vec<&'static idapbc_experiment::System> = Vec::new();
     for v in plan {
         if !systems.iter().any(|s| std::ptr::eq(*s, v.system)) {
@@ -83,12 +83,12 @@ pub struct Args {
 }
 
 /// The default plan: every shipped scenario that `[reproduce]` includes, and its variants.
-pub fn default_plan() -> Result<Vec<Variant>> {
-    let mut plan: Vec<Variant> = Vec::new();
+pub fn default_plan() -> Result<Vec<Prepared>> {
+    let mut plan: Vec<Prepared> = Vec::new();
     for name in shipped_names() {
         let sc = load_scenario(name)?;
         if sc.reproduce.include {
-            plan.extend(Variant::all_of(&sc)?);
+            plan.extend(Prepared::all_of(&sc)?);
         }
     }
     for v in &plan {
@@ -122,7 +122,7 @@ pub struct Output {
 
 /// The colours and dash of the lines of a scenario: a case and the `compare_to` partner it is
 /// measured against share a colour, the partner dashed.
-pub fn lines<'a>(v: &Variant, trajs: &'a BTreeMap<u32, Trajectory>) -> Vec<Line<'a>> {
+pub fn lines<'a>(v: &Prepared, trajs: &'a BTreeMap<u32, Trajectory>) -> Vec<Line<'a>> {
     let mut color_of: BTreeMap<u32, usize> = BTreeMap::new();
     let mut next = 0;
     for c in &v.scenario.cases {
@@ -158,7 +158,12 @@ pub fn lines<'a>(v: &Variant, trajs: &'a BTreeMap<u32, Trajectory>) -> Vec<Line<
 
 /// Runs a plan into `out`: CSVs (every `csv_every`-th row), `figures/<variant>.svg`,
 /// `summary.json`, `certificates/<system>[-damping-none].json`, `report.md`.
-pub fn reproduce(plan: &[Variant], out: &Path, csv_every: usize, progress: bool) -> Result<Output> {
+pub fn reproduce(
+    plan: &[Prepared],
+    out: &Path,
+    csv_every: usize,
+    progress: bool,
+) -> Result<Output> {
     std::fs::create_dir_all(out.join("figures"))
         .with_context(|| format!("cannot create {}", out.join("figures").display()))?;
     let jobs: Vec<(usize, &Case)> = plan
@@ -181,11 +186,13 @@ pub fn reproduce(plan: &[Variant], out: &Path, csv_every: usize, progress: bool)
         .par_iter()
         .map(|&(vi, case)| {
             let v = &plan[vi];
-            let r = run_variant_case(v, case).and_then(|t| {
-                let name = v.csv_name(case.number);
-                let path = write_csv(out, &name, &t, csv_every)?;
-                Ok((t, name, path))
-            });
+            let r = run_variant_case(v, case)
+                .map_err(anyhow::Error::from)
+                .and_then(|t| {
+                    let name = v.csv_name(case.number);
+                    let path = write_csv(out, &name, &t, csv_every)?;
+                    Ok((t, name, path))
+                });
             bar.set_message(format!("{} case {}", v.name, case.number));
             bar.inc(1);
             r

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use idapbc_experiment::summary::{fmt, fmt_num, SignalMetrics, Summary, SET_POINT};
-use idapbc_experiment::{load_scenario, run_variant, Num, Variant};
+use idapbc_experiment::{load_scenario, run_variant, Num, Prepared};
 
 use crate::output::{print_out, symbol, write_csv};
 
@@ -46,7 +46,7 @@ pub struct Args {
 }
 
 /// The human-readable table of a summary.
-pub fn table(s: &Summary, v: &Variant) -> String {
+pub fn table(s: &Summary, v: &Prepared) -> String {
     let q = [v.system.state[0], v.system.state[1]];
     let unit = |n: &str| v.system.unit(n).to_string();
     let mut o = String::new();
@@ -151,7 +151,7 @@ pub fn table(s: &Summary, v: &Variant) -> String {
 pub fn run(args: &Args) -> Result<()> {
     let sc = load_scenario(&args.scenario)?;
     let name = sc.name.clone();
-    let variant = Variant::new(&name, sc, args.actuator.as_deref())?;
+    let variant = Prepared::new(&name, sc, args.actuator.as_deref())?;
     let cases: Vec<u32> = match args.case {
         Some(n) => vec![variant.case(n)?.number],
         None => variant.scenario.cases.iter().map(|c| c.number).collect(),

@@ -15,14 +15,13 @@ use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
+use idapbc_experiment::cost::FAIL_COST;
 use idapbc_experiment::montecarlo::{self, McResult, McRun, McSpec};
 use idapbc_experiment::robust::{Risk, RobustSpec, BATCH};
 use idapbc_experiment::scenario::ActuatorSpec;
 use idapbc_experiment::summary::{fmt, fmt_num};
-use idapbc_experiment::tune::{
-    self, Criterion, Objective, Progress, Score, TuneResult, TuneSpec, FAIL_COST,
-};
-use idapbc_experiment::{load_scenario, run_variant_case, Case, CaseSummary, Scenario, Variant};
+use idapbc_experiment::tune::{self, Criterion, Objective, Progress, Score, TuneResult, TuneSpec};
+use idapbc_experiment::{load_scenario, run_variant_case, Case, CaseSummary, Prepared, Scenario};
 
 use crate::figures::{self, Line};
 use crate::output::{print_out, symbol};
@@ -138,7 +137,7 @@ fn number(s: &str, what: &str) -> Result<f64> {
 }
 
 /// The search and objective of the arguments.
-pub fn spec(args: &Args, v: &Variant) -> Result<TuneSpec> {
+pub fn spec(args: &Args, v: &Prepared) -> Result<TuneSpec> {
     let mut spec = TuneSpec::new(args.case);
     spec.gains = args.gains.iter().map(|g| g.trim().to_string()).collect();
     for (n, val) in pairs(&args.start, "--start")? {
@@ -251,7 +250,7 @@ fn gains_text(case: &Case, names: &[String]) -> String {
         .join(", ")
 }
 
-fn table(rows: &[Row], v: &Variant, tuned: &[String]) -> String {
+fn table(rows: &[Row], v: &Prepared, tuned: &[String]) -> String {
     let q = &v.system.state[..2];
     let unit = |n: &str| v.system.unit(n).to_string();
     let mut head = vec![
@@ -308,7 +307,7 @@ fn table(rows: &[Row], v: &Variant, tuned: &[String]) -> String {
 }
 
 /// The tuned scenario: case 1 the tuned gains, case 2 the baseline, then the compared cases.
-fn tuned_scenario(v: &Variant, actuator: Option<&str>, rows: &[Row], notes: String) -> Scenario {
+fn tuned_scenario(v: &Prepared, actuator: Option<&str>, rows: &[Row], notes: String) -> Scenario {
     let mut sc = v.scenario.clone();
     sc.name = format!("{}-tuned", v.scenario.name);
     sc.description = format!("{}, tuned by idapbc tune", v.scenario.description);
@@ -449,7 +448,7 @@ fn check_table(rows: &[Row], checks: &[McResult]) -> String {
 fn write_outputs(
     out: &Path,
     args: &Args,
-    v: &Variant,
+    v: &Prepared,
     spec: &TuneSpec,
     res: &TuneResult,
     rows: &[Row],
@@ -694,7 +693,7 @@ fn tuned_case(base: &Case, spec: &TuneSpec, res: &TuneResult, what: &str) -> Cas
 pub fn run(args: &Args) -> Result<()> {
     let sc = load_scenario(&args.scenario)?;
     let name = sc.name.clone();
-    let v = Variant::new(&name, sc, args.actuator.as_deref())?;
+    let v = Prepared::new(&name, sc, args.actuator.as_deref())?;
     let spec = spec(args, &v)?;
     for n in &args.compare {
         v.case(*n)?;

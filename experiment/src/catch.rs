@@ -13,10 +13,10 @@
 //! no controller can. With back-EMF and friction this is not exact, and the Monte Carlo
 //! reports any stable run on a plant called uncatchable (a violation of the bound).
 
-use anyhow::{bail, Result};
+use crate::error::{Error, Result};
 use plant::{Disturbance, IntegratorConfig, OdeSystem, PlantModel, Solver, State};
 
-use crate::run::Variant;
+use crate::run::Prepared;
 use crate::scenario::Case;
 use crate::sim::ControlMode;
 use crate::summary;
@@ -82,7 +82,7 @@ impl OdeSystem<4> for Held<'_> {
 impl CatchTest {
     /// The test of a scenario's variant; `case` gives q*_u (the unactuated coordinate's
     /// equilibrium, which no gain moves).
-    pub fn new(v: &Variant, case: &Case) -> Result<Self> {
+    pub fn new(v: &Prepared, case: &Case) -> Result<Self> {
         let guarded: Vec<usize> = (0..2)
             .filter(|&i| {
                 v.system
@@ -92,22 +92,19 @@ impl CatchTest {
             })
             .collect();
         let &[coordinate] = guarded.as_slice() else {
-            bail!(
+            return Err(Error::Catch(format!(
                 "the catch test needs exactly one guarded configuration coordinate (the unactuated one); {} guards {}",
                 v.system.name,
                 guarded.len()
-            );
+            )));
         };
         let domain = v.system.guard[coordinate];
         let target = summary::q_star(v, case)?[coordinate];
         if !(domain[0] < target && target < domain[1]) {
-            bail!(
+            return Err(Error::Catch(format!(
                 "{}: the equilibrium {} = {target} is outside its domain ({}, {})",
-                v.system.name,
-                v.system.state[coordinate],
-                domain[0],
-                domain[1]
-            );
+                v.system.name, v.system.state[coordinate], domain[0], domain[1]
+            )));
         }
         let v_max = v.config.actuator.v_max.filter(|m| m.is_finite());
         let check_dt = match v.config.mode {

@@ -5,10 +5,10 @@
 
 use std::sync::Arc;
 
-use anyhow::{bail, Result};
 use plant::{PlantError, PlantModel, PlantSpec};
 
-use crate::run::Variant;
+use crate::error::{Error, Result};
+use crate::run::Prepared;
 
 /// How plants are drawn.
 #[derive(Debug, Clone, PartialEq)]
@@ -41,21 +41,21 @@ fn draw(seed: u64, index: usize, k: usize) -> f64 {
 impl DrawSpec {
     /// The drawn parameters and their nominal values (the simulated plant's), checked: the
     /// spread keeps every sign, every kept name is a parameter.
-    pub fn nominal(&self, v: &Variant) -> Result<Vec<(String, f64)>> {
+    pub fn nominal(&self, v: &Prepared) -> Result<Vec<(String, f64)>> {
         if !(self.spread.is_finite() && self.spread >= 0.0 && self.spread < 1.0) {
-            bail!(
+            return Err(Error::Draws(format!(
                 "spread {} must be in [0, 1): a parameter must keep its sign",
                 self.spread
-            );
+            )));
         }
         let all = v.config.plant.params();
         for k in &self.keep {
             if !all.iter().any(|(n, _)| n == k) {
-                bail!(
+                return Err(Error::Draws(format!(
                     "keep {k:?}: not a physical parameter of the {} plant ({})",
                     v.system.name,
                     all.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
-                );
+                )));
             }
         }
         Ok(all
@@ -78,7 +78,7 @@ impl DrawSpec {
     }
 
     /// Draw `index`, its plant built.
-    pub fn plant(&self, v: &Variant, nominal: &[(String, f64)], index: usize) -> Drawn {
+    pub fn plant(&self, v: &Prepared, nominal: &[(String, f64)], index: usize) -> Drawn {
         let params = self.params(nominal, index);
         let plant = (v.system.plant.build)(&perturbed_spec(v, &params)).map(Arc::from);
         Drawn {
@@ -90,7 +90,7 @@ impl DrawSpec {
 }
 
 /// The plant spec of a draw: the scenario's, every drawn parameter as an override.
-pub fn perturbed_spec(v: &Variant, params: &[(String, f64, f64)]) -> PlantSpec {
+pub fn perturbed_spec(v: &Prepared, params: &[(String, f64, f64)]) -> PlantSpec {
     let mut spec = v.scenario.plant.clone();
     for (n, val, _) in params {
         spec.overrides.insert(n.clone(), *val);

@@ -8,18 +8,25 @@
 //!   or sampled (zero-order hold, the controller's own ζ).
 //! * [`run`]: finding scenarios (the shipped ones are embedded), running cases in parallel.
 //! * [`trajectory`], [`metrics`], [`summary`]: the rows, the paper's metrics and the rest.
+//! * [`cost`]: what a run costs (the penalties, a failed run's score), for the tuner and the
+//!   Monte Carlo alike.
 //! * [`tune`]: a CMA-ES search over a case's gains, each evaluation a simulation.
 //! * [`montecarlo`]: the case on plants drawn around the nominal ([`draws`]), the controller
 //!   nominal; [`catch`]: the gain-free test of whether a drawn plant can be caught at all.
 //! * [`robust`]: the tuner's robust objective, a risk measure over drawn plants.
+//! * [`replay`]: the scenarios a tune and a Monte Carlo write for `simulate` to replay.
+//! * [`error`]: the one error type of the layer ([`Error`]).
 //!
 //! The command line (`idapbc`) only parses arguments, prints and writes files on top of this.
 
 pub mod catch;
+pub mod cost;
 pub mod draws;
+pub mod error;
 pub mod law;
 pub mod metrics;
 pub mod montecarlo;
+pub mod replay;
 pub mod robust;
 pub mod run;
 pub mod scenario;
@@ -29,10 +36,16 @@ pub mod system;
 pub mod trajectory;
 pub mod tune;
 
+pub use error::{Error, Result};
 pub use law::GeneratedLaw;
 pub use run::{
-    load_scenario, run_case, run_variant, run_variant_case, shipped_names, Variant, SHIPPED,
+    load_scenario, reproduce_plan, run_case, run_variant, run_variant_case, shipped_names,
+    Prepared, SHIPPED,
 };
+
+/// The former name of [`Prepared`], kept while code written against it (the firmware's SIL
+/// tests, the PIL harness, the per-system tests) is renamed.
+pub type Variant = Prepared;
 pub use scenario::{Case, Scenario, ScenarioError};
 pub use sim::{
     simulate, simulate_continuous, simulate_sampled, ContinuousController, ControlError,

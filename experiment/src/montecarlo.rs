@@ -6,17 +6,16 @@
 //! plant is also classified by the gain-free catch test ([`crate::catch`]), and each run scored
 //! by a tuner's objective.
 
-use anyhow::{anyhow, bail, Context, Result};
 use rayon::prelude::*;
 
 use crate::catch::{Catch, CatchTest};
+use crate::cost::{self, Targets};
 use crate::draws::DrawSpec;
-use crate::run::{run_case, Variant};
-use crate::scenario::{Case, Scenario};
-use crate::sim::SimError;
+use crate::error::{Error, Result};
+use crate::run::{run_case, Prepared};
 use crate::summary;
 use crate::trajectory::Trajectory;
-use crate::tune::{self, Objective, Targets, FAIL_COST, SETTLE_PENALTY};
+use crate::tune::{self, Objective};
 
 /// What to draw and run.
 #[derive(Debug, Clone, PartialEq)]
@@ -65,7 +64,7 @@ impl McSpec {
 
 /// The Monte Carlo's default output grid: the scenario's, or 10 ms if that is finer (the
 /// settling test needs no finer grid, and the runs are several times faster).
-pub fn default_output_dt(v: &Variant) -> f64 {
+pub fn default_output_dt(v: &Prepared) -> f64 {
     v.config.output_dt.max(0.01)
 }
 
@@ -188,7 +187,7 @@ impl McResult {
     }
 }
 
-fn completed(v: &Variant, traj: &Trajectory, q_star: [f64; 2]) -> Result<McRun> {
+fn completed(v: &Prepared, traj: &Trajectory, q_star: [f64; 2]) -> Result<McRun> {
     let m = &v.scenario.metrics;
     let t = &traj.t;
     let settled = settled(v, traj)?;
@@ -197,13 +196,13 @@ fn completed(v: &Variant, traj: &Trajectory, q_star: [f64; 2]) -> Result<McRun> 
     for (i, n) in traj.q_names().iter().enumerate() {
         let y = traj
             .column(n)
-            .ok_or_else(|| anyhow!("internal: no column {n}"))?;
+            .ok_or_else(|| Error::Internal(format!("no column {n}")))?;
         amplitude[i] = crate::metrics::oscillation_amplitude(t, y, window)?;
     }
     let last = traj.len() - 1;
     let col = |n: &str| traj.column(n).map(|c| c[last]).unwrap_or(f64::NAN);
     let s = traj.state_names();
-    let criterion = tune::criterion(&tune::Objective::default(), v, traj, q_star)?;
+    let criterion = Objective::default().criterion(v, traj, q_star)?;
     let unsettled = settled.iter().filter(|s| !**s).count();
     let max_abs_v = traj
         .column("v")
@@ -217,18 +216,18 @@ fn completed(v: &Variant, traj: &Trajectory, q_star: [f64; 2]) -> Result<McRun> 
         zeta: col("zeta"),
         max_abs_v,
         amplitude,
-        badness: criterion + SETTLE_PENALTY * unsettled as f64 / 2.0,
+        badness: criterion + cost::unsettled(unsettled),
         catch: None,
         cost: None,
     })
 }
 
-fn failed(v: &Variant, e: &anyhow::Error) -> McRun {
-    let sim = e.downcast_ref::<SimError>();
-    let t = sim.and_then(SimError::time);
-    let what = format!("{e:#}");
+fn failed(v: &Prepared, e: &Error) -> McRun {
+    let sim = e.sim();
+    let t = sim.and_then(crate::SimError::time);
+    let what = e.chain();
     let ending = match sim {
-        Some(SimError::Controller {
+        Some(crate::SimError::Controller {
             t,
             cause: crate::ControlError::OutOfDomain(w),
             ..
@@ -238,7 +237,6 @@ fn failed(v: &Variant, e: &anyhow::Error) -> McRun {
         },
         _ => Ending::Failed { t, what },
     };
-    let done = t.map(|t| t / v.config.duration).unwrap_or(0.0);
     McRun {
         index: 0,
         params: Vec::new(),
@@ -247,7 +245,7 @@ fn failed(v: &Variant, e: &anyhow::Error) -> McRun {
         zeta: f64::NAN,
         max_abs_v: f64::NAN,
         amplitude: [f64::NAN; 2],
-        badness: FAIL_COST + (1.0 - done).clamp(0.0, 1.0),
+        badness: cost::failed(cost::completed_fraction(e, v.config.duration)),
         catch: None,
         cost: None,
     }
@@ -256,41 +254,42 @@ fn failed(v: &Variant, e: &anyhow::Error) -> McRun {
 /// Whether each configuration coordinate of a completed run settles: into the band of the
 /// scenario's `settling_band` of its largest deviation from its own final value (the mean over
 /// the last `steady_state_window`), before that window.
-pub fn settled(v: &Variant, traj: &Trajectory) -> Result<[bool; 2]> {
+pub fn settled(v: &Prepared, traj: &Trajectory) -> Result<[bool; 2]> {
     let m = &v.scenario.metrics;
     let t = &traj.t;
     let mut settled = [false; 2];
     for (i, n) in traj.q_names().iter().enumerate() {
         let y = traj
             .column(n)
-            .ok_or_else(|| anyhow!("internal: no column {n}"))?;
+            .ok_or_else(|| Error::Internal(format!("no column {n}")))?;
         let fin = crate::metrics::steady_state(t, y, m.steady_state_window)?;
-        settled[i] = tune::settling_to(t, y, fin, m.settling_band, m.steady_state_window).is_some();
+        settled[i] = cost::settling_to(t, y, fin, m.settling_band, m.steady_state_window).is_some();
     }
     Ok(settled)
 }
 
 /// Runs the Monte Carlo; `done()` after each run (from rayon's threads).
-pub fn montecarlo(v: &Variant, spec: &McSpec, done: &(dyn Fn() + Sync)) -> Result<McResult> {
+pub fn montecarlo(v: &Prepared, spec: &McSpec, done: &(dyn Fn() + Sync)) -> Result<McResult> {
     let draws = spec.draws();
     draws.nominal(v)?;
     if spec.runs == 0 {
-        bail!("runs must be at least 1");
+        return Err(Error::MonteCarlo("runs must be at least 1".into()));
     }
     let case = v.case(spec.case)?.clone();
     let mut base = v.clone();
     if let Some(dt) = spec.output_dt {
         base.config.output_dt = dt;
-        base.config
-            .validate()
-            .with_context(|| format!("output_dt {dt}"))?;
+        base.config.validate().map_err(|cause| Error::Config {
+            what: format!("output_dt {dt}"),
+            cause,
+        })?;
     }
     let nominal = draws.nominal(&base)?;
     // The controller: nominal parameters, the scenario's [controller] settings.
     let params = base.params(&case)?;
     let config = base.scenario.controller.config();
     let q_star = summary::q_star(&base, &case)?;
-    let q_final = tune::final_values(&base, &case)?;
+    let q_final = cost::final_values(&base, &case)?;
     let zeta_star = summary::constant_d(&base)
         .filter(|_| !case.is_plain_ida_pbc(base.system))
         .map(|d| summary::predictions_of(&base, &case, d))
@@ -312,15 +311,11 @@ pub fn montecarlo(v: &Variant, spec: &McSpec, done: &(dyn Fn() + Sync)) -> Resul
         .into_par_iter()
         .map(|index| -> Result<McRun> {
             let drawn = draws.plant(&base, &nominal, index);
-            let result = drawn
-                .plant
-                .clone()
-                .map_err(anyhow::Error::from)
-                .and_then(|p| {
-                    let mut cfg = base.config.clone();
-                    cfg.plant = p;
-                    run_case(base.system, &cfg, &params, config)
-                });
+            let result = drawn.plant.clone().map_err(Error::from).and_then(|p| {
+                let mut cfg = base.config.clone();
+                cfg.plant = p;
+                run_case(base.system, &cfg, &params, config)
+            });
             let cost = match (&spec.objective, &targets) {
                 (Some(o), Some(t)) => Some(tune::score_run(o, &base, t, &result)?.cost),
                 _ => None,
@@ -347,26 +342,4 @@ pub fn montecarlo(v: &Variant, spec: &McSpec, done: &(dyn Fn() + Sync)) -> Resul
         nominal,
         catch,
     })
-}
-
-/// The scenario that replays a run: the case alone, on that run's plant.
-pub fn replay_scenario(v: &Variant, case: &Case, run: &McRun, notes: String) -> Scenario {
-    let mut sc = v.scenario.clone();
-    sc.name = format!("{}-mc{}", v.scenario.name, run.index);
-    sc.description = format!(
-        "{}, case {} on Monte Carlo run {}'s plant",
-        v.scenario.description, case.number, run.index
-    );
-    sc.notes = notes;
-    sc.plant = crate::draws::perturbed_spec(v, &run.params);
-    // The controller keeps the nominal model.
-    if sc.controller.model.is_none() {
-        sc.controller.model = Some(v.scenario.plant.clone());
-    }
-    sc.reproduce.actuators.clear();
-    let mut c = case.clone();
-    c.number = 1;
-    c.compare_to = None;
-    sc.cases = vec![c];
-    sc
 }

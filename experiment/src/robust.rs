@@ -12,14 +12,15 @@
 //! best score before the candidate's generation, so what is run, and every score, depends on
 //! the seed only, never on the order the threads finish in.
 
-use anyhow::{bail, Result};
 use rayon::prelude::*;
 
+use crate::cost::Targets;
 use crate::draws::{DrawSpec, Drawn};
+use crate::error::{Error, Result};
 use crate::montecarlo;
-use crate::run::{run_case, Variant};
+use crate::run::{run_case, Prepared};
 use crate::scenario::Case;
-use crate::tune::{self, Objective, Targets};
+use crate::tune::{self, Objective};
 
 /// Draws run at once before the abandon test.
 pub const BATCH: usize = 4;
@@ -46,15 +47,16 @@ impl Risk {
             "worst" => Ok(Risk::Worst),
             _ => match s.strip_prefix("cvar:") {
                 Some(q) => {
-                    let q: f64 = q
-                        .trim()
-                        .parse()
-                        .map_err(|_| anyhow::anyhow!("risk {s:?}: Q in cvar:Q is not a number"))?;
+                    let q: f64 = q.trim().parse().map_err(|_| {
+                        Error::Draws(format!("risk {s:?}: Q in cvar:Q is not a number"))
+                    })?;
                     let r = Risk::Cvar(q);
                     r.validate()?;
                     Ok(r)
                 }
-                None => bail!("risk {s:?}: expected mean, worst or cvar:Q (0 <= Q < 1)"),
+                None => Err(Error::Draws(format!(
+                    "risk {s:?}: expected mean, worst or cvar:Q (0 <= Q < 1)"
+                ))),
             },
         }
     }
@@ -62,7 +64,7 @@ impl Risk {
     pub fn validate(&self) -> Result<()> {
         if let Risk::Cvar(q) = *self {
             if !(q.is_finite() && (0.0..1.0).contains(&q)) {
-                bail!("risk cvar:{q}: Q must be in [0, 1)");
+                return Err(Error::Draws(format!("risk cvar:{q}: Q must be in [0, 1)")));
             }
         }
         Ok(())
@@ -176,7 +178,7 @@ impl RobustScore {
 pub struct RobustEval {
     /// The scenario on the Monte Carlo's grid ([`montecarlo::default_output_dt`]), with the
     /// step budget of each run.
-    pub base: Variant,
+    pub base: Prepared,
     pub spec: RobustSpec,
     pub seed: u64,
     plants: Vec<Drawn>,
@@ -185,10 +187,10 @@ pub struct RobustEval {
 impl RobustEval {
     /// Draws the plants of `seed`; each run may take `max_steps` integrator steps (default:
     /// [`tune::default_max_steps`] on the Monte Carlo's grid); a run that needs more fails.
-    pub fn new(v: &Variant, spec: &RobustSpec, seed: u64, max_steps: Option<u64>) -> Result<Self> {
+    pub fn new(v: &Prepared, spec: &RobustSpec, seed: u64, max_steps: Option<u64>) -> Result<Self> {
         spec.risk.validate()?;
         if spec.draws == 0 {
-            bail!("draws must be at least 1");
+            return Err(Error::Draws("draws must be at least 1".into()));
         }
         let draws = DrawSpec {
             spread: spec.spread,
@@ -200,7 +202,7 @@ impl RobustEval {
         base.config.validate()?;
         let cap = max_steps.unwrap_or_else(|| tune::default_max_steps(&base));
         if cap == 0 {
-            bail!("max_steps must be > 0");
+            return Err(Error::Search("max_steps must be > 0".into()));
         }
         base.config.integrator.max_steps = base.config.integrator.max_steps.min(cap);
         let nominal = draws.nominal(&base)?;
@@ -234,7 +236,7 @@ impl RobustEval {
                 cfg.plant = p.clone();
                 run_case(base.system, &cfg, params, base.scenario.controller.config())
             }
-            Err(e) => Err(anyhow::Error::from(e.clone())),
+            Err(e) => Err(Error::Plant(e.clone())),
         };
         let s = tune::score_run(obj, base, targets, &run)?;
         let stable = match &run {

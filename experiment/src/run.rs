@@ -4,9 +4,9 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use anyhow::{anyhow, bail, Context, Result};
 use rayon::prelude::*;
 
+use crate::error::{Error, Result};
 use crate::scenario::{Case, Scenario};
 use crate::sim::{simulate_continuous, simulate_sampled, ControlMode, SimConfig};
 use crate::system::System;
@@ -43,27 +43,30 @@ pub fn shipped_names() -> Vec<&'static str> {
 /// otherwise the name of a shipped scenario.
 pub fn load_scenario(arg: &str) -> Result<Scenario> {
     if arg.trim().is_empty() {
-        bail!("empty scenario name");
+        return Err(Error::EmptyScenarioName);
     }
     let as_path = Path::new(arg);
     let sc =
         if as_path.is_file() || arg.contains('/') || arg.contains('\\') || arg.ends_with(".toml") {
             if !as_path.is_file() {
-                bail!("scenario file {arg} does not exist");
+                return Err(Error::NoScenarioFile(arg.to_string()));
             }
-            Scenario::load(as_path).with_context(|| format!("scenario {arg}"))?
+            Scenario::load(as_path).map_err(|cause| Error::ScenarioFile {
+                what: format!("scenario {arg}"),
+                cause: Box::new(cause),
+            })?
         } else {
             let (path, text) = SHIPPED
                 .iter()
                 .find(|(p, _)| stem(p) == arg)
-                .ok_or_else(|| {
-                    anyhow!(
-                        "no scenario named `{arg}`; shipped scenarios: {} (or give a .toml path)",
-                        shipped_names().join(", ")
-                    )
+                .ok_or_else(|| Error::UnknownScenario {
+                    name: arg.to_string(),
+                    shipped: shipped_names().join(", "),
                 })?;
-            Scenario::from_toml_str(text)
-                .with_context(|| format!("shipped scenario scenarios/{path}"))?
+            Scenario::from_toml_str(text).map_err(|cause| Error::ScenarioFile {
+                what: format!("shipped scenario scenarios/{path}"),
+                cause: Box::new(cause),
+            })?
         };
     check_name(&sc.name)?;
     Ok(sc)
@@ -79,13 +82,15 @@ pub fn check_name(name: &str) -> Result<()> {
     if ok {
         Ok(())
     } else {
-        bail!("scenario name {name:?} cannot be used in a file name (letters, digits, '-', '_', '.' only)")
+        Err(Error::BadName(name.to_string()))
     }
 }
 
-/// A scenario ready to run: its name in file names and tables, and the simulation settings.
+/// A scenario prepared to run: as written, or a variant of it with another actuator (EXP and
+/// `exp-ideal`); its name in file names and tables, its system, and the simulation settings
+/// every case shares.
 #[derive(Clone, Debug)]
-pub struct Variant {
+pub struct Prepared {
     /// `exp`, or `exp-ideal` for EXP with the actuator replaced.
     pub name: String,
     pub scenario: Scenario,
@@ -97,14 +102,18 @@ pub struct Variant {
     pub actuator: String,
 }
 
-impl Variant {
+impl Prepared {
     /// The scenario as written, or with its actuator replaced by the named preset.
     pub fn new(name: &str, scenario: Scenario, actuator: Option<&str>) -> Result<Self> {
         check_name(name)?;
         let system = scenario.system()?;
-        let config = scenario
-            .sim_config_with(None, actuator)
-            .with_context(|| format!("scenario {}", scenario.name))?;
+        let config =
+            scenario
+                .sim_config_with(None, actuator)
+                .map_err(|cause| Error::ScenarioFile {
+                    what: format!("scenario {}", scenario.name),
+                    cause: Box::new(cause),
+                })?;
         let own = scenario.actuator(None)?;
         let word = match actuator {
             Some(a) => a.to_string(),
@@ -120,7 +129,7 @@ impl Variant {
         if config.actuator != own {
             description = format!("{description} [run with the {word} actuator instead]");
         }
-        Ok(Variant {
+        Ok(Prepared {
             name: name.to_owned(),
             scenario,
             system,
@@ -131,14 +140,14 @@ impl Variant {
     }
 
     /// The scenario's own variant, then one per `[reproduce] actuators` entry.
-    pub fn all_of(scenario: &Scenario) -> Result<Vec<Variant>> {
-        let mut v = vec![Variant::new(
+    pub fn all_of(scenario: &Scenario) -> Result<Vec<Prepared>> {
+        let mut v = vec![Prepared::new(
             &scenario.name.clone(),
             scenario.clone(),
             None,
         )?];
         for a in &scenario.reproduce.actuators {
-            v.push(Variant::new(
+            v.push(Prepared::new(
                 &format!("{}-{a}", scenario.name),
                 scenario.clone(),
                 Some(a),
@@ -161,11 +170,11 @@ impl Variant {
                 .iter()
                 .map(|c| c.number.to_string())
                 .collect();
-            anyhow!(
-                "scenario {} has no case {n}; its cases are {}",
-                self.scenario.name,
-                known.join(", ")
-            )
+            Error::NoCase {
+                scenario: self.scenario.name.clone(),
+                case: n,
+                known: known.join(", "),
+            }
         })
     }
 
@@ -196,20 +205,20 @@ pub fn run_case(
 }
 
 /// One case of a variant, with its own parameters and the scenario's `[controller]` settings.
-pub fn run_variant_case(v: &Variant, case: &Case) -> Result<Trajectory> {
+pub fn run_variant_case(v: &Prepared, case: &Case) -> Result<Trajectory> {
     let params = v.params(case)?;
-    run_case(v.system, &v.config, &params, v.scenario.controller.config()).with_context(|| {
-        format!(
-            "{} case {} ({}): simulation failed",
-            v.name, case.number, case.label
-        )
+    run_case(v.system, &v.config, &params, v.scenario.controller.config()).map_err(|e| Error::Run {
+        variant: v.name.clone(),
+        case: case.number,
+        label: case.label.clone(),
+        cause: Box::new(e),
     })
 }
 
 /// Runs the given cases of a variant, and the `compare_to` partners they need, in parallel
 /// (rayon). Returns the trajectories by case number; `done` is called after each run.
 pub fn run_variant(
-    v: &Variant,
+    v: &Prepared,
     cases: &[u32],
     done: &(dyn Fn() + Sync),
 ) -> Result<BTreeMap<u32, Trajectory>> {
@@ -235,4 +244,40 @@ pub fn run_variant(
         out.insert(*n, r?);
     }
     Ok(out)
+}
+
+/// The plan of `idapbc reproduce`: every shipped scenario whose `[reproduce]` table includes
+/// it, each also with the actuators it lists ([`Prepared::all_of`]), checked as a set.
+pub fn reproduce_plan() -> Result<Vec<Prepared>> {
+    let mut plan: Vec<Prepared> = Vec::new();
+    for name in shipped_names() {
+        let sc = load_scenario(name)?;
+        if sc.reproduce.include {
+            plan.extend(Prepared::all_of(&sc)?);
+        }
+    }
+    check_plan(&plan)?;
+    Ok(plan)
+}
+
+/// The scenarios of a plan refer to each other rightly: each `[reproduce] side_by_side`
+/// names a scenario of the plan, of the same system.
+pub fn check_plan(plan: &[Prepared]) -> Result<()> {
+    for v in plan {
+        if let Some(other) = &v.scenario.reproduce.side_by_side {
+            let err = |why| Error::SideBySide {
+                scenario: v.name.clone(),
+                partner: other.clone(),
+                why,
+            };
+            let partner = plan
+                .iter()
+                .find(|w| &w.name == other)
+                .ok_or_else(|| err("not a reproduced scenario"))?;
+            if !std::ptr::eq(partner.system, v.system) {
+                return Err(err("another system's"));
+            }
+        }
+    }
+    Ok(())
 }

@@ -253,8 +253,8 @@ pub enum SimError {
         t: f64,
         state: State,
         zeta: f64,
-        /// The controller's error (in the message; not a separate `source`, so that a chain
-        /// printer such as anyhow's `{:#}` shows it once).
+        /// The controller's error (in the message; not a separate `source`, so that a printer
+        /// of the error's chain shows it once).
         cause: ControlError,
     },
     #[error("non-finite {what} at t = {t}, state {state:?}, zeta {zeta}")]

@@ -5,12 +5,12 @@
 
 use std::collections::BTreeMap;
 
-use anyhow::{anyhow, bail, Context, Result};
+use crate::error::{Error, Result};
 use plant::Disturbance;
 use serde::{Serialize, Serializer};
 
 use crate::metrics::{self, MetricError};
-use crate::run::Variant;
+use crate::run::Prepared;
 use crate::scenario::Case;
 use crate::sim::ControlMode;
 use crate::trajectory::Trajectory;
@@ -189,11 +189,11 @@ pub struct Summary {
 
 fn col<'a>(t: &'a Trajectory, name: &str) -> Result<&'a [f64]> {
     t.column(name)
-        .ok_or_else(|| anyhow!("internal: no trajectory column {name}"))
+        .ok_or_else(|| Error::Internal(format!("no trajectory column {name}")))
 }
 
 /// The constant matched disturbance of a scenario, if it has one (step or voltage offset).
-pub fn constant_d(v: &Variant) -> Option<f64> {
+pub fn constant_d(v: &Prepared) -> Option<f64> {
     match v.config.disturbance {
         Disturbance::Step { d, .. } => Some(d),
         Disturbance::VoltageOffset { v_d, .. } => Some(-v.config.plant.voltage_to_d() * v_d),
@@ -202,23 +202,32 @@ pub fn constant_d(v: &Variant) -> Option<f64> {
 }
 
 /// The outputs of the model file's `predictions(d)` for a case's parameters.
-pub fn predictions_of(v: &Variant, case: &Case, d: f64) -> Result<Predictions> {
+pub fn predictions_of(v: &Prepared, case: &Case, d: f64) -> Result<Predictions> {
     let params = v.params(case)?;
     let out = v
         .system
         .eval(idapbc_codegen::interface::PREDICTIONS, &[d], &params)
-        .with_context(|| format!("{}: predictions", v.system.name))?;
+        .map_err(|cause| Error::Predictions {
+            system: v.system.name,
+            cause,
+        })?;
     let f = v
         .system
         .model()
         .function(idapbc_codegen::interface::PREDICTIONS)
-        .ok_or_else(|| anyhow!("{}: the model has no predictions", v.system.name))?;
+        .ok_or_else(|| Error::NoPredictions {
+            system: v.system.name,
+            what: "the model has no predictions".into(),
+        })?;
     let get = |name: &str| -> Result<&Vec<f64>> {
         f.outputs
             .iter()
             .position(|o| o.name == name)
             .and_then(|i| out.get(i))
-            .ok_or_else(|| anyhow!("{}: predictions has no output {name}", v.system.name))
+            .ok_or_else(|| Error::NoPredictions {
+                system: v.system.name,
+                what: format!("predictions has no output {name}"),
+            })
     };
     let plain = case.is_plain_ida_pbc(v.system);
     let x = get(if plain { "x_ida" } else { "x_iida" })?;
@@ -241,7 +250,7 @@ pub fn predictions_of(v: &Variant, case: &Case, d: f64) -> Result<Predictions> {
 }
 
 /// The design's equilibrium q* (`x_iida` of `predictions` at d = 0).
-pub fn q_star(v: &Variant, case: &Case) -> Result<[f64; 2]> {
+pub fn q_star(v: &Prepared, case: &Case) -> Result<[f64; 2]> {
     let p = predictions_of(v, case, 0.0)?;
     // For a plain case q_ida at d = 0 is q* as well.
     Ok([p.q.0[0].1, p.q.0[1].1])
@@ -266,7 +275,7 @@ fn max_abs(y: &[f64]) -> f64 {
 
 /// The metrics of one case; `reference` is the trajectory of its `compare_to` partner.
 pub fn summarize(
-    v: &Variant,
+    v: &Prepared,
     case: &Case,
     traj: &Trajectory,
     reference: Option<&Trajectory>,
@@ -274,7 +283,10 @@ pub fn summarize(
 ) -> Result<CaseSummary> {
     let n = traj.len();
     if n == 0 {
-        bail!("case {}: empty trajectory", case.number);
+        return Err(Error::Internal(format!(
+            "case {}: empty trajectory",
+            case.number
+        )));
     }
     let last = n - 1;
     let q = traj.q_names();
@@ -428,7 +440,7 @@ type Settling<'a> = dyn Fn(&[f64]) -> (Num, Option<Num>) + 'a;
 /// The plant's observables along `traj`: final value, max |·|, settling (by `settling`, the
 /// state's own), and the value at the predicted equilibrium.
 fn observables(
-    v: &Variant,
+    v: &Prepared,
     traj: &Trajectory,
     predictions: Option<&Predictions>,
     settling: &Settling,
@@ -446,7 +458,7 @@ fn observables(
     for i in 0..traj.len() {
         let s = traj
             .state(i)
-            .ok_or_else(|| anyhow!("internal: no state at row {i}"))?;
+            .ok_or_else(|| Error::Internal(format!("no state at row {i}")))?;
         for (c, x) in cols.iter_mut().zip(plant.observe(&s)) {
             c.push(x);
         }
@@ -457,14 +469,17 @@ fn observables(
                 p.q.0
                     .get(k)
                     .map(|(_, x)| *x)
-                    .ok_or_else(|| anyhow!("internal: predicted q"))
+                    .ok_or_else(|| Error::Internal("predicted q".into()))
             };
             Ok(plant.observe(&[q(0)?, q(1)?, 0.0, 0.0]))
         })
         .transpose()?;
     for (k, (o, y)) in decl.iter().zip(&cols).enumerate() {
         if y.len() != traj.len() {
-            bail!("{}: observe gave no value for {}", v.system.name, o.name);
+            return Err(Error::Observe {
+                system: v.system.name,
+                name: o.name.to_string(),
+            });
         }
         let (before, after) = settling(y);
         out.push(
@@ -485,7 +500,7 @@ fn observables(
 
 /// The summary of the given cases of a variant from their trajectories (and partners').
 pub fn summary(
-    v: &Variant,
+    v: &Prepared,
     cases: &[u32],
     trajs: &BTreeMap<u32, Trajectory>,
     csv: &dyn Fn(u32) -> Option<String>,
@@ -495,12 +510,12 @@ pub fn summary(
         let case = v.case(*n)?;
         let traj = trajs
             .get(n)
-            .ok_or_else(|| anyhow!("internal: case {n} was not run"))?;
+            .ok_or_else(|| Error::Internal(format!("case {n} was not run")))?;
         let reference = match case.compare_to {
             Some(r) => Some(
                 trajs
                     .get(&r)
-                    .ok_or_else(|| anyhow!("internal: partner case {r} was not run"))?,
+                    .ok_or_else(|| Error::Internal(format!("partner case {r} was not run")))?,
             ),
             None => None,
         };

@@ -13,25 +13,17 @@ use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-use anyhow::{anyhow, bail, Result};
 use cmaes::{CMAESOptions, DVector};
 use idapbc_codegen::ir::{Constraint, ParamKind};
 
+use crate::cost::{self, Targets, FAIL_COST, SETTLE_PENALTY, VOLTAGE_PENALTY};
+use crate::error::{Error, Result};
+use crate::metrics;
 use crate::robust::{RobustEval, RobustScore, RobustSpec};
-use crate::run::{run_variant_case, Variant};
+use crate::run::{run_variant_case, Prepared};
 use crate::scenario::Case;
 use crate::summary::{self, CaseSummary};
 use crate::trajectory::Trajectory;
-use crate::{metrics, SimError};
-
-/// The score of a failed run (out of the domain, non-finite, integrator failure), plus the
-/// fraction of the run it did not complete: above any run that completes.
-pub const FAIL_COST: f64 = 100.0;
-/// Added per unsettled configuration coordinate (as a fraction of the coordinates), so an
-/// unsettled response scores above every settled one whose criterion is below 1.
-pub const SETTLE_PENALTY: f64 = 10.0;
-/// Added when max |v| exceeds the voltage limit, plus the relative excess.
-pub const VOLTAGE_PENALTY: f64 = 10.0;
 
 /// The integral of the error the objective takes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -102,7 +94,7 @@ impl Default for Objective {
 
 impl Objective {
     /// The objective in words, for the output.
-    pub fn describe(&self, v: &Variant) -> String {
+    pub fn describe(&self, v: &Prepared) -> String {
         let q = &v.system.state[..2];
         let w: Vec<String> = q
             .iter()
@@ -144,52 +136,63 @@ impl Objective {
         self.weights.get(name).copied().unwrap_or(1.0)
     }
 
-    pub fn validate(&self, v: &Variant) -> Result<()> {
+    pub fn validate(&self, v: &Prepared) -> Result<()> {
         let q = &v.system.state[..2];
         for (n, &w) in &self.weights {
             if !q.contains(&n.as_str()) {
-                bail!(
+                return Err(Error::Objective(format!(
                     "weight of {n:?}: not a configuration coordinate of {} ({})",
                     v.system.name,
                     q.join(", ")
-                );
+                )));
             }
             if !(w.is_finite() && w >= 0.0) {
-                bail!("weight of {n} = {w} must be finite and >= 0");
+                return Err(Error::Objective(format!(
+                    "weight of {n} = {w} must be finite and >= 0"
+                )));
             }
         }
         if q.iter().map(|n| self.weight(n)).sum::<f64>() <= 0.0 {
-            bail!("the weights sum to 0: nothing to minimise");
+            return Err(Error::Objective(
+                "the weights sum to 0: nothing to minimise".into(),
+            ));
         }
         if let Some(l) = self.v_limit {
             if !(l.is_finite() && l > 0.0) {
-                bail!("voltage limit {l} must be finite and > 0");
+                return Err(Error::Objective(format!(
+                    "voltage limit {l} must be finite and > 0"
+                )));
             }
         }
         for (n, &w) in &self.overshoot {
             if !q.contains(&n.as_str()) {
-                bail!(
+                return Err(Error::Objective(format!(
                     "overshoot weight of {n:?}: not a configuration coordinate of {} ({})",
                     v.system.name,
                     q.join(", ")
-                );
+                )));
             }
             if !(w.is_finite() && w >= 0.0) {
-                bail!("overshoot weight of {n} = {w} must be finite and >= 0");
+                return Err(Error::Objective(format!(
+                    "overshoot weight of {n} = {w} must be finite and >= 0"
+                )));
             }
         }
         if !(self.settling.is_finite() && self.settling >= 0.0) {
-            bail!("settling weight {} must be finite and >= 0", self.settling);
+            return Err(Error::Objective(format!(
+                "settling weight {} must be finite and >= 0",
+                self.settling
+            )));
         }
         if self.criteria.is_empty() {
-            bail!("no criterion to minimise");
+            return Err(Error::Objective("no criterion to minimise".into()));
         }
         for (c, k) in &self.criteria {
             if !(k.is_finite() && *k >= 0.0) {
-                bail!(
+                return Err(Error::Objective(format!(
                     "weight {k} of criterion {} must be finite and >= 0",
                     c.name()
-                );
+                )));
             }
         }
         if self
@@ -198,10 +201,10 @@ impl Objective {
             .any(|(c, _)| *c == Criterion::Amplitude)
             && v.scenario.metrics.oscillation_window.is_none()
         {
-            bail!(
+            return Err(Error::Objective(format!(
                 "criterion amplitude needs [metrics] oscillation_window in scenario {}",
                 v.scenario.name
-            );
+            )));
         }
         Ok(())
     }
@@ -215,7 +218,7 @@ pub struct Score {
     /// Its criterion part.
     pub criterion: f64,
     /// Per configuration coordinate: the settling time into the band around the predicted
-    /// final value ([`final_values`]); `None` if it does not settle there.
+    /// final value ([`crate::cost::final_values`]); `None` if it does not settle there.
     pub settling: Vec<Option<f64>>,
     /// Per configuration coordinate: the swing past the predicted final value, away from the
     /// start (the signal's unit).
@@ -232,102 +235,54 @@ impl Score {
     }
 }
 
-/// Where each configuration coordinate should end: the predicted equilibrium under the
-/// scenario's constant disturbance (a shifted one for plain IDA-PBC, q* for iIDA-PBC), q*
-/// without one (or with a sine).
-pub fn final_values(v: &Variant, case: &Case) -> Result<[f64; 2]> {
-    match summary::constant_d(v) {
-        Some(d) => {
-            let p = summary::predictions_of(v, case, d)?;
-            Ok([p.q.0[0].1, p.q.0[1].1])
-        }
-        None => summary::q_star(v, case),
-    }
-}
-
-/// Settling into the band around `target` (as the metrics: `band` of the largest deviation
-/// from it); `None` if outside at the end, or only inside within the last `window`.
-pub(crate) fn settling_to(
-    t: &[f64],
-    y: &[f64],
-    target: f64,
-    band: f64,
-    window: f64,
-) -> Option<f64> {
-    let end = *t.last()?;
-    metrics::settling_time(t, y, target, band)
-        .ok()
-        .filter(|&ts| ts <= end - window)
-}
-
-/// The weighted, normalised criterion of a completed run.
-pub(crate) fn criterion(
-    obj: &Objective,
-    v: &Variant,
-    traj: &Trajectory,
-    q_star: [f64; 2],
-) -> Result<f64> {
-    let t = &traj.t;
-    let big_t = v.config.duration;
-    let mut num = 0.0;
-    let mut den = 0.0;
-    for (i, name) in traj.q_names().iter().enumerate() {
-        let w = obj.weight(name);
-        if w == 0.0 {
-            continue;
-        }
-        let y = traj
-            .column(name)
-            .ok_or_else(|| anyhow!("internal: no column {name}"))?;
-        let s0 = (y[0] - q_star[i]).abs();
-        let scale = if s0 > 0.0 { s0 } else { 1.0 };
-        let e: Vec<f64> = y.iter().map(|&yi| (yi - q_star[i]) / scale).collect();
-        let integral = |f: &dyn Fn(f64, f64) -> f64| -> f64 {
-            t.windows(2)
-                .zip(e.windows(2))
-                .map(|(tw, ew)| 0.5 * (tw[1] - tw[0]) * (f(tw[0], ew[0]) + f(tw[1], ew[1])))
-                .sum()
-        };
-        let mut c = 0.0;
-        for (crit, k) in &obj.criteria {
-            c += k * match crit {
-                Criterion::Itae => 2.0 / (big_t * big_t) * integral(&|t, e| t * e.abs()),
-                Criterion::Iae => integral(&|_, e| e.abs()) / big_t,
-                Criterion::Ise => integral(&|_, e| e * e) / big_t,
-                Criterion::Amplitude => {
-                    let w = v.scenario.metrics.oscillation_window.unwrap_or(big_t);
-                    metrics::oscillation_amplitude(t, &e, w)?
-                }
+impl Objective {
+    /// The weighted, normalised criterion of a completed run about `q_star`.
+    pub fn criterion(&self, v: &Prepared, traj: &Trajectory, q_star: [f64; 2]) -> Result<f64> {
+        let obj = self;
+        let t = &traj.t;
+        let big_t = v.config.duration;
+        let mut num = 0.0;
+        let mut den = 0.0;
+        for (i, name) in traj.q_names().iter().enumerate() {
+            let w = obj.weight(name);
+            if w == 0.0 {
+                continue;
+            }
+            let y = traj
+                .column(name)
+                .ok_or_else(|| Error::Internal(format!("no column {name}")))?;
+            let s0 = (y[0] - q_star[i]).abs();
+            let scale = if s0 > 0.0 { s0 } else { 1.0 };
+            let e: Vec<f64> = y.iter().map(|&yi| (yi - q_star[i]) / scale).collect();
+            let integral = |f: &dyn Fn(f64, f64) -> f64| -> f64 {
+                t.windows(2)
+                    .zip(e.windows(2))
+                    .map(|(tw, ew)| 0.5 * (tw[1] - tw[0]) * (f(tw[0], ew[0]) + f(tw[1], ew[1])))
+                    .sum()
             };
+            let mut c = 0.0;
+            for (crit, k) in &obj.criteria {
+                c += k * match crit {
+                    Criterion::Itae => 2.0 / (big_t * big_t) * integral(&|t, e| t * e.abs()),
+                    Criterion::Iae => integral(&|_, e| e.abs()) / big_t,
+                    Criterion::Ise => integral(&|_, e| e * e) / big_t,
+                    Criterion::Amplitude => {
+                        let w = v.scenario.metrics.oscillation_window.unwrap_or(big_t);
+                        metrics::oscillation_amplitude(t, &e, w)?
+                    }
+                };
+            }
+            num += w * c;
+            den += w;
         }
-        num += w * c;
-        den += w;
-    }
-    Ok(num / den)
-}
-
-/// What a case's response is scored against: q* (the criterion's zero) and the predicted final
-/// values (settling, overshoot). Both are the nominal design's, so they depend on the case and
-/// the controller's model only, never on the simulated plant.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Targets {
-    pub q_star: [f64; 2],
-    pub finals: [f64; 2],
-}
-
-impl Targets {
-    pub fn of(v: &Variant, case: &Case) -> Result<Self> {
-        Ok(Self {
-            q_star: summary::q_star(v, case)?,
-            finals: final_values(v, case)?,
-        })
+        Ok(num / den)
     }
 }
 
 /// The score of a run that failed at the fraction `done` of T, with its cause.
 fn failed_score(done: f64, why: String) -> Score {
     Score {
-        cost: FAIL_COST + (1.0 - done).clamp(0.0, 1.0),
+        cost: cost::failed(done),
         criterion: f64::INFINITY,
         settling: vec![None; 2],
         overshoot: vec![f64::INFINITY; 2],
@@ -340,22 +295,18 @@ fn failed_score(done: f64, why: String) -> Score {
 /// problem (a missing column, a bad metric window).
 pub fn score_run(
     obj: &Objective,
-    v: &Variant,
+    v: &Prepared,
     targets: &Targets,
     run: &Result<Trajectory>,
 ) -> Result<Score> {
     let traj = match run {
         Ok(t) => t,
         Err(e) => {
-            let done = e
-                .downcast_ref::<SimError>()
-                .and_then(SimError::time)
-                .map(|t| t / v.config.duration)
-                .unwrap_or(0.0);
-            return Ok(failed_score(done, format!("{e:#}")));
+            let done = cost::completed_fraction(e, v.config.duration);
+            return Ok(failed_score(done, e.chain()));
         }
     };
-    let c = criterion(obj, v, traj, targets.q_star)?;
+    let c = obj.criterion(v, traj, targets.q_star)?;
     let m = &v.scenario.metrics;
     let q = traj.q_names();
     let mut settling = Vec::new();
@@ -364,9 +315,9 @@ pub fn score_run(
     for (i, n) in q.iter().enumerate() {
         let y = traj
             .column(n)
-            .ok_or_else(|| anyhow!("internal: no column {n}"))?;
+            .ok_or_else(|| Error::Internal(format!("no column {n}")))?;
         let target = targets.finals[i];
-        settling.push(settling_to(
+        settling.push(cost::settling_to(
             &traj.t,
             y,
             target,
@@ -380,7 +331,7 @@ pub fn score_run(
         }
     }
     let unsettled = settling.iter().filter(|s| s.is_none()).count();
-    cost += SETTLE_PENALTY * unsettled as f64 / 2.0;
+    cost += cost::unsettled(unsettled);
     if obj.settling > 0.0 {
         let big_t = v.config.duration;
         let ts = settling
@@ -391,7 +342,7 @@ pub fn score_run(
     }
     let max_abs_v = traj
         .column("v")
-        .ok_or_else(|| anyhow!("internal: no column v"))?
+        .ok_or_else(|| Error::Internal("no column v".into()))?
         .iter()
         .fold(0.0f64, |m, x| m.max(x.abs()));
     if let Some(l) = obj.v_limit {
@@ -411,7 +362,7 @@ pub fn score_run(
 
 /// Scores one case of a variant (a full simulation). Never fails for a bad response: a failed
 /// run is a score; an error is an internal problem (a missing column, a bad metric window).
-pub fn score(obj: &Objective, v: &Variant, case: &Case) -> Result<(Score, Option<CaseSummary>)> {
+pub fn score(obj: &Objective, v: &Prepared, case: &Case) -> Result<(Score, Option<CaseSummary>)> {
     let run = run_variant_case(v, case);
     let summary = match &run {
         Ok(traj) => Some(summary::summarize(v, case, traj, None, None)?),
@@ -501,7 +452,7 @@ impl TuneSpec {
 /// The gains tuned when none are named: for a plain IDA-PBC case, the non-integral gains the
 /// law's voltage depends on (read from the model: each is perturbed at a few states); for an
 /// iIDA-PBC case, the integral gains.
-pub fn default_gains(v: &Variant, case: &Case) -> Result<Vec<String>> {
+pub fn default_gains(v: &Prepared, case: &Case) -> Result<Vec<String>> {
     let system = v.system;
     let integral = system.integral_gains();
     if !case.is_plain_ida_pbc(system) {
@@ -559,7 +510,7 @@ pub fn default_gains(v: &Variant, case: &Case) -> Result<Vec<String>> {
 }
 
 /// The search space of a spec, checked against the model's gains and constraints.
-pub fn dimensions(v: &Variant, spec: &TuneSpec) -> Result<Vec<Dimension>> {
+pub fn dimensions(v: &Prepared, spec: &TuneSpec) -> Result<Vec<Dimension>> {
     let case = v.case(spec.case)?;
     let names = if spec.gains.is_empty() {
         default_gains(v, case)?
@@ -567,14 +518,14 @@ pub fn dimensions(v: &Variant, spec: &TuneSpec) -> Result<Vec<Dimension>> {
         spec.gains.clone()
     };
     if names.is_empty() {
-        bail!("no gains to tune");
+        return Err(Error::Space("no gains to tune".into()));
     }
     if case.is_plain_ida_pbc(v.system) {
         if let Some(g) = names
             .iter()
             .find(|n| v.system.integral_gains().contains(&n.as_str()))
         {
-            bail!("case {} is plain IDA-PBC (integral gains 0): tuning {g} alone would mix the two designs; tune an iIDA-PBC case", case.number);
+            return Err(Error::Space(format!("case {} is plain IDA-PBC (integral gains 0): tuning {g} alone would mix the two designs; tune an iIDA-PBC case", case.number)));
         }
     }
     let model = v.system.model();
@@ -585,20 +536,20 @@ pub fn dimensions(v: &Variant, spec: &TuneSpec) -> Result<Vec<Dimension>> {
             .iter()
             .find(|p| &p.name == name)
             .ok_or_else(|| {
-                anyhow!(
+                Error::Space(format!(
                     "{}: unknown gain {name:?}; the model's gains are {}",
                     v.system.name,
                     v.system.gains().join(", ")
-                )
+                ))
             })?;
         if p.kind != ParamKind::Gain {
-            bail!(
+            return Err(Error::Space(format!(
                 "{name} is a physical parameter of {}, not a gain",
                 v.system.name
-            );
+            )));
         }
         if dims.iter().any(|d| &d.name == name) {
-            bail!("gain {name} is named twice");
+            return Err(Error::Space(format!("gain {name} is named twice")));
         }
         let start = spec
             .start
@@ -606,28 +557,38 @@ pub fn dimensions(v: &Variant, spec: &TuneSpec) -> Result<Vec<Dimension>> {
             .copied()
             .unwrap_or_else(|| case.gain(v.system, name));
         if !p.constraint.holds(start) {
-            bail!(
+            return Err(Error::Space(format!(
                 "start value {name} = {start} must be {}",
                 p.constraint.requirement()
-            );
+            )));
         }
         let log = p.constraint != Constraint::Any;
         if log && start <= 0.0 {
-            bail!("start value {name} = {start}: a gain searched on a log scale must start > 0 (give --start {name}=…)");
+            return Err(Error::Space(format!("start value {name} = {start}: a gain searched on a log scale must start > 0 (give --start {name}=…)")));
         }
         let (lo, hi) = match spec.bounds.get(name) {
             Some(&b) => b,
             None if log => (start / 100.0, start * 100.0),
-            None => bail!("{name} may be any number: give its bounds (--bounds {name}=lo:hi)"),
+            None => {
+                return Err(Error::Space(format!(
+                    "{name} may be any number: give its bounds (--bounds {name}=lo:hi)"
+                )))
+            }
         };
         if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-            bail!("bounds of {name} [{lo}, {hi}] must be finite with lo < hi");
+            return Err(Error::Space(format!(
+                "bounds of {name} [{lo}, {hi}] must be finite with lo < hi"
+            )));
         }
         if log && lo <= 0.0 {
-            bail!("bounds of {name} [{lo}, {hi}]: the lower bound must be > 0");
+            return Err(Error::Space(format!(
+                "bounds of {name} [{lo}, {hi}]: the lower bound must be > 0"
+            )));
         }
         if !(lo <= start && start <= hi) {
-            bail!("start value {name} = {start} is outside its bounds [{lo}, {hi}]");
+            return Err(Error::Space(format!(
+                "start value {name} = {start} is outside its bounds [{lo}, {hi}]"
+            )));
         }
         dims.push(Dimension {
             name: name.clone(),
@@ -639,24 +600,28 @@ pub fn dimensions(v: &Variant, spec: &TuneSpec) -> Result<Vec<Dimension>> {
     }
     for n in spec.start.keys().chain(spec.bounds.keys()) {
         if !names.contains(n) {
-            bail!(
+            return Err(Error::Space(format!(
                 "a start or bounds for {n}, which is not tuned (tuned: {})",
                 names.join(", ")
-            );
+            )));
         }
     }
     for (follower, leader) in &spec.ties {
         if !names.contains(leader) {
-            bail!("tie {follower}={leader}: {leader} is not tuned");
+            return Err(Error::Space(format!(
+                "tie {follower}={leader}: {leader} is not tuned"
+            )));
         }
         if names.contains(follower) {
-            bail!("tie {follower}={leader}: {follower} is tuned itself");
+            return Err(Error::Space(format!(
+                "tie {follower}={leader}: {follower} is tuned itself"
+            )));
         }
         if !v.system.gains().contains(&follower.as_str()) {
-            bail!(
+            return Err(Error::Space(format!(
                 "tie {follower}={leader}: {follower} is not a gain of {}",
                 v.system.name
-            );
+            )));
         }
     }
     Ok(dims)
@@ -734,7 +699,7 @@ pub struct Progress {
 /// Ten integrator steps per output row and per control sample: a good design needs a few
 /// per row; a gain set that makes the loop stiff would otherwise take up to the scenario's
 /// `max_steps` (20 million by default) and stall the search.
-pub fn default_max_steps(v: &Variant) -> u64 {
+pub fn default_max_steps(v: &Prepared) -> u64 {
     let c = &v.config;
     let rows = c.duration / c.output_dt + 1.0;
     let samples = match c.mode {
@@ -747,7 +712,7 @@ pub fn default_max_steps(v: &Variant) -> u64 {
 /// Runs the search. `on_eval` is called after every candidate (from rayon's threads; for a
 /// progress bar).
 pub fn tune(
-    v: &Variant,
+    v: &Prepared,
     spec: &TuneSpec,
     on_eval: &(dyn Fn(&Progress) + Sync),
 ) -> Result<TuneResult> {
@@ -760,16 +725,16 @@ pub fn tune(
     let mut capped = v.clone();
     let cap = spec.max_steps.unwrap_or_else(|| default_max_steps(v));
     if cap == 0 {
-        bail!("max_steps must be > 0");
+        return Err(Error::Search("max_steps must be > 0".into()));
     }
     capped.config.integrator.max_steps = capped.config.integrator.max_steps.min(cap);
     let v = &capped;
     let dims = dimensions(v, spec)?;
     if spec.budget < 2 {
-        bail!(
+        return Err(Error::Search(format!(
             "budget {} is too small: at least 2 evaluations",
             spec.budget
-        );
+        )));
     }
     let case = v.case(spec.case)?.clone();
     let n = dims.len();
@@ -777,7 +742,9 @@ pub fn tune(
         .population
         .unwrap_or_else(|| (4.0 + 3.0 * (n as f64).ln()).floor().max(8.0) as usize);
     if pop0 < 2 {
-        bail!("population {pop0} must be at least 2");
+        return Err(Error::Search(format!(
+            "population {pop0} must be at least 2"
+        )));
     }
     let gains_of = |x: &[f64]| -> Vec<(String, f64)> {
         dims.iter()
@@ -828,7 +795,7 @@ pub fn tune(
     let evals = AtomicUsize::new(0);
     let incumbent = AtomicU64::new(f64::INFINITY.to_bits());
     let best_seen = Mutex::new((f64::INFINITY, None::<f64>));
-    let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    let failure: Mutex<Option<Error>> = Mutex::new(None);
     let report = |cost: f64, stable: Option<f64>| {
         let p = {
             let mut b = best_seen.lock().unwrap_or_else(|p| p.into_inner());
@@ -921,7 +888,7 @@ pub fn tune(
             .max_function_evals(remaining - remaining % pop)
             .seed(spec.seed.wrapping_add(runs as u64))
             .build(&f)
-            .map_err(|e| anyhow!("CMA-ES options: {e:?}"))?;
+            .map_err(|e| Error::Search(format!("CMA-ES options: {e:?}")))?;
         runs += 1;
         loop {
             incumbent.store(best_cost.to_bits(), Ordering::Relaxed);
@@ -941,7 +908,7 @@ pub fn tune(
             }
         }
         if let Some(e) = failure.lock().unwrap_or_else(|p| p.into_inner()).take() {
-            return Err(e.context("an evaluation failed"));
+            return Err(Error::Evaluation(Box::new(e)));
         }
         // The next run starts from a uniform point of the box (a global restart).
         mean = dims

@@ -61,6 +61,6 @@ fn an_edited_copy_runs_through_the_same_path() {
     );
     let typo = edited.replacen("t0 = 15.0", "t_0 = 15.0", 1);
     std::fs::write(&path, typo).unwrap();
-    let e = format!("{:#}", load_scenario(path.to_str().unwrap()).unwrap_err());
+    let e = load_scenario(path.to_str().unwrap()).unwrap_err().chain();
     assert!(e.contains("mine.toml") && e.contains("t_0"), "{e}");
 }

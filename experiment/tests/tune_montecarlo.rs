@@ -2,14 +2,15 @@
 //! seed, and refuses bad requests by name.
 
 use idapbc_experiment::catch::{Catch, CatchTest};
+use idapbc_experiment::cost;
 use idapbc_experiment::montecarlo::{self, Ending, McSpec};
 use idapbc_experiment::robust::{Risk, RobustEval, RobustSpec, BATCH};
 use idapbc_experiment::tune::{self, Criterion, Objective, TuneSpec};
-use idapbc_experiment::{load_scenario, run_variant_case, Scenario, Variant};
+use idapbc_experiment::{load_scenario, run_variant_case, Prepared, Scenario};
 
-fn variant(name: &str) -> Variant {
+fn variant(name: &str) -> Prepared {
     let sc = load_scenario(name).unwrap();
-    Variant::new(name, sc, None).unwrap()
+    Prepared::new(name, sc, None).unwrap()
 }
 
 fn cs1_spec(budget: usize) -> TuneSpec {
@@ -74,7 +75,7 @@ fn the_score_is_the_stated_objective() {
         ..Objective::default()
     };
     let (t, _) = tune::score(&tight, &v, case).unwrap();
-    let want = s.cost + tune::VOLTAGE_PENALTY + 1.0;
+    let want = s.cost + cost::VOLTAGE_PENALTY + 1.0;
     assert!((t.cost - want).abs() < 1e-12, "{} vs {want}", t.cost);
     // The overshoot term is the weight times the swing past 0 over the 0.1 m start.
     let os = Objective {
@@ -104,14 +105,14 @@ fn the_score_is_the_stated_objective() {
         f.failure.as_deref().unwrap_or("").contains("steps"),
         "{f:?}"
     );
-    assert!(f.cost > tune::FAIL_COST && f.cost <= tune::FAIL_COST + 1.0);
+    assert!(f.cost > cost::FAIL_COST && f.cost <= cost::FAIL_COST + 1.0);
     // A gain set that lets the pendulum go unsettled pays the settling penalty.
     let mut slow = case.clone();
     slow.gains.insert("k".into(), 1e-4);
     slow.gains.insert("P".into(), 1e-4);
     let (u, _) = tune::score(&obj, &v, &slow).unwrap();
     assert_eq!(u.unsettled(), 2);
-    assert!((u.cost - (u.criterion + tune::SETTLE_PENALTY)).abs() < 1e-12);
+    assert!((u.cost - (u.criterion + cost::SETTLE_PENALTY)).abs() < 1e-12);
 }
 
 #[test]
@@ -167,7 +168,7 @@ fn default_gains_are_the_ones_the_voltage_depends_on() {
     assert_eq!(g, ["c1", "c2", "c3"]);
 }
 
-fn cs2_mc(runs: usize, spread: f64) -> (Variant, McSpec) {
+fn cs2_mc(runs: usize, spread: f64) -> (Prepared, McSpec) {
     let v = variant("cs2");
     let spec = McSpec {
         keep: vec!["g".into()],
@@ -221,10 +222,10 @@ fn the_worst_run_replays_as_a_scenario_with_the_nominal_controller() {
     let worst = res.worst().unwrap();
     assert!(res.runs.iter().all(|r| r.badness <= worst.badness));
     let case = v.case(5).unwrap();
-    let sc = montecarlo::replay_scenario(&v, case, worst, "replay".into());
+    let sc = idapbc_experiment::replay::replay_scenario(&v, case, worst, "replay".into());
     let text = toml::to_string(&sc).unwrap();
     let back = Scenario::from_toml_str(&text).unwrap();
-    let rv = Variant::new(&back.name.clone(), back, None).unwrap();
+    let rv = Prepared::new(&back.name.clone(), back, None).unwrap();
     // The simulated plant is the run's draw, the controller's parameters the nominal ones.
     for (n, x, _) in &worst.params {
         let got = rv
@@ -388,7 +389,7 @@ fn a_candidate_is_abandoned_after_a_batch_only_when_it_cannot_beat_the_incumbent
 }
 
 /// EXP with the compensation, cut to its first 3 s: the catch is over by then.
-fn exp_short() -> Variant {
+fn exp_short() -> Prepared {
     let mut v = variant("exp-compensated");
     v.config.duration = 3.0;
     v.scenario.duration = 3.0;
@@ -433,7 +434,7 @@ fn the_catch_test_reads_the_supply_and_the_unactuated_domain() {
         ("nxt-cs2", "nxt", "psi", 1, 8.0),
     ] {
         let sc = load_scenario(name).unwrap();
-        let v = Variant::new(name, sc, Some(actuator)).unwrap();
+        let v = Prepared::new(name, sc, Some(actuator)).unwrap();
         let t = CatchTest::new(&v, v.case(2).unwrap()).unwrap();
         assert_eq!((t.name, t.coordinate, t.v_max), (q_u, at, Some(supply)));
         assert!(t.run(&*v.config.plant).catchable(), "{name}");

@@ -28,12 +28,12 @@ fn run_all(v: &Variant) -> BTreeMap<u32, Trajectory> {
 }
 
 fn run(v: &Variant, cfg: &SimConfig, case: &Case) -> anyhow::Result<Trajectory> {
-    run_case(
+    Ok(run_case(
         v.system,
         cfg,
         &v.params(case)?,
         controller::Config::default(),
-    )
+    )?)
 }
 
 fn col<'a>(t: &'a Trajectory, n: &str) -> &'a [f64] {
@@ -357,7 +357,8 @@ fn continuous_dopri5_with_a_dead_zone_is_refused_and_rk4_runs() {
     let err = run(&v, &cfg, case).unwrap_err();
     assert!(
         matches!(
-            err.downcast_ref::<SimError>(),
+            err.downcast_ref::<idapbc_experiment::Error>()
+                .and_then(idapbc_experiment::Error::sim),
             Some(&SimError::DeadZoneNeedsFixedStep)
         ),
         "{err:#}"
