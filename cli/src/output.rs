@@ -1,9 +1,9 @@
-//! Writing: standard output (a closed pipe is not an error) and CSV files.
-
-use std::path::{Path, PathBuf};
+//! Writing to standard output (a closed pipe is not an error).
 
 use anyhow::{Context, Result};
-use idapbc_experiment::Trajectory;
+
+pub use idapbc_report::text::{symbol, unit};
+pub use idapbc_report::write_csv;
 
 /// Writes `text` to standard output; a closed pipe (`| head`) is not an error.
 pub fn print_out(text: &str) -> Result<()> {
@@ -13,35 +13,4 @@ pub fn print_out(text: &str) -> Result<()> {
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
         r => r.context("cannot write to standard output"),
     }
-}
-
-/// Writes a trajectory's CSV into `dir` (created), every `every`-th row.
-pub fn write_csv(dir: &Path, name: &str, traj: &Trajectory, every: usize) -> Result<PathBuf> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let path = dir.join(name);
-    traj.write_csv_file(&path, every)
-        .with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(path)
-}
-
-/// A state or law column's name as a symbol (`theta` → `θ`), for tables and axes.
-pub fn symbol(name: &str) -> String {
-    const GREEK: [(&str, &str); 6] = [
-        ("theta", "θ"),
-        ("alpha", "α"),
-        ("phi", "φ"),
-        ("psi", "ψ"),
-        ("zeta", "ζ"),
-        ("_dot", "̇"),
-    ];
-    let mut s = name.to_string();
-    for (from, to) in GREEK {
-        s = s.replace(from, to);
-    }
-    s
-}
-
-/// A unit as the model file writes it (`m/s^2`, `N*m`), for a reader (`m/s²`, `N·m`).
-pub fn unit(u: &str) -> String {
-    u.replace("^2", "²").replace("^3", "³").replace('*', "·")
 }

@@ -1,5 +1,5 @@
 //! `idapbc tune`: a CMA-ES search over some gains of a scenario's case
-//! (`idapbc_experiment::tune`), and its outputs: `tuned.toml` (case 1 tuned, case 2 the
+//! (`idapbc_experiment::tune`), and its outputs (`idapbc_report::tune`): `tuned.toml` (case 1 tuned, case 2 the
 //! baseline, then the cases compared against), `tune.svg` (the responses), `history.svg`
 //! (best cost against evaluations) and `tune.md` (the objective, the search, the table).
 //! With `--robust`, each candidate is scored on drawn plants (`idapbc_experiment::robust`);
@@ -7,24 +7,20 @@
 //! winner, the nominal winner and the baseline on a fresh Monte Carlo.
 
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
-use idapbc_experiment::cost::FAIL_COST;
-use idapbc_experiment::montecarlo::{self, McResult, McRun, McSpec};
-use idapbc_experiment::robust::{Risk, RobustSpec, BATCH};
-use idapbc_experiment::scenario::ActuatorSpec;
-use idapbc_experiment::summary::{fmt, fmt_num};
-use idapbc_experiment::tune::{self, Criterion, Objective, Progress, Score, TuneResult, TuneSpec};
-use idapbc_experiment::{load_scenario, run_variant_case, Case, CaseSummary, Prepared, Scenario};
+use idapbc_experiment::robust::{Risk, RobustSpec};
+use idapbc_experiment::summary::fmt;
+use idapbc_experiment::tune::{self, Criterion, Objective, TuneResult, TuneSpec};
+use idapbc_experiment::{load_scenario, replay, Case, Prepared};
+use idapbc_report::tune::{progress_text, RobustReport, Row, TuneReport};
 
-use crate::figures::{self, Line};
-use crate::output::{print_out, symbol};
+use crate::output::print_out;
 
 /// `idapbc tune`.
 #[derive(clap::Args, Debug)]
@@ -220,119 +216,6 @@ fn check_seed(args: &Args) -> Result<u64> {
     Ok(s)
 }
 
-/// One row of the before/after table.
-struct Row {
-    name: String,
-    case: Case,
-    score: Score,
-    summary: Option<CaseSummary>,
-}
-
-/// `k = 1.000, P = 5.000`.
-fn pairs_text(values: &[(String, f64)]) -> String {
-    values
-        .iter()
-        .map(|(n, v)| format!("{n} = {}", fmt(*v)))
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-fn gains_text(case: &Case, names: &[String]) -> String {
-    names
-        .iter()
-        .map(|n| {
-            format!(
-                "{n} = {}",
-                case.gains.get(n).map(|v| fmt(*v)).unwrap_or_default()
-            )
-        })
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
-fn table(rows: &[Row], v: &Prepared, tuned: &[String]) -> String {
-    let q = &v.system.state[..2];
-    let unit = |n: &str| v.system.unit(n).to_string();
-    let mut head = vec![
-        "run".to_string(),
-        "gains".into(),
-        "objective J".into(),
-        "criterion".into(),
-    ];
-    for n in q {
-        head.push(format!("t_s {} [s]", symbol(n)));
-    }
-    for n in q {
-        head.push(format!("overshoot {} [{}]", symbol(n), unit(n)));
-    }
-    head.push("max abs v [V]".into());
-    for n in q {
-        head.push(format!("NMAE {}", symbol(n)));
-        head.push(format!("NRMSE {}", symbol(n)));
-    }
-    let mut o = String::new();
-    let _ = writeln!(o, "| {} |", head.join(" | "));
-    let _ = writeln!(o, "|{}", "---|".repeat(head.len()));
-    for r in rows {
-        let mut cells = vec![
-            r.name.clone(),
-            gains_text(&r.case, tuned),
-            fmt(r.score.cost),
-            fmt(r.score.criterion),
-        ];
-        match &r.summary {
-            Some(s) => {
-                for ts in &r.score.settling {
-                    cells.push(ts.map(fmt).unwrap_or_else(|| "not settled".into()));
-                }
-                for os in &r.score.overshoot {
-                    cells.push(fmt(*os));
-                }
-                cells.push(fmt(s.max_abs_v));
-                for n in q {
-                    let m = s.metrics.iter().find(|m| m.signal == *n);
-                    cells.push(m.map(|m| fmt_num(&m.nmae)).unwrap_or_default());
-                    cells.push(m.map(|m| fmt_num(&m.nrmse)).unwrap_or_default());
-                }
-            }
-            None => {
-                let why = r.score.failure.clone().unwrap_or_default();
-                cells.push(format!("failed: {why}"));
-                cells.resize(head.len(), "—".into());
-            }
-        }
-        let _ = writeln!(o, "| {} |", cells.join(" | "));
-    }
-    o
-}
-
-/// The tuned scenario: case 1 the tuned gains, case 2 the baseline, then the compared cases.
-fn tuned_scenario(v: &Prepared, actuator: Option<&str>, rows: &[Row], notes: String) -> Scenario {
-    let mut sc = v.scenario.clone();
-    sc.name = format!("{}-tuned", v.scenario.name);
-    sc.description = format!("{}, tuned by idapbc tune", v.scenario.description);
-    sc.notes = notes;
-    if let Some(a) = actuator {
-        sc.actuator = ActuatorSpec {
-            preset: Some(a.to_string()),
-            v_max: None,
-            v_dz: None,
-        };
-    }
-    sc.reproduce.actuators.clear();
-    sc.cases = rows
-        .iter()
-        .enumerate()
-        .map(|(i, r)| {
-            let mut c = r.case.clone();
-            c.number = i as u32 + 1;
-            c.compare_to = None;
-            c
-        })
-        .collect();
-    sc
-}
-
 /// The command that reproduces the search (`robust`: with its robust arguments).
 fn command(args: &Args, spec: &TuneSpec, tuned: &[String], robust: bool) -> String {
     let mut c = format!(
@@ -389,260 +272,6 @@ fn command(args: &Args, spec: &TuneSpec, tuned: &[String], robust: bool) -> Stri
     c
 }
 
-/// What a robust tune adds to the outputs: the nominal search of the same arguments and the
-/// fresh Monte Carlo of the winners.
-struct RobustReport {
-    nominal: TuneResult,
-    nominal_seconds: f64,
-    /// One Monte Carlo per row checked (the first three rows), in row order.
-    checks: Vec<McResult>,
-    check_seed: u64,
-    check_seconds: f64,
-}
-
-/// The `q`-quantile of sorted values, nearest rank.
-fn quantile(sorted: &[f64], q: f64) -> f64 {
-    if sorted.is_empty() {
-        return f64::NAN;
-    }
-    let k = ((q * sorted.len() as f64).ceil() as usize).clamp(1, sorted.len());
-    sorted[k - 1]
-}
-
-/// The fresh Monte Carlo's table: one line per checked row.
-fn check_table(rows: &[Row], checks: &[McResult]) -> String {
-    let mut o = String::from(
-        "| run | stable | catchable | stable / catchable | stable, not catchable | median J | 95th percentile J |\n|---|---|---|---|---|---|---|\n",
-    );
-    for (r, mc) in rows.iter().zip(checks) {
-        let stable = mc.fraction(McRun::stable);
-        let catchable = mc.fraction(|r| r.catchable() == Some(true));
-        let violations = mc
-            .runs
-            .iter()
-            .filter(|r| r.stable() && r.catchable() == Some(false))
-            .count();
-        let mut j: Vec<f64> = mc.runs.iter().filter_map(|r| r.cost).collect();
-        j.sort_by(f64::total_cmp);
-        let _ = writeln!(
-            o,
-            "| {} | {} | {} | {} | {} | {} | {} |",
-            r.name,
-            fmt(stable),
-            fmt(catchable),
-            if catchable > 0.0 {
-                fmt(stable / catchable)
-            } else {
-                "—".into()
-            },
-            violations,
-            fmt(quantile(&j, 0.5)),
-            fmt(quantile(&j, 0.95)),
-        );
-    }
-    o
-}
-
-/// Writes every output into `out`; returns `tune.md`'s path.
-#[allow(clippy::too_many_arguments)]
-fn write_outputs(
-    out: &Path,
-    args: &Args,
-    v: &Prepared,
-    spec: &TuneSpec,
-    res: &TuneResult,
-    rows: &[Row],
-    seconds: f64,
-    robust: Option<&RobustReport>,
-) -> Result<PathBuf> {
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let tuned: Vec<String> = res.dims.iter().map(|d| d.name.clone()).collect();
-    let command = command(args, spec, &tuned, true);
-    let objective = spec.objective.describe(v);
-    let layout = if robust.is_some() {
-        "Case 1 is the robust winner, case 2 the nominal winner, case 3 the baseline"
-    } else {
-        "Case 1 is tuned, case 2 the baseline"
-    };
-    // tuned.toml
-    let robust_note = match (&spec.robust, robust) {
-        (Some(r), Some(rr)) => format!(
-            " Robust: every physical parameter within ±{} % of nominal{}, {} draws of seed {}, risk {}; case 2 is the winner of the nominal search `{}`",
-            fmt(100.0 * r.spread),
-            if r.keep.is_empty() { String::new() } else { format!(" (kept: {})", r.keep.join(", ")) },
-            r.draws,
-            spec.seed,
-            r.risk.name(),
-            command_nominal(args, spec, &rr.nominal),
-        ),
-        _ => String::new(),
-    };
-    let (first, last) = costs(res);
-    let notes = match robust {
-        None => format!(
-            "Case 1: gains tuned by `{command}` ({} evaluations, objective {} → {}). Case 2: the baseline (case {} of {}){}. Objective: {objective}",
-            res.evals,
-            fmt(first),
-            fmt(last),
-            spec.case,
-            v.scenario.name,
-            if rows.len() > 2 { "; then the compared cases" } else { "" },
-        ),
-        Some(_) => format!(
-            "{layout}: gains tuned by `{command}` ({} evaluations, robust objective {} → {}).{robust_note} Baseline: case {} of {}{}. Objective: {objective}",
-            res.evals,
-            fmt(first),
-            fmt(last),
-            spec.case,
-            v.scenario.name,
-            if rows.len() > 3 { "; then the compared cases" } else { "" },
-        ),
-    };
-    let sc = tuned_scenario(v, args.actuator.as_deref(), rows, notes);
-    let text = toml::to_string(&sc).context("cannot serialise the tuned scenario")?;
-    let text = format!("# Written by `{command}`. {layout}.\n{text}");
-    Scenario::from_toml_str(&text).context("internal: the tuned scenario does not parse back")?;
-    let toml_path = out.join("tuned.toml");
-    std::fs::write(&toml_path, &text)
-        .with_context(|| format!("cannot write {}", toml_path.display()))?;
-    // Figures.
-    let trajs: Vec<_> = rows
-        .par_iter()
-        .map(|r| run_variant_case(v, &r.case))
-        .collect();
-    let mut lines = Vec::new();
-    for (i, (r, t)) in rows.iter().zip(&trajs).enumerate() {
-        if let Ok(t) = t {
-            lines.push(Line {
-                label: format!("{}: {}", r.name, gains_text(&r.case, &tuned)),
-                traj: t,
-                color: i,
-                dashed: i > 0,
-            });
-        }
-    }
-    figures::scenario_figure(
-        &out.join("tune.svg"),
-        &format!("{}: tuned against baseline", v.name),
-        &figures::panels(v.system),
-        &lines,
-    )?;
-    let hist: Vec<(f64, f64)> = res
-        .history
-        .iter()
-        .map(|h| (h.evals as f64, h.best))
-        .collect();
-    figures::history_figure(
-        &out.join("history.svg"),
-        &format!(
-            "{}: best {}objective against evaluations (seed {})",
-            v.name,
-            if robust.is_some() { "robust " } else { "" },
-            spec.seed
-        ),
-        &hist,
-    )?;
-    // tune.md
-    let mut md = String::new();
-    let _ = writeln!(md, "# Tuning {} case {}\n", v.name, spec.case);
-    let _ = writeln!(md, "Command: `{command}`\n");
-    let _ = writeln!(md, "**Objective.** {objective}\n");
-    let _ = writeln!(
-        md,
-        "The paper's NMAE and NRMSE are reported, not optimised: they divide by the response's own range, so a worse response can score better.\n"
-    );
-    if let (Some(r), Some(rr), Some(ro)) = (&spec.robust, robust, &res.robust) {
-        let _ = writeln!(
-            md,
-            "**Robust objective.** {}, J on each of {} plants drawn around the nominal (every physical parameter nominal·(1 + {}·u), u uniform in [−1, 1]{}; the draws of `idapbc montecarlo --seed {}`, common to every candidate), the controller keeping the nominal model. Each draw runs on a {} s output grid with at most {} integrator steps; a run that needs more fails, and a failed draw scores {FAIL_COST} + the fraction of T it did not complete. The draws run {BATCH} at a time in index order; after each batch a candidate whose risk can no longer fall below the best score of the previous generations (every draw not yet run counted at 0) is abandoned, scored by the risk over the draws it ran: {} of {} candidates, {} simulations in all.\n",
-            r.risk.describe(),
-            r.draws,
-            r.spread,
-            if r.keep.is_empty() { String::new() } else { format!(", kept nominal: {}", r.keep.join(", ")) },
-            spec.seed,
-            ro.output_dt,
-            ro.max_steps,
-            ro.abandoned,
-            res.evals,
-            ro.sims,
-        );
-        let _ = writeln!(
-            md,
-            "The nominal winner is the winner of `{}` ({} evaluations, {:.1} s).\n",
-            command_nominal(args, spec, &rr.nominal),
-            rr.nominal.evals,
-            rr.nominal_seconds
-        );
-    }
-    let _ = writeln!(md, "**Search.** CMA-ES (the `cmaes` crate) on");
-    for d in &res.dims {
-        let _ = writeln!(
-            md,
-            "- `{}` from {} in [{}, {}] ({} scale)",
-            d.name,
-            fmt(d.start),
-            fmt(d.lo),
-            fmt(d.hi),
-            if d.log { "log" } else { "linear" }
-        );
-    }
-    for (f, l) in &spec.ties {
-        let _ = writeln!(md, "- `{f}` kept equal to `{l}`");
-    }
-    let _ = writeln!(
-        md,
-        "\n{} evaluations of a budget of {}, {} CMA-ES run(s) (restarts from uniform points with a doubled population), seed {}, {:.1} s wall.\n",
-        res.evals, spec.budget, res.runs, spec.seed, seconds
-    );
-    let _ = writeln!(md, "**Tuned gains:** {}\n", pairs_text(&res.best));
-    if robust.is_some() {
-        let _ = writeln!(md, "**On the nominal plant:**\n");
-    }
-    let _ = writeln!(md, "{}", table(rows, v, &tuned));
-    let _ = writeln!(md, "t_s: settling time into the band of {} of the largest deviation from the predicted final value (q*, or the shifted equilibrium of plain IDA-PBC under a constant disturbance), counted over the whole run; overshoot: the swing past that final value, away from the start.\n", v.scenario.metrics.settling_band);
-    if let (Some(r), Some(rr)) = (&spec.robust, robust) {
-        let (a, b) = (&rows[0].score, &rows[1].score);
-        let _ = writeln!(
-            md,
-            "Nominal performance lost against the nominal winner: J {} against {} ({:+.1} %), criterion {} against {}.\n",
-            fmt(a.cost),
-            fmt(b.cost),
-            100.0 * (a.cost - b.cost) / b.cost,
-            fmt(a.criterion),
-            fmt(b.criterion)
-        );
-        let catch = rr.checks.first().and_then(|m| m.catch.as_ref());
-        let _ = writeln!(
-            md,
-            "**On a fresh Monte Carlo:** {} plants, every physical parameter within ±{} % of nominal, seed {} (the search used seed {}), the controller nominal; {:.1} s wall.\n",
-            args.check_runs,
-            fmt(100.0 * r.spread),
-            rr.check_seed,
-            spec.seed,
-            rr.check_seconds
-        );
-        let _ = writeln!(md, "{}", check_table(rows, &rr.checks));
-        let _ = writeln!(
-            md,
-            "Stable: in the domain for the whole run and each coordinate settled (as `idapbc montecarlo`). {}; it depends on the plant only, the same for every row, and bounds what any controller can do (docs/tuning.md). \"stable, not catchable\" counts runs that beat that bound (0 if it holds). J: the objective above on each plant, nearest-rank percentiles.\n",
-            catch.map(|c| c.describe()).unwrap_or_default()
-        );
-    }
-    let _ = writeln!(md, "![responses](tune.svg)\n\n![history](history.svg)\n");
-    let _ = writeln!(md, "Replay: `idapbc simulate {}`", toml_path.display());
-    let md_path = out.join("tune.md");
-    std::fs::write(&md_path, md).with_context(|| format!("cannot write {}", md_path.display()))?;
-    Ok(md_path)
-}
-
-/// The objective at the start and at the best gains: robust scores for a robust search.
-fn costs(res: &TuneResult) -> (f64, f64) {
-    match &res.robust {
-        Some(r) => (r.start.cost, r.best.cost),
-        None => (res.start_score.cost, res.best_score.cost),
-    }
-}
-
 /// The plain (nominal) search of the same arguments.
 fn command_nominal(args: &Args, spec: &TuneSpec, nominal: &TuneResult) -> String {
     let tuned: Vec<String> = nominal.dims.iter().map(|d| d.name.clone()).collect();
@@ -663,13 +292,6 @@ fn progress_bar(args: &Args, len: usize, what: &str) -> ProgressBar {
         .progress_chars("=> "),
     );
     bar
-}
-
-fn progress_text(p: &Progress) -> String {
-    match p.stable {
-        Some(s) => format!("{} (stable on {} of the draws)", fmt(p.best), fmt(s)),
-        None => fmt(p.best),
-    }
 }
 
 /// The case with the tuned gains, labelled.
@@ -775,89 +397,50 @@ pub fn run(args: &Args) -> Result<()> {
         })
         .collect::<Result<_>>()?;
     // The fresh Monte Carlo of the robust winner, the nominal winner and the baseline.
-    let report = match (nominal, &spec.robust) {
-        (Some((nominal, nominal_seconds)), Some(r)) => {
-            let mut cv = v.clone();
-            cv.scenario.cases = rows[..3]
-                .iter()
-                .enumerate()
-                .map(|(i, row)| {
-                    let mut c = row.case.clone();
-                    c.number = i as u32 + 1;
-                    c.compare_to = None;
-                    c
-                })
-                .collect();
+    let robust = match nominal {
+        Some((nominal, nominal_seconds)) => {
             let bar = progress_bar(args, 3 * args.check_runs, "check runs");
             let t2 = Instant::now();
-            let mut checks = Vec::new();
-            for i in 1..=3 {
-                let mc = McSpec {
-                    keep: r.keep.clone(),
-                    output_dt: Some(montecarlo::default_output_dt(&v)),
-                    catchable: true,
-                    objective: Some(spec.objective.clone()),
-                    ..McSpec::new(i, r.spread, args.check_runs, check_seed)
-                };
-                checks.push(montecarlo::montecarlo(&cv, &mc, &|| bar.inc(1))?);
-            }
+            let cases: Vec<Case> = rows[..3].iter().map(|r| r.case.clone()).collect();
+            let checks =
+                tune::fresh_check(&v, &cases, &spec, args.check_runs, check_seed, &|| {
+                    bar.inc(1)
+                })?;
             bar.finish_and_clear();
             Some(RobustReport {
+                nominal_command: command_nominal(args, &spec, &nominal),
                 nominal,
                 nominal_seconds,
                 checks,
+                check_runs: args.check_runs,
                 check_seed,
                 check_seconds: t2.elapsed().as_secs_f64(),
             })
         }
-        _ => None,
+        None => None,
     };
-    let md = write_outputs(
-        &args.out,
-        args,
-        &v,
-        &spec,
-        &res,
-        &rows,
+    let report = TuneReport {
+        v: &v,
+        spec: &spec,
+        res: &res,
+        rows: &rows,
+        command: command(args, &spec, &tuned_names(&res), true),
         seconds,
-        report.as_ref(),
-    )?;
-    let mut text = String::new();
-    let (first, last) = costs(&res);
-    let _ = writeln!(
-        text,
-        "idapbc tune: {} case {}: {} {what} in {:.1} s; objective {} → {}",
-        v.name,
-        spec.case,
-        res.evals,
-        seconds,
-        fmt(first),
-        fmt(last)
-    );
-    let _ = writeln!(text, "tuned: {}", pairs_text(&res.best));
-    if let Some(rr) = &report {
-        let _ = writeln!(
-            text,
-            "nominal search: {} evaluations in {:.1} s; its winner: {}",
-            rr.nominal.evals,
-            rr.nominal_seconds,
-            pairs_text(&rr.nominal.best)
-        );
-    }
-    let tuned: Vec<String> = res.dims.iter().map(|d| d.name.clone()).collect();
-    text.push_str(&table(&rows, &v, &tuned));
-    if let Some(rr) = &report {
-        let _ = writeln!(
-            text,
-            "fresh Monte Carlo ({} plants, seed {}, {:.1} s):",
-            args.check_runs, rr.check_seed, rr.check_seconds
-        );
-        text.push_str(&check_table(&rows, &rr.checks));
-    }
-    let _ = writeln!(
-        text,
-        "wrote {}, tuned.toml, tune.svg, history.svg",
-        md.display()
-    );
-    print_out(&text)
+        robust: robust.as_ref(),
+    };
+    let out = &args.out;
+    idapbc_report::create_dir(out)?;
+    let cases: Vec<Case> = rows.iter().map(|r| r.case.clone()).collect();
+    let sc = replay::tuned_scenario(&v, args.actuator.as_deref(), &cases, report.notes());
+    let toml_path = out.join("tuned.toml");
+    let text = replay::to_toml(&sc, &report.toml_header(), "the tuned scenario")?;
+    idapbc_report::write_file(&toml_path, &text)?;
+    report.figures(out)?;
+    let md_path = out.join("tune.md");
+    idapbc_report::write_file(&md_path, &report.markdown(&toml_path))?;
+    print_out(&report.text(&md_path))
+}
+
+fn tuned_names(res: &TuneResult) -> Vec<String> {
+    res.dims.iter().map(|d| d.name.clone()).collect()
 }

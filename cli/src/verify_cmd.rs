@@ -1,4 +1,5 @@
-//! `idapbc verify`: the arguments and the printing. The checks are `idapbc_verify`'s: the
+//! `idapbc verify`: the arguments and the printing (the certificate's text and JSON are
+//! `idapbc_report::verify`'s). The checks are `idapbc_verify`'s: the
 //! sampled ones by default, the certificate over the whole domain with `--certify`
 //! (docs/certificate.md).
 
@@ -6,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use anyhow::{Context, Result};
-use idapbc_verify::{Certificate, Damping, Options, Status, REL_TOL};
+use idapbc_verify::{Damping, Options, REL_TOL};
 
 /// `idapbc verify`.
 #[derive(clap::Args, Debug)]
@@ -93,78 +94,14 @@ pub fn run(args: &Args) -> Result<bool> {
             },
         };
         let cert = idapbc_verify::certify(&model, &values, &opts)?;
-        print!("{}", summary(&args.model, &cert));
+        print!("{}", idapbc_report::verify::summary(&args.model, &cert));
         if let Some(out) = &args.out {
-            let json =
-                serde_json::to_string_pretty(&cert).context("cannot serialise the certificate")?;
-            std::fs::write(out, json + "\n")
-                .with_context(|| format!("cannot write {}", out.display()))?;
+            idapbc_report::write_file(out, &idapbc_report::verify::json(&cert)?)?;
             println!("wrote {}", out.display());
         }
         return Ok(cert.all_proved());
     }
     check(&args.model, args.params.as_deref(), args.points, args.seed)
-}
-
-/// The certificate as text: one line per check, then the region of attraction.
-pub fn summary(model_path: &Path, c: &Certificate) -> String {
-    let mut s = format!(
-        "idapbc verify --certify: {} ({}), damping {}{}, {} boxes in {:.2} s\n",
-        model_path.display(),
-        c.model,
-        match c.damping {
-            Damping::Model => "as in the model",
-            Damping::None => "none",
-        },
-        if c.zeroed_parameters.is_empty() {
-            String::new()
-        } else {
-            format!(" ({} = 0)", c.zeroed_parameters.join(", "))
-        },
-        c.boxes,
-        c.seconds
-    );
-    s.push_str(&format!(
-        "{:<22} {:<8} {:>13} {:>10} {:>8}  message\n",
-        "check", "status", "margin", "boxes", "seconds"
-    ));
-    for k in &c.checks {
-        s.push_str(&format!(
-            "{:<22} {:<8} {:>13} {:>10} {:>8.2}  {}\n",
-            k.name,
-            match k.status {
-                Status::Proved => "proved",
-                Status::Refuted => "REFUTED",
-                Status::Unknown => "unknown",
-            },
-            k.margin.map_or("-".to_string(), |m| format!("{m:.4e}")),
-            k.boxes,
-            k.seconds,
-            k.message
-        ));
-    }
-    match (c.roa_level, &c.rest_bound, &c.roa) {
-        (Some(level), rest, Some(roa)) => {
-            s.push_str(&format!(
-                "region of attraction: H_d < {level:.6e} (V_d(q*) ∈ [{:.6e}, {:.6e}])",
-                roa.v_d_star[0], roa.v_d_star[1]
-            ));
-            if let Some(r) = rest {
-                s.push_str(&format!("; from rest, |{}| ≤ {:.6}", r.input, r.value));
-            }
-            s.push_str(&format!(
-                "\n  convergence: {}\n  matching: {}\n",
-                roa.convergence, roa.matching
-            ));
-        }
-        _ => s.push_str("region of attraction: not certified (see the checks above)\n"),
-    }
-    s.push_str(if c.all_proved() {
-        "every condition is proved\n"
-    } else {
-        "not every condition is proved\n"
-    });
-    s
 }
 
 /// The sampled checks: prints the table, and whether every check passed.

@@ -944,3 +944,45 @@ pub fn tune(
         robust,
     })
 }
+
+/// A robust tune's check on a fresh Monte Carlo: each of `cases` (the robust winner, the
+/// nominal winner, the baseline) on `runs` plants of `seed` drawn as the search drew, on the
+/// Monte Carlo's grid, each plant classified by the catch test and each run scored by the
+/// search's objective. `done` is called after each run.
+pub fn fresh_check(
+    v: &Prepared,
+    cases: &[Case],
+    spec: &TuneSpec,
+    runs: usize,
+    seed: u64,
+    done: &(dyn Fn() + Sync),
+) -> Result<Vec<crate::montecarlo::McResult>> {
+    use crate::montecarlo::{self, McSpec};
+    let r = spec
+        .robust
+        .as_ref()
+        .ok_or_else(|| Error::Search("a fresh check needs a robust search".into()))?;
+    let mut cv = v.clone();
+    cv.scenario.cases = cases
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let mut c = c.clone();
+            c.number = i as u32 + 1;
+            c.compare_to = None;
+            c
+        })
+        .collect();
+    (1..=cases.len() as u32)
+        .map(|i| {
+            let mc = McSpec {
+                keep: r.keep.clone(),
+                output_dt: Some(montecarlo::default_output_dt(v)),
+                catchable: true,
+                objective: Some(spec.objective.clone()),
+                ..McSpec::new(i, r.spread, runs, seed)
+            };
+            montecarlo::montecarlo(&cv, &mc, done)
+        })
+        .collect()
+}

@@ -1,6 +1,6 @@
 //! docs/errors.md catalogues every error the tools can return. This test reads the error types
 //! from the sources with `syn`, so it cannot go stale: every public `enum …Error` of codegen,
-//! controller, plant, experiment, derive, cli, verify and the PIL host (examples/pil) must have each of its variants in the catalogue as `` `crate::path::Enum::Variant` ``,
+//! controller, plant, experiment, report, derive, cli, verify and the PIL host (examples/pil) must have each of its variants in the catalogue as `` `crate::path::Enum::Variant` ``,
 //! every public `struct …Error` as `` `crate::path::Struct` ``, and every Python exception
 //! class of the design script as `` `Name` ``. Conversely, every `### \`…\`` heading of the
 //! catalogue must name something that exists.
@@ -13,11 +13,12 @@ fn root() -> PathBuf {
 }
 
 /// (directory, crate name as written in Rust paths).
-const CRATES: [(&str, &str); 8] = [
+const CRATES: [(&str, &str); 9] = [
     ("codegen", "idapbc_codegen"),
     ("controller", "controller"),
     ("plant", "plant"),
     ("experiment", "idapbc_experiment"),
+    ("report", "idapbc_report"),
     ("derive", "idapbc_derive"),
     ("cli", "idapbc"),
     ("examples/pil", "idapbc_pil"),

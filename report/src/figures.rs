@@ -8,13 +8,40 @@
 
 use std::path::Path;
 
-use anyhow::{anyhow, bail, Result};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 use idapbc_experiment::{System, Trajectory};
 
-use crate::output::{symbol, unit};
+/// Why a figure was not written.
+#[derive(Debug, thiserror::Error)]
+pub enum FigureError {
+    /// Nothing to draw: no lines or panels, no finite value of a signal, no finite positive
+    /// cost; the message names the figure and the signal.
+    #[error("{0}")]
+    NoData(String),
+    /// plotters refused to draw (its message follows).
+    #[error("drawing the figure: {0}")]
+    Draw(String),
+    /// The SVG file cannot be written.
+    #[error("cannot write {path}: {message}")]
+    Write { path: String, message: String },
+}
+
+type Result<T> = std::result::Result<T, FigureError>;
+
+fn no_data(s: String) -> FigureError {
+    FigureError::NoData(s)
+}
+
+fn written(path: &Path) -> impl Fn(DrawingAreaErrorKind<std::io::Error>) -> FigureError + '_ {
+    move |e| FigureError::Write {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    }
+}
+
+use crate::text::{symbol, unit};
 
 /// The panels of a system's figures: trajectory column and axis label with its unit.
 pub fn panels(system: &System) -> Vec<(String, String)> {
@@ -113,20 +140,20 @@ fn y_range(lines: &[Line], col: &str) -> Result<(f64, f64)> {
         let y = l
             .traj
             .column(col)
-            .ok_or_else(|| anyhow!("internal: no column {col}"))?;
+            .ok_or_else(|| no_data(format!("no column {col} in the trajectory")))?;
         for &v in y {
             if !v.is_finite() {
-                bail!(
+                return Err(no_data(format!(
                     "{}: non-finite {col} in the trajectory, cannot plot",
                     l.label
-                );
+                )));
             }
             lo = lo.min(v);
             hi = hi.max(v);
         }
     }
     if !(lo.is_finite() && hi.is_finite()) {
-        bail!("no data to plot for {col}");
+        return Err(no_data(format!("no data to plot for {col}")));
     }
     let span = hi - lo;
     if span <= 1e-12 * lo.abs().max(hi.abs()).max(1e-300) {
@@ -154,8 +181,8 @@ fn tick(v: f64, span: f64) -> String {
     }
 }
 
-fn err<E: std::fmt::Display>(e: E) -> anyhow::Error {
-    anyhow!("drawing the figure: {e}")
+fn err<E: std::fmt::Display>(e: E) -> FigureError {
+    FigureError::Draw(e.to_string())
 }
 
 /// Legend entries per row, from the longest label (the SVG text width is estimated).
@@ -177,14 +204,14 @@ pub fn scenario_figure(
     lines: &[Line],
 ) -> Result<()> {
     if lines.is_empty() {
-        bail!("{title}: nothing to plot");
+        return Err(no_data(format!("{title}: nothing to plot")));
     }
     let t_end = lines
         .iter()
         .map(|l| l.traj.t.last().copied().unwrap_or(0.0))
         .fold(0.0, f64::max);
     if !(t_end > 0.0 && t_end.is_finite()) {
-        bail!("{title}: empty trajectories");
+        return Err(no_data(format!("{title}: empty trajectories")));
     }
     let cols = legend_columns(lines);
     let rows = lines.len().div_ceil(cols) as u32;
@@ -254,7 +281,7 @@ pub fn scenario_figure(
             let y = l
                 .traj
                 .column(col)
-                .ok_or_else(|| anyhow!("internal: no column {col}"))?;
+                .ok_or_else(|| no_data(format!("no column {col} in the trajectory")))?;
             let pts = decimate(&l.traj.t, y, buckets);
             let style = color(l.color).stroke_width(2);
             if l.dashed {
@@ -268,8 +295,7 @@ pub fn scenario_figure(
             }
         }
     }
-    root.present()
-        .map_err(|e| anyhow!("cannot write {}: {e}", path.display()))?;
+    root.present().map_err(written(path))?;
     Ok(())
 }
 
@@ -281,7 +307,9 @@ pub fn history_figure(path: &Path, title: &str, points: &[(f64, f64)]) -> Result
         .copied()
         .collect();
     if pts.is_empty() {
-        bail!("{title}: no finite positive costs to plot");
+        return Err(no_data(format!(
+            "{title}: no finite positive costs to plot"
+        )));
     }
     let x_hi = pts.iter().map(|p| p.0).fold(1.0, f64::max);
     let (lo, hi) = pts.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), p| {
@@ -323,8 +351,7 @@ pub fn history_figure(path: &Path, title: &str, points: &[(f64, f64)]) -> Result
     chart
         .draw_series(LineSeries::new(stairs, color(0).stroke_width(2)))
         .map_err(err)?;
-    root.present()
-        .map_err(|e| anyhow!("cannot write {}: {e}", path.display()))?;
+    root.present().map_err(written(path))?;
     Ok(())
 }
 
@@ -339,7 +366,7 @@ pub struct Histogram<'a> {
 /// Histograms stacked vertically, `bins` bins each.
 pub fn histogram_figure(path: &Path, title: &str, panels: &[Histogram], bins: usize) -> Result<()> {
     if panels.is_empty() || bins == 0 {
-        bail!("{title}: nothing to plot");
+        return Err(no_data(format!("{title}: nothing to plot")));
     }
     let header = 44;
     let height = header + 260 * panels.len() as u32;
@@ -355,7 +382,7 @@ pub fn histogram_figure(path: &Path, title: &str, panels: &[Histogram], bins: us
     for (area, h) in body.split_evenly((panels.len(), 1)).iter().zip(panels) {
         let vals: Vec<f64> = h.values.iter().copied().filter(|v| v.is_finite()).collect();
         if vals.is_empty() {
-            bail!("{title}: no finite values of {}", h.label);
+            return Err(no_data(format!("{title}: no finite values of {}", h.label)));
         }
         let (mut lo, mut hi) = vals
             .iter()
@@ -414,8 +441,7 @@ pub fn histogram_figure(path: &Path, title: &str, panels: &[Histogram], bins: us
                 .map_err(err)?;
         }
     }
-    root.present()
-        .map_err(|e| anyhow!("cannot write {}: {e}", path.display()))?;
+    root.present().map_err(written(path))?;
     Ok(())
 }
 

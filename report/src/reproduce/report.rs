@@ -13,28 +13,10 @@ use idapbc_experiment::summary::{fmt, fmt_num, CaseSummary, Num, Summary, SET_PO
 use idapbc_experiment::{ControlMode, Prepared, System};
 use idapbc_verify::certify::{Certificate, Damping, Status};
 
-use crate::output::{symbol, unit};
+use crate::text::{esc, header, row, symbol, unit};
 
 fn cell(n: Option<&Num>) -> String {
     n.map(fmt_num).unwrap_or_else(|| "—".into())
-}
-
-/// `|` in labels would break a table row.
-fn esc(s: &str) -> String {
-    s.replace('|', "\\|")
-}
-
-fn row(o: &mut String, cells: &[String]) {
-    let _ = writeln!(o, "| {} |", cells.join(" | "));
-}
-
-fn header(o: &mut String, cells: &[String]) {
-    let _ = writeln!(o, "| {} |", cells.join(" | "));
-    let _ = writeln!(
-        o,
-        "|{}|",
-        cells.iter().map(|_| "---").collect::<Vec<_>>().join("|")
-    );
 }
 
 fn uses_mean(s: &Summary) -> bool {

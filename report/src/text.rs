@@ -1,0 +1,45 @@
+//! Names and units as a reader sees them, and markdown table rows.
+
+use std::fmt::Write as _;
+
+/// A state or law column's name as a symbol (`theta` → `θ`), for tables and axes.
+pub fn symbol(name: &str) -> String {
+    const GREEK: [(&str, &str); 6] = [
+        ("theta", "θ"),
+        ("alpha", "α"),
+        ("phi", "φ"),
+        ("psi", "ψ"),
+        ("zeta", "ζ"),
+        ("_dot", "̇"),
+    ];
+    let mut s = name.to_string();
+    for (from, to) in GREEK {
+        s = s.replace(from, to);
+    }
+    s
+}
+
+/// A unit as the model file writes it (`m/s^2`, `N*m`), for a reader (`m/s²`, `N·m`).
+pub fn unit(u: &str) -> String {
+    u.replace("^2", "²").replace("^3", "³").replace('*', "·")
+}
+
+/// `|` in labels would break a table row.
+pub fn esc(s: &str) -> String {
+    s.replace('|', "\\|")
+}
+
+/// A markdown table row.
+pub fn row(o: &mut String, cells: &[String]) {
+    let _ = writeln!(o, "| {} |", cells.join(" | "));
+}
+
+/// A markdown table header and its rule.
+pub fn header(o: &mut String, cells: &[String]) {
+    let _ = writeln!(o, "| {} |", cells.join(" | "));
+    let _ = writeln!(
+        o,
+        "|{}|",
+        cells.iter().map(|_| "---").collect::<Vec<_>>().join("|")
+    );
+}
