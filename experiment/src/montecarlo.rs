@@ -15,7 +15,7 @@ use crate::error::{Error, Result};
 use crate::run::{run_case, Prepared};
 use crate::summary;
 use crate::trajectory::Trajectory;
-use crate::tune::{self, Objective};
+use crate::tune::objective::{score_run, Objective};
 
 /// What to draw and run.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,7 +32,7 @@ pub struct McSpec {
     pub output_dt: Option<f64>,
     /// Classify each plant by the catch test (the physical bound).
     pub catchable: bool,
-    /// Score each run by this objective too (the tuner's, [`tune::score_run`]).
+    /// Score each run by this objective too (the tuner's, [`score_run`]).
     pub objective: Option<Objective>,
 }
 
@@ -317,7 +317,7 @@ pub fn montecarlo(v: &Prepared, spec: &McSpec, done: &(dyn Fn() + Sync)) -> Resu
                 run_case(base.system, &cfg, &params, config)
             });
             let cost = match (&spec.objective, &targets) {
-                (Some(o), Some(t)) => Some(tune::score_run(o, &base, t, &result)?.cost),
+                (Some(o), Some(t)) => Some(score_run(o, &base, t, &result)?.cost),
                 _ => None,
             };
             let mut run = match result.and_then(|traj| completed(&base, &traj, q_star)) {
