@@ -11,7 +11,7 @@
 use std::collections::BTreeMap;
 
 use idapbc_experiment::summary::{summary, Summary};
-use idapbc_experiment::{load_scenario, run_variant, Trajectory, Variant};
+use idapbc_experiment::{load_scenario, run_variant, Prepared, Trajectory};
 
 /// What a system's case studies must show.
 struct Expect {
@@ -87,8 +87,8 @@ fn last(t: &Trajectory, n: &str) -> f64 {
     *col(t, n).last().unwrap()
 }
 
-fn run(name: &str) -> (Variant, BTreeMap<u32, Trajectory>, Summary) {
-    let v = Variant::new(name, load_scenario(name).unwrap(), None).unwrap();
+fn run(name: &str) -> (Prepared, BTreeMap<u32, Trajectory>, Summary) {
+    let v = Prepared::new(name, load_scenario(name).unwrap(), None).unwrap();
     let cases: Vec<u32> = v.scenario.cases.iter().map(|c| c.number).collect();
     let trajs = run_variant(&v, &cases, &|| {}).unwrap();
     let s = summary(&v, &cases, &trajs, &|_| None).unwrap();
@@ -215,7 +215,7 @@ fn nxt(name: &str, d: f64, s: &Summary, trajs: &BTreeMap<u32, Trajectory>) {
 
 #[test]
 fn a_plant_without_observables_writes_none() {
-    let v = Variant::new("furuta-cs2", load_scenario("furuta-cs2").unwrap(), None).unwrap();
+    let v = Prepared::new("furuta-cs2", load_scenario("furuta-cs2").unwrap(), None).unwrap();
     let trajs = run_variant(&v, &[1], &|| {}).unwrap();
     let s = summary(&v, &[1], &trajs, &|_| None).unwrap();
     assert!(s.cases[0].observables.is_empty());

@@ -5,7 +5,7 @@
 
 use std::time::Duration;
 
-use idapbc_experiment::{load_scenario, run_variant_case, shipped_names, Variant, SYSTEMS};
+use idapbc_experiment::{load_scenario, run_variant_case, shipped_names, Prepared, SYSTEMS};
 use idapbc_verify::certify::{Certificate, Damping, Options};
 
 /// The closed-loop checks in full; the residual bounds, which the region does not use, short.
@@ -67,7 +67,7 @@ fn from_rest_at_95_percent_of_the_rest_bound_plain_ida_pbc_settles() {
                 sc.plant.overrides.insert(p.clone(), 0.0);
             }
             sc.cases = vec![case.clone()];
-            let v = Variant::new(&sc.name.clone(), sc, None).unwrap();
+            let v = Prepared::new(&sc.name.clone(), sc, None).unwrap();
             let traj =
                 run_variant_case(&v, &case).unwrap_or_else(|e| panic!("{}: {e:#}", system.name));
             let last = traj.state(traj.len() - 1).unwrap();

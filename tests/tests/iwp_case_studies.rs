@@ -3,11 +3,11 @@
 //! are the generic `case_studies.rs`.
 
 use idapbc_experiment::metrics::oscillation_amplitude;
-use idapbc_experiment::{load_scenario, run_variant, Variant};
+use idapbc_experiment::{load_scenario, run_variant, Prepared};
 
 #[test]
 fn iwp_cs4_a_sinusoidal_torque_is_attenuated_not_rejected() {
-    let v = Variant::new("iwp-cs4", load_scenario("iwp-cs4").unwrap(), None).unwrap();
+    let v = Prepared::new("iwp-cs4", load_scenario("iwp-cs4").unwrap(), None).unwrap();
     let cases: Vec<u32> = v.scenario.cases.iter().map(|c| c.number).collect();
     let trajs = run_variant(&v, &cases, &|| {}).unwrap();
     let w = v.scenario.metrics.oscillation_window.unwrap();

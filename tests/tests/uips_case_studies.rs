@@ -13,27 +13,27 @@ use idapbc::reproduce_cmd;
 use idapbc_experiment::metrics::{oscillation_amplitude, steady_state};
 use idapbc_experiment::summary::{constant_d, summarize, summary, Predictions};
 use idapbc_experiment::{
-    load_scenario, run_case, run_variant, run_variant_case, Case, ControlMode, Scenario, SimConfig,
-    SimError, Trajectory, Variant,
+    load_scenario, run_case, run_variant, run_variant_case, Case, ControlMode, Prepared, Scenario,
+    SimConfig, SimError, Trajectory,
 };
 use plant::{Method, Sensor};
 
-fn variant(name: &str) -> Variant {
-    Variant::new(name, load_scenario(name).unwrap(), None).unwrap()
+fn variant(name: &str) -> Prepared {
+    Prepared::new(name, load_scenario(name).unwrap(), None).unwrap()
 }
 
-fn run_all(v: &Variant) -> BTreeMap<u32, Trajectory> {
+fn run_all(v: &Prepared) -> BTreeMap<u32, Trajectory> {
     let cases: Vec<u32> = v.scenario.cases.iter().map(|c| c.number).collect();
     run_variant(v, &cases, &|| {}).unwrap()
 }
 
-fn run(v: &Variant, cfg: &SimConfig, case: &Case) -> anyhow::Result<Trajectory> {
-    run_case(
+fn run(v: &Prepared, cfg: &SimConfig, case: &Case) -> anyhow::Result<Trajectory> {
+    Ok(run_case(
         v.system,
         cfg,
         &v.params(case)?,
         controller::Config::default(),
-    )
+    )?)
 }
 
 fn col<'a>(t: &'a Trajectory, n: &str) -> &'a [f64] {
@@ -45,7 +45,7 @@ fn last(t: &Trajectory, n: &str) -> f64 {
 }
 
 /// The model file's predictions for a case under d.
-fn predictions(v: &Variant, case: &Case, tr: &Trajectory) -> Predictions {
+fn predictions(v: &Prepared, case: &Case, tr: &Trajectory) -> Predictions {
     summarize(v, case, tr, None, None)
         .unwrap()
         .predictions
@@ -201,7 +201,7 @@ fn cs4_oscillation_is_bounded_and_shrinks_with_c3() {
 #[test]
 fn exp_with_the_ideal_actuator_meets_21_and_remark_6_with_the_rig_values() {
     let sc = load_scenario("exp").unwrap();
-    let v = Variant::new("exp-ideal", sc, Some("ideal")).unwrap();
+    let v = Prepared::new("exp-ideal", sc, Some("ideal")).unwrap();
     assert!(v.config.actuator.is_ideal());
     let p: BTreeMap<_, _> = v.config.plant.params().into_iter().collect();
     let rig = plant::systems::uips::UipsParams::rig();
@@ -254,10 +254,10 @@ fn exp_with_the_ideal_actuator_meets_21_and_remark_6_with_the_rig_values() {
 #[test]
 fn rig_dead_zone_leaves_an_oscillation_the_ideal_actuator_does_not() {
     let sc = load_scenario("exp").unwrap();
-    let rig = Variant::new("exp", sc.clone(), None).unwrap();
+    let rig = Prepared::new("exp", sc.clone(), None).unwrap();
     assert_eq!(rig.config.actuator, plant::systems::uips::RIG_ACTUATOR);
     assert!(matches!(rig.config.mode, ControlMode::Sampled { .. }));
-    let ideal = Variant::new("exp-ideal", sc, Some("ideal")).unwrap();
+    let ideal = Prepared::new("exp-ideal", sc, Some("ideal")).unwrap();
     let case = &rig.scenario.cases[1];
     let a = run_variant_case(&rig, case).unwrap();
     let b = run_variant_case(&ideal, case).unwrap();
@@ -285,7 +285,7 @@ fn dead_zone_compensation_and_tuned_gains_quench_the_exp_oscillation() {
     assert_eq!(comp.config.actuator, plant::systems::uips::RIG_ACTUATOR);
     assert_eq!(comp.config.disturbance, exp.config.disturbance);
     assert!(comp.scenario.controller.dead_zone.is_some());
-    let amps = |v: &Variant| -> Vec<(f64, f64)> {
+    let amps = |v: &Prepared| -> Vec<(f64, f64)> {
         v.scenario
             .cases
             .par_iter()
@@ -357,7 +357,8 @@ fn continuous_dopri5_with_a_dead_zone_is_refused_and_rk4_runs() {
     let err = run(&v, &cfg, case).unwrap_err();
     assert!(
         matches!(
-            err.downcast_ref::<SimError>(),
+            err.downcast_ref::<idapbc_experiment::Error>()
+                .and_then(idapbc_experiment::Error::sim),
             Some(&SimError::DeadZoneNeedsFixedStep)
         ),
         "{err:#}"
@@ -448,14 +449,14 @@ c2 = 0.0
 c3 = 0.0
 "#;
 
-fn tiny_plan() -> Vec<Variant> {
+fn tiny_plan() -> Vec<Prepared> {
     let sc = Scenario::from_toml_str(TINY).unwrap();
     // The dead zone needs a fixed step in continuous mode.
     let mut rk4 = sc.clone();
     rk4.integrator.method = Method::Rk4;
     vec![
-        Variant::new("tiny", sc, None).unwrap(),
-        Variant::new("tiny-rig", rk4, Some("rig")).unwrap(),
+        Prepared::new("tiny", sc, None).unwrap(),
+        Prepared::new("tiny-rig", rk4, Some("rig")).unwrap(),
     ]
 }
 
@@ -608,7 +609,7 @@ fn bad_input_gets_a_named_error() {
     assert!(e.contains("bad.toml") && e.contains("`k` = -5"), "{e}");
     // --actuator rig on a continuous Dopri5 scenario: refused by name, not a stall.
     let sc = Scenario::from_toml_str(TINY).unwrap();
-    let e = format!("{:#}", Variant::new("tiny", sc, Some("rig")).unwrap_err());
+    let e = format!("{:#}", Prepared::new("tiny", sc, Some("rig")).unwrap_err());
     assert!(e.contains("dead zone"), "{e}");
     // A missing case.
     let v = variant("cs2");

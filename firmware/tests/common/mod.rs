@@ -16,8 +16,8 @@
 
 use controller::{params_by_name, Law};
 use idapbc_experiment::{
-    load_scenario, ControlError, ControlMode, DiscreteController, SampleOutput, Scenario,
-    SimConfig, Trajectory, Variant,
+    load_scenario, ControlError, ControlMode, DiscreteController, Prepared, SampleOutput, Scenario,
+    SimConfig, Trajectory,
 };
 use idapbc_firmware::{
     Actuator, ActuatorFault, Command, Config, ControlLoop, Counts, Float, Real, SensorFault,
@@ -25,13 +25,13 @@ use idapbc_firmware::{
 };
 use plant::{IntegratorConfig, Method, Sensor};
 
-pub fn variant(name: &str) -> Variant {
+pub fn variant(name: &str) -> Prepared {
     let sc: Scenario = load_scenario(name).expect("shipped scenario");
-    Variant::new(&sc.name.clone(), sc, None).expect("valid scenario")
+    Prepared::new(&sc.name.clone(), sc, None).expect("valid scenario")
 }
 
 /// The controller's parameters of a case in the float of `L`, by name.
-pub fn params<L: Law>(v: &Variant, case: u32) -> L::Params {
+pub fn params<L: Law>(v: &Prepared, case: u32) -> L::Params {
     let p = v.params(v.case(case).unwrap()).unwrap();
     params_by_name::<L>(p.iter().map(|(n, x)| (n.as_str(), L::T::from_f64(*x)))).unwrap()
 }
@@ -130,7 +130,7 @@ where
 
 /// A variant's config at `fs` with the SIL plant settings: encoders of `counts` per revolution
 /// on both configuration coordinates.
-pub fn sil_config(v: &Variant, fs: f64, counts: [u32; 2]) -> SimConfig {
+pub fn sil_config(v: &Prepared, fs: f64, counts: [u32; 2]) -> SimConfig {
     let mut cfg = v.config.clone();
     cfg.mode = ControlMode::Sampled { fs };
     cfg.integrator = IntegratorConfig {
@@ -174,7 +174,7 @@ where
 }
 
 /// The design: the f64 law in continuous time, inside the plant's ODE, exact measurements.
-pub fn run_continuous(v: &Variant, case: u32) -> Trajectory {
+pub fn run_continuous(v: &Prepared, case: u32) -> Trajectory {
     assert_eq!(v.config.mode, ControlMode::Continuous);
     idapbc_experiment::run_variant_case(v, v.case(case).unwrap()).expect("continuous run")
 }
@@ -216,7 +216,7 @@ pub fn mean_after(t: &[f64], y: &[f64], from: f64) -> f64 {
 }
 
 /// ζ* of a case under the scenario's constant disturbance, from the report's predictions.
-pub fn zeta_star(v: &Variant, case: u32, traj: &Trajectory) -> f64 {
+pub fn zeta_star(v: &Prepared, case: u32, traj: &Trajectory) -> f64 {
     let s =
         idapbc_experiment::summary::summarize(v, v.case(case).unwrap(), traj, None, None).unwrap();
     s.predictions

@@ -20,7 +20,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use controller::params_by_name;
 use idapbc_experiment::{
     load_scenario, simulate_sampled, ControlError, ControlMode, DiscreteController, SampleOutput,
-    SimConfig, Trajectory, Variant,
+    SimConfig, Trajectory,
 };
 use idapbc_firmware::{Config, ControlLoop, Counts, Law, Status};
 use idapbc_pil_protocol::{name_bytes, Reply, Sample, Setup};
@@ -55,7 +55,7 @@ pub struct Options {
 #[derive(Clone, Debug)]
 pub struct Prepared {
     /// The scenario (with its actuator, if replaced).
-    pub variant: Variant,
+    pub variant: idapbc_experiment::Prepared,
     /// The case.
     pub case: u32,
     /// The sampled closed loop's settings.
@@ -72,7 +72,7 @@ pub struct Prepared {
 pub fn prepare(opts: &Options) -> Result<Prepared> {
     let sc = load_scenario(&opts.scenario)?;
     let name = sc.name.clone();
-    let variant = Variant::new(&name, sc, opts.actuator.as_deref())?;
+    let variant = idapbc_experiment::Prepared::new(&name, sc, opts.actuator.as_deref())?;
     let case = variant.case(opts.case)?.number;
     let system = variant.system.name;
     let rig = rig(system).ok_or_else(|| anyhow!("no PIL rig for system `{system}`"))?;
