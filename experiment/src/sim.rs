@@ -669,7 +669,7 @@ mod tests {
             let vals: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
             assert_eq!(vals.len(), 9);
         }
-        assert_eq!(crate::trajectory::fmt_num(1.5e-7), "1.5e-7");
+        assert_eq!(crate::trajectory::csv_num(1.5e-7), "1.5e-7");
         assert_eq!("1.5e-7".parse::<f64>().unwrap(), 1.5e-7);
         // Every second row, and the last one always.
         let tr = simulate(&hanging_cfg(0.005), &mut Const(0.0)).unwrap();

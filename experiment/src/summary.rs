@@ -556,7 +556,8 @@ pub fn fmt(v: f64) -> String {
     }
 }
 
-/// A metric for a table: the number, or `—` when undefined.
-pub fn fmt_num(n: &Num) -> String {
+/// A metric for a table: the number rounded for a reader ([`fmt`]), or `—` when undefined
+/// (a CSV cell keeps every digit: [`crate::trajectory::csv_num`]).
+pub fn fmt_metric(n: &Num) -> String {
     n.value().map(fmt).unwrap_or_else(|| "—".into())
 }

@@ -23,8 +23,9 @@ pub struct Trajectory {
     cols: [Vec<f64>; 9],
 }
 
-/// Shortest round-trip decimal, scientific only for tiny or huge values.
-pub fn fmt_num(v: f64) -> String {
+/// A CSV cell: the shortest decimal that reads back to the same `f64`, scientific only for
+/// tiny or huge values (the metrics of a table are [`crate::summary::fmt_metric`]).
+pub fn csv_num(v: f64) -> String {
     let a = v.abs();
     if v == 0.0 || (1e-4..1e15).contains(&a) || !v.is_finite() {
         format!("{v}")
@@ -116,10 +117,10 @@ impl Trajectory {
         writeln!(w, "{}", self.csv_header())?;
         let n = self.len();
         for i in (0..n).filter(|&i| i % every == 0 || i + 1 == n) {
-            let mut line = fmt_num(self.t[i]);
+            let mut line = csv_num(self.t[i]);
             for c in &self.cols[..8] {
                 line.push(',');
-                line.push_str(&fmt_num(c[i]));
+                line.push_str(&csv_num(c[i]));
             }
             writeln!(w, "{line}")?;
         }

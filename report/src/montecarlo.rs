@@ -7,7 +7,7 @@ use std::path::Path;
 use idapbc_experiment::catch::Catch;
 use idapbc_experiment::montecarlo::{Ending, McResult, McRun, McSpec};
 use idapbc_experiment::summary::fmt;
-use idapbc_experiment::trajectory::fmt_num;
+use idapbc_experiment::trajectory::csv_num;
 use idapbc_experiment::{Case, Prepared};
 
 use crate::figures::{self, FigureError, Histogram};
@@ -58,7 +58,7 @@ pub fn runs_csv(res: &McResult, v: &Prepared) -> String {
     for r in &res.runs {
         let _ = write!(o, "{}", r.index);
         for (_, v, _) in &r.params {
-            let _ = write!(o, ",{}", fmt_num(*v));
+            let _ = write!(o, ",{}", csv_num(*v));
         }
         let settled = match r.ending {
             Ending::Completed { settled } => settled,
@@ -66,22 +66,22 @@ pub fn runs_csv(res: &McResult, v: &Prepared) -> String {
         };
         let _ = write!(o, ",{},{},{}", r.in_domain(), settled[0], settled[1]);
         for v in r.finals {
-            let _ = write!(o, ",{}", fmt_num(v));
+            let _ = write!(o, ",{}", csv_num(v));
         }
         let _ = write!(
             o,
             ",{},{},{},{},{}",
-            fmt_num(r.zeta),
-            fmt_num(r.max_abs_v),
-            fmt_num(r.amplitude[0]),
-            fmt_num(r.amplitude[1]),
-            fmt_num(r.badness)
+            csv_num(r.zeta),
+            csv_num(r.max_abs_v),
+            csv_num(r.amplitude[0]),
+            csv_num(r.amplitude[1]),
+            csv_num(r.badness)
         );
         // The catch: whether, when and how far from the equilibrium the full voltage took the
         // unactuated coordinate (empty when not caught or not bounded).
         match r.catch {
             Some(Catch::Caught { t, peak, .. }) => {
-                let _ = writeln!(o, ",true,{},{}", fmt_num(t), fmt_num(peak));
+                let _ = writeln!(o, ",true,{},{}", csv_num(t), csv_num(peak));
             }
             Some(c) => {
                 let _ = writeln!(o, ",{},,", c.catchable());

@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use idapbc_experiment::summary::{fmt, fmt_num, SignalMetrics, Summary, SET_POINT};
+use idapbc_experiment::summary::{fmt, fmt_metric, SignalMetrics, Summary, SET_POINT};
 use idapbc_experiment::{Num, Prepared};
 
 use crate::text::symbol;
@@ -41,7 +41,7 @@ pub fn table(s: &Summary, v: &Prepared) -> String {
             c.metrics
                 .iter()
                 .find(|m| m.signal == sig)
-                .map(|m| fmt_num(f(m)))
+                .map(|m| fmt_metric(f(m)))
                 .unwrap_or_else(|| "—".into())
         };
         let fin = |n: &str| c.finals.get(n).copied().map(fmt).unwrap_or_default();
@@ -54,7 +54,12 @@ pub fn table(s: &Summary, v: &Prepared) -> String {
             cells.push(metric(n, |m| &m.nmae));
             cells.push(metric(n, |m| &m.nrmse));
         }
-        cells.push(c.settling_time.get(q[0]).map(fmt_num).unwrap_or_default());
+        cells.push(
+            c.settling_time
+                .get(q[0])
+                .map(fmt_metric)
+                .unwrap_or_default(),
+        );
         cells.push(fmt(c.max_abs_v));
         let _ = writeln!(o, "{}", row(&cells));
     }

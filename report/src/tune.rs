@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use idapbc_experiment::cost::FAIL_COST;
 use idapbc_experiment::montecarlo::{McResult, McRun};
 use idapbc_experiment::robust::BATCH;
-use idapbc_experiment::summary::{fmt, fmt_num};
+use idapbc_experiment::summary::{fmt, fmt_metric};
 use idapbc_experiment::tune::{Progress, Score, TuneResult, TuneSpec};
 use idapbc_experiment::{run_variant_case, Case, CaseSummary, Prepared};
 
@@ -89,8 +89,8 @@ pub fn table(rows: &[Row], v: &Prepared, tuned: &[String]) -> String {
                 cells.push(fmt(s.max_abs_v));
                 for n in q {
                     let m = s.metrics.iter().find(|m| m.signal == *n);
-                    cells.push(m.map(|m| fmt_num(&m.nmae)).unwrap_or_default());
-                    cells.push(m.map(|m| fmt_num(&m.nrmse)).unwrap_or_default());
+                    cells.push(m.map(|m| fmt_metric(&m.nmae)).unwrap_or_default());
+                    cells.push(m.map(|m| fmt_metric(&m.nrmse)).unwrap_or_default());
                 }
             }
             None => {

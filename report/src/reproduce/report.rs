@@ -9,14 +9,14 @@
 
 use std::fmt::Write as _;
 
-use idapbc_experiment::summary::{fmt, fmt_num, CaseSummary, Num, Summary, SET_POINT};
+use idapbc_experiment::summary::{fmt, fmt_metric, CaseSummary, Num, Summary, SET_POINT};
 use idapbc_experiment::{ControlMode, Prepared, System};
 use idapbc_verify::certify::{Certificate, Damping, Status};
 
 use crate::text::{esc, header, row, symbol, unit};
 
 fn cell(n: Option<&Num>) -> String {
-    n.map(fmt_num).unwrap_or_else(|| "—".into())
+    n.map(fmt_metric).unwrap_or_else(|| "—".into())
 }
 
 fn uses_mean(s: &Summary) -> bool {
