@@ -28,7 +28,14 @@ pub fn tuned_scenario(
         };
     }
     sc.reproduce.actuators.clear();
-    sc.cases = cases
+    sc.cases = renumbered(cases);
+    sc
+}
+
+/// `cases` in order, numbered 1, 2, … and compared to nothing: the cases of a scenario
+/// written from cases of another.
+pub fn renumbered(cases: &[Case]) -> Vec<Case> {
+    cases
         .iter()
         .enumerate()
         .map(|(i, c)| {
@@ -37,8 +44,7 @@ pub fn tuned_scenario(
             c.compare_to = None;
             c
         })
-        .collect();
-    sc
+        .collect()
 }
 
 /// The scenario that replays a Monte Carlo run: the case alone, on that run's plant.

@@ -377,16 +377,7 @@ pub fn fresh_check(
         .as_ref()
         .ok_or_else(|| Error::Search("a fresh check needs a robust search".into()))?;
     let mut cv = v.clone();
-    cv.scenario.cases = cases
-        .iter()
-        .enumerate()
-        .map(|(i, c)| {
-            let mut c = c.clone();
-            c.number = i as u32 + 1;
-            c.compare_to = None;
-            c
-        })
-        .collect();
+    cv.scenario.cases = crate::replay::renumbered(cases);
     (1..=cases.len() as u32)
         .map(|i| {
             let mc = McSpec {
