@@ -25,6 +25,62 @@ pub const M_D: &str = "M_d";
 /// The gradient and Hessian of V_d at q*, which `idapbc verify` checks (a JSON function).
 pub const EQUILIBRIUM: &str = "equilibrium_check";
 
+/// The primitive graphs of a design (JSON functions of role `model`), from which `idapbc
+/// verify --certify` composes everything it proves (docs/math/certificate.md §6).
+pub mod primitive {
+    /// The inertia matrix M(q), p = M q̇.
+    pub const M: &str = "M";
+    /// The plant's potential energy V(q).
+    pub const V: &str = "V";
+    /// The input matrix G(q) (n × 1).
+    pub const G: &str = "G";
+    /// Its left annihilator G⊥(q) (1 × n).
+    pub const G_PERP: &str = "G_perp";
+    /// The friction matrix D(q).
+    pub const D: &str = "D";
+    /// The matched disturbance gain g_d(q).
+    pub const G_D: &str = "g_d";
+    /// The desired inertia M_d(q).
+    pub const M_D: &str = "M_d";
+    /// The desired potential V_d(q).
+    pub const V_D: &str = "V_d";
+    /// The skew interconnection J₂(q, q̇) of (14).
+    pub const J2: &str = "J2";
+    /// The plant q̈ = f + g v + g_dist d (outputs `f`, `g`, `g_dist`).
+    pub const PLANT: &str = "plant";
+}
+
+/// Derived graphs a file may carry; `idapbc verify --certify` checks each against its own
+/// composition and never uses it (docs/math/certificate.md §6).
+pub mod derived {
+    /// M_d⁻¹.
+    pub const M_D_INV: &str = "M_d_inv";
+    /// H_d(q, q̇) = ½ pᵀ M_d⁻¹ p + V_d.
+    pub const H_D: &str = "H_d";
+    /// ∇H_d in (q, p).
+    pub const GRAD_H_D: &str = "grad_H_d";
+    /// The dissipation's parts (outputs `damping_gain`, `G`, `friction`, `G_perp_D`).
+    pub const R_D: &str = "R_d";
+    /// The energy-shaping input u_es (13).
+    pub const U_ES: &str = "u_es";
+    /// The damping-injection input u_di (5).
+    pub const U_DI: &str = "u_di";
+    /// The total input u1 (37).
+    pub const U1: &str = "u1";
+    /// The voltage of the actuator map (10).
+    pub const VOLTAGE: &str = "voltage";
+}
+
+/// The residual whose design proof covers the plant under the plain law that runs.
+pub const RES_CLOSED_LOOP: &str = "res_closed_loop";
+/// The residual whose design proof covers the plant under the integral law that runs.
+pub const RES_CLOSED_LOOP_IIDA: &str = "res_closed_loop_iida";
+
+/// The damping-injection gain K_v of (5) (a parameter).
+pub const K_V: &str = "K_v";
+/// The controller's belief K̂_v of it, in ζ̇ (25) (a parameter).
+pub const K_V_HAT: &str = "K_v_hat";
+
 /// The generated method that calls [`STEP`] on a state array and ζ.
 pub const LAW_STEP: &str = "law_step";
 /// The generated method that calls [`DIAG`] on a state array and ζ.

@@ -76,6 +76,11 @@ entity!(
     "param"
 );
 entity!(
+    /// A function of a [`Model`]: an index into [`Model::functions`], handed out by the model.
+    FunctionId,
+    "function"
+);
+entity!(
     /// A hoisted value: an index into [`crate::Program::hoisted`] (the generated field
     /// `h<k>`), handed out by [`crate::passes::hoist`].
     Slot,
@@ -672,6 +677,12 @@ pub struct Function {
     /// For a residual function only: how the design engine proved every entry of its
     /// `residual` output identically zero, if it did (`idapbc verify --certify` reports it).
     pub identically_zero: Option<ZeroProof>,
+    /// For a residual with `identically_zero`: the graphs its identity is composed of (itself
+    /// first), each with the content hash the design recorded (graph-format.md, "Proof
+    /// records"). Resolved at parse time: every id names a function of the model.
+    pub covers: Vec<(FunctionId, String)>,
+    /// The content hash the design recorded for this graph, if any.
+    pub sha256: Option<String>,
     /// The declared state inputs, in the model's order.
     pub inputs: Vec<InputId>,
     /// The outputs, in order.
@@ -688,6 +699,33 @@ impl Function {
     /// The JSON path of this function, `functions[i]`.
     pub fn json_path(&self) -> String {
         format!("functions[{}]", self.json_index)
+    }
+
+    /// The content hash of this graph as `model` declares it: name, inputs, nodes (a constant
+    /// by its IEEE bits) and outputs, one line each (graph-format.md, "Proof records"; the
+    /// design's `export.graph_sha256` writes the same). A proof is taken only for the graph
+    /// whose hash it records.
+    pub fn content_sha256(&self, model: &Model) -> String {
+        use std::fmt::Write as _;
+        let mut t = String::new();
+        let _ = writeln!(t, "function {}", self.name);
+        let names: Vec<&str> = self.inputs.iter().map(|&i| model.input(i).name.as_str()).collect();
+        let _ = writeln!(t, "inputs {}", names.join(" "));
+        for n in self.graph.nodes() {
+            let _ = match *n {
+                Node::Const(c) => writeln!(t, "const {:016x}", c.value().to_bits()),
+                Node::Input(i) => writeln!(t, "input {}", model.input(i).name),
+                Node::Param(p) => writeln!(t, "param {}", model.param(p).name),
+                Node::Hoisted(h) => writeln!(t, "hoisted {}", h.index()),
+                Node::Unary(op, a) => writeln!(t, "{} {}", op.name(), a.index()),
+                Node::Binary(op, a, b) => writeln!(t, "{} {} {}", op.name(), a.index(), b.index()),
+            };
+        }
+        for o in &self.outputs {
+            let ids: String = o.nodes.iter().map(|i| format!(" {}", i.index())).collect();
+            let _ = writeln!(t, "output {} {} {}{ids}", o.name, o.rows, o.cols);
+        }
+        crate::schema::sha256_hex(t.as_bytes())
     }
 
     /// The position of model input `input` among this function's inputs, if it declares it.
@@ -736,6 +774,19 @@ impl Model {
     /// The function of that name.
     pub fn function(&self, name: &str) -> Option<&Function> {
         self.functions.iter().find(|f| f.name == name)
+    }
+
+    /// The function of that id.
+    pub fn function_by_id(&self, id: FunctionId) -> &Function {
+        &self.functions[id.index()]
+    }
+
+    /// The id of the function of that name.
+    pub fn function_id(&self, name: &str) -> Option<FunctionId> {
+        self.functions
+            .iter()
+            .position(|f| f.name == name)
+            .map(FunctionId::new)
     }
 
     /// The parameter defaults, in order.

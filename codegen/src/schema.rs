@@ -201,6 +201,10 @@ struct RawFunction {
     role: RawRole,
     #[serde(default)]
     identically_zero: Option<RawZeroProof>,
+    #[serde(default)]
+    covers: Option<BTreeMap<String, String>>,
+    #[serde(default)]
+    sha256: Option<String>,
     inputs: Vec<String>,
     outputs: Vec<Obj<RawOutput>>,
     nodes: Vec<Obj<RawNode>>,
@@ -572,6 +576,34 @@ fn validate(raw: RawFile, sha256: String) -> Result<Model, Error> {
         }
         functions.push(validate_function(fi, f, &input_index, &param_index)?);
     }
+    // A proof record's `covers` names functions of this file, the residual itself among them.
+    for (fi, f) in raw.functions.iter().enumerate() {
+        let Some(covers) = &f.0.covers else { continue };
+        let path = format!("functions[{fi}].covers");
+        if functions[fi].identically_zero.is_none() {
+            return Err(Error::Schema {
+                path,
+                message: "`covers` belongs to a proof record: the function has no `identically_zero`".into(),
+            });
+        }
+        if !covers.contains_key(&f.0.name) {
+            return Err(Error::Schema {
+                path,
+                message: format!("a proof record covers its own graph: `{}` is missing", f.0.name),
+            });
+        }
+        let mut resolved = Vec::with_capacity(covers.len());
+        for (name, hash) in covers {
+            let Some(k) = raw.functions.iter().position(|g| &g.0.name == name) else {
+                return Err(Error::Schema {
+                    path: format!("{path}.{name}"),
+                    message: format!("names no function of this file: `{name}`"),
+                });
+            };
+            resolved.push((crate::ir::FunctionId::new(k), hash.clone()));
+        }
+        functions[fi].covers = resolved;
+    }
 
     let interface = crate::interface::resolve(&inputs, &params, &functions)?;
 
@@ -750,6 +782,8 @@ fn validate_function(
         equation: f.equation.clone(),
         role,
         identically_zero,
+        covers: Vec::new(),
+        sha256: f.sha256.clone(),
         inputs: declared,
         outputs,
         graph,

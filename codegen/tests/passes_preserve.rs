@@ -98,6 +98,8 @@ fn random_function(rng: &mut Rng, size: usize) -> Function {
         equation: String::new(),
         role: Role::Check,
         identically_zero: None,
+        covers: Vec::new(),
+        sha256: None,
         inputs: vec![x, theta],
         outputs: vec![Output {
             name: "o".into(),
@@ -198,6 +200,8 @@ fn eval_prelude(h: &hoist::Hoisted, params: &[f64]) -> Vec<f64> {
         equation: String::new(),
         role: Role::Check,
         identically_zero: None,
+        covers: Vec::new(),
+        sha256: None,
         inputs: vec![],
         outputs: vec![Output {
             name: "h".into(),

@@ -75,6 +75,8 @@ flat_struct!(res_kineticOut: residual, scale);
 flat_struct!(res_potentialOut: residual, scale);
 flat_struct!(res_inertiaOut: residual, scale);
 flat_struct!(res_matchingOut: residual, scale);
+flat_struct!(res_closed_loopOut: residual, scale);
+flat_struct!(res_closed_loop_iidaOut: residual, scale);
 flat_struct!(equilibrium_checkOut: grad, hessian);
 flat_struct!(R_dOut: damping_gain, G, friction, G_perp_D);
 
@@ -101,6 +103,10 @@ fn evaluate(a: &m32::Model, b: &m64::Model, p: &Point) -> Vec<(&'static str, Vec
     f!(plant(x, th, xd, thd; x6, th6, xd6, thd6));
     f!(g_d(x, th; x6, th6));
     f!(M(x, th; x6, th6));
+    f!(V(x, th; x6, th6));
+    f!(G(x, th; x6, th6));
+    f!(G_perp(x, th; x6, th6));
+    f!(D(x, th; x6, th6));
     f!(M_d(x, th; x6, th6));
     f!(M_d_inv(x, th; x6, th6));
     f!(V_d(x, th; x6, th6));
@@ -121,6 +127,8 @@ fn evaluate(a: &m32::Model, b: &m64::Model, p: &Point) -> Vec<(&'static str, Vec
     f!(res_potential(x, th; x6, th6));
     f!(res_inertia(x, th; x6, th6));
     f!(res_matching(x, th, xd, thd; x6, th6, xd6, thd6));
+    f!(res_closed_loop(x, th, xd, thd; x6, th6, xd6, thd6));
+    f!(res_closed_loop_iida(x, th, xd, thd, z; x6, th6, xd6, thd6, z6));
     f!(equilibrium_check(;));
     f!(R_d(x, th; x6, th6));
     rows

@@ -80,6 +80,9 @@ class Fn:
     role: str
     inputs: tuple[str, ...]
     outputs: list[tuple[str, ca.SX]]
+    # For a residual: the exported functions whose expressions its identity is composed of
+    # (their graphs' hashes go into its proof record, docs/graph-format.md "Proof records").
+    covers: tuple[str, ...] = ()
 
 
 @dataclass
@@ -419,6 +422,9 @@ def _assemble(system: System, s: Symbols, m: Model, options, seed: int, derive_j
     rest_value = ca.vertcat(q_star, ca.SX.zeros(2, 1))
     at_rest = lambda e: ca.substitute(at_state(e), rest, rest_value)  # noqa: E731
 
+    q_ddot_pq = q_ddot
+    plant_g_pq = ca.jacobian(q_ddot, v_sym)
+    plant_f_pq = ca.substitute(q_ddot, ca.vertcat(v_sym, dist), ca.DM.zeros(2, 1))
     q_ddot = at_state(q_ddot)
     plant_g = ca.jacobian(q_ddot, v_sym)
     plant_gd = ca.jacobian(q_ddot, dist)
@@ -470,6 +476,27 @@ def _assemble(system: System, s: Symbols, m: Model, options, seed: int, derive_j
         ca.vertcat(A(q_dot_pch), A(grad_q_H) + ca.mtimes(A(D), A(q_dot_pch)) + A(G) * (A(u_es) + A(u_di)))
         + ca.mtimes(A(xi_kv), A(grad_H_d))
     )
+    # The law that runs (iida_step's v with c1 = c2 = c3 = 0) in the plant's own q̈, against q̈
+    # of (16): q̈ = M⁻¹ (ṗ − Ṁ q̇), ṗ the lower block of ξ ∇H_d (docs/math/certificate.md §6).
+    v_plain = ca.substitute(v, ca.vertcat(c1, c2, c3, zeta), ca.DM.zeros(4, 1))
+    qdd_law = ca.substitute(q_ddot_pq, ca.vertcat(v_sym, dist), ca.vertcat(v_plain, 0))
+    p_dot_cl = ca.mtimes(xi_kv, grad_H_d)[2:4]
+    qdd_cl = ca.mtimes(M_inv, p_dot_cl - ca.mtimes(M_dot_qd, qd))
+    res_cl = qdd_law - qdd_cl
+    res_cl_scale = (A(plant_f_pq) + A(plant_g_pq) * A(v_plain)
+                    + ca.mtimes(A(M_inv), ca.mtimes(A(xi_kv[2:4, :]), A(grad_H_d)) + ca.mtimes(A(M_dot_qd), A(qd))))
+    # The integral law that runs (iida_step's v and ζ̇ at the file's c1, c2, c3, any ζ): the plant
+    # then follows (16) plus M⁻¹ G u of (24), and ζ̇ is (25) composed from the same graphs.
+    qdd_law_i = ca.substitute(q_ddot_pq, ca.vertcat(v_sym, dist), ca.vertcat(v, 0))
+    qdd_cl_i = qdd_cl + ca.mtimes(M_inv, G * u_c)
+    p_dot_hat = ca.mtimes(xi(K_v_hat), grad_H_d)[2:4]
+    zdot_cl = (c2 * ca.mtimes(G.T, p_dot_hat) - c1 * g_d * ca.mtimes(G.T, y)
+               + c2 * ca.mtimes(ca.mtimes(ca.jacobian(G, q), qd).T, P))
+    res_cli = ca.vertcat(qdd_law_i - qdd_cl_i, zeta_dot - zdot_cl)
+    res_cli_scale = ca.vertcat(
+        res_cl_scale + A(plant_g_pq) * A(v - v_plain) + ca.mtimes(A(M_inv), A(G) * A(u_c)),
+        A(zeta_dot) + A(c2) * ca.mtimes(A(G.T), A(p_dot_hat)) + A(c1 * g_d) * ca.mtimes(A(G.T), A(y))
+        + A(c2) * ca.mtimes(A(ca.mtimes(ca.jacobian(G, q), qd).T), A(P)))
     hess_V_d, grad_V_d_eq = ca.hessian(V_d, q)
     at_q_star = lambda e: ca.substitute(e, q, q_star)  # noqa: E731
 
@@ -489,6 +516,10 @@ def _assemble(system: System, s: Symbols, m: Model, options, seed: int, derive_j
          "(12)", "model", QP, [("f", plant_f), ("g", plant_g), ("g_dist", plant_gd)]))
     F(Fn("g_d", "Matched disturbance gain g_d(q).", "(12)", "model", Q, [("g_d", g_d)]))
     F(Fn("M", "Inertia matrix M(q), p = M q̇.", "(12)", "model", Q, [("M", M)]))
+    F(Fn("V", "Potential energy V(q) of the plant.", "(12)", "model", Q, [("V", m.V)]))
+    F(Fn("G", "Input matrix G(q) of (12).", "(12)", "model", Q, [("G", G)]))
+    F(Fn("G_perp", "Full-rank left annihilator G⊥(q) of G: G⊥ G = 0.", "(14), (15)", "model", Q, [("G_perp", G_perp)]))
+    F(Fn("D", "Friction matrix D(q) of (12): the plant's dissipation −D M⁻¹ p.", "(12)", "model", Q, [("D", D)]))
     F(Fn("M_d", "Desired inertia matrix M_d(q).", "(13)", "model", Q, [("M_d", M_d)]))
     F(Fn("M_d_inv", "Inverse of the desired inertia M_d(q).", "(13)", "model", Q, [("M_d_inv", M_d_inv)]))
     F(Fn("V_d", "Desired potential energy V_d(q) (Ω_d in the paper).", "(15), (17)", "model", Q, [("V_d", V_d)]))
@@ -527,21 +558,32 @@ def _assemble(system: System, s: Symbols, m: Model, options, seed: int, derive_j
          [("x_ida", ca.vertcat(m.q_ida(dist, d), zeros2)), ("x_iida", ca.vertcat(q_star, zeros2)),
           ("zeta_star", dist / (c1 * c3)), ("u_star", u_star), ("v_star", v_star)]))
     F(Fn("res_kinetic", "Kinetic matching PDE (14): its p₁², p₁p₂, p₂² coefficients.", "(14)", "residual", Q,
-         [("residual", res_kin), ("scale", res_kin_scale)]))
+         [("residual", res_kin), ("scale", res_kin_scale)], covers=("M", "M_d", "J2", "G_perp")))
     F(Fn("res_potential", "Potential matching PDE residual G⊥[∇_q V − M_d M⁻¹ ∇_q V_d].", "(15)", "residual", Q,
-         [("residual", res_pot), ("scale", res_pot_scale)]))
+         [("residual", res_pot), ("scale", res_pot_scale)], covers=("V", "M", "M_d", "V_d", "G_perp")))
     if isinstance(m.inertia, RankOneInertia):
         dM = kinetic.jacobians(M_d, q)
         ggT = ca.mtimes(G, G.T)
         blocks = [(dM[i] + m.inertia.phi[i] * ggT, A(dM[i]) + A(m.inertia.phi[i]) * ca.mtimes(A(G), A(G).T))
                   for i in range(2) if not (kinetic.is_zero(m.inertia.phi[i]) and kinetic.is_zero(dM[i]))]
         F(Fn("res_inertia", m.inertia.doc, m.inertia.equation, "residual", Q,
-             [("residual", ca.vertcat(*[b[0] for b in blocks])), ("scale", ca.vertcat(*[b[1] for b in blocks]))]))
+             [("residual", ca.vertcat(*[b[0] for b in blocks])), ("scale", ca.vertcat(*[b[1] for b in blocks]))],
+             covers=("M_d", "G")))
     elif isinstance(m.inertia, InertiaResidual):
         F(Fn("res_inertia", m.inertia.doc, m.inertia.equation, "residual", by_inputs[m.inertia.inputs],
-             [("residual", m.inertia.residual), ("scale", m.inertia.scale)]))
+             [("residual", m.inertia.residual), ("scale", m.inertia.scale)], covers=("M", "M_d", "G_perp")))
     F(Fn("res_matching", "Open loop (12) under u_es + u_di minus the target ξ ∇H_d of (16).", "(12), (16)",
-         "residual", QP, [("residual", at_state(res_match)), ("scale", at_state(res_match_scale))]))
+         "residual", QP, [("residual", at_state(res_match)), ("scale", at_state(res_match_scale))],
+         covers=("M", "V", "D", "G", "u_es", "u_di", "M_d", "V_d", "J2")))
+    F(Fn("res_closed_loop", "The law that runs in the plant: plant(q, q̇, v of iida_step at c1 = c2 = c3 = 0) "
+         "minus q̈ of the closed loop (16) composed from M, M_d, V_d, J2, G, K_v and D.", "(12), (16)",
+         "residual", QP, [("residual", at_state(res_cl)), ("scale", at_state(res_cl_scale))],
+         covers=("plant", "iida_step", "M", "M_d", "V_d", "J2", "G", "D")))
+    F(Fn("res_closed_loop_iida", "The integral law that runs in the plant: plant(q, q̇, v of iida_step) minus q̈ of "
+         "(16) plus M⁻¹ G u of (24); and iida_step's ζ̇ minus (25), both composed from M, M_d, V_d, J2, G, K_v, "
+         "K̂_v, D and g_d.", "(12), (16), (24), (25)",
+         "residual", QPZ, [("residual", at_state(res_cli)), ("scale", at_state(res_cli_scale))],
+         covers=("plant", "iida_step", "M", "M_d", "V_d", "J2", "G", "D", "g_d")))
     F(Fn("equilibrium_check", "∇V_d and ∇²V_d at q*: zero and positive definite.", "(17)", "check", (),
          [("grad", at_q_star(grad_V_d_eq)), ("hessian", at_q_star(hess_V_d))]))
     # Along (16), Ḣ_d = −yᵀ R_d y with y = M_d⁻¹ p and R_d = damping_gain G Gᵀ + friction

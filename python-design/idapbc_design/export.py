@@ -8,6 +8,7 @@ The node list is read from CasADi's instruction API (``cse`` on,
 from __future__ import annotations
 
 import hashlib
+import struct
 import inspect
 import json
 import math
@@ -122,6 +123,7 @@ def function_graph(fn: Fn, design: Design, ops: dict[int, str]) -> dict:
         "outputs": outputs,
         "nodes": nodes,
     }
+    out["sha256"] = graph_sha256(out)
     if fn.role == "residual" and not design.frozen:  # a series' float coefficients cannot cancel exactly
         syms = symbolic.symbols_of(design.system)
         # At the defaults, the damping's parameters (those of D) kept symbolic: a certificate
@@ -168,8 +170,40 @@ def document(design: Design) -> dict:
         },
         "inputs": [_input(i) for i in system.inputs],
         "parameters": [_parameter(p) for p in system.parameters],
-        "functions": [function_graph(fn, design, ops) for fn in design.functions],
+        "functions": _with_covers([function_graph(fn, design, ops) for fn in design.functions], design),
     }
+
+
+def graph_sha256(fn: dict) -> str:
+    """The content hash of one exported graph (docs/graph-format.md, "Proof records"): its
+    name, inputs, nodes (a constant by its IEEE bits) and outputs, one line each. The
+    verifier recomputes it (codegen's `Function::content_sha256`), so that a proof is taken
+    only for the exact graph the design proved."""
+    lines = [f"function {fn['name']}", "inputs " + " ".join(fn["inputs"])]
+    for n in fn["nodes"]:
+        op = n["op"]
+        if op in ("input", "param"):
+            lines.append(f"{op} {n['name']}")
+        elif op == "const":
+            lines.append("const " + struct.pack(">d", n["value"]).hex())
+        else:
+            lines.append(op + "".join(f" {a}" for a in n["args"]))
+    for o in fn["outputs"]:
+        rows, cols = o["shape"]
+        lines.append(f"output {o['name']} {rows} {cols}" + "".join(f" {i}" for i in o["nodes"]))
+    return hashlib.sha256(("\n".join(lines) + "\n").encode()).hexdigest()
+
+
+def _with_covers(functions: list[dict], design: Design) -> list[dict]:
+    """A proved residual names the graphs its identity is composed of, with their hashes."""
+    by_name = {f["name"]: f for f in functions}
+    for fn, out in zip(design.functions, functions):
+        if "identically_zero" in out:
+            missing = [c for c in fn.covers if c not in by_name]
+            if missing:
+                raise ExportError(f"{fn.name}: covers {missing}, which are not exported")
+            out["covers"] = {c: by_name[c]["sha256"] for c in (fn.name, *fn.covers)}
+    return functions
 
 
 def dumps(doc: dict) -> str:
@@ -193,6 +227,8 @@ def dumps(doc: dict) -> str:
         items = [f"{one(k)}: {one(fn[k])}" for k in ("name", "doc", "equation", "role", "inputs")]
         if "identically_zero" in fn:
             items.append(f'"identically_zero": {one(fn["identically_zero"])}')
+            items.append(f'"covers": {one(fn["covers"])}')
+        items.append(f'"sha256": {one(fn["sha256"])}')
         items.append('"outputs": ' + list_lines([one(o) for o in fn["outputs"]], ind))
         items.append('"nodes": ' + list_lines([one(n) for n in fn["nodes"]], ind))
         return obj_lines(items, indent)

@@ -297,9 +297,9 @@ def is_identically_zero(e: sp.Expr, angles) -> bool:
 # exact zero test with its parameters symbolic: the cancellation would take minutes (the
 # Furuta's kinetic residual, about 15 000 ops, took 250 s). It is then tested with every
 # parameter at its default instead (seconds: the Furuta's two large residuals in 11 and 15 s),
-# up to PROOF_MAX_OPS_AT_DEFAULTS.
+# up to PROOF_MAX_OPS_AT_DEFAULTS (the robot's integral closed loop, 61 000 ops, in 21 s).
 PROOF_MAX_OPS = 3000
-PROOF_MAX_OPS_AT_DEFAULTS = 20000
+PROOF_MAX_OPS_AT_DEFAULTS = 80000
 
 
 def proof_of_zero(residual: ca.SX, symbols: Mapping[str, sp.Symbol], angles,
@@ -308,16 +308,18 @@ def proof_of_zero(residual: ca.SX, symbols: Mapping[str, sp.Symbol], angles,
     own simplification already gives 0; "sympy" when :func:`is_identically_zero` decides it
     for every value of every input and parameter; "sympy_defaults" when it is too large for
     that and decides it for every input (and every parameter left out of ``defaults``) with
-    each parameter of ``defaults`` at its value (the exact rational of the f64); None when
-    none proves it."""
+    each parameter of ``defaults`` at its value (the exact rational of the f64), tried also
+    when the general route fails; None when neither proves it."""
     r = ca.SX(residual)
     if r.is_zero():
         return "structural"
     e = to_sympy(r, symbols)
     entries = list(e) if isinstance(e, sp.MatrixBase) else [e]
     ops = sum(sp.count_ops(x) for x in entries)
-    if ops <= PROOF_MAX_OPS:
-        return "sympy" if all(is_identically_zero(x, angles) for x in entries) else None
+    if ops <= PROOF_MAX_OPS and all(is_identically_zero(x, angles) for x in entries):
+        return "sympy"
+    # Simplification over symbolic parameters can miss a zero that the exact rationals expose
+    # (the integral closed loop of uips and nxt), so a failed general proof falls through.
     if defaults is None or ops > PROOF_MAX_OPS_AT_DEFAULTS:
         return None
     exact = {symbols[n]: sp.Rational(v) for n, v in defaults.items()}

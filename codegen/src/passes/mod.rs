@@ -158,6 +158,8 @@ pub(crate) fn with_outputs(f: &Function, graph: Graph, nodes: Vec<Vec<Id>>) -> F
         equation: f.equation.clone(),
         role: f.role,
         identically_zero: f.identically_zero,
+        covers: f.covers.clone(),
+        sha256: f.sha256.clone(),
         inputs: f.inputs.clone(),
         outputs,
         graph,
@@ -203,6 +205,8 @@ pub(crate) mod testutil {
                 equation: String::new(),
                 role: Role::Model,
                 identically_zero: None,
+                covers: Vec::new(),
+                sha256: None,
                 inputs: (0..n_inputs).map(InputId::new).collect(),
                 outputs: vec![Output {
                     name: "out".into(),
