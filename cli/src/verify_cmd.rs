@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use anyhow::{Context, Result};
-use idapbc_verify::{Damping, Options, REL_TOL};
+use idapbc_verify::{Damping, Law, Options, REL_TOL};
 
 /// `idapbc verify`.
 #[derive(clap::Args, Debug)]
@@ -44,6 +44,19 @@ pub struct Args {
     /// parameters set to 0, a stated assumption).
     #[arg(long, requires = "certify", value_enum, default_value_t = DampingArg::Model)]
     pub damping: DampingArg,
+    /// With --certify: `ida` (plain IDA-PBC, (16)) or `iida` (the integral law with the
+    /// parameters' c1, c2, c3 and K_v_hat: Proposition 2).
+    #[arg(long, requires = "certify", value_enum, default_value_t = LawArg::Ida)]
+    pub law: LawArg,
+}
+
+/// `--law`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LawArg {
+    /// Plain IDA-PBC.
+    Ida,
+    /// iIDA-PBC.
+    Iida,
 }
 
 /// `--damping`.
@@ -91,6 +104,10 @@ pub fn run(args: &Args) -> Result<bool> {
             damping: match args.damping {
                 DampingArg::Model => Damping::Model,
                 DampingArg::None => Damping::None,
+            },
+            law: match args.law {
+                LawArg::Ida => Law::Ida,
+                LawArg::Iida => Law::Iida,
             },
         };
         let cert = idapbc_verify::certify(&model, &values, &opts)?;

@@ -2,16 +2,20 @@
 
 use std::path::Path;
 
-use idapbc_verify::{Certificate, Damping, Status};
+use idapbc_verify::{Certificate, Damping, Law, Status};
 
 use crate::{Error, Result};
 
 /// The certificate as text: one line per check, then the region of attraction.
 pub fn summary(model_path: &Path, c: &Certificate) -> String {
     let mut s = format!(
-        "idapbc verify --certify: {} ({}), damping {}{}, {} boxes in {:.2} s\n",
+        "idapbc verify --certify: {} ({}), {}, damping {}{}, {} boxes in {:.2} s\n",
         model_path.display(),
         c.model,
+        match c.law {
+            Law::Ida => "plain IDA-PBC",
+            Law::Iida => "iIDA-PBC (Proposition 2)",
+        },
         match c.damping {
             Damping::Model => "as in the model",
             Damping::None => "none",
@@ -46,11 +50,16 @@ pub fn summary(model_path: &Path, c: &Certificate) -> String {
     match (c.roa_level, &c.rest_bound, &c.roa) {
         (Some(level), rest, Some(roa)) => {
             s.push_str(&format!(
-                "region of attraction: H_d < {level:.6e} (V_d(q*) ∈ [{:.6e}, {:.6e}])",
-                roa.v_d_star[0], roa.v_d_star[1]
+                "region of attraction: {} < {level:.6e} (V_d(q*) ∈ [{:.6e}, {:.6e}])",
+                if roa.lyapunov == "H_d" { "H_d" } else { "L" },
+                roa.v_d_star[0],
+                roa.v_d_star[1]
             ));
             if let Some(r) = rest {
                 s.push_str(&format!("; from rest, |{}| ≤ {:.6}", r.input, r.value));
+            }
+            if roa.lyapunov != "H_d" {
+                s.push_str(&format!("\n  with {}", roa.lyapunov));
             }
             s.push_str(&format!(
                 "\n  convergence: {}\n  matching: {}\n",
@@ -58,6 +67,9 @@ pub fn summary(model_path: &Path, c: &Certificate) -> String {
             ));
         }
         _ => s.push_str("region of attraction: not certified (see the checks above)\n"),
+    }
+    if let Some(f) = &c.friction {
+        s.push_str(&format!("friction: {}\n", f.message));
     }
     s.push_str(if c.all_proved() {
         "every condition is proved\n"

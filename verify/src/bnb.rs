@@ -223,7 +223,8 @@ pub fn minimize(
             best.converged = true;
             return best;
         }
-        let stop = best.boxes >= limits.max_boxes || Instant::now() > limits.deadline;
+        // Two more boxes per split: stop before the limit would be passed.
+        let stop = best.boxes + 2 > limits.max_boxes || Instant::now() > limits.deadline;
         let split = split_dim(&top.b, &root_w, top.mask);
         let (Some(i), false) = (split, stop) else {
             best.lower = top.lo;

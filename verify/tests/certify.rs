@@ -48,6 +48,7 @@ fn limited(damping: Damping) -> Options {
         residual_boxes: 200,
         time: Duration::from_secs(120),
         damping,
+        ..Options::default()
     }
 }
 
@@ -333,12 +334,14 @@ fn a_doctored_design_refutes_the_matching_residuals() {
         "{:#?}",
         c.checks
     );
-    // The file still carries the design's identically_zero claims: they are contradicted, not
-    // trusted.
+    // The file still carries the design's identically_zero claims: they are for other graphs
+    // (their content hashes differ), so they are not taken.
     assert!(
         c.checks
             .iter()
-            .any(|k| k.status == Status::Refuted && k.message.contains("claims `identically_zero`")),
+            .filter(|k| k.name.starts_with("res_") && k.status == Status::Refuted)
+            .all(|k| k.message.contains("the design's proof is not taken")
+                && k.message.contains("is not the one the design proved")),
         "{:#?}",
         c.checks
     );

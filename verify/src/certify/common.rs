@@ -13,6 +13,9 @@ use crate::tape::{Slot, Tape};
 
 use super::*;
 
+/// A quantity over a box `X` and at its center `c`: both jets, whether it is defined on `X`
+/// and at `c`, and whether it is C² on `X`.
+#[derive(Clone, Copy, Debug)]
 pub(crate) struct Q {
     pub(crate) x: Jet<2>,
     pub(crate) c: Jet<2>,
@@ -54,6 +57,25 @@ impl Q {
         q.x.v = self.x.v.sq();
         q.c.v = self.c.v.sq();
         q
+    }
+    /// A constant (exact, smooth, defined everywhere).
+    pub(crate) fn constant(v: f64) -> Q {
+        let j = Jet::constant(Interval::point(v));
+        Q {
+            x: j,
+            c: j,
+            ok_x: true,
+            ok_c: true,
+            smooth: true,
+        }
+    }
+    /// `self / o`, defined where the denominator's enclosure excludes 0.
+    pub(crate) fn div(&self, o: &Q) -> Q {
+        let mut r = self.zip(o, |a, b| a.div(b));
+        r.ok_x &= !o.x.v.contains_zero();
+        r.ok_c &= !o.c.v.contains_zero();
+        r.smooth &= r.ok_x;
+        r
     }
     pub(crate) fn scale(&self, k: f64) -> Q {
         let k = Interval::point(k);
@@ -102,6 +124,28 @@ pub(crate) fn inside(b: &[Interval], outer: &[Interval]) -> bool {
         .all(|(x, o)| o.lo <= x.lo && x.hi <= o.hi)
 }
 
+/// The boxes one check may still evaluate, all its searches together: `--max-boxes` is a
+/// strict limit per check.
+pub(crate) struct Budget {
+    left: std::cell::Cell<u64>,
+}
+
+impl Budget {
+    pub(crate) fn new(max: u64) -> Budget {
+        Budget {
+            left: std::cell::Cell::new(max),
+        }
+    }
+    /// The limit of the next search: at most `n`, at most what is left.
+    pub(crate) fn take(&self, n: u64) -> u64 {
+        n.min(self.left.get())
+    }
+    /// A search evaluated `n` boxes.
+    pub(crate) fn spend(&self, n: u64) {
+        self.left.set(self.left.get().saturating_sub(n));
+    }
+}
+
 /// Everything the checks share.
 pub(crate) struct Ctx<'m> {
     pub(crate) model: &'m Model,
@@ -119,6 +163,26 @@ impl<'m> Ctx<'m> {
             max_boxes,
             deadline: self.deadline,
         }
+    }
+
+    /// The value of the parameter of that name.
+    pub(crate) fn param(&self, name: &str) -> Option<f64> {
+        self.model
+            .params
+            .iter()
+            .position(|p| p.name == name)
+            .map(|i| self.params[i])
+    }
+
+    /// A point of the `q` inputs, by name.
+    pub(crate) fn named_q(&self, c: &[f64]) -> Named {
+        Named(
+            self.q
+                .iter()
+                .zip(c)
+                .map(|(&i, &v)| (self.model.input(i).name.clone(), v))
+                .collect(),
+        )
     }
 
     pub(crate) fn named(&self, f: &Function, c: &[f64]) -> Named {

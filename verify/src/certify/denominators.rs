@@ -59,6 +59,7 @@ pub(crate) fn check_denominators(ctx: &Ctx) -> Result<(Check, bool), VerifyError
     let mut boxes = 0;
     let mut margin = f64::INFINITY;
     let mut depends_on_rates = false;
+    let budget = Budget::new(ctx.opts.max_boxes);
     let statement = "every operation of the law's functions (role control) stays in its domain (denominators ≠ 0, logarithm arguments > 0, square-root arguments ≥ 0, …) and every value is finite, at every state of the declared domain".to_string();
     let laws: Vec<&Function> = ctx
         .model
@@ -105,7 +106,7 @@ pub(crate) fn check_denominators(ctx: &Ctx) -> Result<(Check, bool), VerifyError
             .iter()
             .flat_map(|o| o.nodes.iter().map(|id| id.index()))
             .collect();
-        let (proof, n) = bnb::prove(root, ctx.limits(ctx.opts.max_boxes), |b| {
+        let (proof, n) = bnb::prove(root, ctx.limits(budget.take(ctx.opts.max_boxes)), |b| {
             let mut s = Vec::new();
             t.eval::<0>(b, &mut s);
             if outs.iter().all(|&o| s[o].ok) {
@@ -140,6 +141,7 @@ pub(crate) fn check_denominators(ctx: &Ctx) -> Result<(Check, bool), VerifyError
             Step::Split(mask)
         });
         boxes += n;
+        budget.spend(n);
         match proof {
             Proof::Proved(m) => margin = margin.min(m),
             Proof::Refuted(w) => {

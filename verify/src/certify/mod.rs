@@ -35,27 +35,33 @@ use crate::interval::Interval;
 mod common;
 mod denominators;
 mod dissipation;
+mod friction;
+mod iida;
 mod md;
 mod potential;
 mod residual;
 mod roa;
+mod ties;
 
 use common::*;
 use denominators::check_denominators;
-use dissipation::check_dissipation;
+use dissipation::{check_dissipation, Dissipation, Gain};
 use md::check_md;
 use potential::check_potential;
 use residual::check_residual;
+
+pub use friction::{FrictionCase, FrictionKind};
 use roa::region_of_attraction;
 
 /// The `format` of a certificate file.
 pub const FORMAT: &str = "idapbc-certificate";
 /// Its `version`.
 pub const VERSION: u32 = 1;
-/// The name of the function the dissipation check reads (docs/graph-format.md).
-pub const R_D: &str = "R_d";
-/// The standard desired potential.
-pub const V_D: &str = "V_d";
+use idapbc_codegen::interface::primitive;
+pub(crate) use primitive::V_D;
+
+/// The statement of `dissipation`.
+const DISSIPATION: &str = "R_d(q) = sym(K_v G Gᵀ + D M⁻¹ M_d) ⪰ 0 at every q of the domain, composed from the file's G, D, M and M_d graphs, so that Ḣ_d = −yᵀ R_d y ≤ 0 (y = M_d⁻¹ p) along the closed loop (16) of plain IDA-PBC";
 
 /// The damping the certificate assumes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -66,6 +72,18 @@ pub enum Damping {
     /// No plant friction: every physical parameter of `R_d`'s `friction` that may be 0 is set
     /// to 0 (a stated assumption, never a silent one).
     None,
+}
+
+/// The law the certificate is for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Law {
+    /// Plain IDA-PBC, (16): the region is a sublevel set of `H_d`.
+    #[default]
+    Ida,
+    /// iIDA-PBC, (24)–(25) with the file's c1, c2, c3 and `K̂_v`: Proposition 2, and a
+    /// sublevel set of `L = H_d + ½ c3 ε̃²`.
+    Iida,
 }
 
 /// The limits of a certificate.
@@ -79,6 +97,8 @@ pub struct Options {
     pub time: Duration,
     /// The damping assumed.
     pub damping: Damping,
+    /// The law certified.
+    pub law: Law,
 }
 
 impl Default for Options {
@@ -88,6 +108,7 @@ impl Default for Options {
             residual_boxes: 20_000,
             time: Duration::from_secs(600),
             damping: Damping::Model,
+            law: Law::Ida,
         }
     }
 }
@@ -192,6 +213,8 @@ pub struct Roa {
     pub boundary_min_upper: f64,
     /// Where.
     pub boundary_min_at: Named,
+    /// The Lyapunov function whose sublevel set the region is: `H_d`, or `L` for iIDA-PBC.
+    pub lyapunov: String,
     /// Whether convergence to `(q*, 0)` is proved, or rests on an assumption (stated).
     pub convergence: String,
     /// Whether the closed loop is (16): the residual checks' verdict. The region is a
@@ -223,6 +246,10 @@ pub struct Certificate {
     pub model_sha256: String,
     /// The damping assumed.
     pub damping: Damping,
+    /// The law certified.
+    pub law: Law,
+    /// Whether a damping gain can make the friction dissipative (with `--damping model`).
+    pub friction: Option<FrictionCase>,
     /// The parameters set to 0 by `--damping none`.
     pub zeroed_parameters: Vec<String>,
     /// Every parameter value used.
@@ -272,13 +299,13 @@ impl Certificate {
     }
 }
 
-/// The physical parameters of `R_d`'s `friction` output whose constraint admits 0: the
-/// plant's friction, which `--damping none` sets to 0.
+/// The physical parameters of the friction graph `D` whose constraint admits 0: the plant's
+/// friction, which `--damping none` sets to 0.
 pub fn friction_parameters(model: &Model) -> Vec<String> {
-    let Some(f) = model.function(R_D) else {
+    let Some(f) = model.function(primitive::D) else {
         return Vec::new();
     };
-    let Some(k) = f.outputs.iter().position(|o| o.name == "friction") else {
+    let Some(k) = f.outputs.iter().position(|o| o.name == primitive::D) else {
         return Vec::new();
     };
     // The parameters each node depends on.
@@ -335,12 +362,10 @@ pub fn certify(model: &Model, params: &[f64], opts: &Options) -> Result<Certific
     let zeroed = match opts.damping {
         Damping::Model => Vec::new(),
         Damping::None => {
-            if model.function(R_D).is_none() {
+            if model.function(primitive::D).is_none() {
                 return Err(VerifyError::MissingFunction {
-                    name: R_D.into(),
-                    why:
-                        "--damping none finds the friction parameters through its `friction` output"
-                            .into(),
+                    name: primitive::D.into(),
+                    why: "--damping none finds the friction parameters in it".into(),
                 });
             }
             let z = friction_parameters(model);
@@ -378,11 +403,63 @@ pub fn certify(model: &Model, params: &[f64], opts: &Options) -> Result<Certific
     }
     let qstar: Vec<f64> = qs.iter().map(|(_, v)| *v).collect();
 
+    let kv = ctx
+        .param(interface::K_V)
+        .ok_or_else(|| VerifyError::Unsupported {
+            reason: format!(
+                "the model has no parameter `{}`, the damping gain the dissipation needs",
+                interface::K_V
+            ),
+        })?;
+
     let md = check_md(&ctx)?;
     let (den, rates) = check_denominators(&ctx)?;
     let (pot, ball) = check_potential(&ctx, &qstar)?;
-    let (diss, kind) = check_dissipation(&ctx)?;
-    let pre = if md.status != Status::Proved {
+    // The energy's rate: R_d ⪰ 0 for plain IDA-PBC; Proposition 2's matrix, with λ, for iIDA-PBC.
+    let gains = match opts.law {
+        Law::Ida => None,
+        Law::Iida => Some(iida::Gains::of(&ctx)?),
+    };
+    let (diss, kind, mismatch) = match &gains {
+        None => {
+            let (c, k) = check_dissipation(
+                &ctx,
+                "dissipation",
+                DISSIPATION.to_string(),
+                Gain::Plain(kv),
+            )?;
+            (c, k, None)
+        }
+        Some(g) => {
+            let (m, _) = iida::check_mismatch(&ctx, g)?;
+            let (c, k, _) = iida::check_condition(&ctx, g)?;
+            (c, k, Some(m))
+        }
+    };
+    let friction = (opts.damping == Damping::Model)
+        .then(|| friction::friction_case(&ctx, kv))
+        .flatten();
+    let mut residuals = Vec::new();
+    for f in model.functions.iter().filter(|f| f.role == Role::Residual) {
+        residuals.push(check_residual(&ctx, f)?);
+    }
+    let mut ties = vec![ties::check_closed_loop(&ctx, &residuals)];
+    if gains.is_some() {
+        ties.push(ties::check_closed_loop_iida(&ctx, &residuals));
+    }
+    ties.push(ties::check_compositions(&ctx));
+    let refuted_ties: Vec<&str> = residuals
+        .iter()
+        .chain(&ties)
+        .filter(|c| c.status == Status::Refuted)
+        .map(|c| c.name.as_str())
+        .collect();
+    let pre = if !refuted_ties.is_empty() {
+        Err(format!(
+            "{} refuted: the law in the file does not give the closed loop (16)",
+            refuted_ties.join(", ")
+        ))
+    } else if md.status != Status::Proved {
         Err("M_d_positive is not proved".to_string())
     } else if den.status != Status::Proved {
         Err("denominators_nonzero is not proved".to_string())
@@ -392,38 +469,55 @@ pub fn certify(model: &Model, params: &[f64], opts: &Options) -> Result<Certific
         Err("potential_minimum is not proved".to_string())
     } else if diss.status != Status::Proved {
         Err(match diss.status {
-            Status::Refuted => {
-                "dissipation is refuted; --damping none certifies the frictionless plant"
-                    .to_string()
-            }
-            _ => "dissipation is not proved".to_string(),
+            Status::Refuted => format!(
+                "{} is refuted; --damping none certifies the frictionless plant",
+                diss.name
+            ),
+            _ => format!("{} is not proved", diss.name),
         })
     } else {
         Ok(kind)
     };
     let roa = region_of_attraction(&ctx, &qstar, ball.as_ref(), pre)?;
-    let mut checks = vec![md, den, pot, diss, roa.critical];
-    for f in model.functions.iter().filter(|f| f.role == Role::Residual) {
-        checks.push(check_residual(&ctx, f)?);
-    }
     let mut roa_info = roa.roa;
     if let Some(r) = roa_info.as_mut() {
-        let open: Vec<&str> = checks
+        let open: Vec<&str> = residuals
             .iter()
-            .filter(|k| k.name.starts_with("res_") && k.status != Status::Proved)
+            .chain(ties.iter().filter(|t| t.name != "compositions"))
+            .filter(|k| k.status != Status::Proved)
             .map(|k| k.name.as_str())
             .collect();
+        let tie = if gains.is_some() {
+            "closed_loop, closed_loop_iida"
+        } else {
+            "closed_loop"
+        };
         r.matching = if open.is_empty() {
-            "proved: every matching residual is proved zero, so the law gives the closed loop (16)"
-                .into()
+            format!("proved: the plant under the law that runs is the closed loop ({tie}), and every matching residual is proved zero")
         } else {
             format!(
-                "assumed: the law gives the closed loop (16) where the matching residuals vanish, and {} {} bounded here, not proved identically zero (the design engine's identically_zero proves them)",
+                "assumed: the law gives the closed loop where the matching residuals vanish, and {} {} not proved, only bounded or checked at points (none is refuted)",
                 open.join(", "),
                 if open.len() == 1 { "is" } else { "are" }
             )
         };
+        if gains.is_some() {
+            // L ≥ H_d and L = H_d at ε̃ = 0: the same level c bounds {L < c} inside {H_d < c},
+            // and from rest (p = 0, ζ = ζ*) L = V_d, so the rest bound is plain IDA-PBC's.
+            r.lyapunov =
+                "L = H_d + ½ c3 ε̃², ε̃ = c2 Gᵀ p − ζ − ε* (ε* = 0 at d = 0; ζ* of Remark 6)".into();
+            r.convergence = match kind {
+                Dissipation::Definite if r.convergence.starts_with("proved") => "proved: L̇ < 0 unless p = 0 and ε̃ = 0, and q* is V_d's only critical point in the set, so by LaSalle every solution that starts in it converges to (q*, 0, ζ*)".into(),
+                Dissipation::RankOne if !r.convergence.starts_with("the set") => "LaSalle: every solution that starts in the set stays in it and converges to the largest invariant set in {Gᵀ M_d⁻¹ p = 0, ε̃ = 0}; that this set is {(q*, 0, ζ*)} (the detectability of the passive output) is assumed, not proved".into(),
+                _ => "the set is positively invariant (L does not increase in it); convergence is not proved: critical_points is not proved".into(),
+            };
+        }
     }
+    let mut checks = vec![md, den, pot, diss];
+    checks.extend(mismatch);
+    checks.push(roa.critical);
+    checks.extend(ties);
+    checks.extend(residuals);
     let boxes = checks.iter().map(|c| c.boxes).sum();
     Ok(Certificate {
         format: FORMAT,
@@ -432,6 +526,8 @@ pub fn certify(model: &Model, params: &[f64], opts: &Options) -> Result<Certific
         script_sha256: model.generator.script_sha256.clone(),
         model_sha256: model.sha256.clone(),
         damping: opts.damping,
+        law: opts.law,
+        friction,
         zeroed_parameters: zeroed,
         parameters: model
             .params

@@ -106,6 +106,7 @@ pub(crate) fn check_potential(
             None,
         ));
     }
+    let budget = Budget::new(ctx.opts.max_boxes.saturating_sub(1));
     let grad_exact = at.j.g.iter().all(|g| g.is_zero());
     let mut boxes = 1;
     // The largest box around q* on which the Hessian is certified positive definite.
@@ -120,7 +121,7 @@ pub(crate) fn check_potential(
             .zip(&widths)
             .map(|((d, &q), &w)| Interval::new((q - rho * w).max(d.lo), (q + rho * w).min(d.hi)))
             .collect();
-        let (p, n) = bnb::prove::<()>(b.clone(), ctx.limits(4096), |x| {
+        let (p, n) = bnb::prove::<()>(b.clone(), ctx.limits(budget.take(4096)), |x| {
             let mut s = Vec::new();
             t.eval::<2>(x, &mut s);
             let v = s[id];
@@ -136,6 +137,7 @@ pub(crate) fn check_potential(
             }
         });
         boxes += n;
+        budget.spend(n);
         if let Proof::Proved(l) = p {
             ball = Some((b, rho, l));
             break;
@@ -154,29 +156,33 @@ pub(crate) fn check_potential(
         ));
     };
     let vstar = at.j.v;
-    let (proof, n) = bnb::prove(ctx.qdom.clone(), ctx.limits(ctx.opts.max_boxes), |b| {
-        if inside(b, &bball) {
-            return Step::Done(f64::INFINITY);
-        }
-        let (sx, sc, c) = eval_xc(&t, b);
-        let v = Q::of(&sx[id], &sc[id]);
-        let e = v.enclose(b, &c);
-        if e.lo > vstar.hi {
-            return Step::Done(Interval::point(e.lo).sub(Interval::point(vstar.hi)).lo);
-        }
-        let cb = point_box(&c);
-        if v.ok_c && v.c.v.hi < vstar.lo && !inside(&cb, &bball) {
-            return Step::Refuted(Witness {
-                point: ctx.named(f, &c),
-                direction: None,
-                function: None,
-                node: None,
-                value: iv(v.c.v),
-                detail: "V_d here, below V_d(q*)".into(),
-            });
-        }
-        Step::Split(deps)
-    });
+    let (proof, n) = bnb::prove(
+        ctx.qdom.clone(),
+        ctx.limits(budget.take(ctx.opts.max_boxes)),
+        |b| {
+            if inside(b, &bball) {
+                return Step::Done(f64::INFINITY);
+            }
+            let (sx, sc, c) = eval_xc(&t, b);
+            let v = Q::of(&sx[id], &sc[id]);
+            let e = v.enclose(b, &c);
+            if e.lo > vstar.hi {
+                return Step::Done(Interval::point(e.lo).sub(Interval::point(vstar.hi)).lo);
+            }
+            let cb = point_box(&c);
+            if v.ok_c && v.c.v.hi < vstar.lo && !inside(&cb, &bball) {
+                return Step::Refuted(Witness {
+                    point: ctx.named(f, &c),
+                    direction: None,
+                    function: None,
+                    node: None,
+                    value: iv(v.c.v),
+                    detail: "V_d here, below V_d(q*)".into(),
+                });
+            }
+            Step::Split(deps)
+        },
+    );
     boxes += n;
     let ball_desc = format!(
         "B = q* ± {rho} × the domain's widths, on which λ_min(∇²V_d) ≥ {curv:.3e}; ∇V_d(q*) {}",

@@ -57,10 +57,26 @@ pub(crate) fn check_residual(ctx: &Ctx, f: &Function) -> Result<Check, VerifyErr
         Some(idapbc_codegen::ir::ZeroProof::SympyAtDefaults) if !at_defaults => None,
         other => other,
     };
+    // The proof is taken only for the exact graphs it covers (their hashes recomputed).
+    let rejected = claim.and_then(|_| super::ties::proof_accepted(ctx.model, f).err());
+    let claim = if rejected.is_some() { None } else { claim };
+    let not_taken = rejected.map_or(String::new(), |why| {
+        format!("; the design's proof is not taken: {why}")
+    });
     if let Some(p) = claim {
         // The design's proof is of the graph it wrote: a graph changed since (by hand, or by
         // a tool) must not keep the claim. A grid of points, each enclosed, checks it.
-        if let Some(w) = contradicted(ctx, f, &t, &root, &rnodes, &snodes) {
+        let found = contradicted(ctx, f, &t, &root, &rnodes, &snodes);
+        if let Some(Err(at)) = found {
+            return Ok(mk(
+                Status::Unknown,
+                None,
+                None,
+                format!("unknown: the file claims `identically_zero`, but the residual is not defined (enclosed) at {}, a point of the domain: the claim is not taken", show(&at)),
+                0,
+            ));
+        }
+        if let Some(Ok(w)) = found {
             let at = show(&w.point);
             let rel = w.value[0];
             return Ok(mk(
@@ -79,7 +95,7 @@ pub(crate) fn check_residual(ctx: &Ctx, f: &Function) -> Result<Check, VerifyErr
             None,
             None,
             format!(
-                "proved by the design: every entry is identically 0 ({}; consistent at every point of a grid)",
+                "proved by the design: every entry is identically 0 ({}; consistent at every point of a grid and at 96 pseudo-random points)",
                 match p {
                     idapbc_codegen::ir::ZeroProof::Structural =>
                         "a structural zero of CasADi's graph",
@@ -112,7 +128,7 @@ pub(crate) fn check_residual(ctx: &Ctx, f: &Function) -> Result<Check, VerifyErr
         _ => bound_residual::<0>(ctx, f, &t, root, &rnodes, &snodes, lim),
     };
     Ok(match r {
-        Bound::Refuted(w, boxes) => mk(Status::Refuted, Some(w.value[0]), None, format!("refuted: the relative residual is ≥ {:.3e} > {REL_TOL:e} at {}", w.value[0], show(&w.point)), boxes).with_witness(w),
+        Bound::Refuted(w, boxes) => mk(Status::Refuted, Some(w.value[0]), None, format!("refuted: the relative residual is ≥ {:.3e} > {REL_TOL:e} at {}{not_taken}", w.value[0], show(&w.point)), boxes).with_witness(w),
         Bound::Bounded { upper, attained, scale, boxes, converged } => mk(
             Status::Unknown,
             Some(upper),
@@ -120,10 +136,10 @@ pub(crate) fn check_residual(ctx: &Ctx, f: &Function) -> Result<Check, VerifyErr
             format!(
                 "bounded, not proved: |residual| ≤ {upper:.3e} on the whole domain (≥ {attained:.3e} attained; the terms that cancel reach {scale:.3e}){}; interval arithmetic cannot prove an identity: the design engine's `identically_zero` does",
                 if converged { "" } else { ", the bound at the box limit" }
-            ),
+            ) + &not_taken,
             boxes,
         ),
-        Bound::Undefined(boxes) => mk(Status::Unknown, None, None, "unknown: the residual could not be evaluated on the whole domain".into(), boxes),
+        Bound::Undefined(boxes) => mk(Status::Unknown, None, None, format!("unknown: the residual could not be evaluated on the whole domain{not_taken}"), boxes),
     })
 }
 
@@ -139,8 +155,11 @@ pub(crate) enum Bound {
     Undefined(u64),
 }
 
+/// Pseudo-random points after the grid of [`contradicted`].
+const CONTRADICTION_RANDOM_POINTS: usize = 96;
+
 /// A point of a grid over the function's box (5 per input for up to 2 inputs, else 3: the
-/// ends and the middle) where the residual's enclosure is certainly not 0 relative to its
+/// ends and the middle), or of [`CONTRADICTION_RANDOM_POINTS`] pseudo-random points, where the residual's enclosure is certainly not 0 relative to its
 /// scale, as `bound_residual` refutes: the witness against a stale `identically_zero`.
 pub(crate) fn contradicted(
     ctx: &Ctx,
@@ -149,15 +168,20 @@ pub(crate) fn contradicted(
     root: &Boxn,
     rnodes: &[usize],
     snodes: &[usize],
-) -> Option<Witness> {
+) -> Option<Result<Witness, Named>> {
     let per: usize = if root.len() <= 2 { 5 } else { 3 };
     let total = per.pow(root.len() as u32);
+    // The grid's points are special (q = 0, where sines vanish): pseudo-random ones follow.
+    let mut rng = idapbc_rng::SplitMix64::new(0x7265_7369);
     let mut s = Vec::new();
-    for k in 0..total {
+    for k in 0..total + CONTRADICTION_RANDOM_POINTS {
         let mut rest = k;
         let point: Vec<f64> = root
             .iter()
             .map(|iv| {
+                if k >= total {
+                    return iv.lo + (iv.hi - iv.lo) * rng.next_f64();
+                }
                 let j = rest % per;
                 rest /= per;
                 iv.lo + (iv.hi - iv.lo) * j as f64 / (per - 1) as f64
@@ -167,18 +191,21 @@ pub(crate) fn contradicted(
         t.eval::<0>(&b, &mut s);
         for (&ri, &si) in rnodes.iter().zip(snodes) {
             let (r, sc) = (&s[ri], &s[si]);
+            if !r.ok {
+                return Some(Err(ctx.named(f, &point)));
+            }
             if r.ok && sc.ok && r.j.v.mig() > REL_TOL * sc.j.v.mag() {
                 let rel = Interval::point(r.j.v.mig())
                     .div(Interval::point(sc.j.v.mag()))
                     .lo;
-                return Some(Witness {
+                return Some(Ok(Witness {
                     point: ctx.named(f, &point),
                     direction: None,
                     function: None,
                     node: Some(ri),
                     value: [rel, f64::MAX],
                     detail: "relative residual |residual| / scale, enclosed (lower bound)".into(),
-                });
+                }));
             }
         }
     }

@@ -87,34 +87,38 @@ pub(crate) fn region_of_attraction(
         });
     }
     // critical_points over {V_d < c} outside the ball.
-    let (proof, n) = bnb::prove::<()>(ctx.qdom.clone(), ctx.limits(ctx.opts.max_boxes), |b| {
-        if inside(b, &ball.b) {
-            return Step::Done(f64::INFINITY);
-        }
-        let (sx, sc, cc) = eval_xc(&t, b);
-        let v = Q::of(&sx[id], &sc[id]);
-        if v.enclose(b, &cc).lo >= c {
-            return Step::Done(f64::INFINITY);
-        }
-        if v.ok_x && v.ok_c {
-            let mut best: f64 = 0.0;
-            for i in 0..2 {
-                let mut g = v.x.g[i];
-                if v.smooth {
-                    let mut mv = v.c.g[i];
-                    for j in 0..2 {
-                        mv = mv.add(v.x.h[i][j].mul(b[j].sub(Interval::point(cc[j]))));
+    let (proof, n) = bnb::prove::<()>(
+        ctx.qdom.clone(),
+        ctx.limits(ctx.opts.max_boxes.saturating_sub(min.boxes)),
+        |b| {
+            if inside(b, &ball.b) {
+                return Step::Done(f64::INFINITY);
+            }
+            let (sx, sc, cc) = eval_xc(&t, b);
+            let v = Q::of(&sx[id], &sc[id]);
+            if v.enclose(b, &cc).lo >= c {
+                return Step::Done(f64::INFINITY);
+            }
+            if v.ok_x && v.ok_c {
+                let mut best: f64 = 0.0;
+                for i in 0..2 {
+                    let mut g = v.x.g[i];
+                    if v.smooth {
+                        let mut mv = v.c.g[i];
+                        for j in 0..2 {
+                            mv = mv.add(v.x.h[i][j].mul(b[j].sub(Interval::point(cc[j]))));
+                        }
+                        g = g.intersect(mv).unwrap_or(g);
                     }
-                    g = g.intersect(mv).unwrap_or(g);
+                    best = best.max(g.mig());
                 }
-                best = best.max(g.mig());
+                if best > 0.0 {
+                    return Step::Done(best);
+                }
             }
-            if best > 0.0 {
-                return Step::Done(best);
-            }
-        }
-        Step::Split(deps)
-    });
+            Step::Split(deps)
+        },
+    );
     boxes += n;
     let critical = match proof {
         Proof::Proved(m) => mk(Status::Proved, Some(m), format!("proved: on {{V_d < {c:.6e}}} outside B, some component of ∇V_d stays ≥ {m:.3e} in magnitude"), boxes),
@@ -182,6 +186,7 @@ pub(crate) fn region_of_attraction(
             v_d_star: iv(vstar),
             boundary_min_upper: min.upper,
             boundary_min_at: ctx.named(f, &min.at),
+            lyapunov: "H_d".into(),
             convergence,
             matching: String::new(),
         }),
