@@ -709,7 +709,11 @@ impl Function {
         use std::fmt::Write as _;
         let mut t = String::new();
         let _ = writeln!(t, "function {}", self.name);
-        let names: Vec<&str> = self.inputs.iter().map(|&i| model.input(i).name.as_str()).collect();
+        let names: Vec<&str> = self
+            .inputs
+            .iter()
+            .map(|&i| model.input(i).name.as_str())
+            .collect();
         let _ = writeln!(t, "inputs {}", names.join(" "));
         for n in self.graph.nodes() {
             let _ = match *n {

@@ -583,13 +583,18 @@ fn validate(raw: RawFile, sha256: String) -> Result<Model, Error> {
         if functions[fi].identically_zero.is_none() {
             return Err(Error::Schema {
                 path,
-                message: "`covers` belongs to a proof record: the function has no `identically_zero`".into(),
+                message:
+                    "`covers` belongs to a proof record: the function has no `identically_zero`"
+                        .into(),
             });
         }
         if !covers.contains_key(&f.0.name) {
             return Err(Error::Schema {
                 path,
-                message: format!("a proof record covers its own graph: `{}` is missing", f.0.name),
+                message: format!(
+                    "a proof record covers its own graph: `{}` is missing",
+                    f.0.name
+                ),
             });
         }
         let mut resolved = Vec::with_capacity(covers.len());
