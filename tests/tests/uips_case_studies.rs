@@ -529,9 +529,11 @@ fn reproduce_smoke_test_on_a_tiny_scenario() {
         // The certificate of the plan's system (idapbc verify --certify), with the frictionless
         // plant's after it: the pivot friction refutes the dissipation.
         "## Certificates over the whole domain",
-        "### `uips`, damping as in the model",
+        "### `uips`, plain IDA-PBC, damping as in the model",
         "| `dissipation` | **refuted** |",
-        "### `uips`, damping none (b2 = 0)",
+        "### `uips`, plain IDA-PBC, damping none (b2 = 0)",
+        "### `uips`, iIDA-PBC (Proposition 2), damping none (b2 = 0)",
+        "- Friction: structural:",
         "- Region of attraction: `H_d < ",
     ] {
         assert!(report.contains(needle), "report.md lacks {needle:?}:\n{report}");
@@ -557,6 +559,12 @@ fn reproduce_smoke_test_on_a_tiny_scenario() {
         serde_json::from_str(&read(&out.join("certificates/uips.json"))).unwrap();
     assert_eq!(cert["format"], "idapbc-certificate");
     assert!(out.join("certificates/uips-damping-none.json").exists());
+    // Proposition 2's certificate of the integral law, and its region (frictionless).
+    let iida: serde_json::Value =
+        serde_json::from_str(&read(&out.join("certificates/uips-iida-damping-none.json"))).unwrap();
+    assert_eq!(iida["law"], "iida");
+    assert!(iida["roa_level"].as_f64().unwrap() > 0.0);
+    assert!(report.contains("iIDA-PBC (Proposition 2)") && report.contains("`L < "));
 
     // Deterministic: a second run gives the same bytes.
     let out2 = dir.path().join("out2");

@@ -72,6 +72,11 @@ pub enum VerifyError {
         /// Why.
         reason: String,
     },
+    /// A sampled verification asked for no points: it would check nothing.
+    #[error(
+        "the sampled checks need at least 1 point, not 0: a sample of no points checks nothing"
+    )]
+    NoPoints,
     /// The interpreter refused an evaluation.
     #[error(transparent)]
     Eval(#[from] idapbc_codegen::Error),

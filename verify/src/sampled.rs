@@ -23,12 +23,17 @@ pub struct Row {
     pub name: String,
     /// Its equation number(s).
     pub equation: String,
-    /// The largest |residual| (for `M_d > 0`: the smallest eigenvalue seen).
+    /// The largest |residual| (for `M_d > 0`: the smallest eigenvalue seen, at
+    /// [`Row::smallest_at`]).
     pub max_abs: f64,
-    /// The largest relative residual (for `M_d > 0`: that eigenvalue over the larger one).
+    /// The largest relative residual (for `M_d > 0`: the smallest ratio of the smaller
+    /// eigenvalue to the larger one, at [`Row::worst`]).
     pub max_rel: f64,
-    /// Where, by input name.
+    /// Where the relative residual is worst, by input name.
     pub worst: Vec<(String, f64)>,
+    /// For `M_d > 0`: where the smallest eigenvalue (`max_abs`) was seen, which need not be
+    /// the point of the worst ratio. Empty for the other checks.
+    pub smallest_at: Vec<(String, f64)>,
     /// Whether the check passed.
     pub pass: bool,
 }
@@ -75,7 +80,21 @@ impl Report {
                 if r.pass { "pass" } else { "FAIL" }
             );
         }
-        s.push_str("(M_d > 0: max |r| is the smallest eigenvalue seen, max rel its ratio to the larger one)\n");
+        for r in self.rows.iter().filter(|r| !r.smallest_at.is_empty()) {
+            let at: Vec<String> = r
+                .smallest_at
+                .iter()
+                .map(|(n, v)| format!("{n}={v:+.4}"))
+                .collect();
+            let _ = writeln!(
+                s,
+                "({}: max rel is the smallest ratio of the smaller eigenvalue to the larger, at the \
+                 worst point; max |r| is the smallest eigenvalue seen, {:.3e}, at {})",
+                r.name,
+                r.max_abs,
+                at.join(" ")
+            );
+        }
         s
     }
 }
@@ -141,6 +160,9 @@ pub fn verify(
     points: usize,
     seed: u64,
 ) -> Result<Report, VerifyError> {
+    if points == 0 {
+        return Err(VerifyError::NoPoints);
+    }
     let pts = sample(model, points, seed);
     let mut rows = Vec::new();
     for f in model.functions.iter().filter(|f| f.role == Role::Residual) {
@@ -151,6 +173,7 @@ pub fn verify(
             max_abs: 0.0,
             max_rel: 0.0,
             worst: Vec::new(),
+            smallest_at: Vec::new(),
             pass: true,
         };
         for pt in &pts {
@@ -197,8 +220,13 @@ fn inertia_pd(
         max_abs: f64::INFINITY,
         max_rel: f64::INFINITY,
         worst: Vec::new(),
+        smallest_at: Vec::new(),
         pass: true,
     };
+    // The smallest eigenvalue and the smallest ratio are tracked apart: the point where the
+    // eigenvalue is smallest need not be where it is smallest against the larger one. A NaN
+    // eigenvalue counts as the smallest.
+    let mut smallest = f64::INFINITY;
     for pt in pts {
         let m = &eval(f, pt, params)?[0];
         let [a, b, c, d] = [m[0], m[1], m[2], m[3]];
@@ -211,13 +239,17 @@ fn inertia_pd(
         } else {
             -1.0
         };
-        if margin < row.max_rel {
+        if margin < row.max_rel || row.worst.is_empty() {
             row.max_rel = margin;
-            row.max_abs = lo;
             row.worst = point_of(model, f, pt);
         }
+        let key = if lo.is_nan() { f64::NEG_INFINITY } else { lo };
+        if key < smallest || row.smallest_at.is_empty() {
+            smallest = key;
+            row.max_abs = lo;
+            row.smallest_at = point_of(model, f, pt);
+        }
     }
-    // max |r| shows the smallest eigenvalue seen, max rel its ratio to the larger one.
     row.pass = row.max_rel > 0.0;
     Ok(row)
 }
@@ -257,6 +289,7 @@ fn equilibrium(model: &Model, f: &Function, params: &[f64]) -> Result<Row, Verif
         max_abs: gmax,
         max_rel: gmax / scale,
         worst: q_star(model, params),
+        smallest_at: Vec::new(),
         pass: pd && gmax / scale <= REL_TOL && grad.iter().all(|g| g.is_finite()),
     })
 }

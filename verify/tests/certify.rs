@@ -485,3 +485,127 @@ fn a_proof_at_the_default_parameters_holds_there_only() {
         k.message
     );
 }
+
+#[test]
+fn max_boxes_is_a_strict_limit_of_every_check() {
+    for name in ["uips", "iwp", "furuta", "nxt"] {
+        let m = parse(&std::fs::read(model_dir().join(format!("{name}.json"))).unwrap());
+        for max in [1, 30, 200] {
+            let o = Options {
+                max_boxes: max,
+                residual_boxes: max,
+                time: Duration::from_secs(60),
+                damping: Damping::None,
+                ..Options::default()
+            };
+            let c = run(&m, &o);
+            for k in &c.checks {
+                assert!(
+                    k.boxes <= max,
+                    "{name}: {} evaluated {} boxes with --max-boxes {max}",
+                    k.name,
+                    k.boxes
+                );
+            }
+        }
+    }
+}
+
+/// `R(K) = K G Gᵀ + sym(D M⁻¹ M_d)` at `q`, from the file's graphs by the interpreter (an
+/// evaluation independent of the certificate's interval code): (r00, r01, r11).
+fn r_of(m: &Model, q: &[f64], k: f64) -> [f64; 3] {
+    let p = m.default_params();
+    let ev = |name: &str| {
+        m.eval(name, q, &p)
+            .unwrap()
+            .into_iter()
+            .flatten()
+            .collect::<Vec<f64>>()
+    };
+    let (mm, md, g, d) = (ev("M"), ev("M_d"), ev("G"), ev("D"));
+    let det = mm[0] * mm[3] - mm[1] * mm[2];
+    let minv = [mm[3] / det, -mm[1] / det, -mm[2] / det, mm[0] / det];
+    let mul = |a: &[f64], b: &[f64]| {
+        [
+            a[0] * b[0] + a[1] * b[2],
+            a[0] * b[1] + a[1] * b[3],
+            a[2] * b[0] + a[3] * b[2],
+            a[2] * b[1] + a[3] * b[3],
+        ]
+    };
+    let f = mul(&d, &mul(&minv, &md));
+    [
+        k * g[0] * g[0] + f[0],
+        k * g[0] * g[1] + 0.5 * (f[1] + f[2]),
+        k * g[1] * g[1] + f[3],
+    ]
+}
+
+fn lambda_min(r: [f64; 3]) -> f64 {
+    let (a, b, d) = (r[0], r[1], r[2]);
+    0.5 * (a + d) - (0.25 * (a - d) * (a - d) + b * b).sqrt()
+}
+
+#[test]
+fn the_friction_case_holds_in_an_independent_evaluation() {
+    use idapbc_verify::certify::FrictionKind;
+    for name in ["uips", "iwp", "furuta", "nxt"] {
+        let m = parse(&std::fs::read(model_dir().join(format!("{name}.json"))).unwrap());
+        let c = run(&m, &limited(Damping::Model));
+        let f = c
+            .friction
+            .as_ref()
+            .expect("a friction case with --damping model");
+        match f.case {
+            FrictionKind::Structural => {
+                // No gain, however large, makes R ⪰ 0 at the named point.
+                let q: Vec<f64> = f
+                    .point
+                    .as_ref()
+                    .unwrap()
+                    .0
+                    .iter()
+                    .map(|(_, v)| *v)
+                    .collect();
+                for k in [0.0, f.k_v, 1e2 * f.k_v, 1e6 * f.k_v] {
+                    assert!(
+                        lambda_min(r_of(&m, &q, k)) < 0.0,
+                        "{name}: K = {k} gives R ⪰ 0 at {q:?}"
+                    );
+                }
+            }
+            FrictionKind::Gain => {
+                // The certified gain gives R ⪰ 0 on a grid; a gain 1 % below the attained
+                // value does not, somewhere on it.
+                let [lo, hi] = f.k_v_min.unwrap();
+                let dom: Vec<[f64; 2]> = c
+                    .domain
+                    .iter()
+                    .filter(|d| d.role == "q")
+                    .map(|d| d.domain)
+                    .collect();
+                let grid: Vec<Vec<f64>> = (0..41 * 41)
+                    .map(|i| {
+                        let u = [(i % 41) as f64 / 40.0, (i / 41) as f64 / 40.0];
+                        (0..2)
+                            .map(|j| dom[j][0] + (dom[j][1] - dom[j][0]) * u[j])
+                            .collect()
+                    })
+                    .collect();
+                for q in &grid {
+                    let r = r_of(&m, q, hi);
+                    assert!(
+                        lambda_min(r) >= -1e-12 * (r[0].abs() + r[2].abs()),
+                        "{name}: K_v = {hi} leaves R indefinite at {q:?}"
+                    );
+                }
+                assert!(
+                    grid.iter()
+                        .any(|q| lambda_min(r_of(&m, q, 0.99 * lo)) < 0.0),
+                    "{name}: 0.99 × {lo} already suffices"
+                );
+            }
+            other => panic!("{name}: friction case {other:?}: {}", f.message),
+        }
+    }
+}

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 use idapbc_experiment::summary::{summary, Summary};
 use idapbc_experiment::{run_variant_case, Case, Prepared, System, Trajectory};
-use idapbc_verify::certify::{Certificate, Damping, Options, Status};
+use idapbc_verify::certify::{Certificate, Damping, Law, Options, Status};
 use rayon::prelude::*;
 
 use crate::figures::{self, Line};
@@ -37,22 +37,32 @@ fn systems(plan: &[Prepared]) -> Vec<&'static System> {
     systems
 }
 
-/// The certificate of every system of the plan, in its order: as the model is, and where its
-/// friction refutes the dissipation, also with `--damping none`.
+/// The certificates of every system of the plan, in its order: for plain IDA-PBC and for the
+/// integral law at the model's default gains (Proposition 2), each as the model is and, where
+/// its friction refutes the energy's decrease, also with `--damping none`.
 pub fn certificates(plan: &[Prepared]) -> Result<Vec<Certificate>> {
-    let opts = |damping| Options {
+    let opts = |damping, law| Options {
         residual_boxes: CERTIFY_RESIDUAL_BOXES,
         damping,
+        law,
         ..Options::default()
     };
-    let certify = |s: &System, damping| {
+    let certify = |s: &System, damping, law| {
         let m = s.model();
-        idapbc_verify::certify(m, &m.default_params(), &opts(damping)).map_err(|source| {
+        idapbc_verify::certify(m, &m.default_params(), &opts(damping, law)).map_err(|source| {
             Error::Certificate {
-                what: match damping {
-                    Damping::Model => s.name.to_string(),
-                    Damping::None => format!("{} (damping none)", s.name),
-                },
+                what: format!(
+                    "{}{}{}",
+                    s.name,
+                    match law {
+                        Law::Ida => "",
+                        Law::Iida => " (iIDA-PBC)",
+                    },
+                    match damping {
+                        Damping::Model => "",
+                        Damping::None => " (damping none)",
+                    }
+                ),
                 source,
             }
         })
@@ -60,13 +70,16 @@ pub fn certificates(plan: &[Prepared]) -> Result<Vec<Certificate>> {
     let per_system: Vec<Result<Vec<Certificate>>> = systems(plan)
         .par_iter()
         .map(|s| {
-            let given = certify(s, Damping::Model)?;
-            let refuted = given
-                .check("dissipation")
-                .is_some_and(|k| k.status == Status::Refuted);
-            let mut v = vec![given];
-            if refuted {
-                v.push(certify(s, Damping::None)?);
+            let mut v = Vec::new();
+            for (law, rate) in [(Law::Ida, "dissipation"), (Law::Iida, "iida_condition")] {
+                let given = certify(s, Damping::Model, law)?;
+                let refuted = given
+                    .check(rate)
+                    .is_some_and(|k| k.status == Status::Refuted);
+                v.push(given);
+                if refuted {
+                    v.push(certify(s, Damping::None, law)?);
+                }
             }
             Ok(v)
         })
@@ -76,6 +89,22 @@ pub fn certificates(plan: &[Prepared]) -> Result<Vec<Certificate>> {
         out.extend(r?);
     }
     Ok(out)
+}
+
+/// A certificate's file name without `.json`: `<system>[-iida][-damping-none]`.
+pub fn certificate_stem(c: &Certificate) -> String {
+    format!(
+        "{}{}{}",
+        c.model,
+        match c.law {
+            Law::Ida => "",
+            Law::Iida => "-iida",
+        },
+        match c.damping {
+            Damping::Model => "",
+            Damping::None => "-damping-none",
+        }
+    )
 }
 
 /// What a finished reproduce produced.
@@ -130,7 +159,7 @@ pub fn runs(plan: &[Prepared]) -> usize {
 }
 
 /// Runs a plan into `out`: CSVs (every `csv_every`-th row), `figures/<name>.svg`,
-/// `summary.json`, `certificates/<system>[-damping-none].json`, `report.md`. `done` is called
+/// `summary.json`, `certificates/<system>[-iida][-damping-none].json`, `report.md`. `done` is called
 /// after each run with its name (from rayon's threads; for a progress bar).
 pub fn reproduce(
     plan: &[Prepared],
@@ -207,10 +236,7 @@ pub fn reproduce(
     let dir = out.join("certificates");
     create_dir(&dir)?;
     for c in &certs {
-        let name = match c.damping {
-            Damping::Model => format!("{}.json", c.model),
-            Damping::None => format!("{}-damping-none.json", c.model),
-        };
+        let name = format!("{}.json", certificate_stem(c));
         write_file(&dir.join(&name), &crate::verify::json(c)?)?;
     }
     let md = report::render(plan, &summaries, &certs, CERTIFY_RESIDUAL_BOXES);

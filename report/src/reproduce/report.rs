@@ -11,7 +11,7 @@ use std::fmt::Write as _;
 
 use idapbc_experiment::summary::{fmt, fmt_metric, CaseSummary, Num, Summary, SET_POINT};
 use idapbc_experiment::{ControlMode, Prepared, System};
-use idapbc_verify::certify::{Certificate, Damping, Status};
+use idapbc_verify::certify::{Certificate, Damping, Law, Status};
 
 use crate::text::{esc, header, row, symbol, unit};
 
@@ -402,14 +402,21 @@ fn certificates(o: &mut String, certs: &[Certificate], residual_boxes: u64) {
          system's model file with its default parameters: each condition is proved over the whole \
          domain box, refuted with a witness, or unknown within the limits (the residuals' bounds \
          here at {residual_boxes} boxes each; the full runs are `idapbc verify --model \
-         controller/model/<system>.json --certify`). Where the model's own friction makes the \
-         dissipation fail, the frictionless plant's certificate (`--damping none`) follows.\n"
+         controller/model/<system>.json --certify [--law iida]`). Each system has two: plain \
+         IDA-PBC, and the integral law at the model's default gains by Proposition 2 (`--law \
+         iida`: the mismatch bound λ, the condition on c1/c2, and a sublevel set of \
+         L = H_d + ½ c3 ε̃²). Where the model's own friction makes the energy's decrease fail, \
+         the frictionless plant's certificate (`--damping none`) follows.\n"
     );
     for c in certs {
         let _ = writeln!(
             o,
-            "### `{}`, {}\n",
+            "### `{}`, {}, {}\n",
             c.model,
+            match c.law {
+                Law::Ida => "plain IDA-PBC",
+                Law::Iida => "iIDA-PBC (Proposition 2)",
+            },
             match c.damping {
                 Damping::Model => "damping as in the model".to_string(),
                 Damping::None => format!("damping none ({} = 0)", c.zeroed_parameters.join(", ")),
@@ -447,7 +454,9 @@ fn certificates(o: &mut String, certs: &[Certificate], residual_boxes: u64) {
             (Some(level), rest, Some(roa)) => {
                 let _ = writeln!(
                     o,
-                    "- Region of attraction: `H_d < {level:.6e}` (`V_d(q*)` = {:.6e}){}. Convergence: {}. Matching: {}.",
+                    "- Region of attraction: `{} < {level:.6e}`{} (`V_d(q*)` = {:.6e}){}. Convergence: {}. Matching: {}.",
+                    if roa.lyapunov == "H_d" { "H_d" } else { "L" },
+                    if roa.lyapunov == "H_d" { String::new() } else { format!(" with {}", roa.lyapunov) },
                     roa.v_d_star[1],
                     rest.as_ref().map_or(String::new(), |r| format!(
                         "; from rest, every `|{} − {}*| ≤ {:.4}` is inside",
@@ -464,6 +473,15 @@ fn certificates(o: &mut String, certs: &[Certificate], residual_boxes: u64) {
                     .unwrap_or_default();
                 let _ = writeln!(o, "- Region of attraction: not certified ({why}).");
             }
+        }
+        if let Some(f) = &c.friction {
+            let _ = writeln!(o, "- Friction: {}.", esc(&f.message));
+        }
+        for k in c.checks.iter().filter(|k| {
+            k.name == "mismatch_bound"
+                || (k.name == "iida_condition" && k.status != Status::Refuted)
+        }) {
+            let _ = writeln!(o, "- `{}`: {}", k.name, esc(&k.message));
         }
         let _ = writeln!(o);
     }
