@@ -175,7 +175,7 @@ def document(design: Design) -> dict:
 
 
 def graph_sha256(fn: dict) -> str:
-    """The content hash of one exported graph (docs/graph-format.md, "Proof records"): its
+    """The content hash of one exported graph (docs/graph-format.md, "Content hashes"): its
     name, inputs, nodes (a constant by its IEEE bits) and outputs, one line each. The
     verifier recomputes it (codegen's `Function::content_sha256`), so that a proof is taken
     only for the exact graph the design proved."""
