@@ -1,0 +1,129 @@
+//! The plant of a model file: q̈ = f + g v + g_dist d from its `plant` function (the
+//! module's M, V, D and actuator map, friction and back-EMF included), as a
+//! [`plant::PlantModel`], so that the integrators, sensors, disturbances and actuators of the
+//! `plant` crate drive it like a hand-written one.
+
+use std::f64::consts::TAU;
+
+use plant::{PlantModel, State};
+
+use crate::error::LoadError;
+use crate::load::{Params, PlantRegs, Runtime};
+use crate::tape::Reg;
+use crate::regs::Image;
+
+/// A model file's plant at one parameter set.
+#[derive(Clone, Debug)]
+pub struct RuntimePlant {
+    params: Params,
+    image: Image,
+    regs: PlantRegs,
+    names: [&'static str; 4],
+    /// −(g·g_dist)/(g_dist·g_dist) at rest: the `k` of `d = −k v_d`.
+    voltage_to_d: f64,
+    per_rev: [f64; 2],
+    physical: Vec<(&'static str, f64)>,
+}
+
+impl RuntimePlant {
+    /// The plant at `params` (its physical ones; gains do not enter `plant`), which it does
+    /// not validate. Refused for a model that is not 2-DOF, which [`plant::State`] is.
+    ///
+    /// An encoder measures 2π per revolution on an angle (unit `rad`) and, until the model
+    /// file carries its rig, one unit per revolution on any other coordinate: see
+    /// [`RuntimePlant::with_per_rev`].
+    pub fn new(params: &Params) -> Result<Self, LoadError> {
+        let inner = &*params.rt.0;
+        let Some(pt) = &inner.plant else {
+            return Err(LoadError::NotTwoDof {
+                model: inner.model.name.clone(),
+                n: inner.state.len() / 2,
+            });
+        };
+        let mut p = RuntimePlant {
+            regs: pt.regs,
+            names: pt.names,
+            image: params.rt.image(&params.values),
+            params: params.clone(),
+            voltage_to_d: f64::NAN,
+            per_rev: pt.angle.map(|a| if a { TAU } else { 1.0 }),
+            physical: inner
+                .physical
+                .iter()
+                .map(|&id| (inner.param_names[id.index()], params.get_id(id)))
+                .collect(),
+        };
+        let (_, g, g_dist) = p.terms(&[0.0; 4]);
+        let gg = g_dist[0] * g_dist[0] + g_dist[1] * g_dist[1];
+        p.voltage_to_d = -(g[0] * g_dist[0] + g[1] * g_dist[1]) / gg;
+        Ok(p)
+    }
+
+    /// The same plant with what an encoder revolution measures on each coordinate (the
+    /// cart-pole's pulley circumference on x).
+    pub fn with_per_rev(mut self, per_rev: [f64; 2]) -> Self {
+        self.per_rev = per_rev;
+        self
+    }
+
+    /// The model it runs.
+    pub fn runtime(&self) -> &Runtime {
+        &self.params.rt
+    }
+
+    /// The parameters it was built from.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+
+    /// `f`, `g` and `g_dist` at `s`.
+    #[inline]
+    pub fn terms(&self, s: &State) -> ([f64; 2], [f64; 2], [f64; 2]) {
+        self.eval(s, |r, k| {
+            let at = |k: [Reg; 2]| [r[k[0].index()], r[k[1].index()]];
+            (at(k.f), at(k.g), at(k.g_dist))
+        })
+    }
+
+    /// Runs the plant tape at `s` and reads its registers with `read`.
+    #[inline]
+    fn eval<R>(&self, s: &State, mut read: impl FnMut(&[f64], &PlantRegs) -> R) -> R {
+        let inner = &*self.params.rt.0;
+        self.image.with(|r| {
+            for (&reg, &x) in self.regs.state.iter().zip(s) {
+                r[reg.index()] = x;
+            }
+            // Always there: `new` refuses a model without one.
+            if let Some(pt) = &inner.plant {
+                pt.tape.run(r);
+            }
+            read(r, &self.regs)
+        })
+    }
+}
+
+impl PlantModel for RuntimePlant {
+    fn state_names(&self) -> [&'static str; 4] {
+        self.names
+    }
+
+    #[inline]
+    fn accel(&self, s: &State, v: f64, d: f64) -> [f64; 2] {
+        self.eval(s, |r, k| {
+            let at = |k: Reg| r[k.index()];
+            [0, 1].map(|i| at(k.f[i]) + at(k.g[i]) * v + at(k.g_dist[i]) * d)
+        })
+    }
+
+    fn voltage_to_d(&self) -> f64 {
+        self.voltage_to_d
+    }
+
+    fn per_rev(&self) -> [f64; 2] {
+        self.per_rev
+    }
+
+    fn params(&self) -> Vec<(&'static str, f64)> {
+        self.physical.clone()
+    }
+}
