@@ -94,8 +94,8 @@ pub(crate) struct Inner {
     pub(crate) dv_dzeta: Reg,
     /// `None` for a model that is not 2-DOF.
     pub(crate) plant: Option<PlantTape>,
-    /// The number of instructions per tape: prelude, iida_step, iida_diag, plant.
-    pub(crate) sizes: [usize; 4],
+    /// Instructions and blocks per tape: prelude, iida_step, iida_diag, plant.
+    pub(crate) sizes: [(usize, usize); 4],
 }
 
 /// Names live as long as the program, as the `&'static str` of the controller's and the
@@ -290,11 +290,12 @@ impl Runtime {
             }
             _ => None,
         };
+        let size = |t: &Tape| (t.instructions().len(), t.blocks());
         let sizes = [
-            prelude.instructions().len(),
-            step.instructions().len(),
-            diag.instructions().len(),
-            plant.as_ref().map_or(0, |p| p.tape.instructions().len()),
+            size(&prelude),
+            size(&step),
+            size(&diag),
+            plant.as_ref().map_or((0, 0), |p| size(&p.tape)),
         ];
         let inner = Inner {
             state: state_ids
@@ -372,9 +373,9 @@ impl Runtime {
         }
     }
 
-    /// The number of instructions of each tape: the prelude (once per parameter set),
-    /// `iida_step`, `iida_diag` and `plant`.
-    pub fn tape_sizes(&self) -> [usize; 4] {
+    /// The instructions and blocks (runs of one kind) of each tape: the prelude (once per
+    /// parameter set), `iida_step`, `iida_diag` and `plant`.
+    pub fn tape_sizes(&self) -> [(usize, usize); 4] {
         self.0.sizes
     }
 

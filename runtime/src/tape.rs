@@ -62,55 +62,205 @@ pub enum Instr {
     Binary { op: BinOp, d: Reg, a: Reg, b: Reg },
 }
 
+/// What a block of a [`Tape`] runs: one instruction kind.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+enum Kind {
+    Add,
+    Sub,
+    Mul,
+    Div,
+    Neg,
+    Sq,
+    Twice,
+    Inv,
+    Sin,
+    Cos,
+    SinCos,
+    Sqrt,
+    Unary(UnOp),
+    Binary(BinOp),
+}
+
+impl Instr {
+    /// Its kind and its registers: `[d, a, b]`, `[d, a, _]` or, for `SinCos`, `[s, c, a]`.
+    fn split(self) -> (Kind, [u32; 3]) {
+        let un = |d: Reg, a: Reg| [d.0, a.0, 0];
+        let bin = |d: Reg, a: Reg, b: Reg| [d.0, a.0, b.0];
+        match self {
+            Instr::Add { d, a, b } => (Kind::Add, bin(d, a, b)),
+            Instr::Sub { d, a, b } => (Kind::Sub, bin(d, a, b)),
+            Instr::Mul { d, a, b } => (Kind::Mul, bin(d, a, b)),
+            Instr::Div { d, a, b } => (Kind::Div, bin(d, a, b)),
+            Instr::Neg { d, a } => (Kind::Neg, un(d, a)),
+            Instr::Sq { d, a } => (Kind::Sq, un(d, a)),
+            Instr::Twice { d, a } => (Kind::Twice, un(d, a)),
+            Instr::Inv { d, a } => (Kind::Inv, un(d, a)),
+            Instr::Sin { d, a } => (Kind::Sin, un(d, a)),
+            Instr::Cos { d, a } => (Kind::Cos, un(d, a)),
+            Instr::SinCos { s, c, a } => (Kind::SinCos, [s.0, c.0, a.0]),
+            Instr::Sqrt { d, a } => (Kind::Sqrt, un(d, a)),
+            Instr::Unary { op, d, a } => (Kind::Unary(op), un(d, a)),
+            Instr::Binary { op, d, a, b } => (Kind::Binary(op), bin(d, a, b)),
+        }
+    }
+
+    /// The registers it reads.
+    fn reads(self) -> impl Iterator<Item = u32> {
+        let (k, r) = self.split();
+        let (a, b) = match k {
+            Kind::SinCos => (r[2], None),
+            Kind::Add | Kind::Sub | Kind::Mul | Kind::Div | Kind::Binary(_) => (r[1], Some(r[2])),
+            _ => (r[1], None),
+        };
+        std::iter::once(a).chain(b)
+    }
+
+    /// The registers it writes.
+    fn writes(self) -> impl Iterator<Item = u32> {
+        let (k, r) = self.split();
+        std::iter::once(r[0]).chain((k == Kind::SinCos).then_some(r[1]))
+    }
+}
+
+/// A run of instructions of one kind: `ops[start..end]`.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+struct Block {
+    kind: Kind,
+    start: u32,
+    end: u32,
+}
+
 /// A compiled graph: its instructions, in an order where every register is written before it
-/// is read.
+/// is read, grouped into blocks of one kind.
+///
+/// Every register is written by one instruction only, so any order that respects the data
+/// dependencies computes the same values; the tape uses the one with the fewest changes of
+/// kind (greedily), because a change of kind is an indirect branch the processor may not
+/// predict, while a block is a tight loop that it does.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Tape {
     code: Vec<Instr>,
+    blocks: Vec<Block>,
+    ops: Vec<[u32; 3]>,
 }
 
 impl Tape {
+    /// The tape of `code` (in an order where every register is written before it is read):
+    /// rescheduled into blocks.
+    fn new(code: Vec<Instr>) -> Tape {
+        let n = code.len();
+        // Who writes each register (only tape-written registers have a writer).
+        let mut writer: HashMap<u32, usize> = HashMap::new();
+        for (i, ins) in code.iter().enumerate() {
+            for w in ins.writes() {
+                writer.insert(w, i);
+            }
+        }
+        let mut succ: Vec<Vec<usize>> = vec![Vec::new(); n];
+        let mut pending = vec![0usize; n];
+        for (i, ins) in code.iter().enumerate() {
+            for r in ins.reads() {
+                if let Some(&j) = writer.get(&r) {
+                    succ[j].push(i);
+                    pending[i] += 1;
+                }
+            }
+        }
+        let kinds: Vec<Kind> = code.iter().map(|i| i.split().0).collect();
+        // The ready instructions of each kind, smallest index first.
+        let mut ready: HashMap<Kind, std::collections::BTreeSet<usize>> = HashMap::new();
+        for i in (0..n).filter(|&i| pending[i] == 0) {
+            ready.entry(kinds[i]).or_default().insert(i);
+        }
+        let mut order = Vec::with_capacity(n);
+        let mut blocks: Vec<Block> = Vec::new();
+        while order.len() < n {
+            // The kind with the most ready instructions (ties: the earliest instruction).
+            let Some(kind) = ready
+                .iter()
+                .filter_map(|(k, s)| s.first().map(|&f| (s.len(), std::cmp::Reverse(f), *k)))
+                .max_by_key(|&(len, first, _)| (len, first))
+                .map(|(_, _, k)| k)
+            else {
+                break; // unreachable for a topologically ordered `code`
+            };
+            let start = order.len() as u32;
+            // The block is the instructions ready now: independent of each other, so that
+            // the processor overlaps them.
+            let now = ready.remove(&kind).unwrap_or_default();
+            for i in now {
+                order.push(i);
+                for &j in &succ[i] {
+                    pending[j] -= 1;
+                    if pending[j] == 0 {
+                        ready.entry(kinds[j]).or_default().insert(j);
+                    }
+                }
+            }
+            blocks.push(Block {
+                kind,
+                start,
+                end: order.len() as u32,
+            });
+        }
+        let code: Vec<Instr> = order.iter().map(|&i| code[i]).collect();
+        let ops = code.iter().map(|i| i.split().1).collect();
+        Tape { code, blocks, ops }
+    }
+
     /// Runs the tape on `r`, a register file of the layout it was compiled in.
     ///
     /// Every register index is below the layout's size, which is the length of every register
     /// file the crate makes (`Layout::len`), so no index is out of range.
     #[inline]
     pub fn run(&self, r: &mut [f64]) {
-        for ins in &self.code {
-            match *ins {
-                Instr::Add { d, a, b } => r[d.index()] = r[a.index()] + r[b.index()],
-                Instr::Sub { d, a, b } => r[d.index()] = r[a.index()] - r[b.index()],
-                Instr::Mul { d, a, b } => r[d.index()] = r[a.index()] * r[b.index()],
-                Instr::Div { d, a, b } => r[d.index()] = r[a.index()] / r[b.index()],
-                Instr::Neg { d, a } => r[d.index()] = -r[a.index()],
-                Instr::Sq { d, a } => {
-                    let x = r[a.index()];
-                    r[d.index()] = x * x
-                }
-                Instr::Twice { d, a } => {
-                    let x = r[a.index()];
-                    r[d.index()] = x + x
-                }
-                Instr::Inv { d, a } => r[d.index()] = 1.0 / r[a.index()],
-                Instr::Sin { d, a } => r[d.index()] = libm::sin(r[a.index()]),
-                Instr::Cos { d, a } => r[d.index()] = libm::cos(r[a.index()]),
-                Instr::SinCos { s, c, a } => {
-                    let (sv, cv) = libm::sincos(r[a.index()]);
-                    r[s.index()] = sv;
-                    r[c.index()] = cv;
-                }
-                Instr::Sqrt { d, a } => r[d.index()] = libm::sqrt(r[a.index()]),
-                Instr::Unary { op, d, a } => r[d.index()] = apply_unary(op, r[a.index()]),
-                Instr::Binary { op, d, a, b } => {
-                    r[d.index()] = apply_binary(op, r[a.index()], r[b.index()])
-                }
+        for b in &self.blocks {
+            let ops = &self.ops[b.start as usize..b.end as usize];
+            macro_rules! each {
+                (|$d:ident, $a:ident, $b:ident| $e:expr) => {
+                    for &[$d, $a, $b] in ops {
+                        let ($d, $a, $b) = ($d as usize, $a as usize, $b as usize);
+                        $e
+                    }
+                };
+            }
+            match b.kind {
+                Kind::Add => each!(|d, a, b| r[d] = r[a] + r[b]),
+                Kind::Sub => each!(|d, a, b| r[d] = r[a] - r[b]),
+                Kind::Mul => each!(|d, a, b| r[d] = r[a] * r[b]),
+                Kind::Div => each!(|d, a, b| r[d] = r[a] / r[b]),
+                Kind::Neg => each!(|d, a, _b| r[d] = -r[a]),
+                Kind::Sq => each!(|d, a, _b| {
+                    let x = r[a];
+                    r[d] = x * x
+                }),
+                Kind::Twice => each!(|d, a, _b| {
+                    let x = r[a];
+                    r[d] = x + x
+                }),
+                Kind::Inv => each!(|d, a, _b| r[d] = 1.0 / r[a]),
+                Kind::Sin => each!(|d, a, _b| r[d] = libm::sin(r[a])),
+                Kind::Cos => each!(|d, a, _b| r[d] = libm::cos(r[a])),
+                Kind::SinCos => each!(|s, c, a| {
+                    let (sv, cv) = libm::sincos(r[a]);
+                    r[s] = sv;
+                    r[c] = cv;
+                }),
+                Kind::Sqrt => each!(|d, a, _b| r[d] = libm::sqrt(r[a])),
+                Kind::Unary(op) => each!(|d, a, _b| r[d] = apply_unary(op, r[a])),
+                Kind::Binary(op) => each!(|d, a, b| r[d] = apply_binary(op, r[a], r[b])),
             }
         }
     }
 
-    /// The instructions.
+    /// The instructions, in the order they run.
     pub fn instructions(&self) -> &[Instr] {
         &self.code
+    }
+
+    /// The number of blocks (runs of one kind) the instructions run in.
+    pub fn blocks(&self) -> usize {
+        self.blocks.len()
     }
 }
 
@@ -259,6 +409,6 @@ impl Layout {
             };
             regs.push(reg);
         }
-        Ok((Tape { code }, regs))
+        Ok((Tape::new(code), regs))
     }
 }
