@@ -2,8 +2,9 @@
 
     python bench/casadi_c.py --out DIR [--float]
 
-Builds the design with ``idapbc_design.core.build`` of the registered ``uips`` system (the same SX expressions that
-``controller/model/uips.json`` is exported from), and writes into DIR:
+Builds the design with ``idapbc_design.core.build`` of a registered system (``--system``, default
+``uips``: the same SX expressions that ``controller/model/<system>.json`` is exported from), and
+writes into DIR:
 
 * ``iida_step_casadi.c``: CasADi's ``CodeGenerator`` output for
   - ``casadi_iida_step(x[5], p[18]) -> (v, zeta_dot, u1, H_d)``: the function as a CasADi
@@ -36,10 +37,10 @@ from idapbc_design import core  # noqa: E402
 from idapbc_design.systems import REGISTRY  # noqa: E402
 
 
-def design_iida_step():
+def design_iida_step(system: str = "uips"):
     """(x, p, outputs, output names) of the design's ``iida_step``: x the JSON inputs, p the
     parameters in ``Params::NAMES`` order."""
-    design = core.build(REGISTRY["uips"])
+    design = core.build(REGISTRY[system])
     s = design.s
     fn = next(f for f in design.functions if f.name == "iida_step")
     x = ca.vertcat(*[s[n] for n in fn.inputs])
@@ -78,9 +79,10 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--float", action="store_true", help="casadi_real = float")
+    ap.add_argument("--system", default="uips", help="a registered system (default uips; bench/m4 uses every one)")
     args = ap.parse_args(argv)
 
-    x, p, outs, out_names = design_iida_step()
+    x, p, outs, out_names = design_iida_step(args.system)
     opts = {"cse": True}
     full = ca.Function("casadi_iida_step", [x, p], outs, ["x", "p"], out_names, opts)
 

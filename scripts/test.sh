@@ -9,6 +9,8 @@ cd "$(dirname "$0")/.."
 scripts/setup-python.sh
 echo "== pytest (python-design)"
 .venv/bin/python -m pytest -q python-design
+echo "== pytest (bench/m4/test_cycles.py: the Cortex-M4 cycle weighting on a hand-counted program)"
+.venv/bin/python -m pytest -q bench/m4/test_cycles.py
 echo "== drift check: every controller/model/<system>.json against a fresh generation"
 for json in controller/model/*.json; do
   system=$(basename "$json" .json)

@@ -1,6 +1,6 @@
 //! memory.x for cortex-m-rt, and CasADi's C for the two CasADi binaries: bench/m4/run.sh
 //! compiles it and resolves its newlib (libm, libc) and libgcc members into
-//! `$IDAPBC_M4_CASADI_DIR/libcasadi_{double,float}.a`.
+//! `$IDAPBC_M4_CASADI_DIR/libcasadi_{double,float,float_<system>}.a`.
 use std::path::PathBuf;
 
 fn main() {
@@ -14,7 +14,8 @@ fn main() {
         return;
     };
     let dir = PathBuf::from(dir);
-    for v in ["double", "float"] {
+    // The cart-pole's two (`casadi_double`, `casadi_float`) and the float C of every other system.
+    for v in ["double", "float", "float_iwp", "float_furuta", "float_nxt"] {
         let lib = dir.join(format!("libcasadi_{v}.a"));
         println!("cargo::rerun-if-changed={}", lib.display());
         let bin = format!("casadi_{v}");

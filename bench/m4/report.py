@@ -6,12 +6,21 @@ adds to the bare harness (arm-none-eabi-size), and the functions it adds (nm); R
 stack the step used at most (painted stack, minus the bare loop's) + its .data/.bss, and the
 model's state the caller keeps (Model struct or CasADi's parameter array).
 Also checks that both CasADi variants and ours agree (relative 1e-2 on v, ζ̇, u1, H_d).
+
+Cycles (from trace.py's OUT/<binary>.trace.json): per state, the weighted trace of the step
+minus the bare binary's, min/median/max over the 1024 states, under the table's assumptions
+(cycles.py: "trm", VMLA and VFMA 3 cycles, P = 2; "fused1", VFMA 1; P from 1 to 3), in µs at
+CLOCK_MHZ and as a share of each rig's control period; cycles per op class and per function
+(the inlined kernels by the debug info, arm-none-eabi-addr2line); VDIV and VSQRT per step.
 """
 
+import json
 import struct
 import subprocess
 import sys
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 ROWS = [
     ("ours", "generated Rust, f32, float-only kernels (the product)"),
@@ -19,6 +28,15 @@ ROWS = [
     ("casadi_double", "CasADi's float C as CasADi writes it (sin, cos, log: double)"),
     ("casadi_float", "CasADi's float C with sinf, cosf, logf"),
 ]
+# (system, ours, CasADi's float C) of every shipped system.
+SYSTEMS = [
+    ("uips", "ours", "casadi_float"),
+    ("iwp", "ours_iwp", "casadi_float_iwp"),
+    ("furuta", "ours_furuta", "casadi_float_furuta"),
+    ("nxt", "ours_nxt", "casadi_float_nxt"),
+]
+CLOCK_MHZ = 168.0
+PERIODS_US = {"1 kHz": 1000.0, "250 Hz": 4000.0}
 
 
 def parse(path):
@@ -103,5 +121,112 @@ def main():
         print(f"{name}: functions added to the bare harness (bytes): {top}")
 
 
+def trace(out, name):
+    return json.loads((out / f"{name}.trace.json").read_text())
+
+
+def step_cycles(out, name, bare, key):
+    """Per state: the step's `key` (cycles under a model, or instructions) minus the bare loop's."""
+    return [r[key] - b[key] for r, b in zip(trace(out, name)["states"], bare)]
+
+
+HARNESS = ("idapbc_bench_m4", "m4_trace_mark", "as idapbc_bench_m4::Step", "__cortex_m_rt_main")
+
+
+def by_function(out, name):
+    """Cycles per step of each function of the step (inlined kernels named by the debug info)."""
+    pcs = trace(out, name)["pcs"]
+    addrs = sorted(pcs, key=lambda a: int(a, 16))
+    text = subprocess.run(
+        ["arm-none-eabi-addr2line", "-f", "-i", "-C", "-a", "-e", str(out / f"{name}.elf")] + ["0x" + a for a in addrs],
+        capture_output=True, text=True, check=True,
+    ).stdout.splitlines()
+    chains, cur = {}, None
+    for line in text:
+        if line.startswith("0x"):
+            cur = int(line, 16)
+            chains[cur] = []
+        elif not line.startswith("/") and not line.startswith("??:"):
+            chains[cur].append(line)
+    res = {}
+    for a in addrs:
+        chain = chains.get(int(a, 16), ["?"])
+        if any(h in chain[-1] for h in HARNESS):
+            continue
+        kern = [f for f in reversed(chain) if "::kernels::" in f]
+        if kern:
+            key = "kernels::" + kern[0].split("::kernels::")[1]
+        elif any("iida_step" in f for f in chain[:-1]):
+            key = "the law (iida_step outside the kernels)"
+        else:
+            key = chain[-1].split("::")[-1] if "::" in chain[-1] else chain[-1]
+        res[key] = res.get(key, 0) + pcs[a][1] / 1024
+    return sorted(res.items(), key=lambda kv: -kv[1])
+
+
+def cycles_report(out):
+    bare = trace(out, "bare")["states"]
+    names = [n for n, _ in ROWS] + [x for _, o, c in SYSTEMS[1:] for x in (o, c)]
+    labels = dict(ROWS)
+    for sysname, o, c in SYSTEMS[1:]:
+        labels[o] = f"{sysname}: ours"
+        labels[c] = f"{sysname}: CasADi's float C, float math"
+    print()
+    print(f"Cycles per step (the executed trace weighted by bench/m4/cycles.py, minus the bare loop; {CLOCK_MHZ:.0f} MHz, zero wait states):")
+    print()
+    print("| code | instructions (trace) | ticks×40 | cycles min | median | max | median, VFMA at 1 | median, P = 1…3 | µs median (max) | % of 1 kHz | % of 250 Hz | VDIV | VSQRT | VMLA-family | VFMA-family |")
+    print("|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|")
+    med = {}
+    for n in names:
+        ins = step_cycles(out, n, bare, "insns")
+        c = step_cycles(out, n, bare, "trm")
+        f1 = step_cycles(out, n, bare, "fused1")
+        p1 = step_cycles(out, n, bare, "p1")
+        p3 = step_cycles(out, n, bare, "p3")
+        st = trace(out, n)["states"]
+        reps, ticks, _, _ = parse(out / f"{n}.txt")
+        _, bt, _, _ = parse(out / "bare.txt")
+        t40 = median([(t - b) / reps * 40 for t, b in zip(ticks, bt)])
+        med[n] = dict(trm=median(c), fused1=median(f1), max=max(c))
+        us, usmax = median(c) / CLOCK_MHZ, max(c) / CLOCK_MHZ
+        cnt = lambda k: median([r[k] for r in st])  # noqa: E731
+        print(
+            f"| {labels[n]} | {median(ins):.0f} | {t40:.0f} | {min(c)} | {median(c):.0f} | {max(c)} | {median(f1):.0f} | {median(p1):.0f}…{median(p3):.0f} | "
+            f"{us:.2f} ({usmax:.2f}) | {100 * usmax / PERIODS_US['1 kHz']:.2f} | {100 * usmax / PERIODS_US['250 Hz']:.3f} | "
+            f"{cnt('vdiv'):.0f} | {cnt('vsqrt'):.0f} | {cnt('vmla'):.0f} | {cnt('vfma'):.0f} |"
+        )
+    for sysname, o, c in SYSTEMS[1:]:
+        a, b = parse(out / f"{o}.txt")[2], parse(out / f"{c}.txt")[2]
+        worst = max(abs(x - y) / max(abs(y), 1e-3) for ra, rb in zip(a, b) for x, y in zip(ra, rb))
+        print(f"{sysname}: max rel. diff of CasADi's float C to ours (v, zeta_dot, u1, H_d; 1024 states): {worst:.1e}")
+    print()
+    print("Ours against CasADi's float C with float math, in cycles (median over the states):")
+    print()
+    print("| system | ours | CasADi | ratio, VMLA = VFMA = 3 | ratio, least favourable (our MACs 3, GCC's VFMA 1) | ratio of the worst states |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for sysname, o, c in SYSTEMS:
+        print(
+            f"| {sysname} | {med[o]['trm']:.0f} | {med[c]['trm']:.0f} | {med[o]['trm'] / med[c]['trm']:.3f} | "
+            f"{med[o]['trm'] / med[c]['fused1']:.3f} | {med[o]['max'] / med[c]['max']:.3f} |"
+        )
+    print()
+    print("Cycles per step by op class (mean over the states, minus the bare loop's):")
+    print()
+    from cycles import CLASSES
+
+    print("| code | " + " | ".join(CLASSES) + " |")
+    print("|---|" + "---:|" * len(CLASSES))
+    for n in names:
+        st = trace(out, n)["states"]
+        row = [sum(r["classes"][k] - b["classes"][k] for r, b in zip(st, bare)) / len(st) for k in CLASSES]
+        print(f"| {labels[n]} | " + " | ".join(f"{v:.1f}" for v in row) + " |")
+    print()
+    print("Cycles per step by function (mean; the harness's own functions left out; the step's wrapper is its call, prologue and epilogue):")
+    for n in [o for _, o, _ in SYSTEMS] + [c for _, _, c in SYSTEMS] + ["ours_libm", "casadi_double"]:
+        top = ", ".join(f"{k} {v:.0f}" for k, v in by_function(out, n)[:8])
+        print(f"* {n}: {top}")
+
+
 if __name__ == "__main__":
     main()
+    cycles_report(Path(sys.argv[1]))

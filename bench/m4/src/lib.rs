@@ -31,21 +31,42 @@ pub trait Step {
     fn step(&mut self, s: &[f32; 5]) -> [f32; 4];
 }
 
-/// The host benchmark's states (`idapbc_bench::states`), rounded to f32.
-pub fn states() -> [[f32; 5]; STATES] {
+/// The cart-pole's half-widths: the host benchmark's states (`idapbc_bench::states`).
+pub const HALF_UIPS: [f64; 5] = [0.5, 1.2, 2.0, 6.0, 20.0];
+/// The other systems: the half-widths of their JSON's input domains (`controller/model/<name>.json`).
+pub const HALF_IWP: [f64; 5] = [1.5, 100.0, 10.0, 400.0, 5.0];
+/// Furuta: (θ, α, θ̇, α̇, ζ).
+pub const HALF_FURUTA: [f64; 5] = [1.5, 0.45, 10.0, 10.0, 1.0];
+/// NXT: (φ, ψ, φ̇, ψ̇, ζ); ψ inside the guard (0.99 rounds above the f32 guard).
+pub const HALF_NXT: [f64; 5] = [20.0, 0.98, 20.0, 10.0, 1.0];
+
+/// STATES uniform states in [−half, half] (the host benchmark's generator and order; with
+/// [`HALF_UIPS`] its states), rounded to f32.
+pub fn states(half: [f64; 5]) -> [[f32; 5]; STATES] {
     let mut rng = idapbc_rng::SplitMix64::new(0x1da9_bc00_5eed_0001);
     let mut next = move || (rng.next_u64() >> 11) as f64 / (1u64 << 52) as f64 - 1.0;
     let mut out = [[0.0f32; 5]; STATES];
     for s in out.iter_mut() {
-        *s = [
-            (0.5 * next()) as f32,
-            (1.2 * next()) as f32,
-            (2.0 * next()) as f32,
-            (6.0 * next()) as f32,
-            (20.0 * next()) as f32,
-        ];
+        for (v, h) in s.iter_mut().zip(half) {
+            *v = (h * next()) as f32;
+        }
     }
     out
+}
+
+/// Where `bench/m4/trace.py` has QEMU's `loader` device write [`TRACE_MAGIC`] before reset
+/// (in the 4 MiB RAM, far from `.data`/`.bss` at its start and the stack at its end).
+const MODE_ADDR: usize = 0x2020_0000;
+/// The trace mode: every state once, with [`m4_trace_mark`] before each step and after the
+/// last, then exit (the trace of `qemu -d exec` is cut at the mark's address).
+const TRACE_MAGIC: u32 = 0x7ace_0001;
+static MARKS: core::sync::atomic::AtomicU32 = core::sync::atomic::AtomicU32::new(0);
+
+/// The trace's delimiter: one call before each step and one after the last.
+#[no_mangle]
+#[inline(never)]
+pub extern "C" fn m4_trace_mark() {
+    MARKS.fetch_add(1, core::sync::atomic::Ordering::Relaxed);
 }
 
 /// The stack region painted before the runs, below the current stack pointer.
@@ -89,9 +110,23 @@ fn deep(step: &mut dyn Step, s: &[f32; 5]) -> usize {
     black_box(&pad).as_ptr() as usize
 }
 
-/// Runs every state REPS times through `step`, prints the ticks and outputs, exits.
-pub fn run(name: &str, step: &mut dyn Step) -> ! {
-    let states = states();
+/// Runs every state REPS times through `step`, prints the ticks and outputs, exits (in the
+/// trace mode: every state once between marks, then exits).
+pub fn run(name: &str, half: [f64; 5], step: &mut dyn Step) -> ! {
+    let states = states(half);
+    // SAFETY: MODE_ADDR is in the RAM, outside every section and the stack (memory.x); only
+    // QEMU's loader device writes it.
+    if unsafe { core::ptr::read_volatile(MODE_ADDR as *const u32) } == TRACE_MAGIC {
+        hprintln!("m4 {} trace states {}", name, STATES);
+        for s in states.iter() {
+            m4_trace_mark();
+            black_box(step.step(black_box(s)));
+        }
+        m4_trace_mark();
+        hprintln!("end");
+        debug::exit(debug::EXIT_SUCCESS);
+        loop {}
+    }
     let Some(mut cp) = cortex_m::Peripherals::take() else {
         debug::exit(debug::EXIT_FAILURE);
         loop {}

@@ -19,5 +19,5 @@ impl Step for Bare {
 
 #[cortex_m_rt::entry]
 fn main() -> ! {
-    run("bare", &mut Bare)
+    run("bare", idapbc_bench_m4::HALF_UIPS, &mut Bare)
 }

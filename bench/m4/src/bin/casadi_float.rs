@@ -51,5 +51,5 @@ impl Step for Casadi {
 
 #[cortex_m_rt::entry]
 fn main() -> ! {
-    run("casadi_float", &mut Casadi(Params::DEFAULT.to_array()))
+    run("casadi_float", idapbc_bench_m4::HALF_UIPS, &mut Casadi(Params::DEFAULT.to_array()))
 }

@@ -21,5 +21,5 @@ impl Step for Ours {
 
 #[cortex_m_rt::entry]
 fn main() -> ! {
-    run("ours", &mut Ours(Model::new(&Params::DEFAULT)))
+    run("ours", idapbc_bench_m4::HALF_UIPS, &mut Ours(Model::new(&Params::DEFAULT)))
 }

@@ -25,5 +25,5 @@ impl Step for Ours {
 
 #[cortex_m_rt::entry]
 fn main() -> ! {
-    run("ours_libm", &mut Ours(Model::new(&Params::DEFAULT)))
+    run("ours_libm", idapbc_bench_m4::HALF_UIPS, &mut Ours(Model::new(&Params::DEFAULT)))
 }

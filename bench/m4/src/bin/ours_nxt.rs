@@ -1,0 +1,25 @@
+//! `iida_step` of `firmware/src/systems/nxt.rs` (`idapbc codegen --float f32`, the float-only
+//! kernels), parameters hoisted once by `Model::new`.
+#![no_std]
+#![no_main]
+use idapbc_bench_m4::{run, Step, HALF_NXT};
+use idapbc_firmware::systems::nxt::{Model, Params};
+
+#[no_mangle]
+#[inline(never)]
+pub fn m4_step_ours_nxt(m: &Model, s: &[f32; 5]) -> [f32; 4] {
+    let o = m.iida_step(s[0], s[1], s[2], s[3], s[4]);
+    [o.v, o.zeta_dot, o.u1, o.H_d]
+}
+
+struct Ours(Model);
+impl Step for Ours {
+    fn step(&mut self, s: &[f32; 5]) -> [f32; 4] {
+        m4_step_ours_nxt(&self.0, s)
+    }
+}
+
+#[cortex_m_rt::entry]
+fn main() -> ! {
+    run("ours_nxt", HALF_NXT, &mut Ours(Model::new(&Params::DEFAULT)))
+}
