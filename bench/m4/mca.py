@@ -87,8 +87,8 @@ def main():
     print()
     print("llvm-mca (LLVM 14, -mcpu=cortex-m4) on the step's straight-line blocks, against the trace's weights of the same instructions (per step, mean over the states):")
     print()
-    print("| code | blocks | instructions covered | not accepted by llvm-mca | cycles.py | llvm-mca | llvm-mca / cycles.py |")
-    print("|---|---:|---:|---:|---:|---:|---:|")
+    print("| code | blocks | instructions covered | not accepted by llvm-mca | cycles.py | llvm-mca total cycles | ratio | sum of llvm-mca latencies | ratio |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     per_mnem = defaultdict(lambda: [0, set(), set()])  # executions, table cycles, mca latencies
     for sysname, *names in PAIRS:
         for name in names:
@@ -99,7 +99,7 @@ def main():
             pcs = {int(a, 16): v for a, v in d["pcs"].items()}
             pcs = {a: v for a, v in pcs.items() if not any(lo <= a < hi for lo, hi in skip)}
             nb = ncov = nrej = 0
-            ours = theirs = 0.0
+            ours = theirs = lsum = 0.0
             for n, blk in blocks(prog, pcs):
                 body = [i for i in blk if not ends_block(i)]
                 if not body:
@@ -116,13 +116,14 @@ def main():
                 ncov += len(body) * per
                 ours += mine * per
                 theirs += total * per
+                lsum += sum(lat) * per
                 for i, c, l in zip(body, each, lat):
                     k = i.mnem.split(".")[0]
                     e = per_mnem[k]
                     e[0] += per
                     e[1].add(cycles.classify(i)[2])
                     e[2].add(l)
-            print(f"| {sysname}: {name} | {nb} | {ncov:.0f} | {nrej:.0f} | {ours:.0f} | {theirs:.0f} | {theirs / ours:.3f} |")
+            print(f"| {sysname}: {name} | {nb} | {ncov:.0f} | {nrej:.0f} | {ours:.0f} | {theirs:.0f} | {theirs / ours:.3f} | {lsum:.0f} | {lsum / ours:.3f} |")
     print()
     print("Per mnemonic (executions per step over these rows; the table's cycles before pipelining/branch adjustments; llvm-mca's latency):")
     print()

@@ -130,7 +130,26 @@ def step_cycles(out, name, bare, key):
     return [r[key] - b[key] for r, b in zip(trace(out, name)["states"], bare)]
 
 
-HARNESS = ("idapbc_bench_m4", "m4_trace_mark", "as idapbc_bench_m4::Step", "__cortex_m_rt_main")
+HARNESS = ("idapbc_bench_m4::", "m4_trace_mark", "__cortex_m_rt_main")
+
+
+def harness_ranges(elf):
+    """[start, end) of the harness's own functions (the loop, the mark, main)."""
+    text = subprocess.run(["arm-none-eabi-nm", "-S", "-C", str(elf)], capture_output=True, text=True, check=True).stdout
+    res = []
+    for line in text.splitlines():
+        f = line.split(maxsplit=3)
+        if len(f) == 4 and f[2] in "tT" and any(h in f[3] for h in HARNESS):
+            a = int(f[0], 16) & ~1
+            res.append((a, a + int(f[1], 16)))
+    return res
+
+
+def step_pcs(out, name):
+    """{address: (executions, cycles)} over the 1024 traced states, outside the harness."""
+    skip = harness_ranges(out / f"{name}.elf")
+    pcs = {int(a, 16): v for a, v in trace(out, name)["pcs"].items()}
+    return {a: v for a, v in pcs.items() if not any(lo <= a < hi for lo, hi in skip)}
 
 
 def by_function(out, name):
@@ -210,16 +229,19 @@ def cycles_report(out):
             f"{med[o]['trm'] / med[c]['fused1']:.3f} | {med[o]['max'] / med[c]['max']:.3f} |"
         )
     print()
-    print("Cycles per step by op class (mean over the states, minus the bare loop's):")
+    print("Cycles per step by op class (mean over the states; the step's own code, the harness's functions left out, so the step's wrapper, its call and return are in):")
     print()
-    from cycles import CLASSES
+    from cycles import CLASSES, classify, parse_objdump
+    from trace import objdump
 
-    print("| code | " + " | ".join(CLASSES) + " |")
-    print("|---|" + "---:|" * len(CLASSES))
+    print("| code | " + " | ".join(CLASSES) + " | total |")
+    print("|---|" + "---:|" * (len(CLASSES) + 1))
     for n in names:
-        st = trace(out, n)["states"]
-        row = [sum(r["classes"][k] - b["classes"][k] for r, b in zip(st, bare)) / len(st) for k in CLASSES]
-        print(f"| {labels[n]} | " + " | ".join(f"{v:.1f}" for v in row) + " |")
+        prog = parse_objdump(objdump(out / f"{n}.elf"))
+        row = dict.fromkeys(CLASSES, 0.0)
+        for a, (cnt, cyc) in step_pcs(out, n).items():
+            row[classify(prog[a])[1]] += cyc / 1024
+        print(f"| {labels[n]} | " + " | ".join(f"{row[k]:.1f}" for k in CLASSES) + f" | {sum(row.values()):.0f} |")
     print()
     print("Cycles per step by function (mean; the harness's own functions left out; the step's wrapper is its call, prologue and epilogue):")
     for n in [o for _, o, _ in SYSTEMS] + [c for _, _, c in SYSTEMS] + ["ours_libm", "casadi_double"]:
