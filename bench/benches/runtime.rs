@@ -89,10 +89,7 @@ fn median(v: &mut [f64]) -> f64 {
 
 /// The model file with the most bytes.
 fn largest(pairs: &[Pair]) -> &Pair {
-    pairs
-        .iter()
-        .max_by_key(|p| p.json.len())
-        .expect("systems")
+    pairs.iter().max_by_key(|p| p.json.len()).expect("systems")
 }
 
 fn criterion_rows(c: &mut Criterion, pairs: &[Pair]) {

@@ -1,7 +1,7 @@
 //! The controllers: [`IdaPbc`] (13)-(17) and [`IIdaPbc`] (24)-(37).
 
 use crate::error::{names, ParamError, StepError};
-use crate::law::{Diagnostics, Law, Raw};
+use crate::law::{Diagnostics, Kernel, Law, Raw};
 use crate::real::Real;
 
 /// What the controllers need besides the parameters and the model's guard.
@@ -143,8 +143,13 @@ pub struct Step<T> {
 }
 
 /// Every state input and ζ finite, every guarded input inside the certified domain.
-fn check_state<M: Law>(s: &M::State, zeta: M::T) -> Result<(), StepError> {
-    for ((&v, &name), &[lo, hi]) in s.as_ref().iter().zip(M::STATE).zip(M::GUARD) {
+fn check_state<M: Kernel>(model: &M, s: &M::State, zeta: M::T) -> Result<(), StepError> {
+    for ((&v, &name), &[lo, hi]) in s
+        .as_ref()
+        .iter()
+        .zip(model.state_names())
+        .zip(model.guard())
+    {
         if !v.is_finite() {
             return Err(StepError::NonFiniteInput {
                 name,
@@ -199,7 +204,7 @@ fn saturate<T: Real>(v: T, v_max: Option<T>) -> (T, bool) {
 
 /// Plain IDA-PBC: u1 = u_es + u_di (13), applied through (10). Stateless.
 #[derive(Clone, Debug)]
-pub struct IdaPbc<M: Law> {
+pub struct IdaPbc<M: Kernel> {
     model: M,
     config: Config<M::T>,
 }
@@ -207,7 +212,7 @@ pub struct IdaPbc<M: Law> {
 impl<M: Law> IdaPbc<M> {
     /// Builds the law; the integral gains of `params` are ignored (set to 0). Hoisting happens
     /// here.
-    pub fn new(params: &M::Params, config: Config<M::T>) -> Result<Self, ParamError> {
+    pub fn new(params: &M::Params, config: Config<<M as Law>::T>) -> Result<Self, ParamError> {
         let p = M::without_integral(params);
         M::validate(&p)?;
         config.validate()?;
@@ -216,11 +221,13 @@ impl<M: Law> IdaPbc<M> {
             config,
         })
     }
+}
 
+impl<M: Kernel> IdaPbc<M> {
     /// The continuous-time law at a measured state.
     pub fn eval(&self, s: &M::State) -> Result<Output<M::T>, StepError> {
-        check_state::<M>(s, M::T::ZERO)?;
-        let r = self.model.step(s, M::T::ZERO);
+        check_state(&self.model, s, M::T::ZERO)?;
+        let r = self.model.raw(s, M::T::ZERO);
         check_output(&r)?;
         Ok(Output {
             v: self.config.command(r.v, M::T::ZERO, M::T::ZERO),
@@ -246,8 +253,8 @@ impl<M: Law> IdaPbc<M> {
 
     /// u_es, u_di, H_d at a state (u = 0, ε = 0), for logging.
     pub fn diagnostics(&self, s: &M::State) -> Result<Diagnostics<M::T>, StepError> {
-        check_state::<M>(s, M::T::ZERO)?;
-        Ok(self.model.diag(s, M::T::ZERO))
+        check_state(&self.model, s, M::T::ZERO)?;
+        Ok(self.model.raw_diag(s, M::T::ZERO))
     }
 }
 
@@ -260,7 +267,7 @@ impl<M: Law> IdaPbc<M> {
 /// output of a step belongs to the same ζ_k, and it is causal without a second
 /// evaluation. Its lag of dt/2 is small against the slow ζ dynamics (c1 c3 g_d).
 #[derive(Clone, Debug)]
-pub struct IIdaPbc<M: Law> {
+pub struct IIdaPbc<M: Kernel> {
     model: M,
     config: Config<M::T>,
     zeta: M::T,
@@ -269,11 +276,18 @@ pub struct IIdaPbc<M: Law> {
 
 impl<M: Law> IIdaPbc<M> {
     /// Builds the law with ζ(0) = 0. Hoisting happens here.
-    pub fn new(params: &M::Params, config: Config<M::T>) -> Result<Self, ParamError> {
+    pub fn new(params: &M::Params, config: Config<<M as Law>::T>) -> Result<Self, ParamError> {
         M::validate(params)?;
+        IIdaPbc::with_kernel(M::build(params), config)
+    }
+}
+
+impl<M: Kernel> IIdaPbc<M> {
+    /// The controller of a law already built at its parameters, with ζ(0) = 0: a law loaded
+    /// at run time, whose parameters its loader has checked. Only the config is validated.
+    pub fn with_kernel(model: M, config: Config<M::T>) -> Result<Self, ParamError> {
         config.validate()?;
-        let model = M::build(params);
-        let dv_dzeta = model.dv_dzeta();
+        let dv_dzeta = model.raw_dv_dzeta();
         Ok(IIdaPbc {
             model,
             config,
@@ -284,8 +298,8 @@ impl<M: Law> IIdaPbc<M> {
 
     /// The continuous-time law at a measured state and a given ζ: v (10) with u1 (37), and ζ̇ (25).
     pub fn eval(&self, s: &M::State, zeta: M::T) -> Result<Output<M::T>, StepError> {
-        check_state::<M>(s, zeta)?;
-        let r = self.model.step(s, zeta);
+        check_state(&self.model, s, zeta)?;
+        let r = self.model.raw(s, zeta);
         check_output(&r)?;
         Ok(Output {
             v: self.config.command(r.v, zeta, self.dv_dzeta),
@@ -334,8 +348,8 @@ impl<M: Law> IIdaPbc<M> {
 
     /// u_es, u_di, u, H_d and ε at a state with the current ζ, for logging.
     pub fn diagnostics(&self, s: &M::State) -> Result<Diagnostics<M::T>, StepError> {
-        check_state::<M>(s, self.zeta)?;
-        Ok(self.model.diag(s, self.zeta))
+        check_state(&self.model, s, self.zeta)?;
+        Ok(self.model.raw_diag(s, self.zeta))
     }
 
     /// The integral state ζ.

@@ -57,6 +57,50 @@ pub trait Law: Sized {
     fn dv_dzeta(&self) -> Self::T;
 }
 
+/// What the controllers run: a law at one parameter set, whose state's names and guard are
+/// read from the value. Every compiled [`Law`] is one (its names are its constants); so is a
+/// law loaded from a model file at run time (`idapbc-runtime`), whose names are known only
+/// once it is loaded. The methods are prefixed `raw` so that they never shadow [`Law`]'s.
+pub trait Kernel {
+    type T: Real;
+    type State: Copy + Debug + AsRef<[Self::T]>;
+    /// The state inputs, in order ([`Law::STATE`]).
+    fn state_names(&self) -> &[&'static str];
+    /// The certified interval of each state input ([`Law::GUARD`]).
+    fn guard(&self) -> &[[Self::T; 2]];
+    /// `iida_step` ([`Law::step`]).
+    fn raw(&self, s: &Self::State, zeta: Self::T) -> Raw<Self::T>;
+    /// `iida_diag` ([`Law::diag`]).
+    fn raw_diag(&self, s: &Self::State, zeta: Self::T) -> Diagnostics<Self::T>;
+    /// ∂v/∂ζ ([`Law::dv_dzeta`]).
+    fn raw_dv_dzeta(&self) -> Self::T;
+}
+
+impl<M: Law> Kernel for M {
+    type T = <M as Law>::T;
+    type State = <M as Law>::State;
+    #[inline]
+    fn state_names(&self) -> &[&'static str] {
+        M::STATE
+    }
+    #[inline]
+    fn guard(&self) -> &[[Self::T; 2]] {
+        M::GUARD
+    }
+    #[inline]
+    fn raw(&self, s: &Self::State, zeta: Self::T) -> Raw<Self::T> {
+        Law::step(self, s, zeta)
+    }
+    #[inline]
+    fn raw_diag(&self, s: &Self::State, zeta: Self::T) -> Diagnostics<Self::T> {
+        Law::diag(self, s, zeta)
+    }
+    #[inline]
+    fn raw_dv_dzeta(&self) -> Self::T {
+        Law::dv_dzeta(self)
+    }
+}
+
 /// Implements [`Law`] for the generated `Model` of the module it is invoked in, through the
 /// standard interface the code generator emits (`Scalar`, `STATE`, `STATE_LEN`, `GUARD`,
 /// `Params::{NAMES, validate, without_integral, get, set}`, `Model::{law_step, law_diag,

@@ -80,7 +80,11 @@ impl DrawSpec {
     /// Draw `index`, its plant built.
     pub fn plant(&self, v: &Prepared, nominal: &[(String, f64)], index: usize) -> Drawn {
         let params = self.params(nominal, index);
-        let plant = (v.system.plant.build)(&perturbed_spec(v, &params)).map(Arc::from);
+        let plant = v
+            .system
+            .plant
+            .build(&perturbed_spec(v, &params))
+            .map(Arc::from);
         Drawn {
             index,
             params,

@@ -1,6 +1,6 @@
 //! The generated controller, seen by the closed loop: any system's f64 law behind one type.
 
-use controller::{params_by_name, Config, IIdaPbc, Law, StepError};
+use controller::{params_by_name, Config, IIdaPbc, Kernel, Law, StepError};
 use plant::State;
 
 use crate::sim::{
@@ -16,7 +16,7 @@ trait DynLaw: Send + Sync {
 
 impl<L> DynLaw for IIdaPbc<L>
 where
-    L: Law<T = f64, State = [f64; 4]> + Send + Sync,
+    L: Kernel<T = f64, State = [f64; 4]> + Send + Sync,
 {
     fn eval(&self, s: &State, zeta: f64) -> Result<controller::Output<f64>, StepError> {
         IIdaPbc::eval(self, s, zeta)
@@ -33,6 +33,16 @@ where
 /// law ignores ζ̇), built from parameters by name.
 pub struct GeneratedLaw {
     law: Box<dyn DynLaw>,
+}
+
+impl GeneratedLaw {
+    /// The controller of any law with a 2-DOF state: a compiled one or a model file's.
+    pub(crate) fn new<L>(law: IIdaPbc<L>) -> Self
+    where
+        L: Kernel<T = f64, State = [f64; 4]> + Send + Sync + 'static,
+    {
+        GeneratedLaw { law: Box::new(law) }
+    }
 }
 
 /// The registry's constructor for the model `L`: parameters by name (every one the model

@@ -29,6 +29,11 @@ pub struct Scenario {
     /// (`scenarios/<system>/`) unless stated.
     #[serde(default)]
     pub system: String,
+    /// A model file whose law and plant the scenario runs (`model = "rig.json"`, relative to
+    /// the scenario file), instead of a shipped `system`; the system's name is then the
+    /// file's `model`. Absolute once loaded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<PathBuf>,
     #[serde(default)]
     pub description: String,
     /// What the report should say of this scenario (assumptions, values not printed in the
@@ -129,10 +134,13 @@ impl Scenario {
             None => Ok(simulated.params()),
             Some(spec) => {
                 let system = self.system()?;
-                let p = (system.plant.build)(spec).map_err(|source| ScenarioError::Plant {
-                    name: self.name.clone(),
-                    source,
-                })?;
+                let p = system
+                    .plant
+                    .build(spec)
+                    .map_err(|source| ScenarioError::Plant {
+                        name: self.name.clone(),
+                        source,
+                    })?;
                 Ok(p.params())
             }
         }
@@ -328,10 +336,16 @@ pub enum ScenarioError {
         stated: String,
         from_path: String,
     },
-    #[error("{}a scenario must state `{key}` when {}", path.as_ref().map(|p| format!("{}: ", p.display())).unwrap_or_default(), if path.is_some() { "its directory is not a system's (scenarios/<system>/<name>.toml)" } else { "it is not read from a file" })]
+    #[error("{}a scenario must state `{key}` when {}{}", path.as_ref().map(|p| format!("{}: ", p.display())).unwrap_or_default(), if path.is_some() { "its directory is not a system's (scenarios/<system>/<name>.toml)" } else { "it is not read from a file" }, if *key == "system" { ": `system = \"<a shipped system>\"`, or `model = \"<a model file>.json\"` (relative to the scenario)" } else { "" })]
     Unnamed {
         path: Option<PathBuf>,
         key: &'static str,
+    },
+    #[error("{}a scenario states `system` ({system:?}) or `model` ({}), not both", path.as_ref().map(|p| format!("{}: ", p.display())).unwrap_or_default(), model.display())]
+    SystemAndModel {
+        path: Option<PathBuf>,
+        system: String,
+        model: PathBuf,
     },
     #[error("scenario {name}: the plant's state {plant:?} is not the law's {law:?}")]
     StateMismatch {
@@ -395,8 +409,36 @@ impl Scenario {
             path: path.map(Path::to_owned),
             source,
         })?;
-        if let Some(p) = path {
+        if let Some(model) = sc.model.take() {
+            if !sc.system.is_empty() {
+                return Err(ScenarioError::SystemAndModel {
+                    path: path.map(Path::to_owned),
+                    system: sc.system,
+                    model,
+                });
+            }
+            // Relative to the scenario file (to the working directory for text).
+            let model = match path.and_then(Path::parent) {
+                Some(dir) if model.is_relative() => dir.join(model),
+                _ => model,
+            };
+            let system = system::load_file(&model).map_err(|source| ScenarioError::System {
+                name: sc.name.clone(),
+                source,
+            })?;
+            sc.system = system.name.to_string();
+            sc.model = Some(system.file().map_or(model, Path::to_owned));
+        } else if let Some(p) = path {
             sc.name_from_path(p)?;
+        }
+        if sc.name.is_empty() {
+            if let Some(p) = path {
+                sc.name = p
+                    .file_stem()
+                    .and_then(|s| s.to_str())
+                    .unwrap_or_default()
+                    .to_string();
+            }
         }
         for (key, v) in [("system", &sc.system), ("name", &sc.name)] {
             if v.is_empty() {
@@ -426,9 +468,13 @@ impl Scenario {
         Ok(())
     }
 
-    /// The registered system.
+    /// The system: the model file's, or the shipped system of that name.
     pub fn system(&self) -> Result<&'static System, ScenarioError> {
-        system::lookup(&self.system).map_err(|source| ScenarioError::System {
+        match &self.model {
+            Some(path) => system::load_file(path),
+            None => system::lookup(&self.system),
+        }
+        .map_err(|source| ScenarioError::System {
             name: self.name.clone(),
             source,
         })
@@ -500,7 +546,7 @@ impl Scenario {
         let system = self.system()?;
         let plant = match plant {
             Some(p) => p,
-            None => Arc::from((system.plant.build)(&self.plant).map_err(|source| {
+            None => Arc::from(system.plant.build(&self.plant).map_err(|source| {
                 ScenarioError::Plant {
                     name: self.name.clone(),
                     source,

@@ -1,12 +1,17 @@
-//! The registry: each system's plant family, its generated f64 law, and its model file's
-//! metadata, paired by name. The list is the controller crate's (`controller::with_systems!`);
-//! a system's plant family is `plant::systems::<name>::FAMILY`.
+//! The systems: each shipped system's plant family, its generated f64 law and its model
+//! file's metadata, paired by name (the list is the controller crate's,
+//! `controller::with_systems!`; a system's plant family is `plant::systems::<name>::FAMILY`),
+//! and the systems of model files loaded at run time ([`load_file`]), whose law and plant
+//! run on `idapbc-runtime`'s tapes.
 
 use std::collections::BTreeMap;
-use std::sync::OnceLock;
+use std::path::{Path, PathBuf};
+use std::sync::{Mutex, OnceLock};
 
-use controller::{Config, Law};
+use controller::{Config, IIdaPbc, Law};
 use idapbc_codegen::ir::{Model, ParamKind, ParamRole};
+use idapbc_runtime::{LoadError, Runtime, RuntimeLaw, RuntimePlant};
+use plant::{Actuator, PlantError, PlantModel, PlantSpec, Rig};
 
 use crate::law::{build_law, GeneratedLaw};
 
@@ -15,6 +20,10 @@ use crate::law::{build_law, GeneratedLaw};
 pub enum LawError {
     #[error("no system named {name:?}; systems: {known}")]
     UnknownSystem { name: String, known: String },
+    /// A model file that cannot be run (unreadable, not a model file, no standard
+    /// interface, not 2-DOF).
+    #[error("model file {path}: {source}")]
+    Load { path: String, source: LoadError },
     #[error("{system}: unknown gain {name:?}; the model's gains are {known}")]
     UnknownGain {
         system: &'static str,
@@ -40,19 +49,153 @@ pub enum LawError {
     },
 }
 
-/// One registered system.
+/// Where a system's plant comes from.
+#[derive(Clone)]
+pub enum Plants {
+    /// A shipped system's hand-written plant family (its presets, actuators and rig).
+    Shipped(plant::Family),
+    /// The `plant` function of a model file (q̈ = f + g v + g_dist d, from the module's M, V,
+    /// D and actuator map): one preset, `default` (the file's defaults), overrides by the
+    /// names of its physical parameters, the `ideal` actuator, no rig.
+    File {
+        /// The system's name (the model file's `model`).
+        name: &'static str,
+        runtime: Runtime,
+    },
+}
+
+/// The one preset of a model file's plant: the file's defaults.
+pub const FILE_PRESET: &str = "default";
+
+impl Plants {
+    /// Builds (and validates) the plant of `spec`.
+    pub fn build(&self, spec: &PlantSpec) -> Result<Box<dyn PlantModel>, PlantError> {
+        match self {
+            Plants::Shipped(f) => (f.build)(spec),
+            Plants::File { name, runtime } => Ok(Box::new(file_plant(name, runtime, spec)?)),
+        }
+    }
+
+    /// The presets; the first is the default.
+    pub fn presets(&self) -> &[&'static str] {
+        match self {
+            Plants::Shipped(f) => f.presets,
+            Plants::File { .. } => &[FILE_PRESET],
+        }
+    }
+
+    /// The actuator of that name: `ideal`, or one of a shipped family's.
+    pub fn actuator(&self, name: &str) -> Option<Actuator> {
+        match self {
+            Plants::Shipped(f) => f.actuator(name),
+            Plants::File { .. } => (name == "ideal").then(Actuator::ideal),
+        }
+    }
+
+    /// The names [`Plants::actuator`] accepts.
+    pub fn actuator_names(&self) -> Vec<&'static str> {
+        match self {
+            Plants::Shipped(f) => f.actuator_names(),
+            Plants::File { .. } => vec!["ideal"],
+        }
+    }
+
+    /// The rig the firmware runs on in the processor-in-the-loop harness: a shipped family's;
+    /// none for a model file, which does not declare one yet.
+    pub fn rig(&self) -> Option<&Rig> {
+        match self {
+            Plants::Shipped(f) => Some(&f.rig),
+            Plants::File { .. } => None,
+        }
+    }
+}
+
+/// A model file's plant for `spec`: the file's defaults with the spec's overrides, each a
+/// physical parameter of the file, checked against the file's constraint.
+fn file_plant(
+    system: &'static str,
+    rt: &Runtime,
+    spec: &PlantSpec,
+) -> Result<RuntimePlant, PlantError> {
+    if let Some(preset) = spec.preset.as_deref().filter(|p| *p != FILE_PRESET) {
+        return Err(PlantError::UnknownPreset {
+            system,
+            preset: preset.to_string(),
+            known: FILE_PRESET.to_string(),
+        });
+    }
+    if let Some((key, value)) = spec.options.iter().next() {
+        return Err(PlantError::BadOption {
+            system,
+            key: key.clone(),
+            value: value.to_string(),
+            known: "none".to_string(),
+        });
+    }
+    let model = rt.model();
+    let physical = || {
+        model
+            .params
+            .iter()
+            .filter(|p| p.kind == ParamKind::Physical)
+            .map(|p| p.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut params = rt.default_params();
+    for (name, &v) in &spec.overrides {
+        match rt.param_id(name) {
+            Some(id) if model.param(id).kind == ParamKind::Physical => params.set_id(id, v),
+            _ => {
+                return Err(PlantError::UnknownParam {
+                    system,
+                    name: name.clone(),
+                    known: physical(),
+                })
+            }
+        }
+    }
+    for ((decl, &value), &name) in model
+        .params
+        .iter()
+        .zip(params.values())
+        .zip(rt.param_names())
+    {
+        if decl.kind == ParamKind::Physical && !decl.constraint.holds(value) {
+            return Err(PlantError::Constraint {
+                name,
+                value,
+                requirement: decl.constraint.requirement(),
+            });
+        }
+    }
+    // A 2-DOF plant: `load_file` built one when it loaded the file.
+    Ok(RuntimePlant::new(&params).expect("load_file checked that the model is 2-DOF"))
+}
+
+/// One system: shipped (compiled law, hand-written plant) or from a model file.
 pub struct System {
     /// Its name, the design script's (`uips`).
     pub name: &'static str,
-    /// Its hand-written plant.
-    pub plant: plant::Family,
-    /// The generated law's state names (`Law::STATE`), which the plant's must equal.
+    /// Its plant.
+    pub plant: Plants,
+    /// The law's state names (`Law::STATE`), which the plant's must equal.
     pub state: &'static [&'static str],
     /// The law's guard (`Law::GUARD`).
     pub guard: &'static [[f64; 2]],
-    json: &'static [u8],
-    model: OnceLock<Model>,
-    law: LawBuilder,
+    source: Source,
+}
+
+/// Where a system's law comes from.
+enum Source {
+    /// Compiled into the workspace from its model file's bytes.
+    Compiled {
+        json: &'static [u8],
+        model: OnceLock<Model>,
+        law: LawBuilder,
+    },
+    /// A model file loaded at run time.
+    File { path: PathBuf, runtime: Runtime },
 }
 
 /// A registry entry's constructor of its f64 law (`build_law::<Model>`).
@@ -62,6 +205,7 @@ impl std::fmt::Debug for System {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("System")
             .field("name", &self.name)
+            .field("file", &self.file())
             .finish_non_exhaustive()
     }
 }
@@ -70,12 +214,14 @@ macro_rules! system {
     ($name:ident) => {
         System {
             name: stringify!($name),
-            plant: plant::systems::$name::FAMILY,
+            plant: Plants::Shipped(plant::systems::$name::FAMILY),
             state: <controller::systems::$name::f64::Model as Law>::STATE,
             guard: <controller::systems::$name::f64::Model as Law>::GUARD,
-            json: controller::systems::$name::MODEL_JSON,
-            model: OnceLock::new(),
-            law: build_law::<controller::systems::$name::f64::Model>,
+            source: Source::Compiled {
+                json: controller::systems::$name::MODEL_JSON,
+                model: OnceLock::new(),
+                law: build_law::<controller::systems::$name::f64::Model>,
+            },
         }
     };
 }
@@ -113,15 +259,84 @@ pub fn symbol(name: &str) -> &str {
     SYSTEMS.iter().find_map(|s| s.symbol(name)).unwrap_or(name)
 }
 
+/// The system of the model file at `path`: loaded, compiled into tapes and checked once per
+/// file (by its canonical path), then kept for the life of the process, as the registry's
+/// entries are (`&'static`, so that a scenario holds either kind alike).
+///
+/// Refused, with the file's path, when it cannot be read or parsed, has no standard
+/// interface (roles, `iida_step`, `iida_diag`, `dv_dzeta`, `plant`), or is not 2-DOF.
+pub fn load_file(path: &Path) -> Result<&'static System, LawError> {
+    static LOADED: Mutex<Vec<(PathBuf, &'static System)>> = Mutex::new(Vec::new());
+    let mut loaded = LOADED.lock().unwrap_or_else(|e| e.into_inner());
+    // A scenario holds the canonical path: found without a file system call.
+    if let Some((_, s)) = loaded.iter().find(|(p, _)| p == path) {
+        return Ok(s);
+    }
+    let shown = path.display().to_string();
+    let err = |source| LawError::Load {
+        path: shown.clone(),
+        source,
+    };
+    let key = std::fs::canonicalize(path).map_err(|e| {
+        err(LoadError::Io {
+            path: shown.clone(),
+            message: e.to_string(),
+        })
+    })?;
+    if let Some((_, s)) = loaded.iter().find(|(p, _)| *p == key) {
+        return Ok(s);
+    }
+    let runtime = Runtime::load(&key, &idapbc_runtime::Options::default()).map_err(err)?;
+    // The experiment layer's state is 2-DOF (plant::State): a plant at the defaults is the
+    // check, once.
+    RuntimePlant::new(&runtime.default_params()).map_err(err)?;
+    let name = leak_str(&runtime.model().name);
+    let system: &'static System = Box::leak(Box::new(System {
+        name,
+        plant: Plants::File {
+            name,
+            runtime: runtime.clone(),
+        },
+        state: leak_slice(runtime.state().to_vec()),
+        guard: leak_slice(runtime.guard().to_vec()),
+        source: Source::File {
+            path: key.clone(),
+            runtime,
+        },
+    }));
+    loaded.push((key, system));
+    Ok(system)
+}
+
+fn leak_slice<T>(v: Vec<T>) -> &'static [T] {
+    Box::leak(v.into_boxed_slice())
+}
+
+fn leak_str(s: &str) -> &'static str {
+    Box::leak(s.to_owned().into_boxed_str())
+}
+
 impl System {
     /// The model file's metadata (units, docs, domains, parameters) and its functions, for
     /// the interpreter. The same bytes were validated when `model!` expanded them at compile
     /// time, so this cannot fail.
     pub fn model(&self) -> &Model {
-        self.model.get_or_init(|| {
-            idapbc_codegen::parse(self.json)
-                .expect("the model file was validated by model! at compile time")
-        })
+        match &self.source {
+            Source::Compiled { json, model, .. } => model.get_or_init(|| {
+                idapbc_codegen::parse(json)
+                    .expect("the model file was validated by model! at compile time")
+            }),
+            Source::File { runtime, .. } => runtime.model(),
+        }
+    }
+
+    /// The model file it was loaded from (canonical), for a system of a model file; `None`
+    /// for a shipped one.
+    pub fn file(&self) -> Option<&Path> {
+        match &self.source {
+            Source::Compiled { .. } => None,
+            Source::File { path, .. } => Some(path),
+        }
     }
 
     /// The unit of an input (`x` → `m`), or of the standard output `u1`/`v`, as the model
@@ -227,11 +442,33 @@ impl System {
         params: &[(String, f64)],
         config: Config<f64>,
     ) -> Result<GeneratedLaw, LawError> {
-        let pairs: Vec<(&str, f64)> = params.iter().map(|(n, v)| (n.as_str(), *v)).collect();
-        (self.law)(&pairs, config).map_err(|source| LawError::Param {
+        let err = |source| LawError::Param {
             system: self.name,
             source,
-        })
+        };
+        match &self.source {
+            Source::Compiled { law, .. } => {
+                let pairs: Vec<(&str, f64)> =
+                    params.iter().map(|(n, v)| (n.as_str(), *v)).collect();
+                law(&pairs, config).map_err(err)
+            }
+            Source::File { runtime, .. } => {
+                let mut p = runtime.default_params();
+                for (name, v) in params {
+                    // The names are the model's own (System::controller_params).
+                    if !p.set(name, *v) {
+                        return Err(LawError::UnknownGain {
+                            system: self.name,
+                            name: name.clone(),
+                            known: self.gains().join(", "),
+                        });
+                    }
+                }
+                p.validate().map_err(err)?;
+                let law = IIdaPbc::with_kernel(RuntimeLaw::build(&p), config).map_err(err)?;
+                Ok(GeneratedLaw::new(law))
+            }
+        }
     }
 
     /// Evaluates a function of the model file with the interpreter, at these parameters (in

@@ -419,7 +419,7 @@ fn the_catch_test_reads_the_supply_and_the_unactuated_domain() {
     // Half the motor's torque constant: 12 V cannot catch θ₀ = 0.3 rad either way.
     let mut spec = v.scenario.plant.clone();
     spec.overrides.insert("kt".into(), 0.5 * 0.065);
-    let weak = (v.system.plant.build)(&spec).unwrap();
+    let weak = v.system.plant.build(&spec).unwrap();
     assert!(matches!(
         test.run(&*weak),
         Catch::NotCaught {

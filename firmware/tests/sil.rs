@@ -105,7 +105,7 @@ where
         "{}: another system's scenario",
         check.scenario
     );
-    let rig = &v.system.plant.rig;
+    let rig = v.system.plant.rig().expect("a shipped system has a rig");
     let t_step = v
         .config
         .disturbance

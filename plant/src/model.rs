@@ -107,6 +107,13 @@ pub enum PlantError {
     NotPositive { name: &'static str, value: f64 },
     #[error("parameter {name} must be >= 0, got {value}")]
     Negative { name: &'static str, value: f64 },
+    /// A parameter against the constraint its model file declares (a plant from a model file).
+    #[error("parameter {name} = {value} must be {requirement}")]
+    Constraint {
+        name: &'static str,
+        value: f64,
+        requirement: &'static str,
+    },
 }
 
 /// Whether a physical parameter may be zero.

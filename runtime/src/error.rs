@@ -18,7 +18,9 @@ pub enum LoadError {
     #[error("{0}")]
     Model(#[from] idapbc_codegen::Error),
     /// The inputs declare no roles, so there is no state, no ζ and no law to drive.
-    #[error("{model}: the inputs declare no roles (graph-format.md, \"Roles\"): no standard interface")]
+    #[error(
+        "{model}: the inputs declare no roles (graph-format.md, \"Roles\"): no standard interface"
+    )]
     NoRoles {
         /// The model's name.
         model: String,

@@ -168,3 +168,29 @@ impl<M: Law<T = f64> + Send + Sync> DynLaw for Compiled<M> {
         self.0.dv_dzeta()
     }
 }
+
+/// The controllers' view (`controller::IIdaPbc::with_kernel`): a loaded law runs inside the
+/// same saturation, anti-windup, dead-zone and guard code as a compiled one. The state is the
+/// 2-DOF state of the experiment layer (`plant::State`); a caller builds a controller only for
+/// a model whose state has four inputs ([`RuntimeLaw::state`]), which it checks once, when it
+/// loads the file.
+impl controller::Kernel for RuntimeLaw {
+    type T = f64;
+    type State = [f64; 4];
+    fn state_names(&self) -> &[&'static str] {
+        RuntimeLaw::state(self)
+    }
+    fn guard(&self) -> &[[f64; 2]] {
+        RuntimeLaw::guard(self)
+    }
+    #[inline]
+    fn raw(&self, s: &[f64; 4], zeta: f64) -> Raw<f64> {
+        RuntimeLaw::step(self, s, zeta)
+    }
+    fn raw_diag(&self, s: &[f64; 4], zeta: f64) -> Diagnostics<f64> {
+        RuntimeLaw::diag(self, s, zeta)
+    }
+    fn raw_dv_dzeta(&self) -> f64 {
+        RuntimeLaw::dv_dzeta(self)
+    }
+}

@@ -117,11 +117,13 @@ fn function<'a>(
     name: &'static str,
     why: &'static str,
 ) -> Result<&'a Function, LoadError> {
-    model.function(name).ok_or_else(|| LoadError::MissingFunction {
-        model: model.name.clone(),
-        function: name,
-        why,
-    })
+    model
+        .function(name)
+        .ok_or_else(|| LoadError::MissingFunction {
+            model: model.name.clone(),
+            function: name,
+            why,
+        })
 }
 
 /// The node ids of output `output` of `f`, checked to be `rows`×`cols`.
@@ -132,15 +134,15 @@ fn output<'a>(
     shape: (u32, u32),
     expected: &'static str,
 ) -> Result<&'a [idapbc_codegen::Id], LoadError> {
-    let o = f
-        .outputs
-        .iter()
-        .find(|o| o.name == output)
-        .ok_or_else(|| LoadError::MissingOutput {
-            path: f.json_path(),
-            function,
-            output,
-        })?;
+    let o =
+        f.outputs
+            .iter()
+            .find(|o| o.name == output)
+            .ok_or_else(|| LoadError::MissingOutput {
+                path: f.json_path(),
+                function,
+                output,
+            })?;
     if (o.rows, o.cols) != shape {
         return Err(LoadError::OutputShape {
             path: f.json_path(),

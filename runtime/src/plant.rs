@@ -9,8 +9,8 @@ use plant::{PlantModel, State};
 
 use crate::error::LoadError;
 use crate::load::{Params, PlantRegs, Runtime};
-use crate::tape::Reg;
 use crate::regs::Image;
+use crate::tape::Reg;
 
 /// A model file's plant at one parameter set.
 #[derive(Clone, Debug)]

@@ -60,7 +60,13 @@ impl Deviation {
         // NaN compares false: a NaN deviation is recorded as infinite.
         let rel = if rel.is_nan() { f64::INFINITY } else { rel };
         if rel > self.rel {
-            *self = Deviation { rel, at, what, runtime: a, reference: b };
+            *self = Deviation {
+                rel,
+                at,
+                what,
+                runtime: a,
+                reference: b,
+            };
         }
     }
 }
@@ -134,7 +140,10 @@ fn the_runtime_law_is_the_compiled_law_at_10000_states() {
         let opts = Options::default();
         let rt = Runtime::from_json(sys.json, &opts).unwrap();
         let dev = (sys.law)(&rt, &opts);
-        println!("{}: largest relative deviation {:e} ({dev:?})", sys.name, dev.rel);
+        println!(
+            "{}: largest relative deviation {:e} ({dev:?})",
+            sys.name, dev.rel
+        );
         assert!(dev.rel <= 1e-14, "{}: {dev:?}", sys.name);
     }
 }
@@ -149,7 +158,10 @@ fn with_reciprocals_the_runtime_law_stays_within_1e_10() {
         let opts = Options { reciprocals: true };
         let rt = Runtime::from_json(sys.json, &opts).unwrap();
         let dev = (sys.law)(&rt, &opts);
-        println!("{} (reciprocals): largest relative deviation {:e} ({dev:?})", sys.name, dev.rel);
+        println!(
+            "{} (reciprocals): largest relative deviation {:e} ({dev:?})",
+            sys.name, dev.rel
+        );
         assert!(dev.rel <= 1e-10, "{}: {dev:?}", sys.name);
     }
 }
@@ -168,12 +180,20 @@ fn the_json_plant_is_the_hand_written_plant_at_10000_states() {
         // The JSON plant at the hand-written plant's physical parameters, by name.
         let mut p = rt.default_params();
         for (name, v) in hand.params() {
-            assert!(p.set(name, v), "{}: {name} is not a parameter of the model", sys.name);
+            assert!(
+                p.set(name, v),
+                "{}: {name} is not a parameter of the model",
+                sys.name
+            );
         }
         let json = RuntimePlant::new(&p).unwrap();
         assert_eq!(json.state_names(), hand.state_names(), "{}", sys.name);
         let k = (json.voltage_to_d(), hand.voltage_to_d());
-        assert!((k.0 - k.1).abs() <= 1e-12 * k.1.abs(), "{}: voltage_to_d {k:?}", sys.name);
+        assert!(
+            (k.0 - k.1).abs() <= 1e-12 * k.1.abs(),
+            "{}: voltage_to_d {k:?}",
+            sys.name
+        );
         let d_domain = {
             let m = rt.model();
             let iface = m.interface.as_ref().unwrap();

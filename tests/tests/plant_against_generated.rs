@@ -27,12 +27,12 @@ fn every_plant_equals_the_generated_plant_function() {
         let dom = |n: &str| model.inputs.iter().find(|i| i.name == n).unwrap().domain;
         let d_dom = dom("d");
         let mut worst = 0.0f64;
-        for preset in system.plant.presets {
+        for preset in system.plant.presets() {
             let spec = PlantSpec {
                 preset: Some(preset.to_string()),
                 ..PlantSpec::default()
             };
-            let plant = (system.plant.build)(&spec).unwrap();
+            let plant = system.plant.build(&spec).unwrap();
             let params = system
                 .controller_params(&plant.params(), &Default::default())
                 .unwrap();
@@ -54,7 +54,8 @@ fn every_plant_equals_the_generated_plant_function() {
         }
         eprintln!(
             "{}: worst relative difference {worst:e} over the presets {:?}",
-            system.name, system.plant.presets
+            system.name,
+            system.plant.presets()
         );
         assert!(
             worst < 1e-10,
@@ -68,7 +69,7 @@ fn every_plant_equals_the_generated_plant_function() {
 fn the_test_can_fail() {
     // The comparison sees a plant that differs by a physical parameter.
     let system = &SYSTEMS[0];
-    let plant = (system.plant.build)(&PlantSpec::default()).unwrap();
+    let plant = system.plant.build(&PlantSpec::default()).unwrap();
     let mut nominal = plant.params();
     nominal[0].1 *= 1.01;
     let params = system

@@ -11,7 +11,9 @@ pub use plant::Rig;
 
 /// The rig of `system`, if it is a registered system.
 pub fn rig(system: &str) -> Option<&'static Rig> {
-    idapbc_experiment::lookup(system).ok().map(|s| &s.plant.rig)
+    idapbc_experiment::lookup(system)
+        .ok()
+        .and_then(|s| s.plant.rig())
 }
 
 /// The firmware's configuration at `rate_hz` with these encoders (`counts_per_rev`, which may
