@@ -123,7 +123,10 @@ impl Prepared {
                 .into_iter()
                 .find(|n| system.plant.actuator(n) == Some(own))
                 .map(str::to_string)
-                .unwrap_or_else(|| format!("custom (v_max {:?}, v_dz {:?})", own.v_max, own.v_dz)),
+                .unwrap_or_else(|| {
+                    let volts = |v: Option<f64>| v.map_or("none".to_string(), |v| format!("{v} V"));
+                    format!("custom (v_max {}, v_dz {})", volts(own.v_max), volts(own.v_dz))
+                }),
         };
         let mut description = scenario.description.clone();
         if config.actuator != own {

@@ -341,7 +341,7 @@ pub enum ScenarioError {
         path: Option<PathBuf>,
         key: &'static str,
     },
-    #[error("{}a scenario states `system` ({system:?}) or `model` ({}), not both", path.as_ref().map(|p| format!("{}: ", p.display())).unwrap_or_default(), model.display())]
+    #[error("{}`system` ({system:?}) is not the system of `model` ({}); a scenario with a model file need not state it", path.as_ref().map(|p| format!("{}: ", p.display())).unwrap_or_default(), model.display())]
     SystemAndModel {
         path: Option<PathBuf>,
         system: String,
@@ -410,13 +410,6 @@ impl Scenario {
             source,
         })?;
         if let Some(model) = sc.model.take() {
-            if !sc.system.is_empty() {
-                return Err(ScenarioError::SystemAndModel {
-                    path: path.map(Path::to_owned),
-                    system: sc.system,
-                    model,
-                });
-            }
             // Relative to the scenario file (to the working directory for text).
             let model = match path.and_then(Path::parent) {
                 Some(dir) if model.is_relative() => dir.join(model),
@@ -426,6 +419,14 @@ impl Scenario {
                 name: sc.name.clone(),
                 source,
             })?;
+            // A stated system (a tuned copy writes both) must be the file's.
+            if !sc.system.is_empty() && sc.system != system.name {
+                return Err(ScenarioError::SystemAndModel {
+                    path: path.map(Path::to_owned),
+                    system: sc.system,
+                    model,
+                });
+            }
             sc.system = system.name.to_string();
             sc.model = Some(system.file().map_or(model, Path::to_owned));
         } else if let Some(p) = path {
