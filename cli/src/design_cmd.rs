@@ -1,5 +1,13 @@
 //! `idapbc design`: a thin wrapper around `python -m idapbc_design`.
 //!
+//! `idapbc design --model NAME` designs a shipped system, `idapbc design PATH/module.py` a
+//! system module anywhere on disk (a file that imports `idapbc_design` and binds `SYSTEM`).
+//! It writes where `--out` says, or else `out/design/<name>.json` (and `<name>.design.md`
+//! beside it) under the working directory, `<name>` being the system's or the module file's
+//! name: it writes into the repository's tracked files (`controller/model/`) only when `--out`
+//! names them. A refusal or an input the script cannot use is its one line on standard error,
+//! and exit status 2.
+//!
 //! The math lives in the design script only; this finds the script (`--design-dir`,
 //! `IDAPBC_DESIGN`, or the repository this binary was built from) and a Python with the pinned
 //! casadi (`IDAPBC_PYTHON`, or the repository's `.venv`, which it creates with
@@ -13,21 +21,27 @@ use anyhow::{bail, Context, Result};
 /// `idapbc design`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// A system registered in the design script (`python -m idapbc_design --list`).
-    #[arg(long, default_value = "uips")]
-    pub model: String,
+    /// A system module anywhere on disk: a .py file that imports `idapbc_design` and binds
+    /// `SYSTEM` (instead of --model).
+    #[arg(value_name = "MODULE.py", conflicts_with_all = ["model", "list"])]
+    pub module: Option<PathBuf>,
+    /// A shipped system (`idapbc design --list`); default uips.
+    #[arg(long)]
+    pub model: Option<String>,
     /// A model option, `KEY=VALUE` (e.g. `convention=first-principles` for uips).
     #[arg(long = "option", value_name = "KEY=VALUE")]
     pub options: Vec<String>,
-    /// Where to write the JSON; default `controller/model/<model>.json` of the repository.
+    /// Where to write the JSON (its design report goes beside it); default
+    /// `out/design/<name>.json` of the working directory. Give
+    /// `--out controller/model/<name>.json` to update the repository's committed file.
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// The `python-design` folder of the idapbc repository (else `IDAPBC_DESIGN`, else the
     /// repository this binary was built from).
     #[arg(long)]
     pub design_dir: Option<PathBuf>,
-    /// Print the registered systems and exit.
-    #[arg(long)]
+    /// Print the shipped systems and exit.
+    #[arg(long, conflicts_with = "model")]
     pub list: bool,
     /// Solve every ODE and quadrature of the construction by its Chebyshev series
     /// (docs/math/constructive.md §4.2) instead of a closed form.
@@ -120,13 +134,24 @@ pub fn run(args: &Args) -> Result<ExitCode> {
     if args.list {
         cmd.arg("--list");
     } else {
-        let out = match &args.out {
-            Some(p) => std::env::current_dir()?.join(p),
-            None => repo
-                .join("controller/model")
-                .join(format!("{}.json", args.model)),
+        let cwd = std::env::current_dir().context("cannot read the working directory")?;
+        let name = match &args.module {
+            Some(m) => {
+                cmd.arg("--module").arg(cwd.join(m));
+                m.file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_else(|| "module".into())
+            }
+            None => {
+                let model = args.model.as_deref().unwrap_or("uips");
+                cmd.args(["--model", model]);
+                model.to_string()
+            }
         };
-        cmd.args(["--model", &args.model]);
+        let out = cwd.join(match &args.out {
+            Some(p) => p.clone(),
+            None => default_out(&name),
+        });
         for o in &args.options {
             cmd.args(["--option", o]);
         }
@@ -140,7 +165,15 @@ pub fn run(args: &Args) -> Result<ExitCode> {
         .with_context(|| format!("cannot start {}", py.display()))?;
     match status.code() {
         Some(0) => Ok(ExitCode::SUCCESS),
-        Some(2) => bail!("the design script refused the design (see its message above)"),
-        other => bail!("the design script failed (exit {other:?})"),
+        // A refusal, or an input it cannot use: the script said why, in one line.
+        Some(2) => Ok(ExitCode::from(2)),
+        Some(code) => bail!("the design script failed (exit status {code})"),
+        None => bail!("the design script was stopped by a signal ({status})"),
     }
+}
+
+/// Where `design` writes without `--out`: `out/design/<name>.json`, relative to the working
+/// directory (never the repository's `controller/model/`, unless `--out` says so).
+pub fn default_out(name: &str) -> PathBuf {
+    Path::new("out/design").join(format!("{name}.json"))
 }

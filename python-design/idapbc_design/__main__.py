@@ -1,11 +1,17 @@
-"""``python -m idapbc_design --model NAME --out <file>``: derive, check, then write the JSON
-and its design report (``<name>.design.md`` beside it).
+"""``python -m idapbc_design --model NAME | --module PATH --out <file>``: derive, check, then
+write the JSON and its design report (``<name>.design.md`` beside it).
 
-``--list`` prints the registered systems. ``--check <file>`` regenerates in memory and
-compares with ``<file>`` and its design report byte for byte (the drift test); it exits 1
-with a summary of what differs. ``--numeric`` solves every ODE and quadrature of the
-construction by its Chebyshev series instead of a closed form. A refused design exits 2,
-naming the check or the condition, its equation and the point.
+``--model NAME`` designs a shipped system (``--list`` prints them); ``--module PATH`` a system
+module anywhere on disk that imports ``idapbc_design`` (``loader.py``). ``--check <file>``
+regenerates in memory and compares with ``<file>`` and its design report byte for byte (the
+drift test); it exits 1 with a summary of what differs. ``--numeric`` solves every ODE and
+quadrature of the construction by its Chebyshev series instead of a closed form.
+
+Exit status: 0 on success; 2 with one line on standard error for a refused design
+(``idapbc_design: refused: …``, naming the check or the condition, its equation and the
+point) and for an input it cannot use (``idapbc_design: error: …``: an unknown system, a
+module that does not import or has no ``SYSTEM``, a bad ``--option``, an output it cannot
+write); 1 on drift.
 """
 
 from __future__ import annotations
@@ -13,15 +19,22 @@ from __future__ import annotations
 import argparse
 import difflib
 import json
+import os
 import sys
 import time
 from pathlib import Path
 
-from . import checks, core, export, report
+from . import checks, core, export, loader, report
 from .errors import DesignError
+from .export import ExportError
 from .series import SeriesError
 from .symbolic import SymbolicError
+from .system import System
 from .systems import REGISTRY
+
+
+class UsageError(Exception):
+    """An argument the design script cannot use: one line, exit 2."""
 
 
 def report_path(json_path: Path) -> Path:
@@ -29,14 +42,25 @@ def report_path(json_path: Path) -> Path:
     return json_path.with_name(json_path.stem + ".design.md")
 
 
-def generate(model: str, options: dict[str, str], points: int, numeric: bool = False,
-             json_name: str | None = None) -> tuple[str, str, list[checks.Report]]:
-    """Build, check (raising :class:`DesignError`), and serialise: (JSON, report, checks)."""
-    design = core.build(REGISTRY[model], numeric=numeric, **options)
+def shipped(model: str) -> System:
+    """The shipped system ``model``, or an :class:`UsageError` listing them."""
+    if model not in REGISTRY:
+        raise UsageError(f"no shipped system named {model!r}; the shipped systems are "
+                         f"{', '.join(sorted(REGISTRY))} (or give a system module's path)")
+    return REGISTRY[model]
+
+
+def generate(model: str | System, options: dict[str, str], points: int, numeric: bool = False,
+             json_name: str | None = None, source: Path | None = None,
+             command: str | None = None) -> tuple[str, str, list[checks.Report]]:
+    """Build, check (raising :class:`DesignError`), and serialise: (JSON, report, checks).
+    ``model`` is a shipped system's name or a :class:`System` (from ``source``, its module)."""
+    system = shipped(model) if isinstance(model, str) else model
+    design = core.build(system, numeric=numeric, **options)
     reports = checks.run_all(design, points=points)
-    doc = export.document(design)
+    doc = export.document(design, source)
     proofs = {f["name"]: f["identically_zero"] for f in doc["functions"] if "identically_zero" in f}
-    md = report.markdown(design, json_name or f"{model}.json", proofs)
+    md = report.markdown(design, json_name or f"{system.name}.json", proofs, command)
     return export.dumps(doc), md, reports
 
 
@@ -76,14 +100,45 @@ def parse_options(items: list[str]) -> dict[str, str]:
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or not key:
-            raise argparse.ArgumentTypeError(f"--option takes KEY=VALUE, got {item!r}")
+            raise UsageError(f"--option takes KEY=VALUE, got {item!r}")
         out[key] = value
     return out
 
 
+def writable(path: Path) -> None:
+    """An :class:`UsageError` now, before the design runs, if ``path`` cannot be written: it is
+    a directory, or its nearest existing parent is not a writable directory."""
+    if path.is_dir():
+        raise UsageError(f"cannot write {path}: it is a directory")
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise UsageError(f"cannot write {path}: {parent} is not a directory")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise UsageError(f"cannot write {path}: {parent} is not writable")
+
+
+def write(path: Path, text: str) -> str:
+    """Writes ``text`` to ``path`` unless it holds it already: ``written`` or ``unchanged``."""
+    try:
+        old = path.read_text(encoding="utf-8") if path.is_file() else None
+        if old == text:
+            return f"{path} unchanged"
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text, encoding="utf-8")
+    except OSError as e:
+        raise UsageError(f"cannot write {path}: {e.strerror or e}") from None
+    return f"{path} written"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m idapbc_design", description=__doc__.splitlines()[0])
-    ap.add_argument("--model", choices=sorted(REGISTRY), default="uips")
+    which = ap.add_mutually_exclusive_group()
+    which.add_argument("--model", default=None,
+                       help=f"a shipped system: {', '.join(sorted(REGISTRY))} (default uips)")
+    which.add_argument("--module", type=Path, default=None,
+                       help="a system module anywhere on disk that imports idapbc_design and binds SYSTEM")
     ap.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
                     help="a model option, e.g. convention=first-principles for uips (see --list)")
     ap.add_argument("--points", type=int, default=checks.DEFAULT_POINTS,
@@ -103,26 +158,38 @@ def main(argv: list[str] | None = None) -> int:
             opts = "".join(f"; option {k}: {', '.join(v)}" for k, v in system.options.items())
             print(f"{name}: {system.title} ({system.spec}{opts})")
         return 0
-    try:
-        options = parse_options(args.option)
-    except argparse.ArgumentTypeError as e:
-        ap.error(str(e))
     t0 = time.perf_counter()
     target = args.out if args.out is not None else args.check
+    source = where = None
     try:
-        text, md, reports = generate(args.model, options, args.points, args.numeric, target.name)
+        options = parse_options(args.option)
+        if args.out is not None:
+            writable(args.out)
+            writable(report_path(args.out))
+        if args.module is not None:
+            system = loader.load(args.module)
+            source, where = args.module, f"{args.module}: "
+            command = f"idapbc design {args.module.name}"
+        else:
+            system = shipped(args.model or "uips")
+            command = None
+        text, md, reports = generate(system, options, args.points, args.numeric, target.name, source, command)
+    except (UsageError, loader.ModuleError) as e:
+        print(f"idapbc_design: error: {e}", file=sys.stderr)
+        return 2
     except DesignError as e:
-        print(f"idapbc_design: refused: {e}", file=sys.stderr)
+        print(f"idapbc_design: refused: {where or ''}{e}", file=sys.stderr)
         return 2
-    except (ValueError, SeriesError, SymbolicError) as e:
-        print(f"idapbc_design: {e}", file=sys.stderr)
+    except (ValueError, SeriesError, SymbolicError, ExportError) as e:
+        print(f"idapbc_design: {where or ''}{loader.one_line(str(e))}", file=sys.stderr)
         return 2
-    if not args.quiet:
+    if not args.quiet and args.check is not None:
         print(md, file=sys.stderr)
         for r in reports:
             print(r.line(), file=sys.stderr)
     if args.check is not None:
-        regenerate = f"Regenerate with: python -m idapbc_design --model {args.model} --out {args.check}"
+        how = f"--module {args.module}" if args.module is not None else f"--model {system.name}"
+        regenerate = f"Regenerate with: python -m idapbc_design {how} --out {args.check}"
         for path, fresh in ((args.check, text), (report_path(args.check), md)):
             try:
                 committed = path.read_text(encoding="utf-8")
@@ -137,16 +204,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"idapbc_design: {args.check} and {report_path(args.check).name} are up to date "
               f"({time.perf_counter() - t0:.2f} s)", file=sys.stderr)
         return 0
-    states = []
-    for path, fresh in ((args.out, text), (report_path(args.out), md)):
-        old = path.read_text(encoding="utf-8") if path.exists() else None
-        if old != fresh:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(fresh, encoding="utf-8")
-            states.append(f"{path} written")
-        else:
-            states.append(f"{path} unchanged")
+    try:
+        states = [write(path, fresh) for path, fresh in ((args.out, text), (report_path(args.out), md))]
+    except UsageError as e:
+        print(f"idapbc_design: error: {e}", file=sys.stderr)
+        return 2
     if not args.quiet:
+        print(md, file=sys.stderr)
+        for r in reports:
+            print(r.line(), file=sys.stderr)
         print(f"idapbc_design: {'; '.join(states)} ({time.perf_counter() - t0:.2f} s)", file=sys.stderr)
     return 0
 

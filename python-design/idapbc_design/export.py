@@ -50,15 +50,24 @@ def casadi_op_names() -> dict[int, str]:
 
 def script_sha256(system_file: Path) -> str:
     """SHA-256 of the sources a model file comes from: the design core (every module outside
-    ``systems/``) and the system's own module, each as relative path NUL bytes NUL, sorted by
-    path. Other systems and the registry are left out, so adding a system changes no other
-    system's file."""
+    ``systems/``) and the system's own module, each as name NUL bytes NUL, sorted by name. A
+    file of the package is named by its path relative to the package (``core.py``,
+    ``systems/uips.py``); a module outside it (``idapbc design PATH/module.py``) by
+    ``module/<its file name>``, so that the hash does not depend on where the folder is. Other
+    systems and the registry are left out, so adding a system changes no other system's file;
+    files a module imports from beside it are not covered."""
     root = Path(__file__).resolve().parent
+    system_file = system_file.resolve()
+
+    def key(p: Path) -> str:
+        return p.relative_to(root).as_posix() if p.is_relative_to(root) else f"module/{p.name}"
+
     files = [p for p in root.rglob("*.py") if "systems" not in p.relative_to(root).parts]
-    files.append(system_file.resolve())
+    if system_file not in files:
+        files.append(system_file)
     h = hashlib.sha256()
-    for path in sorted(files, key=lambda p: p.relative_to(root).as_posix()):
-        h.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
+    for path in sorted(files, key=key):
+        h.update(key(path).encode() + b"\0" + path.read_bytes() + b"\0")
     return h.hexdigest()
 
 
@@ -153,9 +162,12 @@ def _parameter(p) -> dict:
     return d
 
 
-def document(design: Design) -> dict:
+def document(design: Design, source: Path | None = None) -> dict:
+    """The JSON document; ``source`` is the system's module file (default: the file that
+    defines its ``model``)."""
     ops = casadi_op_names()
     system = design.system
+    source = source if source is not None else Path(inspect.getsourcefile(system.model))
     return {
         "format": FORMAT,
         "version": VERSION,
@@ -166,7 +178,7 @@ def document(design: Design) -> dict:
             "name": "idapbc_design",
             "version": __version__,
             "casadi": ca.__version__,
-            "script_sha256": script_sha256(Path(inspect.getsourcefile(system.model))),
+            "script_sha256": script_sha256(source),
         },
         "inputs": [_input(i) for i in system.inputs],
         "parameters": [_parameter(p) for p in system.parameters],

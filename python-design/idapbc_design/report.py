@@ -18,10 +18,13 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
 
 
-def markdown(design: Design, json_name: str, identically_zero: dict[str, str]) -> str:
+def markdown(design: Design, json_name: str, identically_zero: dict[str, str],
+             command: str | None = None) -> str:
+    """The report; ``command`` is how it was written (default ``idapbc design --model NAME``)."""
     system, d = design.system, design.designed
+    command = command or f"idapbc design --model {system.name}"
     lines = [f"# `{system.name}`: the design, as the engine derived it", "",
-             f"Written by `idapbc design --model {system.name}` beside `{json_name}` (idapbc_design "
+             f"Written by `{command}` beside `{json_name}` (idapbc_design "
              f"{__version__}, casadi {ca.__version__}, sympy {sp.__version__}); the drift check keeps it equal "
              "to a fresh generation. The method: `docs/math/constructive.md`; the system: "
              f"`{system.spec}`.", ""]
