@@ -311,7 +311,7 @@ impl Ctx<'_> {
     fn call(&self, m: MathFn, args: &[TokenStream]) -> TokenStream {
         let ty = float_ty(self.float);
         match (self.math, m.std) {
-            (Math::Libm | Math::Kernels, _) => {
+            (Math::Libm | Math::Kernels, _) | (Math::Std, StdMath::Libm) => {
                 let f = self.libm_name(m.libm);
                 quote!(::libm::#f(#(#args),*))
             }
@@ -350,6 +350,9 @@ impl Ctx<'_> {
         let one = literal(1.0, self.float)?;
         let zero = literal(0.0, self.float)?;
         let bool01 = |cond: TokenStream| quote!(if #cond { #one } else { #zero });
+        if let Some(k) = crate::kernels::binary(op).filter(|_| self.kernels()) {
+            return Ok(crate::kernels::call2(k, a.clone(), b.clone()));
+        }
         Ok(match op.kind() {
             BinKind::Math(m) => self.call(m, &[a.clone(), b.clone()]),
             BinKind::Arith(x) => match x {

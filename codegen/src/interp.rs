@@ -43,6 +43,12 @@ pub fn apply_unary(op: UnOp, x: f64) -> f64 {
         UnOp::Floor => libm::floor(x),
         UnOp::Ceil => libm::ceil(x),
         UnOp::Not => bool_to_f64(x == 0.0),
+        UnOp::Asinh => libm::asinh(x),
+        UnOp::Acosh => libm::acosh(x),
+        UnOp::Atanh => libm::atanh(x),
+        UnOp::Log1p => libm::log1p(x),
+        UnOp::Expm1 => libm::expm1(x),
+        UnOp::Erf => libm::erf(x),
     }
 }
 
@@ -59,6 +65,7 @@ pub fn apply_binary(op: BinOp, a: f64, b: f64) -> f64 {
         BinOp::Fmax => libm::fmax(a, b),
         BinOp::Fmod => libm::fmod(a, b),
         BinOp::Copysign => libm::copysign(a, b),
+        BinOp::Hypot => libm::hypot(a, b),
         BinOp::Lt => bool_to_f64(a < b),
         BinOp::Le => bool_to_f64(a <= b),
         BinOp::Eq => bool_to_f64(a == b),
@@ -204,4 +211,40 @@ pub fn eval_program(
         .iter()
         .map(|o| o.nodes.iter().map(|id| vals[id.index()]).collect())
         .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{apply_binary, apply_unary};
+    use crate::ir::{BinOp, UnOp};
+
+    /// The ops of the extended vocabulary against values computed independently (mpmath, 30
+    /// digits, the f64 nearest), within 2 f64 ulps; and their domains' ends and outsides.
+    #[test]
+    fn the_extended_vocabulary_has_its_values() {
+        let near = |a: f64, b: f64| (a - b).abs() <= 2.0 * f64::EPSILON * b.abs();
+        for (op, x, want) in [
+            (UnOp::Asinh, 0.5, 0.481_211_825_059_603_47),
+            (UnOp::Asinh, -3.0, -1.818_446_459_232_066_8),
+            (UnOp::Acosh, 2.0, 1.316_957_896_924_816_8),
+            (UnOp::Atanh, 0.5, 0.549_306_144_334_054_9),
+            (UnOp::Log1p, 1e-10, 9.999_999_999_500_001e-11),
+            (UnOp::Expm1, 1e-10, 1.000_000_000_05e-10),
+            (UnOp::Expm1, -2.0, -0.864_664_716_763_387_3),
+            (UnOp::Erf, 0.5, 0.520_499_877_813_046_5),
+        ] {
+            let got = apply_unary(op, x);
+            assert!(near(got, want), "{op:?}({x}) = {got}, want {want}");
+        }
+        assert_eq!(apply_binary(BinOp::Hypot, 3.0, -4.0), 5.0);
+        assert_eq!(apply_binary(BinOp::Hypot, 1e300, 1e300), 1.414_213_562_373_095_2e300);
+        assert_eq!(apply_binary(BinOp::Hypot, f64::INFINITY, f64::NAN), f64::INFINITY);
+        assert_eq!(apply_unary(UnOp::Acosh, 1.0), 0.0);
+        assert_eq!(apply_unary(UnOp::Atanh, 1.0), f64::INFINITY);
+        assert_eq!(apply_unary(UnOp::Log1p, -1.0), f64::NEG_INFINITY);
+        assert_eq!(apply_unary(UnOp::Erf, 30.0), 1.0);
+        for (op, x) in [(UnOp::Acosh, 0.5), (UnOp::Atanh, 1.5), (UnOp::Log1p, -2.0)] {
+            assert!(apply_unary(op, x).is_nan(), "{op:?}({x})");
+        }
+    }
 }

@@ -131,12 +131,16 @@ pub enum StdMath {
     Method(&'static str),
     /// The `%` operator (C's `fmod`: `std` has no method of that name).
     Rem,
+    /// No stable `std` method (`erf`: `f64::erf` is unstable): `libm`'s function even with
+    /// `Math::Std`, so such code needs the `libm` crate.
+    Libm,
 }
 
 /// The op table: one row per op, from which the enums, `ALL`, `name`, `from_name`, `kind`
 /// and `is_call` all come. A row is `Variant = "json name", kind, "doc";` with `kind` either
 /// `arith` (an operator or a comparison, emitted inline) or `math("libm", std)` (a call;
-/// `std` is the name of the inherent method, or `rem` for the `%` operator).
+/// `std` is the name of the inherent method, `rem` for the `%` operator, or `libm` where `std`
+/// has no stable method).
 macro_rules! op_table {
     (
         $(#[$m:meta])*
@@ -218,6 +222,9 @@ macro_rules! op_table {
     (@std rem) => {
         StdMath::Rem
     };
+    (@std libm) => {
+        StdMath::Libm
+    };
     (@std $s:literal) => {
         StdMath::Method($s)
     };
@@ -247,6 +254,12 @@ op_table! {
         Floor = "floor", math("floor", "floor"), "⌊a⌋";
         Ceil = "ceil", math("ceil", "ceil"), "⌈a⌉";
         Not = "not", arith, "1 if a = 0, else 0";
+        Asinh = "asinh", math("asinh", "asinh"), "inverse hyperbolic sine";
+        Acosh = "acosh", math("acosh", "acosh"), "inverse hyperbolic cosine (a ≥ 1)";
+        Atanh = "atanh", math("atanh", "atanh"), "inverse hyperbolic tangent (|a| < 1)";
+        Log1p = "log1p", math("log1p", "ln_1p"), "ln(1 + a), accurate near a = 0 (a > −1)";
+        Expm1 = "expm1", math("expm1", "exp_m1"), "eᵃ − 1, accurate near a = 0";
+        Erf = "erf", math("erf", libm), "the error function";
     }
 }
 
@@ -271,6 +284,7 @@ op_table! {
         And = "and", arith, "1 if a ≠ 0 and b ≠ 0, else 0";
         Or = "or", arith, "1 if a ≠ 0 or b ≠ 0, else 0";
         IfElseZero = "if_else_zero", arith, "b if a ≠ 0, else 0";
+        Hypot = "hypot", math("hypot", "hypot"), "√(a² + b²), without overflow or underflow";
     }
 }
 
@@ -873,7 +887,7 @@ mod tests {
             assert_eq!(Op::from_name(op.name()), Some(Op::Binary(op)));
             assert!(names.insert(op.name()), "{} twice", op.name());
         }
-        assert_eq!((UnOp::ALL.len(), BinOp::ALL.len()), (21, 18));
+        assert_eq!((UnOp::ALL.len(), BinOp::ALL.len()), (27, 19));
         for leaf in ["const", "input", "param", "cosine", ""] {
             assert_eq!(Op::from_name(leaf), None);
         }
@@ -893,7 +907,7 @@ mod tests {
             un_calls,
             [
                 "sqrt", "exp", "log", "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh",
-                "tanh", "fabs", "floor", "ceil"
+                "tanh", "fabs", "floor", "ceil", "asinh", "acosh", "atanh", "log1p", "expm1", "erf"
             ]
         );
         let bin_calls: Vec<&str> = BinOp::ALL
@@ -903,7 +917,7 @@ mod tests {
             .collect();
         assert_eq!(
             bin_calls,
-            ["pow", "constpow", "atan2", "fmin", "fmax", "fmod", "copysign"]
+            ["pow", "constpow", "atan2", "fmin", "fmax", "fmod", "copysign", "hypot"]
         );
         let maths = UnOp::ALL
             .iter()
@@ -920,6 +934,7 @@ mod tests {
             match m.std {
                 StdMath::Method(s) => assert!(ident(s), "{m:?}"),
                 StdMath::Rem => assert_eq!(m.libm, "fmod"),
+                StdMath::Libm => assert_eq!(m.libm, "erf"),
             }
         }
     }

@@ -15,9 +15,12 @@
 //! | `sin`, `cos` alone | [`f32::sin`], [`f32::cos`] (the same bits as `sincos`) |
 //! | `log` | [`f32::log`] |
 //! | `atan` | [`f32::atan`] |
+//! | `log1p` | [`f32::log1p`] (from [`f32::log`]) |
+//! | `asinh`, `acosh`, `atanh` | [`f32::asinh`], [`f32::acosh`], [`f32::atanh`] (from `log`, `log1p`) |
+//! | `hypot` | [`f32::hypot`] (`libm`'s `hypotf` computes in `f64`) |
 //!
 //! Every other math op falls back to `libm` (its f32 function; `docs/kernels.md` says which of
-//! those are float-only). f64 code, and the hoisted values (computed in f64 once, in
+//! those are float-only). The kernels' square roots are `libm`'s `sqrtf` (float-only). f64 code, and the hoisted values (computed in f64 once, in
 //! `Model::new`), always use `libm`: [`Math::Kernels`](crate::Math::Kernels) on f64 is
 //! [`Math::Libm`](crate::Math::Libm).
 
@@ -28,7 +31,7 @@ use quote::{format_ident, quote};
 
 use crate::emit::{EmitOptions, Float, Math};
 use crate::error::Error;
-use crate::ir::{Node, UnOp};
+use crate::ir::{BinOp, Node, UnOp};
 use crate::Program;
 
 // The same lints as the module emitted into generated files (`module` below): the constants are
@@ -60,6 +63,18 @@ pub fn unary(op: UnOp) -> Option<&'static str> {
         UnOp::Cos => Some("cos"),
         UnOp::Log => Some("log"),
         UnOp::Atan => Some("atan"),
+        UnOp::Log1p => Some("log1p"),
+        UnOp::Asinh => Some("asinh"),
+        UnOp::Acosh => Some("acosh"),
+        UnOp::Atanh => Some("atanh"),
+        _ => None,
+    }
+}
+
+/// The kernel of a binary op, if there is one.
+pub fn binary(op: BinOp) -> Option<&'static str> {
+    match op {
+        BinOp::Hypot => Some("hypot"),
         _ => None,
     }
 }
@@ -72,6 +87,13 @@ pub(crate) fn call(name: &str, a: TokenStream) -> TokenStream {
     let m = format_ident!("{}", MODULE);
     let f = format_ident!("{}", name);
     quote!(#m::#f(#a))
+}
+
+/// The call `kernels::<name>(a, b)`.
+pub(crate) fn call2(name: &str, a: TokenStream, b: TokenStream) -> TokenStream {
+    let m = format_ident!("{}", MODULE);
+    let f = format_ident!("{}", name);
+    quote!(#m::#f(#a, #b))
 }
 
 /// The kernels the per-step functions of `program` call, as [`crate::emit`] emits them.
@@ -91,10 +113,18 @@ pub fn used(program: &Program, opts: &EmitOptions) -> BTreeSet<&'static str> {
             if !live.get(id.index()).copied().unwrap_or(false) {
                 continue;
             }
-            if let Node::Unary(op, _) = n {
-                if let Some(k) = unary(*op) {
-                    out.insert(if paired.contains(&id) { SINCOS } else { k });
+            match n {
+                Node::Unary(op, _) => {
+                    if let Some(k) = unary(*op) {
+                        out.insert(if paired.contains(&id) { SINCOS } else { k });
+                    }
                 }
+                Node::Binary(op, _, _) => {
+                    if let Some(k) = binary(*op) {
+                        out.insert(k);
+                    }
+                }
+                _ => {}
             }
         }
     }

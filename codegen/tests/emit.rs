@@ -517,6 +517,52 @@ fn kernels_replace_libm_for_their_ops_only() {
     assert_eq!("kernels".parse::<Math>(), Ok(Math::Kernels));
 }
 
+/// The ops of the extended vocabulary (asinh, acosh, atanh, log1p, expm1, erf, hypot): in f32
+/// with `Math::Kernels`, log1p, the inverse hyperbolic functions and hypot go to kernels (the
+/// module then holds `log1p` and `log` too, which they call) and expm1, erf to libm's
+/// float-only f32 functions; the kernels have no f64 in them; f64 code calls libm, and
+/// `Math::Std` the inherent methods, except erf (`f64::erf` is unstable), which stays libm's.
+#[test]
+fn the_extended_vocabulary_emits_kernels_libm_and_std() {
+    let k = gen(ALL_OPS.as_bytes(), Float::F32, Math::Kernels);
+    for call in [
+        "kernels::asinh(",
+        "kernels::acosh(",
+        "kernels::atanh(",
+        "kernels::log1p(",
+        "kernels::hypot(",
+        "::libm::expm1f(",
+        "::libm::erff(",
+    ] {
+        assert!(k.contains(call), "{call}");
+    }
+    for gone in ["asinhf(", "acoshf(", "atanhf(", "log1pf(", "hypotf("] {
+        assert!(!k.contains(&format!("::libm::{gone}")), "{gone} with kernels");
+    }
+    let module = k.split("mod kernels {").nth(1).expect("the kernels module");
+    for item in ["pub fn log1p(", "pub fn log(", "pub fn hypot(", "fn two_prod("] {
+        assert!(module.contains(item), "{item}");
+    }
+    assert!(!module.contains("f64"), "f64 in the f32 kernels");
+    let l = gen(ALL_OPS.as_bytes(), Float::F64, Math::Libm);
+    for call in ["asinh", "acosh", "atanh", "log1p", "expm1", "erf"] {
+        assert!(l.contains(&format!("::libm::{call}(x)")), "{call}");
+    }
+    assert!(l.contains("::libm::hypot(x, y)"));
+    let s = gen(ALL_OPS.as_bytes(), Float::F64, Math::Std);
+    for call in [
+        "f64::asinh(x)",
+        "f64::acosh(x)",
+        "f64::atanh(x)",
+        "f64::ln_1p(x)",
+        "f64::exp_m1(x)",
+        "f64::hypot(x, y)",
+        "::libm::erf(x)",
+    ] {
+        assert!(s.contains(call), "{call}");
+    }
+}
+
 /// The items of a generated file, by name.
 struct Items {
     file: syn::File,

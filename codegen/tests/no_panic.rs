@@ -135,6 +135,13 @@ const OPS: &[&str] = &[
     "and",
     "or",
     "if_else_zero",
+    "asinh",
+    "acosh",
+    "atanh",
+    "log1p",
+    "expm1",
+    "erf",
+    "hypot",
     "bogus",
 ];
 

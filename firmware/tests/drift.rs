@@ -77,9 +77,10 @@ fn checked_in_files_say_they_are_generated_f32_kernels() {
 }
 
 /// The f64 functions of `libm` that the emitter can call (its f32 twin is the name + `f`).
-const LIBM_F64: [&str; 22] = [
+const LIBM_F64: [&str; 29] = [
     "sqrt", "exp", "log", "sin", "cos", "sincos", "tan", "asin", "acos", "atan", "sinh", "cosh",
-    "tanh", "fabs", "floor", "ceil", "pow", "atan2", "fmin", "fmax", "fmod", "copysign",
+    "tanh", "fabs", "floor", "ceil", "pow", "atan2", "fmin", "fmax", "fmod", "copysign", "asinh",
+    "acosh", "atanh", "log1p", "expm1", "erf", "hypot",
 ];
 
 /// The `::libm::<name>(` calls in `src`.
@@ -111,8 +112,12 @@ fn per_step_code_calls_kernels_and_f32_libm_only() {
                 "{name}: ::libm::{f} (f64) in the per-step code"
             );
         }
-        // sin, cos, log and atan are the kernels', never libm's.
-        for f in ["sinf", "cosf", "sincosf", "logf", "atanf"] {
+        // sin, cos, log, atan, log1p, asinh, acosh, atanh and hypot are the kernels', never
+        // libm's.
+        for f in [
+            "sinf", "cosf", "sincosf", "logf", "atanf", "log1pf", "asinhf", "acoshf", "atanhf",
+            "hypotf",
+        ] {
             assert!(
                 !calls.contains(f),
                 "{name}: ::libm::{f} instead of a kernel"

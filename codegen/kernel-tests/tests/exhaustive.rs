@@ -221,3 +221,217 @@ fn sincos_outside_the_domain_is_finite_and_bounded() {
         assert!(s.is_nan() && c.is_nan() && k::sin(x).is_nan() && k::cos(x).is_nan());
     }
 }
+
+// The kernels of the extended vocabulary (`docs/kernels.md`): log1p and the inverse
+// hyperbolic functions, compositions of `log` and `log1p`, on every f32 of their domains; hypot
+// on a large sample of pairs (2^64 pairs cannot be swept); and libm's float-only `expm1f`
+// and `erff`, which f32 code calls for expm1 and erf, measured the same way. References:
+// glibc's f64 `log1p`, `expm1`, `hypot` (std's `ln_1p`, `exp_m1`, `hypot`) and libm's f64
+// `asinh`, `acosh`, `atanh` and `erf` (musl, within a few f64 ulps: far below half an f32 ulp).
+
+const LOG1P_ULP: f64 = 2.47;
+const ASINH_ULP: f64 = 2.96;
+const ACOSH_ULP: f64 = 3.13;
+const ATANH_ULP: f64 = 2.85;
+const HYPOT_ULP: f64 = 0.76;
+const EXPM1_ULP: f64 = 0.82;
+const ERF_ULP: f64 = 0.97;
+
+/// `f(−x) = −f(x)` bit for bit on every 61st negative finite f32 (the odd kernels compute on
+/// |x| and put the sign back last).
+fn odd_on_negatives(f: impl Fn(f32) -> f32) -> u64 {
+    let mut bad = 0u64;
+    let mut bits = 0x8000_0000u32;
+    while bits <= 0xff7f_ffff {
+        let x = f32::from_bits(bits);
+        let (a, b) = (f(x), f(-x));
+        if a.to_bits() != (b.to_bits() ^ 0x8000_0000) && !(a.is_nan() && b.is_nan()) {
+            bad += 1;
+        }
+        bits += 61;
+    }
+    bad
+}
+
+#[test]
+fn log1p_every_f32_above_minus_one() {
+    let t = Instant::now();
+    let mut w = Worst::default();
+    // (−1, −0] and [+0, MAX].
+    for (lo, hi) in [(0x8000_0000, 0xbf7f_ffff), (0, f32::MAX.to_bits())] {
+        let [r] = sweep::<1>(lo, hi, |x, w| {
+            w[0].add(x, k::log1p(x), f64::from(x).ln_1p());
+        });
+        w = w.merge(r);
+    }
+    report("log1p", &w, t.elapsed().as_secs_f64());
+    assert_eq!(w.bad, 0);
+    assert!(w.ulp <= LOG1P_ULP, "max {} ulp at {:e}", w.ulp, w.at);
+    assert_eq!(k::log1p(-1.0), f32::NEG_INFINITY);
+    assert_eq!(k::log1p(f32::INFINITY), f32::INFINITY);
+    assert_eq!(k::log1p(-0.0).to_bits(), (-0.0f32).to_bits());
+    for x in [-1.0 - f32::EPSILON, -2.0, f32::NEG_INFINITY, f32::NAN] {
+        assert!(k::log1p(x).is_nan(), "log1p({x})");
+    }
+}
+
+#[test]
+fn asinh_every_f32() {
+    let t = Instant::now();
+    let [w] = sweep::<1>(0, f32::MAX.to_bits(), |x, w| {
+        w[0].add(x, k::asinh(x), libm::asinh(f64::from(x)));
+    });
+    report("asinh", &w, t.elapsed().as_secs_f64());
+    assert_eq!(w.bad, 0);
+    assert!(w.ulp <= ASINH_ULP, "max {} ulp at {:e}", w.ulp, w.at);
+    assert_eq!(odd_on_negatives(k::asinh), 0, "asinh(-x) != -asinh(x)");
+    assert_eq!(k::asinh(f32::INFINITY), f32::INFINITY);
+    assert_eq!(k::asinh(f32::NEG_INFINITY), f32::NEG_INFINITY);
+    assert!(k::asinh(f32::NAN).is_nan());
+}
+
+#[test]
+fn acosh_every_f32_from_one() {
+    let t = Instant::now();
+    let [w] = sweep::<1>(1.0f32.to_bits(), f32::MAX.to_bits(), |x, w| {
+        w[0].add(x, k::acosh(x), libm::acosh(f64::from(x)));
+    });
+    report("acosh", &w, t.elapsed().as_secs_f64());
+    assert_eq!(w.bad, 0);
+    assert!(w.ulp <= ACOSH_ULP, "max {} ulp at {:e}", w.ulp, w.at);
+    assert_eq!(k::acosh(1.0).to_bits(), 0);
+    assert_eq!(k::acosh(f32::INFINITY), f32::INFINITY);
+    // Below 1 (every 61st f32 of both signs), −∞ and NaN: NaN.
+    let mut bits = 0u32;
+    let mut bad = 0u64;
+    while bits < 0xff80_0000 {
+        let x = f32::from_bits(bits);
+        if (x < 1.0 || x.is_nan()) && !k::acosh(x).is_nan() {
+            bad += 1;
+        }
+        bits += 61;
+    }
+    assert_eq!(bad, 0);
+    assert!(k::acosh(f32::NEG_INFINITY).is_nan() && k::acosh(f32::NAN).is_nan());
+}
+
+#[test]
+fn atanh_every_f32_below_one() {
+    let t = Instant::now();
+    let [w] = sweep::<1>(0, 1.0f32.to_bits() - 1, |x, w| {
+        w[0].add(x, k::atanh(x), libm::atanh(f64::from(x)));
+    });
+    report("atanh", &w, t.elapsed().as_secs_f64());
+    assert_eq!(w.bad, 0);
+    assert!(w.ulp <= ATANH_ULP, "max {} ulp at {:e}", w.ulp, w.at);
+    assert_eq!(odd_on_negatives(k::atanh), 0, "atanh(-x) != -atanh(x)");
+    assert_eq!(k::atanh(1.0), f32::INFINITY);
+    assert_eq!(k::atanh(-1.0), f32::NEG_INFINITY);
+    for x in [1.0 + f32::EPSILON, -2.0, 1e30, f32::INFINITY, f32::NAN] {
+        assert!(k::atanh(x).is_nan(), "atanh({x})");
+    }
+}
+
+/// splitmix64 (the workspace's generator, restated: this crate has no workspace dependency).
+fn splitmix(s: &mut u64) -> u64 {
+    *s = s.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    let mut z = *s;
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// hypot on 2^26 pairs of finite f32s whose exponents differ by at most 27 (where both
+/// matter), 2^24 pairs of any two finite f32s, and every f32 of [1, 2) against 1 and against
+/// itself; signs random. Plus symmetry and the IEEE values.
+#[test]
+fn hypot_on_a_sample_of_pairs() {
+    let t = Instant::now();
+    let mut w = Worst::default();
+    let mut asym = 0u64;
+    let mut seed = 0x1d4_a9bcu64;
+    let mut check = |x: f32, y: f32, w: &mut Worst| {
+        let h = k::hypot(x, y);
+        if h.to_bits() != k::hypot(y, x).to_bits() {
+            asym += 1;
+        }
+        w.add(x, h, f64::from(x).hypot(f64::from(y)));
+    };
+    for n in 0..(1u64 << 26) + (1 << 24) {
+        let r = splitmix(&mut seed);
+        let xb = (r as u32) % 0x7f80_0000;
+        let yb = if n < 1 << 26 {
+            let d = ((r >> 32) % 55) as i64 - 27;
+            let e = (i64::from(xb >> 23) + d).clamp(0, 254) as u32;
+            (e << 23) | ((r >> 40) as u32 & 0x007f_ffff)
+        } else {
+            ((r >> 32) as u32) % 0x7f80_0000
+        };
+        let (sx, sy) = (((r >> 62) & 1) as u32, ((r >> 63) & 1) as u32);
+        check(
+            f32::from_bits(xb | sx << 31),
+            f32::from_bits(yb | sy << 31),
+            &mut w,
+        );
+    }
+    let mut bits = 1.0f32.to_bits();
+    while bits < 2.0f32.to_bits() {
+        let x = f32::from_bits(bits);
+        check(x, 1.0, &mut w);
+        check(x, x, &mut w);
+        bits += 1;
+    }
+    report("hypot", &w, t.elapsed().as_secs_f64());
+    assert_eq!(w.bad, 0);
+    assert_eq!(asym, 0, "hypot(x, y) != hypot(y, x)");
+    assert!(w.ulp <= HYPOT_ULP, "max {} ulp at {:e}", w.ulp, w.at);
+    let (inf, nan) = (f32::INFINITY, f32::NAN);
+    for (x, y, want) in [
+        (3.0, 4.0, 5.0),
+        (0.0, -0.0, 0.0),
+        (-2.0, 0.0, 2.0),
+        (f32::MAX, f32::MAX, inf),
+        (f32::MAX, 1.0, f32::MAX),
+        (1e-45, 1e-45, 1e-45),
+        (inf, nan, inf),
+        (nan, -inf, inf),
+    ] {
+        assert_eq!(k::hypot(x, y), want, "hypot({x}, {y})");
+    }
+    assert!(k::hypot(nan, 1.0).is_nan() && k::hypot(0.0, nan).is_nan());
+}
+
+/// libm's `expm1f` (float-only), every f32 with |x| ≤ 128: beyond, it is −1 or +∞.
+#[test]
+fn libm_expm1f_every_f32_up_to_128() {
+    let t = Instant::now();
+    let mut w = Worst::default();
+    for (lo, hi) in both_signs(128.0) {
+        let [r] = sweep::<1>(lo, hi, |x, w| {
+            w[0].add(x, libm::expm1f(x), f64::from(x).exp_m1());
+        });
+        w = w.merge(r);
+    }
+    report("libm expm1f", &w, t.elapsed().as_secs_f64());
+    assert_eq!(w.bad, 0);
+    assert!(w.ulp <= EXPM1_ULP, "max {} ulp at {:e}", w.ulp, w.at);
+}
+
+/// libm's `erff` (float-only), every f32 with |x| ≤ 4: beyond, erf rounds to ±1.
+#[test]
+fn libm_erff_every_f32_up_to_4() {
+    let t = Instant::now();
+    let mut w = Worst::default();
+    for (lo, hi) in both_signs(4.0) {
+        let [r] = sweep::<1>(lo, hi, |x, w| {
+            w[0].add(x, libm::erff(x), libm::erf(f64::from(x)));
+        });
+        w = w.merge(r);
+    }
+    report("libm erff", &w, t.elapsed().as_secs_f64());
+    assert_eq!(w.bad, 0);
+    assert!(w.ulp <= ERF_ULP, "max {} ulp at {:e}", w.ulp, w.at);
+    for x in [4.0f32, 10.0, f32::MAX, f32::INFINITY] {
+        assert_eq!((libm::erff(x), libm::erff(-x)), (1.0, -1.0), "erff(±{x})");
+    }
+}

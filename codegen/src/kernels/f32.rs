@@ -265,3 +265,151 @@ pub fn atan(x: f32) -> f32 {
     let v = hi + ((p + lo) + t);
     f32::from_bits(v.to_bits() ^ sign)
 }
+
+/// ln(1 + x), accurate near 0 where `log(1.0 + x)` is not. Goldberg's composition of
+/// [`log`]: with u = 1 + x rounded, ln(1 + x) = ln(u) · x/(u − 1) (u − 1 is exact), which
+/// cancels the rounding of u to first order. x < 2^-24 or so (u = 1): x itself (ln(1 + x) =
+/// x − x²/2 + …, so x is within an ulp). IEEE values elsewhere: −∞ at −1, NaN below −1 and
+/// at NaN, +∞ at +∞.
+#[inline]
+pub fn log1p(x: f32) -> f32 {
+    let u = 1.0 + x;
+    if u == 1.0 {
+        return x;
+    }
+    if u == f32::INFINITY {
+        return u;
+    }
+    log(u) * (x / (u - 1.0))
+}
+
+/// f32 with the sign bit of `sign` (its other bits ignored) on the magnitude `a ≥ 0`.
+#[inline(always)]
+fn with_sign(a: f32, sign: u32) -> f32 {
+    f32::from_bits(a.to_bits() | (sign & 0x8000_0000))
+}
+
+/// The inverse hyperbolic sine, musl's composition over [`log`] and [`log1p`] on |x|, the
+/// sign put back last: |x| < 2^-12: x (asinh x = x − x³/6 + …); |x| < 2:
+/// log1p(|x| + x²/(√(x² + 1) + 1)); |x| < 2^12: log(2|x| + 1/(√(x² + 1) + |x|)); |x| < 2^126:
+/// log(2|x|); above: log(|x|) + ln 2 (with ln 2 in two parts). NaN gives NaN, ±∞ gives ±∞.
+#[inline]
+pub fn asinh(x: f32) -> f32 {
+    let sign = x.to_bits();
+    let a = f32::from_bits(sign & 0x7fff_ffff);
+    let v = if a < 2.44140625e-4 {
+        a
+    } else if a < 2.0 {
+        log1p(a + a * a / (::libm::sqrtf(a * a + 1.0) + 1.0))
+    } else if a < 4096.0 {
+        log(2.0 * a + 1.0 / (::libm::sqrtf(a * a + 1.0) + a))
+    } else if a < 8.507059e37 {
+        // 2^12 ≤ |x| < 2^126: log(2|x|), 2|x| exact (one rounding fewer than log + ln 2).
+        log(2.0 * a)
+    } else {
+        // Also NaN (log(NaN) is NaN) and +∞.
+        (log(a) + LN2_LO) + LN2_HI
+    };
+    with_sign(v, sign)
+}
+
+/// The inverse hyperbolic cosine, musl's composition over [`log`] and [`log1p`]: x < 2:
+/// log1p(t + √(t (t + 2))), t = x − 1 (exact); x < 2^12: log(2x − 1/(x + √(x² − 1)));
+/// x < 2^126: log(2x); above: log(x) + ln 2. NaN for x < 1 and for NaN; +∞ at +∞.
+#[inline]
+pub fn acosh(x: f32) -> f32 {
+    if !(x >= 1.0) {
+        return f32::NAN;
+    }
+    if x < 2.0 {
+        let t = x - 1.0;
+        log1p(t + ::libm::sqrtf(t * (t + 2.0)))
+    } else if x < 4096.0 {
+        log(2.0 * x - 1.0 / (x + ::libm::sqrtf(x * x - 1.0)))
+    } else if x < 8.507059e37 {
+        log(2.0 * x)
+    } else {
+        (log(x) + LN2_LO) + LN2_HI
+    }
+}
+
+/// The inverse hyperbolic tangent, musl's composition over [`log1p`] on |x|, the sign put
+/// back last: |x| < 2^-12: x (atanh x = x + x³/3 + …); |x| < ½: ½ log1p(2|x| + 2x²/(1 − |x|));
+/// else ½ log1p(2|x|/(1 − |x|)). ±∞ at ±1, NaN for |x| > 1 and for NaN.
+#[inline]
+pub fn atanh(x: f32) -> f32 {
+    let sign = x.to_bits();
+    let a = f32::from_bits(sign & 0x7fff_ffff);
+    let v = if a < 2.44140625e-4 {
+        a
+    } else if a < 0.5 {
+        let a2 = a + a;
+        0.5 * log1p(a2 + a2 * a / (1.0 - a))
+    } else {
+        // Also NaN, and |x| ≥ 1 (+∞ at 1, NaN above: log1p of a value below −1).
+        0.5 * log1p((a + a) / (1.0 - a))
+    };
+    with_sign(v, sign)
+}
+
+/// Dekker's split constant 2^12 + 1: `a = hi + lo` with 12-bit halves.
+const SPLIT: f32 = 4097.0;
+
+/// `a · b = p + e` exactly (Dekker's product without fma; no overflow for |a|, |b| < 2^100).
+#[inline(always)]
+fn two_prod(a: f32, b: f32) -> (f32, f32) {
+    let p = a * b;
+    let (ca, cb) = (SPLIT * a, SPLIT * b);
+    let (ah, bh) = (ca - (ca - a), cb - (cb - b));
+    let (al, bl) = (a - ah, b - bh);
+    (p, ((ah * bh - p) + ah * bl + al * bh) + al * bl)
+}
+
+/// 2^k for an integer −126 ≤ k ≤ 127 (exact, normal).
+#[inline(always)]
+fn pow2(k: i32) -> f32 {
+    f32::from_bits(((k + 127) as u32) << 23)
+}
+
+/// √(x² + y²) without overflow or underflow, symmetric in its arguments (bit for bit). The
+/// larger magnitude a is scaled by an exact power of two into [1, 2); then h = √(a² + b²) in
+/// f32 is corrected once by the exact residual (a² + b² − h²)/(2h), the squares split exactly
+/// by [`two_prod`]. When b < 2^-25 a, a itself (the correctly rounded value). IEEE 754 values
+/// elsewhere: +∞ if either is infinite (even with a NaN), else NaN if either is NaN.
+#[inline]
+pub fn hypot(x: f32, y: f32) -> f32 {
+    let (ix, iy) = (x.to_bits() & 0x7fff_ffff, y.to_bits() & 0x7fff_ffff);
+    let (ia, ib) = if ix >= iy { (ix, iy) } else { (iy, ix) };
+    if ia >= 0x7f80_0000 {
+        // ∞ beats NaN (IEEE 754 hypot).
+        return if ia == 0x7f80_0000 || ib == 0x7f80_0000 {
+            f32::INFINITY
+        } else {
+            f32::NAN
+        };
+    }
+    let (mut a, mut b) = (f32::from_bits(ia), f32::from_bits(ib));
+    if ib == 0 || (ia >> 23) - (ib >> 23) > 25 {
+        return a;
+    }
+    // Subnormal or tiny a: scale both by 2^100 first (exact).
+    let mut e = 0i32;
+    if ia < 0x0d80_0000 {
+        a *= pow2(100);
+        b *= pow2(100);
+        e = -100;
+    }
+    let ea = ((a.to_bits() >> 23) as i32) - 127;
+    let s = if ea > 126 { pow2(-126) * 0.5 } else { pow2(-ea) };
+    let (a, b) = (a * s, b * s);
+    let (pa, ea2) = two_prod(a, a);
+    let (pb, eb2) = two_prod(b, b);
+    let h = ::libm::sqrtf(pa + pb);
+    let (ph, eh) = two_prod(h, h);
+    // a² + b² − h², exactly up to the last additions (pa − ph is exact: Sterbenz).
+    let r = (((pa - ph) + pb) - eh) + (ea2 + eb2);
+    let h = h + r / (h + h);
+    // Undo the scaling in two exact steps (2^(ea + e) may be outside the normal range).
+    let k = ea + e;
+    h * pow2(k / 2) * pow2(k - k / 2)
+}
