@@ -38,6 +38,13 @@ fn main() {
             "cosh" => x.cosh(),
             "tanh" => x.tanh(),
             "abs" => x.abs(),
+            "asinh" => x.asinh(),
+            "acosh" => x.acosh(),
+            "atanh" => x.atanh(),
+            "log1p" => x.log1p(),
+            "expm1" => x.expm1(),
+            "erf" => x.erf(),
+            "hypot" => x.hypot(y()),
             other => panic!("unknown op {other}"),
         };
         writeln!(out, "{:?} {:?}", r.lo, r.hi).expect("stdout");

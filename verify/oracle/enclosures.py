@@ -6,7 +6,8 @@ multiples of π/2, the ends of a function's domain), asks the Rust enclosures
 operation, and checks that the exact range of the operation over the interval lies inside:
 + − × ÷ and the squares and integer powers exactly, with rationals (`fractions`); the
 elementary functions with mpmath at 200 bits, their extrema included (sin and cos at the
-multiples of π/2 inside the interval, cosh at 0). Also checks that a point's enclosure is
+multiples of π/2 inside the interval, cosh at 0, hypot at the smallest magnitudes), and the
+ends of their domains (acosh at 1, atanh at ±1, log1p at −1). Also checks that a point's enclosure is
 tight (a few ulps), so that an enclosure cannot pass by being the whole line.
 
 Run by scripts/test.sh. Prints `N passed, M failed` and exits 1 on a failure.
@@ -34,14 +35,14 @@ TINY = 5e-324
 MAXF = sys.float_info.max
 
 UNARY = ["sq", "inv", "sqrt", "exp", "log", "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh",
-         "tanh", "abs"]
-BINARY = ["add", "sub", "mul", "div", "pow"]
+         "tanh", "abs", "asinh", "acosh", "atanh", "log1p", "expm1", "erf"]
+BINARY = ["add", "sub", "mul", "div", "pow", "hypot"]
 
 
 def edges() -> list[float]:
     """Values where enclosures go wrong first."""
     e = [0.0, TINY, 2.2250738585072014e-308, 1e-300, 1e-20, 1e-8, 0.5, 1.0 - 2**-53, 1.0, 1.0 + 2**-52, 2.0,
-         3.0, 10.0, 700.0, 709.0, 710.0, 1e8, 1e15, 1e300, MAXF]
+         3.0, 5.9, 6.0, 10.0, 27.0, 700.0, 709.0, 710.0, 1e8, 1e15, 1e300, MAXF]
     for k in range(-6, 7):
         c = k * math.pi / 2
         e += [c, math.nextafter(c, math.inf), math.nextafter(c, -math.inf)]
@@ -107,6 +108,11 @@ def true_range(op: str, lo: float, hi: float, y=None):
         else:
             vals = [f(p, q) for p in xs for q in ys]
         return min(vals), max(vals)
+    if op == "hypot":
+        ylo, yhi = y
+        mig = lambda p, q: mpf(0) if p <= 0 <= q else min(abs(exact(p)), abs(exact(q)))  # noqa: E731
+        mag = lambda p, q: max(abs(exact(p)), abs(exact(q)))  # noqa: E731
+        return mpmath.hypot(mig(lo, hi), mig(ylo, yhi)), mpmath.hypot(mag(lo, hi), mag(ylo, yhi))
     if op == "pow":
         ylo, yhi = y
         if lo <= 0:
@@ -166,6 +172,25 @@ def true_range(op: str, lo: float, hi: float, y=None):
     if op == "cosh":
         vals = [mpmath.cosh(a), mpmath.cosh(b)]
         return (mpf(1) if lo <= 0 <= hi else min(vals)), max(vals)
+    if op == "asinh":
+        return mpmath.asinh(a), mpmath.asinh(b)
+    if op == "acosh":
+        if hi < 1:
+            return None
+        return mpmath.acosh(max(a, 1)), mpmath.acosh(b)
+    if op == "atanh":
+        if hi < -1 or lo > 1:
+            return None
+        a, b = max(a, -1), min(b, 1)
+        return (-mpmath.inf if a == -1 else mpmath.atanh(a)), (mpmath.inf if b == 1 else mpmath.atanh(b))
+    if op == "log1p":
+        if hi <= -1:
+            return None
+        return (mpmath.log1p(a) if lo > -1 else -mpmath.inf), mpmath.log1p(b)
+    if op == "expm1":
+        return mpmath.expm1(a), mpmath.expm1(b)
+    if op == "erf":
+        return mpmath.erf(a), mpmath.erf(b)
     raise ValueError(op)
 
 

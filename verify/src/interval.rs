@@ -408,6 +408,84 @@ impl Interval {
         self.increasing(libm::tanh, Some((0.0, 0.0)), Interval::new(-1.0, 1.0))
     }
 
+    /// `asinh x`.
+    pub fn asinh(self) -> Interval {
+        self.increasing(libm::asinh, Some((0.0, 0.0)), Interval::ENTIRE)
+    }
+
+    /// `acosh x` over `x ∩ [1, ∞)` (≥ 0).
+    pub fn acosh(self) -> Interval {
+        let Some(x) = self.intersect(Interval::new(1.0, f64::INFINITY)) else {
+            return Interval::ENTIRE;
+        };
+        x.increasing(
+            libm::acosh,
+            Some((1.0, 0.0)),
+            Interval::new(0.0, f64::INFINITY),
+        )
+    }
+
+    /// `atanh x` over `x ∩ [−1, 1]` (±∞ at ±1).
+    pub fn atanh(self) -> Interval {
+        let Some(x) = self.intersect(Interval::new(-1.0, 1.0)) else {
+            return Interval::ENTIRE;
+        };
+        x.increasing(libm::atanh, Some((0.0, 0.0)), Interval::ENTIRE)
+    }
+
+    /// `ln(1 + x)` over the part of `x` that is > −1 (−∞ at −1).
+    pub fn log1p(self) -> Interval {
+        if self.hi <= -1.0 {
+            return Interval::ENTIRE;
+        }
+        let lo = if self.lo <= -1.0 {
+            f64::NEG_INFINITY
+        } else {
+            widen_down(libm::log1p, self.lo, Some((0.0, 0.0)))
+        };
+        Interval::new(lo, widen_up(libm::log1p, self.hi, Some((0.0, 0.0))))
+    }
+
+    /// `eˣ − 1` (> −1).
+    pub fn expm1(self) -> Interval {
+        self.increasing(
+            libm::expm1,
+            Some((0.0, 0.0)),
+            Interval::new(-1.0, f64::INFINITY),
+        )
+    }
+
+    /// `erf x` (in [−1, 1]).
+    pub fn erf(self) -> Interval {
+        self.increasing(libm::erf, Some((0.0, 0.0)), Interval::new(-1.0, 1.0))
+    }
+
+    /// `√(x² + y²)`: increasing in |x| and |y|, so its range is from the smallest magnitudes
+    /// to the largest.
+    pub fn hypot(self, y: Interval) -> Interval {
+        let h = |a: f64, b: f64| libm::hypot(a, b);
+        let (mx, my) = (self.mig(), y.mig());
+        let lo = if mx == 0.0 && my == 0.0 {
+            0.0
+        } else {
+            let v = h(mx, my);
+            if v.is_nan() {
+                0.0
+            } else {
+                down_n(v, ULPS).max(0.0)
+            }
+        };
+        let v = h(self.mag(), y.mag());
+        let hi = if v.is_nan() {
+            f64::INFINITY
+        } else if self.mag() == 0.0 && y.mag() == 0.0 {
+            0.0
+        } else {
+            up_n(v, ULPS)
+        };
+        Interval::new(lo, hi)
+    }
+
     /// `xⁿ` for an integer `n` (`x` must exclude 0 when `n < 0`; else [`Interval::ENTIRE`]).
     pub fn powi(self, n: i32) -> Interval {
         if n == 0 {
@@ -687,6 +765,63 @@ mod tests {
         assert_eq!(Interval::point(0.0).sin(), Interval::ZERO);
         assert_eq!(Interval::point(0.0).cos(), Interval::ONE);
         assert_eq!(Interval::new(0.0, 10.0).sin(), Interval::new(-1.0, 1.0));
+    }
+
+    #[test]
+    fn the_inverse_hyperbolic_log1p_expm1_erf_and_hypot_enclose_their_values() {
+        // Points and intervals against values computed independently (mpmath at 30 digits,
+        // the f64 nearest): each must lie inside, and the enclosure of a point be tight.
+        let cases: [(&str, f64, f64); 8] = [
+            ("asinh", 0.5, 0.481_211_825_059_603_47),
+            ("asinh", -3.0, -1.818_446_459_232_066_8),
+            ("acosh", 2.0, 1.316_957_896_924_816_8),
+            ("atanh", 0.5, 0.549_306_144_334_054_9),
+            ("log1p", 1e-10, 9.999_999_999_500_001e-11),
+            ("expm1", 1e-10, 1.000_000_000_05e-10),
+            ("expm1", -2.0, -0.864_664_716_763_387_3),
+            ("erf", 0.5, 0.520_499_877_813_046_5),
+        ];
+        for (op, x, want) in cases {
+            let p = Interval::point(x);
+            let e = match op {
+                "asinh" => p.asinh(),
+                "acosh" => p.acosh(),
+                "atanh" => p.atanh(),
+                "log1p" => p.log1p(),
+                "expm1" => p.expm1(),
+                _ => p.erf(),
+            };
+            assert!(e.contains(want), "{op}({x}) = {want} not in {e:?}");
+            assert!(e.hi - e.lo <= 16.0 * f64::EPSILON * want.abs(), "{op}({x}): {e:?}");
+        }
+        // Exact values stay exact; the domains' ends and outsides.
+        assert_eq!(Interval::point(0.0).asinh(), Interval::ZERO);
+        assert_eq!(Interval::point(1.0).acosh(), Interval::ZERO);
+        assert_eq!(Interval::point(0.0).log1p(), Interval::ZERO);
+        assert_eq!(Interval::point(0.0).expm1(), Interval::ZERO);
+        assert_eq!(Interval::point(0.0).erf(), Interval::ZERO);
+        assert_eq!(Interval::new(-3.0, 0.5).acosh(), Interval::ENTIRE);
+        assert_eq!(Interval::new(1.5, 2.0).atanh(), Interval::ENTIRE);
+        assert_eq!(Interval::new(-3.0, -1.0).log1p(), Interval::ENTIRE);
+        assert_eq!(Interval::new(-2.0, 0.0).log1p().lo, f64::NEG_INFINITY);
+        assert_eq!(Interval::new(0.5, 1.0).atanh().hi, f64::INFINITY);
+        // Over intervals: the ends' values (the functions are increasing), clamped.
+        let a = Interval::new(-1.0, 2.0);
+        let s = a.asinh();
+        assert!(s.lo <= libm::asinh(-1.0) && s.hi >= libm::asinh(2.0));
+        let e = Interval::new(-800.0, 1.0).expm1();
+        assert!(e.lo >= -1.0 && e.hi >= libm::expm1(1.0));
+        let r = Interval::new(-40.0, 40.0).erf();
+        assert_eq!((r.lo, r.hi), (-1.0, 1.0));
+        // hypot: from the smallest magnitudes to the largest; exact 0 at the origin.
+        let h = Interval::new(-3.0, 1.0).hypot(Interval::new(2.0, 4.0));
+        assert!(h.lo <= 2.0 && h.lo > 1.99 && h.hi >= 5.0 && h.hi < 5.01, "{h:?}");
+        assert_eq!(Interval::ZERO.hypot(Interval::ZERO), Interval::ZERO);
+        let h = Interval::new(-1.0, 1.0).hypot(Interval::new(-1.0, 1.0));
+        assert_eq!(h.lo, 0.0);
+        assert!(h.hi >= core::f64::consts::SQRT_2);
+        let big = Interval::point(f64::MAX).hypot(Interval::point(f64::MAX));
+        assert_eq!(big.hi, f64::INFINITY);
     }
 
     #[test]

@@ -17,6 +17,12 @@ use crate::error::VerifyError;
 use crate::interval::{may_contain_tan_pole, Interval, PI_IV};
 use crate::jet::{taylor, Jet};
 
+/// 2/√π (the derivative of erf at 0) enclosed: the f64 nearest, one ulp either side.
+const TWO_OVER_SQRT_PI: Interval = Interval {
+    lo: 1.128_379_167_095_512_3,
+    hi: 1.128_379_167_095_512_8,
+};
+
 /// One node's enclosure over a box.
 #[derive(Clone, Copy, Debug)]
 pub struct Slot<const N: usize> {
@@ -242,6 +248,9 @@ pub fn surely_undefined_unary(op: UnOp, a: Interval) -> bool {
         UnOp::Log => a.hi <= 0.0,
         UnOp::Sqrt => a.hi < 0.0,
         UnOp::Asin | UnOp::Acos => a.lo > 1.0 || a.hi < -1.0,
+        UnOp::Acosh => a.hi < 1.0,
+        UnOp::Atanh => a.lo >= 1.0 || a.hi <= -1.0,
+        UnOp::Log1p => a.hi <= -1.0,
         _ => false,
     }
 }
@@ -381,6 +390,42 @@ fn unary<const N: usize>(op: UnOp, a: &Slot<N>) -> Slot<N> {
                 rough(Interval::new(l, h), true)
             }
         }
+        UnOp::Asinh => {
+            // 1/√(1 + x²), and its derivative −x/(1 + x²)^{3/2}.
+            let r = Interval::ONE.add(x.sq()).sqrt().inv();
+            with(u.chain(x.asinh(), r, x.mul(r.sq().mul(r)).neg()), true, sm)
+        }
+        UnOp::Acosh => {
+            // Defined for x ≥ 1, smooth for x > 1: 1/√(x² − 1), with x² − 1 as (x − 1)(x + 1).
+            let ok = x.lo >= 1.0;
+            let f0 = x.acosh();
+            if x.lo > 1.0 {
+                let r = x.sub(Interval::ONE).mul(x.add(Interval::ONE)).sqrt().inv();
+                with(u.chain(f0, r, x.mul(r.sq().mul(r)).neg()), ok, sm)
+            } else {
+                rough(f0, ok)
+            }
+        }
+        UnOp::Atanh => {
+            // Defined (finite) for |x| < 1: 1/(1 − x²) as 1/((1 − x)(1 + x)), then 2x/(1 − x²)².
+            let ok = x.lo > -1.0 && x.hi < 1.0;
+            let f1 = Interval::ONE.sub(x).mul(Interval::ONE.add(x)).inv();
+            with(u.chain(x.atanh(), f1, x.mul(f1.sq()).twice()), ok, sm)
+        }
+        UnOp::Log1p => {
+            let ok = x.lo > -1.0;
+            let f1 = Interval::ONE.add(x).inv();
+            with(u.chain(x.log1p(), f1, f1.sq().neg()), ok, sm)
+        }
+        UnOp::Expm1 => {
+            let e = x.exp();
+            with(u.chain(x.expm1(), e, e), true, sm)
+        }
+        UnOp::Erf => {
+            // (2/√π) e^{−x²}, then −2x times that.
+            let f1 = TWO_OVER_SQRT_PI.mul(x.sq().neg().exp());
+            with(u.chain(x.erf(), f1, x.mul(f1).twice().neg()), true, sm)
+        }
         UnOp::Not => truth(x).map_or(rough(Interval::new(0.0, 1.0), true), |t| {
             with(
                 Jet::flat(if t { Interval::ZERO } else { Interval::ONE }),
@@ -501,6 +546,19 @@ fn binary<const N: usize>(op: BinOp, a: &Slot<N>, b: &Slot<N>, exponent: Option<
             } else {
                 // y < 0 with x across 0: the branch cut.
                 rough(Interval::new(-PI_IV.hi, PI_IV.hi), true)
+            }
+        }
+        BinOp::Hypot => {
+            let v = x.hypot(y);
+            if x.contains_zero() && y.contains_zero() {
+                // Not differentiable at the origin.
+                rough(v, true)
+            } else {
+                // √(a² + b²) as a jet, its value the tighter enclosure of `Interval::hypot`.
+                let s = unary(UnOp::Sqrt, &with(u.sq().add(&w.sq()), true, sm));
+                let mut j = s.j;
+                j.v = v.intersect(j.v).unwrap_or(v);
+                with(j, true, s.smooth)
             }
         }
         BinOp::Fmin | BinOp::Fmax => {

@@ -150,3 +150,69 @@ fn every_function_of_every_shipped_model_is_enclosed_on_random_boxes() {
     }
     assert!(checked > 10_000, "{checked} values checked");
 }
+
+/// A hand-made model of every op of the extended vocabulary: x in [−0.9, 0.9], y in [0.5, 3];
+/// its outputs asinh x, acosh(1 + y), atanh x, log1p x, expm1 x, erf x, hypot(x, y) and
+/// asinh(x y) + hypot(x, y)² (a V_d-like composition).
+const VOCAB: &str = r#"{
+  "format": "idapbc-graph", "version": 2, "model": "vocab", "options": {},
+  "spec": "verify/tests/tape.rs (hand-written)",
+  "generator": {"name": "hand", "version": "0.0.0", "casadi": "none",
+    "script_sha256": "0000000000000000000000000000000000000000000000000000000000000000"},
+  "inputs": [
+    {"name": "x", "unit": "1", "doc": "x", "domain": [-0.9, 0.9]},
+    {"name": "y", "unit": "1", "doc": "y", "domain": [0.5, 3.0]}
+  ],
+  "parameters": [{"name": "k", "unit": "1", "doc": "k", "default": 1.0, "kind": "gain"}],
+  "functions": [{
+    "name": "vocab", "doc": "the extended vocabulary", "equation": "(none)", "role": "check",
+    "inputs": ["x", "y"],
+    "outputs": [{"name": "f", "shape": [8, 1], "nodes": [3, 5, 6, 7, 8, 9, 10, 15]}],
+    "nodes": [
+      {"op": "input", "name": "x"},
+      {"op": "input", "name": "y"},
+      {"op": "param", "name": "k"},
+      {"op": "asinh", "args": [0]},
+      {"op": "add", "args": [2, 1]},
+      {"op": "acosh", "args": [4]},
+      {"op": "atanh", "args": [0]},
+      {"op": "log1p", "args": [0]},
+      {"op": "expm1", "args": [0]},
+      {"op": "erf", "args": [0]},
+      {"op": "hypot", "args": [0, 1]},
+      {"op": "mul", "args": [0, 1]},
+      {"op": "asinh", "args": [11]},
+      {"op": "sq", "args": [10]},
+      {"op": "mul", "args": [2, 13]},
+      {"op": "add", "args": [12, 14]}
+    ]
+  }]
+}"#;
+
+#[test]
+fn the_extended_vocabulary_is_enclosed_and_its_domains_are_checked() {
+    let m = idapbc_codegen::parse(VOCAB.as_bytes()).unwrap();
+    let f = &m.functions[0];
+    let mut rng = Rng(11);
+    let mut checked = 0;
+    for _ in 0..20 {
+        checked += check_function::<2>("vocab", &m, f, &mut rng);
+    }
+    assert!(checked > 10_000, "{checked} values checked");
+    // Outside the domains: acosh(1 + y) for y < 0, atanh and log1p for x ≤ −1, hypot at the
+    // origin (defined, not smooth).
+    let t = Tape::new(&m, f, &[1.0]).unwrap();
+    let mut s = Vec::<Slot<2>>::new();
+    t.eval::<2>(&[Interval::new(-1.5, -1.0), Interval::new(-0.5, 0.5)], &mut s);
+    let out = |s: &[Slot<2>], k: usize| s[f.outputs[0].nodes[k].index()];
+    assert!(out(&s, 0).ok, "asinh is defined everywhere");
+    assert!(!out(&s, 1).ok, "acosh(1 + y) with 1 + y < 1");
+    assert!(!out(&s, 2).ok && !out(&s, 3).ok, "atanh, log1p at x ≤ −1");
+    assert!(out(&s, 4).ok && out(&s, 5).ok && out(&s, 6).ok);
+    t.eval::<2>(&[Interval::new(-0.1, 0.1), Interval::new(-0.1, 0.1)], &mut s);
+    let h = out(&s, 6);
+    assert!(h.ok && !h.smooth && h.j.v.lo == 0.0 && h.j.v.hi >= 0.1414);
+    t.eval::<2>(&[Interval::new(0.2, 0.3), Interval::new(0.0, 0.0)], &mut s);
+    assert!(out(&s, 1).ok && !out(&s, 1).smooth, "acosh at 1: defined, not smooth");
+    assert!(out(&s, 6).ok && out(&s, 6).smooth, "hypot away from the origin");
+}
