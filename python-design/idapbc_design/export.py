@@ -25,9 +25,10 @@ VERSION = 2
 # The format's vocabulary: op name -> arity (docs/graph-format.md, "Nodes").
 UNARY = (
     "neg sq twice inv sqrt exp log sin cos tan asin acos atan sinh cosh tanh fabs sign floor ceil not"
+    " asinh acosh atanh log1p expm1 erf"
 ).split()
 BINARY = (
-    "add sub mul div pow constpow atan2 fmin fmax fmod copysign lt le eq ne and or if_else_zero"
+    "add sub mul div pow constpow atan2 fmin fmax fmod copysign lt le eq ne and or if_else_zero hypot"
 ).split()
 ARITY = {**{o: 1 for o in UNARY}, **{o: 2 for o in BINARY}}
 

@@ -78,3 +78,45 @@ def test_unknown_option_is_refused_by_name():
     run = subprocess.run(cmd("uips") + ["--option", "convention=sideways", "--out", "/dev/null"], cwd=CWD,
                          capture_output=True, text=True)
     assert run.returncode == 2 and "unknown option convention=sideways" in run.stderr
+
+
+def test_a_potential_with_the_extended_vocabulary_exports_and_evaluates_the_same():
+    """A V_d-like expression in asinh (and acosh, atanh, log1p, expm1, erf, hypot) exports to
+    nodes of those names, and the exported graph, evaluated node by node with Python's math,
+    equals CasADi's own evaluation."""
+    from types import SimpleNamespace
+
+    import casadi as ca
+
+    from idapbc_design.core import Fn
+
+    q, k = ca.SX.sym("q"), ca.SX.sym("k")
+    v_d = (k * ca.asinh(q * k) ** 2 + ca.acosh(1 + q * q) + ca.atanh(q / 2) + ca.log1p(q * q)
+           + ca.expm1(-q) * ca.erf(q) + ca.hypot(q, k))
+    design = SimpleNamespace(s={"q": q, "k": k}, system=SimpleNamespace(parameters=[SimpleNamespace(name="k")]),
+                             units={}, frozen=False)
+    fn = Fn(name="V_d", doc="a potential", equation="(none)", role="model", inputs=("q",),
+            outputs=[("V_d", v_d)])
+    g = export.function_graph(fn, design, export.casadi_op_names())
+    ops = {n["op"] for n in g["nodes"]}
+    assert {"asinh", "acosh", "atanh", "log1p", "expm1", "erf", "hypot"} <= ops
+    assert ops <= set(export.ARITY) | {"input", "param", "const"}
+    import math
+
+    py = {"asinh": math.asinh, "acosh": math.acosh, "atanh": math.atanh, "log1p": math.log1p,
+          "expm1": math.expm1, "erf": math.erf, "hypot": math.hypot, "sq": lambda a: a * a,
+          "add": lambda a, b: a + b, "sub": lambda a, b: a - b, "mul": lambda a, b: a * b,
+          "div": lambda a, b: a / b, "neg": lambda a: -a, "twice": lambda a: 2 * a}
+    for qv, kv in [(0.3, 1.5), (-0.7, 0.2), (1.1, 2.0)]:
+        vals = []
+        for n in g["nodes"]:
+            if n["op"] == "input":
+                vals.append(qv)
+            elif n["op"] == "param":
+                vals.append(kv)
+            elif n["op"] == "const":
+                vals.append(n["value"])
+            else:
+                vals.append(py[n["op"]](*[vals[a] for a in n["args"]]))
+        want = float(ca.Function("f", [q, k], [v_d])(qv, kv))
+        assert math.isclose(vals[g["outputs"][0]["nodes"][0]], want, rel_tol=1e-13), (qv, kv)
