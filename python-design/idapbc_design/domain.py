@@ -152,13 +152,14 @@ def _apply(name: str, a: list[ca.SX]) -> ca.SX:
              "SQRT": ca.sqrt, "EXP": ca.exp, "LOG": ca.log, "SIN": ca.sin, "COS": ca.cos, "TAN": ca.tan,
              "ASIN": ca.asin, "ACOS": ca.acos, "ATAN": ca.atan, "SINH": ca.sinh, "COSH": ca.cosh,
              "TANH": ca.tanh, "FABS": ca.fabs, "SIGN": ca.sign, "FLOOR": ca.floor, "CEIL": ca.ceil,
-             "NOT": ca.logic_not, "ASSIGN": lambda x: x}
+             "NOT": ca.logic_not, "ASSIGN": lambda x: x, "ASINH": ca.asinh, "ACOSH": ca.acosh,
+             "ATANH": ca.atanh, "LOG1P": ca.log1p, "EXPM1": ca.expm1, "ERF": ca.erf}
     binary = {"ADD": lambda x, y: x + y, "SUB": lambda x, y: x - y, "MUL": lambda x, y: x * y,
               "DIV": lambda x, y: x / y, "POW": lambda x, y: x**y, "CONSTPOW": lambda x, y: x**y,
               "ATAN2": ca.atan2, "FMIN": ca.fmin, "FMAX": ca.fmax, "FMOD": ca.fmod, "COPYSIGN": ca.copysign,
               "LT": lambda x, y: x < y, "LE": lambda x, y: x <= y, "EQ": lambda x, y: x == y,
               "NE": lambda x, y: x != y, "AND": ca.logic_and, "OR": ca.logic_or,
-              "IF_ELSE_ZERO": lambda x, y: ca.if_else(x, y, 0)}
+              "IF_ELSE_ZERO": lambda x, y: ca.if_else(x, y, 0), "HYPOT": ca.hypot}
     if name in unary:
         return unary[name](a[0])
     return binary[name](a[0], a[1])

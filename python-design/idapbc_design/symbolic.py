@@ -25,12 +25,13 @@ _UNARY: dict[str, Callable[[sp.Expr], sp.Expr]] = {
     "NEG": lambda a: -a, "SQ": lambda a: a**2, "TWICE": lambda a: 2 * a, "INV": lambda a: 1 / a,
     "SQRT": sp.sqrt, "EXP": sp.exp, "LOG": sp.log, "SIN": sp.sin, "COS": sp.cos, "TAN": sp.tan,
     "ASIN": sp.asin, "ACOS": sp.acos, "ATAN": sp.atan, "SINH": sp.sinh, "COSH": sp.cosh, "TANH": sp.tanh,
-    "FABS": sp.Abs, "SIGN": sp.sign,
+    "FABS": sp.Abs, "SIGN": sp.sign, "ASINH": sp.asinh, "ACOSH": sp.acosh, "ATANH": sp.atanh,
+    "LOG1P": lambda a: sp.log(1 + a), "EXPM1": lambda a: sp.exp(a) - 1, "ERF": sp.erf,
 }
 _BINARY: dict[str, Callable[[sp.Expr, sp.Expr], sp.Expr]] = {
     "ADD": lambda a, b: a + b, "SUB": lambda a, b: a - b, "MUL": lambda a, b: a * b,
     "DIV": lambda a, b: a / b, "POW": lambda a, b: a**b, "CONSTPOW": lambda a, b: a**b,
-    "ATAN2": sp.atan2,
+    "ATAN2": sp.atan2, "HYPOT": lambda a, b: sp.sqrt(a**2 + b**2),
 }
 
 
@@ -40,7 +41,8 @@ _SX_OPS: dict[str, Callable] = {
     "ASIN": ca.asin, "ACOS": ca.acos, "ATAN": ca.atan, "SINH": ca.sinh, "COSH": ca.cosh, "TANH": ca.tanh,
     "FABS": ca.fabs, "SIGN": ca.sign, "ADD": lambda a, b: a + b, "SUB": lambda a, b: a - b,
     "MUL": lambda a, b: a * b, "DIV": lambda a, b: a / b, "POW": lambda a, b: a**b,
-    "CONSTPOW": lambda a, b: a**b, "ATAN2": ca.atan2,
+    "CONSTPOW": lambda a, b: a**b, "ATAN2": ca.atan2, "ASINH": ca.asinh, "ACOSH": ca.acosh,
+    "ATANH": ca.atanh, "LOG1P": ca.log1p, "EXPM1": ca.expm1, "ERF": ca.erf, "HYPOT": ca.hypot,
 }
 
 
@@ -263,7 +265,8 @@ def to_casadi(expr, symbols: Mapping[str, ca.SX], state: frozenset[str] = frozen
 _FUNCTIONS = {
     sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.log: ca.log, sp.exp: ca.exp, sp.atan: ca.atan,
     sp.asin: ca.asin, sp.acos: ca.acos, sp.Abs: ca.fabs, sp.sinh: ca.sinh, sp.cosh: ca.cosh, sp.tanh: ca.tanh,
-    sp.atan2: ca.atan2, sp.sec: lambda a: 1 / ca.cos(a), sp.csc: lambda a: 1 / ca.sin(a),
+    sp.atan2: ca.atan2, sp.asinh: ca.asinh, sp.acosh: ca.acosh, sp.atanh: ca.atanh, sp.erf: ca.erf,
+    sp.sec: lambda a: 1 / ca.cos(a), sp.csc: lambda a: 1 / ca.sin(a),
     sp.cot: lambda a: 1 / ca.tan(a),
 }
 

@@ -120,3 +120,27 @@ def test_a_potential_with_the_extended_vocabulary_exports_and_evaluates_the_same
                 vals.append(py[n["op"]](*[vals[a] for a in n["args"]]))
         want = float(ca.Function("f", [q, k], [v_d])(qv, kv))
         assert math.isclose(vals[g["outputs"][0]["nodes"][0]], want, rel_tol=1e-13), (qv, kv)
+
+
+def test_the_extended_vocabulary_goes_to_sympy_and_back():
+    """The symbolic engine reads the new ops (so a residual in them can be proved zero) and
+    writes them back as SX of the same value."""
+    import math
+
+    import casadi as ca
+    import sympy as sp
+
+    from idapbc_design import symbolic
+
+    q = ca.SX.sym("q")
+    e = ca.asinh(q) + ca.acosh(1 + q * q) + ca.atanh(q / 2) + ca.log1p(q) + ca.expm1(q) * ca.erf(q) + ca.hypot(q, 2)
+    qs = sp.Symbol("q", real=True)
+    s = symbolic.to_sympy(e, {"q": qs})
+    back = symbolic.to_casadi(s, {"q": q})
+    f, g = ca.Function("f", [q], [e]), ca.Function("g", [q], [back])
+    for v in (0.3, -0.4, 1.2):
+        assert math.isclose(float(f(v)), float(g(v)), rel_tol=1e-13)
+        assert math.isclose(float(s.subs(qs, v)), float(f(v)), rel_tol=1e-12)
+    # An identity in them is exact zero for the engine.
+    z = symbolic.to_sympy(ca.expm1(q) - (ca.exp(q) - 1), {"q": qs})
+    assert sp.simplify(z) == 0
