@@ -20,8 +20,8 @@ pub use idapbc_codegen::{Float, Math};
 /// `idapbc codegen`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The model JSON.
-    #[arg(long, default_value = "controller/model/uips.json")]
+    /// A model file's path, or a shipped system's name (its model file, as compiled in).
+    #[arg(long, default_value = "uips")]
     pub model: PathBuf,
     /// Float type of the generated code: f64 or f32.
     #[arg(long, default_value = "f64")]
@@ -38,7 +38,7 @@ pub struct Args {
 
 /// The generated file for `model`, and a one-line summary of it.
 pub fn generate(model: &Path, float: Float, math: Math) -> Result<(String, String)> {
-    let bytes = std::fs::read(model).with_context(|| format!("cannot read {}", model.display()))?;
+    let (bytes, _) = crate::output::read_model(model)?;
     let parsed = parse(&bytes).map_err(|e| with_file(model, e))?;
     let program = compile(&parsed, &CompileOptions::default()).map_err(|e| with_file(model, e))?;
     let src = emit_file(&program, &EmitOptions { float, math }).map_err(|e| with_file(model, e))?;

@@ -17,7 +17,7 @@ use idapbc_codegen::ir::{Function, Model};
 /// `idapbc eval`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The model JSON.
+    /// A model file's path, or a shipped system's name (its model file, as compiled in).
     #[arg(long)]
     pub model: PathBuf,
     /// The function to evaluate (`M_d`, `iida_step`, …).
@@ -242,8 +242,7 @@ pub fn to_csv(columns: &[String], values: &[Vec<f64>]) -> String {
 }
 
 pub fn run(args: &Args) -> Result<()> {
-    let bytes = std::fs::read(&args.model)
-        .with_context(|| format!("cannot read {}", args.model.display()))?;
+    let (bytes, _) = crate::output::read_model(&args.model)?;
     let model = idapbc_codegen::parse(&bytes).with_context(|| args.model.display().to_string())?;
     let Some(f) = model.function(&args.function) else {
         let names: Vec<&str> = model.functions.iter().map(|f| f.name.as_str()).collect();

@@ -12,8 +12,8 @@ use idapbc_verify::{Damping, Law, Options, REL_TOL};
 /// `idapbc verify`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The model JSON.
-    #[arg(long, default_value = "controller/model/uips.json")]
+    /// A model file's path, or a shipped system's name (its model file, as compiled in).
+    #[arg(long, default_value = "uips")]
     pub model: PathBuf,
     /// A TOML table `name = value` overriding the JSON's parameter defaults.
     #[arg(long)]
@@ -72,10 +72,8 @@ fn load(
     model_path: &Path,
     params_path: Option<&Path>,
 ) -> Result<(idapbc_codegen::Model, Vec<f64>)> {
-    let bytes = std::fs::read(model_path)
-        .with_context(|| format!("cannot read {}", model_path.display()))?;
-    let model = idapbc_codegen::schema::parse(&bytes)
-        .with_context(|| format!("{}", model_path.display()))?;
+    let (bytes, shown) = crate::output::read_model(model_path)?;
+    let model = idapbc_codegen::schema::parse(&bytes).with_context(|| shown)?;
     let values = match params_path {
         None => model.default_params(),
         Some(p) => {

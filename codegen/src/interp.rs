@@ -237,8 +237,14 @@ mod tests {
             assert!(near(got, want), "{op:?}({x}) = {got}, want {want}");
         }
         assert_eq!(apply_binary(BinOp::Hypot, 3.0, -4.0), 5.0);
-        assert_eq!(apply_binary(BinOp::Hypot, 1e300, 1e300), 1.414_213_562_373_095_2e300);
-        assert_eq!(apply_binary(BinOp::Hypot, f64::INFINITY, f64::NAN), f64::INFINITY);
+        assert_eq!(
+            apply_binary(BinOp::Hypot, 1e300, 1e300),
+            1.414_213_562_373_095_2e300
+        );
+        assert_eq!(
+            apply_binary(BinOp::Hypot, f64::INFINITY, f64::NAN),
+            f64::INFINITY
+        );
         assert_eq!(apply_unary(UnOp::Acosh, 1.0), 0.0);
         assert_eq!(apply_unary(UnOp::Atanh, 1.0), f64::INFINITY);
         assert_eq!(apply_unary(UnOp::Log1p, -1.0), f64::NEG_INFINITY);

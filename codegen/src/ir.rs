@@ -784,8 +784,30 @@ pub struct Model {
     pub functions: Vec<Function>,
     /// The standard interface, when the inputs declare roles (see [`crate::interface`]).
     pub interface: Option<Interface>,
+    /// The hardware the firmware runs on, if the design module declares it.
+    pub rig: Option<Rig>,
     /// Lower-case hex SHA-256 of the JSON bytes.
     pub sha256: String,
+}
+
+/// A model file's `rig` (graph-format.md, "Rig"), checked at parse time: one entry per
+/// configuration coordinate in the state's order, every number finite and positive.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rig {
+    /// What it is, in words.
+    pub what: String,
+    /// The H-bridge supply (V), also the firmware's saturation.
+    pub supply: f64,
+    /// The control rate (Hz).
+    pub rate_hz: f64,
+    /// Encoder counts per revolution of each coordinate.
+    pub counts_per_rev: Vec<u32>,
+    /// What one revolution measures on each coordinate (2π for an angle).
+    pub per_rev: Vec<f64>,
+    /// The largest plausible rate of each coordinate (SI units per second).
+    pub max_rate: Vec<f64>,
+    /// The motor's dead zone (V), if it has one.
+    pub dead_zone: Option<f64>,
 }
 
 impl Model {
@@ -907,7 +929,8 @@ mod tests {
             un_calls,
             [
                 "sqrt", "exp", "log", "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh",
-                "tanh", "fabs", "floor", "ceil", "asinh", "acosh", "atanh", "log1p", "expm1", "erf"
+                "tanh", "fabs", "floor", "ceil", "asinh", "acosh", "atanh", "log1p", "expm1",
+                "erf"
             ]
         );
         let bin_calls: Vec<&str> = BinOp::ALL

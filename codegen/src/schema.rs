@@ -63,7 +63,76 @@ struct RawFile {
     generator: Obj<RawGenerator>,
     inputs: Vec<Obj<RawInput>>,
     parameters: Vec<Obj<RawParam>>,
+    #[serde(default)]
+    rig: Option<Obj<RawRig>>,
     functions: Vec<Obj<RawFunction>>,
+}
+
+/// `rig`: the hardware the firmware runs on (graph-format.md, "Rig").
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct RawRig {
+    what: String,
+    supply: f64,
+    rate_hz: f64,
+    counts_per_rev: Vec<u32>,
+    per_rev: Vec<f64>,
+    max_rate: Vec<f64>,
+    #[serde(default)]
+    dead_zone: Option<f64>,
+}
+
+/// The rig, checked: one entry per configuration coordinate (the inputs of role `q`), every
+/// number finite and positive, a dead zone in [0, supply).
+fn validate_rig(raw: RawRig, n_q: usize) -> Result<crate::ir::Rig, Error> {
+    let bad = |field: &str, message: String| Error::Schema {
+        path: format!("rig.{field}"),
+        message,
+    };
+    for (field, len) in [
+        ("counts_per_rev", raw.counts_per_rev.len()),
+        ("per_rev", raw.per_rev.len()),
+        ("max_rate", raw.max_rate.len()),
+    ] {
+        if len != n_q {
+            return Err(bad(
+                field,
+                format!("{len} entries for {n_q} configuration coordinates (inputs of role q)"),
+            ));
+        }
+    }
+    let positive = |field: &str, v: f64| {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(bad(field, format!("must be finite and > 0, got {v}")))
+        }
+    };
+    positive("supply", raw.supply)?;
+    positive("rate_hz", raw.rate_hz)?;
+    for &v in raw.per_rev.iter().chain(&raw.max_rate) {
+        positive("per_rev/max_rate", v)?;
+    }
+    if raw.counts_per_rev.contains(&0) {
+        return Err(bad("counts_per_rev", "a count of 0".into()));
+    }
+    if let Some(dz) = raw.dead_zone {
+        if !(dz.is_finite() && (0.0..raw.supply).contains(&dz)) {
+            return Err(bad(
+                "dead_zone",
+                format!("must be in [0, supply), got {dz}"),
+            ));
+        }
+    }
+    Ok(crate::ir::Rig {
+        what: raw.what,
+        supply: raw.supply,
+        rate_hz: raw.rate_hz,
+        counts_per_rev: raw.counts_per_rev,
+        per_rev: raw.per_rev,
+        max_rate: raw.max_rate,
+        dead_zone: raw.dead_zone,
+    })
 }
 
 /// `options`: an object of strings, read in order and with any repeated key, so that a
@@ -611,6 +680,11 @@ fn validate(raw: RawFile, sha256: String) -> Result<Model, Error> {
     }
 
     let interface = crate::interface::resolve(&inputs, &params, &functions)?;
+    let n_q = inputs
+        .iter()
+        .filter(|i| i.role == Some(crate::ir::InputRole::Q))
+        .count();
+    let rig = raw.rig.map(|r| validate_rig(r.0, n_q)).transpose()?;
 
     Ok(Model {
         name: raw.model,
@@ -626,6 +700,7 @@ fn validate(raw: RawFile, sha256: String) -> Result<Model, Error> {
         params,
         functions,
         interface,
+        rig,
         sha256,
     })
 }

@@ -886,3 +886,31 @@ fn identically_zero_is_refused_off_a_residual_and_outside_its_values() {
         "{e}"
     );
 }
+
+#[test]
+fn a_rig_is_read_and_checked_per_configuration_coordinate() {
+    // The shipped robot's rig, as its module declares it.
+    let m = parse(&model_bytes("nxt")).unwrap();
+    let rig = m.rig.as_ref().expect("nxt declares its rig");
+    assert_eq!(rig.counts_per_rev, [360, 4096]);
+    assert_eq!(rig.supply, 8.0);
+    let mut v: Value = serde_json::from_slice(&model_bytes("nxt")).unwrap();
+    let bad = |v: &Value, path: &str| {
+        let e = parse_value(v).expect_err("a bad rig is refused");
+        assert_eq!(e.path(), path, "{e}");
+    };
+    v["rig"]["counts_per_rev"] = json!([360]);
+    bad(&v, "rig.counts_per_rev");
+    v["rig"]["counts_per_rev"] = json!([360, 0]);
+    bad(&v, "rig.counts_per_rev");
+    v["rig"]["counts_per_rev"] = json!([360, 4096]);
+    v["rig"]["supply"] = json!(-8.0);
+    bad(&v, "rig.supply");
+    v["rig"]["supply"] = json!(8.0);
+    v["rig"]["dead_zone"] = json!(9.0);
+    bad(&v, "rig.dead_zone");
+    v["rig"]["dead_zone"] = json!(1.0);
+    assert_eq!(parse_value(&v).unwrap().rig.unwrap().dead_zone, Some(1.0));
+    v["rig"]["extra"] = json!(1);
+    assert!(parse_value(&v).is_err(), "an unknown rig field is refused");
+}

@@ -537,10 +537,18 @@ fn the_extended_vocabulary_emits_kernels_libm_and_std() {
         assert!(k.contains(call), "{call}");
     }
     for gone in ["asinhf(", "acoshf(", "atanhf(", "log1pf(", "hypotf("] {
-        assert!(!k.contains(&format!("::libm::{gone}")), "{gone} with kernels");
+        assert!(
+            !k.contains(&format!("::libm::{gone}")),
+            "{gone} with kernels"
+        );
     }
     let module = k.split("mod kernels {").nth(1).expect("the kernels module");
-    for item in ["pub fn log1p(", "pub fn log(", "pub fn hypot(", "fn two_prod("] {
+    for item in [
+        "pub fn log1p(",
+        "pub fn log(",
+        "pub fn hypot(",
+        "fn two_prod(",
+    ] {
         assert!(module.contains(item), "{item}");
     }
     assert!(!module.contains("f64"), "f64 in the f32 kernels");

@@ -125,7 +125,11 @@ impl Prepared {
                 .map(str::to_string)
                 .unwrap_or_else(|| {
                     let volts = |v: Option<f64>| v.map_or("none".to_string(), |v| format!("{v} V"));
-                    format!("custom (v_max {}, v_dz {})", volts(own.v_max), volts(own.v_dz))
+                    format!(
+                        "custom (v_max {}, v_dz {})",
+                        volts(own.v_max),
+                        volts(own.v_dz)
+                    )
                 }),
         };
         let mut description = scenario.description.clone();

@@ -56,23 +56,29 @@ pub enum Plants {
     Shipped(plant::Family),
     /// The `plant` function of a model file (q̈ = f + g v + g_dist d, from the module's M, V,
     /// D and actuator map): one preset, `default` (the file's defaults), overrides by the
-    /// names of its physical parameters, the `ideal` actuator, no rig.
+    /// names of its physical parameters; the `ideal` actuator, and `supply` (the rig's supply
+    /// and dead zone) when the file declares its rig.
     File {
         /// The system's name (the model file's `model`).
         name: &'static str,
         runtime: Runtime,
+        /// The file's `rig`, if it declares one.
+        rig: Option<Rig>,
     },
 }
 
 /// The one preset of a model file's plant: the file's defaults.
 pub const FILE_PRESET: &str = "default";
 
+/// A model file's actuator of its rig: the supply's saturation and the motor's dead zone.
+pub const SUPPLY: &str = "supply";
+
 impl Plants {
     /// Builds (and validates) the plant of `spec`.
     pub fn build(&self, spec: &PlantSpec) -> Result<Box<dyn PlantModel>, PlantError> {
         match self {
             Plants::Shipped(f) => (f.build)(spec),
-            Plants::File { name, runtime } => Ok(Box::new(file_plant(name, runtime, spec)?)),
+            Plants::File { name, runtime, .. } => Ok(Box::new(file_plant(name, runtime, spec)?)),
         }
     }
 
@@ -88,7 +94,14 @@ impl Plants {
     pub fn actuator(&self, name: &str) -> Option<Actuator> {
         match self {
             Plants::Shipped(f) => f.actuator(name),
-            Plants::File { .. } => (name == "ideal").then(Actuator::ideal),
+            Plants::File { rig, .. } => match name {
+                "ideal" => Some(Actuator::ideal()),
+                SUPPLY => rig.map(|r| Actuator {
+                    v_max: Some(r.v_supply),
+                    v_dz: r.v_dz,
+                }),
+                _ => None,
+            },
         }
     }
 
@@ -96,16 +109,20 @@ impl Plants {
     pub fn actuator_names(&self) -> Vec<&'static str> {
         match self {
             Plants::Shipped(f) => f.actuator_names(),
-            Plants::File { .. } => vec!["ideal"],
+            Plants::File { rig, .. } => {
+                let mut v = vec!["ideal"];
+                v.extend(rig.map(|_| SUPPLY));
+                v
+            }
         }
     }
 
-    /// The rig the firmware runs on in the processor-in-the-loop harness: a shipped family's;
-    /// none for a model file, which does not declare one yet.
+    /// The rig the firmware runs on (software and processor in the loop): a shipped family's
+    /// (which a test checks against its model file's), or a model file's, if it declares one.
     pub fn rig(&self) -> Option<&Rig> {
         match self {
             Plants::Shipped(f) => Some(&f.rig),
-            Plants::File { .. } => None,
+            Plants::File { rig, .. } => rig.as_ref(),
         }
     }
 }
@@ -295,6 +312,13 @@ pub fn load_file(path: &Path) -> Result<&'static System, LawError> {
         name,
         plant: Plants::File {
             name,
+            rig: runtime.model().rig.as_ref().map(|r| Rig {
+                what: leak_str(&r.what),
+                counts_per_rev: [r.counts_per_rev[0], r.counts_per_rev[1]],
+                v_supply: r.supply,
+                max_rate: [r.max_rate[0], r.max_rate[1]],
+                v_dz: r.dead_zone,
+            }),
             runtime: runtime.clone(),
         },
         state: leak_slice(runtime.state().to_vec()),
@@ -327,6 +351,14 @@ impl System {
                     .expect("the model file was validated by model! at compile time")
             }),
             Source::File { runtime, .. } => runtime.model(),
+        }
+    }
+
+    /// A shipped system's model file, as compiled in; `None` for a system of a model file.
+    pub fn shipped_json(&self) -> Option<&'static [u8]> {
+        match &self.source {
+            Source::Compiled { json, .. } => Some(json),
+            Source::File { .. } => None,
         }
     }
 

@@ -194,6 +194,8 @@ pub struct Rig {
     /// The largest plausible rate of each coordinate (SI units per second): well above what
     /// the rig reaches, so that a count change beyond it is a glitch.
     pub max_rate: [f64; 2],
+    /// The motor's dead zone (V), if it has one.
+    pub v_dz: Option<f64>,
 }
 
 impl fmt::Debug for Family {

@@ -163,6 +163,55 @@ def _parameter(p) -> dict:
     return d
 
 
+def _rig(system) -> dict | None:
+    """The module's rig in the JSON's layout: one entry per configuration coordinate, in the
+    state's order (docs/graph-format.md, "Rig"). Refused (``ExportError``) when it names a
+    coordinate the system does not have, misses one, or leaves ``per_rev`` out for a
+    coordinate that is not an angle."""
+    rig = system.rig
+    if rig is None:
+        return None
+    q = [i for i in system.inputs if i.role == "q"]
+    names = [i.name for i in q]
+
+    def per_coordinate(what: str, given: dict, default=None) -> list:
+        unknown = sorted(set(given) - set(names))
+        if unknown:
+            raise ExportError(f"rig: {what} names {', '.join(unknown)}, not a configuration coordinate "
+                              f"({', '.join(names)})")
+        out = []
+        for i in q:
+            if i.name in given:
+                out.append(given[i.name])
+            elif default is not None and default(i) is not None:
+                out.append(default(i))
+            else:
+                raise ExportError(f"rig: {what} gives nothing for {i.name}"
+                                  + (" (not an angle: what does one revolution measure?)" if what == "per_rev" else ""))
+        return out
+
+    def positive(what: str, values: list) -> list:
+        for name, v in zip(names, values):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ExportError(f"rig: {what} of {name} must be finite and > 0, got {v!r}")
+        return values
+
+    d = {
+        "what": rig.what,
+        "supply": positive("supply", [float(rig.supply)] * len(q))[0],
+        "rate_hz": positive("rate_hz", [float(rig.rate_hz)] * len(q))[0],
+        "counts_per_rev": positive("encoders", [int(v) for v in per_coordinate("encoders", rig.encoders)]),
+        "per_rev": positive("per_rev", [float(v) for v in per_coordinate(
+            "per_rev", rig.per_rev, lambda i: 2 * math.pi if i.unit == "rad" else None)]),
+        "max_rate": positive("max_rate", [float(v) for v in per_coordinate("max_rate", rig.max_rate)]),
+    }
+    if rig.dead_zone is not None:
+        if not (math.isfinite(rig.dead_zone) and 0 <= rig.dead_zone < rig.supply):
+            raise ExportError(f"rig: dead_zone must be in [0, supply), got {rig.dead_zone!r}")
+        d["dead_zone"] = float(rig.dead_zone)
+    return d
+
+
 def document(design: Design, source: Path | None = None) -> dict:
     """The JSON document; ``source`` is the system's module file (default: the file that
     defines its ``model``)."""
@@ -183,6 +232,7 @@ def document(design: Design, source: Path | None = None) -> dict:
         },
         "inputs": [_input(i) for i in system.inputs],
         "parameters": [_parameter(p) for p in system.parameters],
+        **({"rig": rig} if (rig := _rig(system)) is not None else {}),
         "functions": _with_covers([function_graph(fn, design, ops) for fn in design.functions], design),
     }
 
@@ -250,5 +300,7 @@ def dumps(doc: dict) -> str:
     top.append('"generator": ' + one(doc["generator"]))
     top.append('"inputs": ' + list_lines([one(i) for i in doc["inputs"]], "  "))
     top.append('"parameters": ' + list_lines([one(p) for p in doc["parameters"]], "  "))
+    if "rig" in doc:
+        top.append('"rig": ' + one(doc["rig"]))
     top.append('"functions": ' + list_lines([function(f, "    ") for f in doc["functions"]], "  "))
     return obj_lines(top, "") + "\n"

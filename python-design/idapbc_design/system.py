@@ -176,9 +176,32 @@ class Model:
 
 
 @dataclass(frozen=True)
+class Rig:
+    """The hardware a system's firmware runs on, declared next to its parameters; the JSON
+    carries it (``rig``), and the simulation's supply actuator, the catch test, the software
+    and processor in the loop read it from there.
+
+    ``encoders`` gives each configuration coordinate's counts per revolution; ``per_rev`` what
+    one revolution measures on a coordinate that is not an angle (the cart's pulley
+    circumference, m; an angle's is 2π); ``max_rate`` the largest plausible rate of each
+    coordinate (a count change beyond it is a glitch); ``rate_hz`` the control rate;
+    ``dead_zone`` the motor's dead zone (V), if it has one.
+    """
+
+    what: str
+    supply: float
+    encoders: dict[str, int]
+    max_rate: dict[str, float]
+    rate_hz: float
+    per_rev: dict[str, float] = field(default_factory=dict)
+    dead_zone: float | None = None
+
+
+@dataclass(frozen=True)
 class System:
     """One system: its declarations and its model. ``options`` are the keyword arguments
-    ``model`` accepts (their allowed values), e.g. the cart-pole's convention."""
+    ``model`` accepts (their allowed values), e.g. the cart-pole's convention. ``rig``: the
+    hardware, if the module declares it."""
 
     name: str
     title: str
@@ -187,3 +210,4 @@ class System:
     parameters: tuple[Parameter, ...]
     model: Callable[..., Model]
     options: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    rig: Rig | None = None

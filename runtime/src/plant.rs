@@ -29,8 +29,8 @@ impl RuntimePlant {
     /// The plant at `params` (its physical ones; gains do not enter `plant`), which it does
     /// not validate. Refused for a model that is not 2-DOF, which [`plant::State`] is.
     ///
-    /// An encoder measures 2π per revolution on an angle (unit `rad`) and, until the model
-    /// file carries its rig, one unit per revolution on any other coordinate: see
+    /// An encoder revolution measures what the model file's `rig` says (`per_rev`); without
+    /// one, 2π on an angle (unit `rad`) and one unit on any other coordinate: see
     /// [`RuntimePlant::with_per_rev`].
     pub fn new(params: &Params) -> Result<Self, LoadError> {
         let inner = &*params.rt.0;
@@ -46,7 +46,10 @@ impl RuntimePlant {
             image: params.rt.image(&params.values),
             params: params.clone(),
             voltage_to_d: f64::NAN,
-            per_rev: pt.angle.map(|a| if a { TAU } else { 1.0 }),
+            per_rev: match &inner.model.rig {
+                Some(rig) => [rig.per_rev[0], rig.per_rev[1]],
+                None => pt.angle.map(|a| if a { TAU } else { 1.0 }),
+            },
             physical: inner
                 .physical
                 .iter()

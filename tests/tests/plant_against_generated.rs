@@ -85,3 +85,47 @@ fn the_test_can_fail() {
         a[1]
     );
 }
+
+/// The rig has two sources for a shipped system, its design module (in the model file, which
+/// the tools read) and its hand-written plant family (`FAMILY.rig`, the software in the loop's
+/// historical source): they must say the same, and the file's `per_rev` must be what the
+/// hand-written plant's encoders measure at the file's defaults.
+#[test]
+fn every_shipped_rig_is_its_model_files() {
+    for system in SYSTEMS.iter() {
+        let file = system
+            .model()
+            .rig
+            .as_ref()
+            .unwrap_or_else(|| panic!("{}: the model file declares no rig", system.name));
+        let hand = system.plant.rig().expect("a shipped family has a rig");
+        assert_eq!(file.what, hand.what, "{}: what", system.name);
+        assert_eq!(file.supply, hand.v_supply, "{}: supply", system.name);
+        assert_eq!(file.dead_zone, hand.v_dz, "{}: dead zone", system.name);
+        assert_eq!(
+            file.counts_per_rev, hand.counts_per_rev,
+            "{}: encoders",
+            system.name
+        );
+        assert_eq!(file.max_rate, hand.max_rate, "{}: max rates", system.name);
+        let plant = system.plant.build(&PlantSpec::default()).unwrap();
+        let params = system
+            .controller_params(&plant.params(), &Default::default())
+            .unwrap();
+        // The file's defaults are the hand-written plant's first preset.
+        for (name, v) in &params {
+            if let Some(d) = system.model().params.iter().find(|p| &p.name == name) {
+                if d.kind == idapbc_codegen::ir::ParamKind::Physical {
+                    assert_eq!(*v, d.default, "{}: {name} of the first preset", system.name);
+                }
+            }
+        }
+        for (i, (&f, h)) in file.per_rev.iter().zip(plant.per_rev()).enumerate() {
+            assert!(
+                (f - h).abs() <= 1e-15 * h.abs(),
+                "{}: per_rev[{i}]: file {f}, hand-written {h}",
+                system.name
+            );
+        }
+    }
+}

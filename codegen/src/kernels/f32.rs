@@ -400,7 +400,11 @@ pub fn hypot(x: f32, y: f32) -> f32 {
         e = -100;
     }
     let ea = ((a.to_bits() >> 23) as i32) - 127;
-    let s = if ea > 126 { pow2(-126) * 0.5 } else { pow2(-ea) };
+    let s = if ea > 126 {
+        pow2(-126) * 0.5
+    } else {
+        pow2(-ea)
+    };
     let (a, b) = (a * s, b * s);
     let (pa, ea2) = two_prod(a, a);
     let (pb, eb2) = two_prod(b, b);

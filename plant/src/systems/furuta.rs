@@ -35,6 +35,7 @@ pub const FAMILY: Family = Family {
         counts_per_rev: [2048, 2048],
         v_supply: 10.0,
         max_rate: [300.0, 100.0],
+        v_dz: None,
     },
 };
 

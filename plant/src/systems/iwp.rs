@@ -32,6 +32,7 @@ pub const FAMILY: Family = Family {
         counts_per_rev: [4096, 4096],
         v_supply: 24.0,
         max_rate: [50.0, 200.0],
+        v_dz: None,
     },
 };
 

@@ -40,6 +40,7 @@ pub const FAMILY: Family = Family {
         counts_per_rev: [360, 4096],
         v_supply: 8.0,
         max_rate: [100.0, 50.0],
+        v_dz: None,
     },
 };
 

@@ -44,6 +44,7 @@ pub const FAMILY: Family = Family {
         counts_per_rev: [4096, 4096],
         v_supply: 12.0,
         max_rate: [10.0, 50.0],
+        v_dz: Some(2.0),
     },
 };
 

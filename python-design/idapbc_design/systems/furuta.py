@@ -11,7 +11,7 @@ from __future__ import annotations
 import casadi as ca
 
 from ..core import law_gains, z_gain
-from ..system import K1, Construction, Input, Model, Parameter, System
+from ..system import Construction, Input, K1, Model, Parameter, Rig, System
 
 INPUTS = (
     Input("theta", "rad", "arm angle (actuated), q1", (-1.5, 1.5), "q", symbol="θ"),
@@ -80,6 +80,15 @@ def model(s) -> Model:
     )
 
 
+RIG = Rig(
+    what="Quanser's QUBE-Servo 2: 2048-count encoders on the arm and the pendulum, its 10 V "
+         "amplifier; at most 300 rad/s on the arm (no-load speed at 10 V about 240 rad/s) and "
+         "100 rad/s on the pendulum",
+    supply=10.0, encoders={"theta": 2048, "alpha": 2048}, max_rate={"theta": 300.0, "alpha": 100.0},
+    rate_hz=1000.0,
+)
+
+
 SYSTEM = System(
     name="furuta",
     title="the rotary (Furuta) pendulum on Quanser QUBE-Servo 2 parameters",
@@ -87,4 +96,5 @@ SYSTEM = System(
     inputs=INPUTS,
     parameters=PARAMETERS,
     model=model,
+    rig=RIG,
 )

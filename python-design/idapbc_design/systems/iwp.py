@@ -12,7 +12,7 @@ from __future__ import annotations
 import casadi as ca
 
 from ..core import law_gains
-from ..system import K1, Construction, Input, Model, Parameter, System
+from ..system import Construction, Input, K1, Model, Parameter, Rig, System
 
 INPUTS = (
     Input("theta", "rad", "pendulum angle from upright, q1", (-1.5, 1.5), "q", guarded=True, symbol="θ"),
@@ -70,6 +70,15 @@ def model(s) -> Model:
     )
 
 
+RIG = Rig(
+    what="the inertia-wheel pendulum: 4096-count encoders on the pendulum and the wheel, 24 V "
+         "(docs/math/iwp.md); at most 50 rad/s and 200 rad/s (the wheel's no-load speed at 24 V is "
+         "about 105 rad/s)",
+    supply=24.0, encoders={"theta": 4096, "phi": 4096}, max_rate={"theta": 50.0, "phi": 200.0},
+    rate_hz=1000.0,
+)
+
+
 SYSTEM = System(
     name="iwp",
     title="the inertia-wheel pendulum with a DC motor on the wheel",
@@ -77,4 +86,5 @@ SYSTEM = System(
     inputs=INPUTS,
     parameters=PARAMETERS,
     model=model,
+    rig=RIG,
 )

@@ -13,7 +13,7 @@ from __future__ import annotations
 import casadi as ca
 
 from ..core import law_gains, z_gain
-from ..system import K1, Construction, Input, Model, Parameter, System
+from ..system import Construction, Input, K1, Model, Parameter, Rig, System
 
 INPUTS = (
     Input("phi", "rad", "motor angle φ = θ − ψ, wheel relative to body (actuated), q1",
@@ -94,6 +94,15 @@ def model(s) -> Model:
     )
 
 
+RIG = Rig(
+    what="LEGO NXTway-GS: the NXT motor's 360-count encoder on φ, ψ quantised to 2π/4096, the 8 V "
+         "battery; at most 100 rad/s on φ (the motor's no-load speed at 8 V is about 17 rad/s) and "
+         "50 rad/s on ψ",
+    supply=8.0, encoders={"phi": 360, "psi": 4096}, max_rate={"phi": 100.0, "psi": 50.0},
+    rate_hz=1000.0,
+)
+
+
 SYSTEM = System(
     name="nxt",
     title="the two-wheeled self-balancing robot LEGO NXTway-GS (pitch plane)",
@@ -101,4 +110,5 @@ SYSTEM = System(
     inputs=INPUTS,
     parameters=PARAMETERS,
     model=model,
+    rig=RIG,
 )

@@ -13,7 +13,7 @@ import math
 import casadi as ca
 
 from ..core import law_gains
-from ..system import K2, Construction, Extra, Input, Model, Parameter, System
+from ..system import Construction, Extra, Input, K2, Model, Parameter, Rig, System
 
 CONVENTIONS = ("paper", "first-principles")
 
@@ -45,6 +45,16 @@ PARAMETERS = (
     Parameter("k", "1", "inertia shaping gain, φ(θ) = k sin θ, k > 0 (Table II step 2)", 5.0, "gain", "positive"),
     Parameter("P", "1", "potential shaping gain, P > 0 (Table II step 4)", 10.0, "gain", "positive"),
     *law_gains(K_v=25.0, K_v_hat=25.0, c1=0.2, c2=0.2, c3=0.2),
+)
+
+
+# The paper's rig: the cart's encoder sits on the motor shaft, behind the pulley of radius r,
+# so one revolution is 2π r of travel (at the module's default r).
+RIG = Rig(
+    what="the cart-pole rig: 4096-count encoders on the pendulum and on the motor shaft (behind "
+         "the pulley), 12 V; at most 10 m/s and 50 rad/s",
+    supply=12.0, encoders={"x": 4096, "theta": 4096}, max_rate={"x": 10.0, "theta": 50.0},
+    rate_hz=1000.0, per_rev={"x": 2 * math.pi * 0.019099}, dead_zone=2.0,
 )
 
 
@@ -111,6 +121,7 @@ def make() -> System:
         parameters=PARAMETERS,
         model=model,
         options={"convention": CONVENTIONS},
+        rig=RIG,
     )
 
 
