@@ -38,6 +38,16 @@ else
 fi
 echo "== cargo test --workspace"
 IDAPBC_PIL_REQUIRED=$pil_required cargo test --workspace --locked
+echo "== the worked example (examples/linear-cart/run.sh), copied outside the repository as a user has it"
+example=$(mktemp -d)
+cp -r examples/linear-cart "$example/"
+rm -rf "$example/linear-cart/out" "$example/linear-cart/linear_cart.json" "$example/linear-cart/linear_cart.design.md"
+IDAPBC="$(pwd)/target/debug/idapbc" "$example/linear-cart/run.sh" >"$example/run.log" 2>&1 || {
+  cat "$example/run.log"
+  exit 1
+}
+grep -E '^==|^   \(' "$example/run.log"
+rm -rf "$example"
 echo "== the interval enclosures of idapbc-verify against exact and mpmath oracles"
 .venv/bin/python verify/oracle/enclosures.py
 echo "== the firmware's embedded-hal feature: its tests, and its no_std build (no default features)"

@@ -792,7 +792,10 @@ mod tests {
                 _ => p.erf(),
             };
             assert!(e.contains(want), "{op}({x}) = {want} not in {e:?}");
-            assert!(e.hi - e.lo <= 16.0 * f64::EPSILON * want.abs(), "{op}({x}): {e:?}");
+            assert!(
+                e.hi - e.lo <= 16.0 * f64::EPSILON * want.abs(),
+                "{op}({x}): {e:?}"
+            );
         }
         // Exact values stay exact; the domains' ends and outsides.
         assert_eq!(Interval::point(0.0).asinh(), Interval::ZERO);
@@ -815,7 +818,10 @@ mod tests {
         assert_eq!((r.lo, r.hi), (-1.0, 1.0));
         // hypot: from the smallest magnitudes to the largest; exact 0 at the origin.
         let h = Interval::new(-3.0, 1.0).hypot(Interval::new(2.0, 4.0));
-        assert!(h.lo <= 2.0 && h.lo > 1.99 && h.hi >= 5.0 && h.hi < 5.01, "{h:?}");
+        assert!(
+            h.lo <= 2.0 && h.lo > 1.99 && h.hi >= 5.0 && h.hi < 5.01,
+            "{h:?}"
+        );
         assert_eq!(Interval::ZERO.hypot(Interval::ZERO), Interval::ZERO);
         let h = Interval::new(-1.0, 1.0).hypot(Interval::new(-1.0, 1.0));
         assert_eq!(h.lo, 0.0);

@@ -203,16 +203,28 @@ fn the_extended_vocabulary_is_enclosed_and_its_domains_are_checked() {
     // origin (defined, not smooth).
     let t = Tape::new(&m, f, &[1.0]).unwrap();
     let mut s = Vec::<Slot<2>>::new();
-    t.eval::<2>(&[Interval::new(-1.5, -1.0), Interval::new(-0.5, 0.5)], &mut s);
+    t.eval::<2>(
+        &[Interval::new(-1.5, -1.0), Interval::new(-0.5, 0.5)],
+        &mut s,
+    );
     let out = |s: &[Slot<2>], k: usize| s[f.outputs[0].nodes[k].index()];
     assert!(out(&s, 0).ok, "asinh is defined everywhere");
     assert!(!out(&s, 1).ok, "acosh(1 + y) with 1 + y < 1");
     assert!(!out(&s, 2).ok && !out(&s, 3).ok, "atanh, log1p at x ≤ −1");
     assert!(out(&s, 4).ok && out(&s, 5).ok && out(&s, 6).ok);
-    t.eval::<2>(&[Interval::new(-0.1, 0.1), Interval::new(-0.1, 0.1)], &mut s);
+    t.eval::<2>(
+        &[Interval::new(-0.1, 0.1), Interval::new(-0.1, 0.1)],
+        &mut s,
+    );
     let h = out(&s, 6);
     assert!(h.ok && !h.smooth && h.j.v.lo == 0.0 && h.j.v.hi >= 0.1414);
     t.eval::<2>(&[Interval::new(0.2, 0.3), Interval::new(0.0, 0.0)], &mut s);
-    assert!(out(&s, 1).ok && !out(&s, 1).smooth, "acosh at 1: defined, not smooth");
-    assert!(out(&s, 6).ok && out(&s, 6).smooth, "hypot away from the origin");
+    assert!(
+        out(&s, 1).ok && !out(&s, 1).smooth,
+        "acosh at 1: defined, not smooth"
+    );
+    assert!(
+        out(&s, 6).ok && out(&s, 6).smooth,
+        "hypot away from the origin"
+    );
 }
