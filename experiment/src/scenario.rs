@@ -469,6 +469,67 @@ impl Scenario {
         Ok(())
     }
 
+    /// This scenario restated to run the model file at `json` instead of its shipped system
+    /// (the runtime path, checked against the compiled one): `model` = the file; the plant's
+    /// preset and options as the shipped plant's parameters by name (a model file's plant has
+    /// one preset, its defaults); the actuator as its values; no `[reproduce]` actuators.
+    /// Loaded through its TOML text, as a user's file is.
+    pub fn through_model_file(&self, json: &Path) -> Result<Scenario, ScenarioError> {
+        let file = system::load_file(json).map_err(|source| ScenarioError::System {
+            name: self.name.clone(),
+            source,
+        })?;
+        let physical: Vec<&str> = file
+            .model()
+            .params
+            .iter()
+            .filter(|p| p.kind == idapbc_codegen::ir::ParamKind::Physical)
+            .map(|p| p.name.as_str())
+            .collect();
+        let shipped = self.system()?;
+        let as_overrides = |spec: &PlantSpec| -> Result<PlantSpec, ScenarioError> {
+            let hand = shipped
+                .plant
+                .build(spec)
+                .map_err(|source| ScenarioError::Plant {
+                    name: self.name.clone(),
+                    source,
+                })?;
+            Ok(PlantSpec {
+                preset: None,
+                overrides: hand
+                    .params()
+                    .into_iter()
+                    .filter(|(n, _)| physical.contains(n))
+                    .map(|(n, v)| (n.to_string(), v))
+                    .collect(),
+                options: BTreeMap::new(),
+            })
+        };
+        let mut out = self.clone();
+        out.plant = as_overrides(&self.plant)?;
+        out.controller.model = self
+            .controller
+            .model
+            .as_ref()
+            .map(as_overrides)
+            .transpose()?;
+        let a = self.actuator(None)?;
+        out.actuator = ActuatorSpec {
+            preset: None,
+            v_max: a.v_max,
+            v_dz: a.v_dz,
+        };
+        out.reproduce.actuators.clear();
+        out.system = String::new();
+        out.model = Some(json.to_owned());
+        let text = toml::to_string(&out).map_err(|e| ScenarioError::Sim {
+            name: self.name.clone(),
+            source: SimError::BadConfig(format!("cannot restate the scenario as TOML: {e}")),
+        })?;
+        Scenario::from_toml_str(&text)
+    }
+
     /// The system: the model file's, or the shipped system of that name.
     pub fn system(&self) -> Result<&'static System, ScenarioError> {
         match &self.model {

@@ -2,10 +2,10 @@
 //! `idapbc-runtime`'s tapes, the system loaded from the file as a user's would be) gives the
 //! compiled path's summary (the generated law on the hand-written plant).
 //!
-//! The scenario is the shipped one, restated for a model file: `model` = the shipped JSON; the
-//! plant's preset and options as the hand-written plant's parameters (a model file's plant
-//! has one preset, its defaults, and takes overrides by name); the actuator as its values (a
-//! model file declares no rig actuators). Left out: a scenario that quantises a coordinate
+//! The scenario is the shipped one, restated for a model file (`Scenario::through_model_file`):
+//! `model` = the shipped JSON; the plant's preset and options as the hand-written plant's
+//! parameters (a model file's plant has one preset, its defaults, and takes overrides by
+//! name); the actuator as its values. Left out: a scenario that quantises a coordinate
 //! that is not an angle (a model file does not carry its rig's encoders yet), and one with a
 //! motor dead zone (the cart-pole's `exp` and `exp-compensated`), whose closed loop is
 //! discontinuous.
@@ -13,63 +13,13 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use idapbc_experiment::scenario::ActuatorSpec;
 use idapbc_experiment::{run_variant, summary::summary, Prepared, Scenario, SHIPPED};
-use plant::PlantSpec;
 use serde_json::Value;
 
 /// The plant's accelerations agree to 1.4e-15 of their terms (runtime/tests): after 30 s of
 /// adaptive Dopri5 that grows to 1.5e-9 of a signal's peak (the cart-pole's cs4 case 3, u1(T)),
 /// above the 1e-9 the issue asked for; 2e-9 is the bound this test holds.
 const TOLERANCE: f64 = 2e-9;
-
-/// The physical parameters of a hand-written plant built from `spec`, as overrides of the
-/// model file's plant (the names its file declares).
-fn as_overrides(sc: &Scenario, spec: &PlantSpec, file: &[String]) -> PlantSpec {
-    let hand = sc.system().unwrap().plant.build(spec).unwrap();
-    PlantSpec {
-        preset: None,
-        overrides: hand
-            .params()
-            .into_iter()
-            .filter(|(n, _)| file.iter().any(|f| f == n))
-            .map(|(n, v)| (n.to_string(), v))
-            .collect(),
-        options: BTreeMap::new(),
-    }
-}
-
-/// The shipped scenario, restated to run the model file at `json`.
-fn through_the_file(sc: &Scenario, json: &Path) -> Scenario {
-    let file = idapbc_experiment::load_file(json).unwrap();
-    let physical: Vec<String> = file
-        .model()
-        .params
-        .iter()
-        .filter(|p| p.kind == idapbc_codegen::ir::ParamKind::Physical)
-        .map(|p| p.name.clone())
-        .collect();
-    let mut out = sc.clone();
-    out.plant = as_overrides(sc, &sc.plant, &physical);
-    out.controller.model = sc
-        .controller
-        .model
-        .as_ref()
-        .map(|m| as_overrides(sc, m, &physical));
-    let a = sc.actuator(None).unwrap();
-    out.actuator = ActuatorSpec {
-        preset: None,
-        v_max: a.v_max,
-        v_dz: a.v_dz,
-    };
-    out.reproduce.actuators.clear();
-    out.system = String::new();
-    out.model = Some(json.to_owned());
-    // Through the text, as a user's file is loaded: `model` resolved, the system from the
-    // file, every check of a loaded scenario.
-    let text = toml::to_string(&out).unwrap();
-    Scenario::from_toml_str(&text).unwrap_or_else(|e| panic!("{}: {e}\n{text}", sc.name))
-}
 
 /// Every number of the two summaries, by its JSON path.
 fn numbers(v: &Value, path: &str, out: &mut Vec<(String, f64)>) {
@@ -152,7 +102,9 @@ fn every_shipped_case_through_the_model_file_gives_the_compiled_summary() {
         let json = root
             .join("controller/model")
             .join(format!("{}.json", sc.system));
-        let runtime = through_the_file(&sc, &json);
+        let runtime = sc
+            .through_model_file(&json)
+            .unwrap_or_else(|e| panic!("{path}: {e}"));
         assert!(runtime.system().unwrap().file().is_some());
         let mut sums = Vec::new();
         let mut peak: BTreeMap<String, f64> = BTreeMap::new();
