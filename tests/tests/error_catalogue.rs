@@ -1,6 +1,6 @@
 //! docs/errors.md catalogues every error the tools can return. This test reads the error types
 //! from the sources with `syn`, so it cannot go stale: every public `enum …Error` of codegen,
-//! controller, plant, experiment, report, derive, cli, verify and the PIL host (tools/pil) must have each of its variants in the catalogue as `` `crate::path::Enum::Variant` ``,
+//! controller, plant, experiment, report, derive, cli, verify, the runtime and the PIL host (tools/pil) must have each of its variants in the catalogue as `` `crate::path::Enum::Variant` ``,
 //! every public `struct …Error` as `` `crate::path::Struct` ``, and every Python exception
 //! class of the design script as `` `Name` ``. Conversely, every `### \`…\`` heading of the
 //! catalogue must name something that exists.
@@ -13,7 +13,7 @@ fn root() -> PathBuf {
 }
 
 /// (directory, crate name as written in Rust paths).
-const CRATES: [(&str, &str); 9] = [
+const CRATES: [(&str, &str); 10] = [
     ("codegen", "idapbc_codegen"),
     ("controller", "controller"),
     ("plant", "plant"),
@@ -23,10 +23,11 @@ const CRATES: [(&str, &str); 9] = [
     ("cli", "idapbc"),
     ("tools/pil", "idapbc_pil"),
     ("verify", "idapbc_verify"),
+    ("runtime", "idapbc_runtime"),
 ];
 
 /// Types that are not named `…Error` but belong in the catalogue.
-const ALSO: [&str; 0] = [];
+const ALSO: [&str; 1] = ["UnknownParam"];
 
 fn rs_files(dir: &Path, out: &mut Vec<PathBuf>) {
     let mut entries: Vec<_> = std::fs::read_dir(dir)
@@ -137,7 +138,7 @@ fn collect() -> Found {
                     }
                     syn::Item::Struct(s) if matches!(s.vis, syn::Visibility::Public(_)) => {
                         let name = s.ident.to_string();
-                        if name.ends_with("Error") {
+                        if name.ends_with("Error") || ALSO.contains(&name.as_str()) {
                             let p = path_of(&name);
                             found.known.insert(p.clone());
                             found.required.push(p);
