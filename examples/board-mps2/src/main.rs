@@ -3,9 +3,9 @@
 //! sample per control period by the host, over ARM semihosting (`docs/firmware.md`, "Processor
 //! in the loop on QEMU").
 //!
-//! The image holds every system of the controller crate's list (`controller::with_systems!`);
-//! the host picks one at set-up. A real board builds only its own system's loop (one
-//! `ControlLoop<Model>`): this one holds them all so that a single image serves every PIL run.
+//! The image holds every system of the controller crate's list (`controller::with_systems!`),
+//! or with the feature `model-law` a model file's law alone (`model_law`, at the end); the host
+//! picks one at set-up. A real board builds only its own system's loop (one `ControlLoop<Model>`).
 //!
 //! 1. Sends [`Hello`] (protocol version, channels, the systems with their parameter counts).
 //! 2. Reads [`Setup`] (the system, its model's parameters and the loop's `Config`), builds the
@@ -88,9 +88,9 @@ fn send(link: &mut semihost::Link, reply: &Reply) {
     }
 }
 
-/// One control period of each system: `ControlLoop::tick`, under its own symbol
-/// `board_period_<system>`, so that `scripts/no-f64.py` can check on the disassembly that
-/// nothing it reaches is a soft-double routine.
+/// One control period of each system, `ControlLoop::tick` as `board_period_<system>`, so that
+/// `scripts/no-f64.py` can check on the disassembly that it reaches no soft-double routine.
+#[cfg_attr(feature = "model-law", allow(unused_macros))]
 macro_rules! periods {
     ($($name:ident),*) => {
         $(
@@ -131,7 +131,7 @@ macro_rules! periods {
         }
     };
 }
-
+#[cfg(not(feature = "model-law"))]
 controller::with_systems!(periods);
 
 /// The rest of the set-up for the model `L` of `P` parameters, then the periods until the end.
@@ -277,5 +277,59 @@ fn main() -> ! {
 fn panic(_: &core::panic::PanicInfo) -> ! {
     // The crate has no panicking path the compiler could not remove; if one is ever
     // reached, the host sees exit status 1.
+    exit(false)
+}
+
+/// With the feature `model-law` (`scripts/cross.sh --model FILE.json`), the image holds the law
+/// of one model file in place of the shipped systems: the standalone f32 file that `idapbc
+/// codegen --float f32` wrote for it into a build directory, whose absolute path is
+/// `IDAPBC_FIRMWARE_LAW` and whose stem, its model's name, `build.rs` passes on as
+/// `IDAPBC_FIRMWARE_LAW_NAME`. Its period is `board_period_<name>`. (This is at the end of the
+/// file so that the shipped image, debug information included, is the same with or without it.)
+#[cfg(feature = "model-law")]
+#[rustfmt::skip]
+#[allow(dead_code, unused, clippy::all, clippy::pedantic)]
+mod model_law {
+    include!(env!("IDAPBC_FIRMWARE_LAW"));
+
+    mod law {
+        use super::*;
+        controller::impl_law!();
+    }
+}
+
+#[cfg(feature = "model-law")]
+mod model_law_period {
+    use super::{HostDrive, HostSensors};
+    use idapbc_firmware::{ControlLoop, Status};
+
+    pub type Model = super::model_law::Model;
+
+    #[export_name = concat!("board_period_", env!("IDAPBC_FIRMWARE_LAW_NAME"))]
+    #[inline(never)]
+    pub fn period(
+        ctl: &mut ControlLoop<Model>,
+        sensors: &mut HostSensors,
+        drive: &mut HostDrive,
+    ) -> Status {
+        ctl.tick(sensors, drive)
+    }
+}
+
+/// The one system of this image.
+#[cfg(feature = "model-law")]
+const SYSTEMS: &[(&str, usize)] = &[(
+    env!("IDAPBC_FIRMWARE_LAW_NAME"),
+    model_law::Params::NAMES.len(),
+)];
+
+/// Runs the model file's law if the set-up names it (its head already read).
+#[cfg(feature = "model-law")]
+fn dispatch(link: &mut semihost::Link, head: &SetupHead, raw: &[u8]) -> ! {
+    if name_str(&head.system) == Some(env!("IDAPBC_FIRMWARE_LAW_NAME")) {
+        const P: usize = model_law::Params::NAMES.len();
+        serve::<model_law_period::Model, P>(link, raw, model_law_period::period)
+    }
+    send(link, &Reply::to_setup(SETUP_UNKNOWN_SYSTEM));
     exit(false)
 }
