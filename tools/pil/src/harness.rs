@@ -11,8 +11,13 @@
 //! * [`HostController`] is the same f32 loop, `ControlLoop` on the same generated file, built
 //!   for the host: the software in the loop. [`run`] simulates both and compares them.
 //!
-//! The firmware image holds every system; the scenario's names the one it runs.
+//! The firmware image holds every shipped system; the scenario's names the one it runs. A
+//! scenario whose system is a model file (`model = "rig.json"`) runs on the image of that
+//! file's law (`scripts/cross.sh --model`) against the same law compiled into this crate
+//! ([`crate::model_law`], when the build names it: `scripts/pil.sh` does), with the rig the
+//! model file declares ([`ModelFileError`] otherwise).
 
+use std::fmt;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -26,8 +31,65 @@ use idapbc_firmware::{Config, ControlLoop, Counts, Law, Status};
 use idapbc_pil_protocol::{name_bytes, Reply, Sample, Setup};
 use plant::{IntegratorConfig, Method};
 
-use crate::rig::{rig, Rig};
+use crate::rig::Rig;
 use crate::Firmware;
+
+/// Why a scenario of a model file cannot run in the loop.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ModelFileError {
+    /// The model file declares no rig (its `System::plant.rig()` is `None`): the firmware's
+    /// configuration needs its encoders, its supply and its plausible rates.
+    NoRig {
+        /// The model file.
+        file: PathBuf,
+    },
+    /// This build holds no model file's law (`IDAPBC_FIRMWARE_LAW` was unset), or the law of
+    /// another model.
+    NoLaw {
+        /// The scenario's model file.
+        file: PathBuf,
+        /// The model whose law this build holds, if any.
+        built: Option<&'static str>,
+    },
+    /// The law this build holds is not what codegen makes of the model file now (the file
+    /// changed since `scripts/cross.sh --model` generated it).
+    StaleLaw {
+        /// The scenario's model file.
+        file: PathBuf,
+    },
+}
+
+impl fmt::Display for ModelFileError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ModelFileError::NoRig { file } => write!(
+                f,
+                "the model file declares no rig: {} (the encoders' counts per revolution, the \
+                 supply voltage and the plausible rates the firmware's configuration needs)",
+                file.display()
+            ),
+            ModelFileError::NoLaw { file, built } => write!(
+                f,
+                "this pil binary holds {}, not the law of {}: run it through scripts/pil.sh, \
+                 which generates that law (scripts/cross.sh --model) and builds it in \
+                 (IDAPBC_FIRMWARE_LAW)",
+                built.map_or_else(
+                    || "no model file's law".to_string(),
+                    |n| format!("the law of the model `{n}`")
+                ),
+                file.display()
+            ),
+            ModelFileError::StaleLaw { file } => write!(
+                f,
+                "the f32 law this pil binary was built with is not what codegen makes of {} now \
+                 (the file changed): scripts/pil.sh regenerates and rebuilds both sides",
+                file.display()
+            ),
+        }
+    }
+}
+
+impl std::error::Error for ModelFileError {}
 
 /// The sample rate when the scenario's control is continuous (Hz).
 pub const DEFAULT_RATE_HZ: f64 = 1000.0;
@@ -74,8 +136,17 @@ pub fn prepare(opts: &Options) -> Result<Prepared> {
     let name = sc.name.clone();
     let variant = idapbc_experiment::Prepared::new(&name, sc, opts.actuator.as_deref())?;
     let case = variant.case(opts.case)?.number;
-    let system = variant.system.name;
-    let rig = rig(system).ok_or_else(|| anyhow!("no PIL rig for system `{system}`"))?;
+    let system = variant.system;
+    let rig = match (system.plant.rig(), system.file()) {
+        (Some(rig), _) => rig,
+        (None, Some(file)) => {
+            return Err(ModelFileError::NoRig {
+                file: file.to_path_buf(),
+            }
+            .into())
+        }
+        (None, None) => bail!("no PIL rig for system `{}`", system.name),
+    };
     let mut sim = variant.config.clone();
     if sim.zeta0 != 0.0 {
         bail!(
@@ -429,6 +500,10 @@ fn run_system<L: Law<T = f32>, const P: usize>(prep: Prepared, elf: &Path) -> Re
 /// Runs the case of `opts` with the firmware in the loop, then with the host's loop.
 pub fn run(opts: &Options) -> Result<PilRun> {
     let prep = prepare(opts)?;
+    if let Some(file) = prep.variant.system.file() {
+        let file = file.to_path_buf();
+        return run_model_file(prep, &file, &opts.elf);
+    }
     macro_rules! dispatch {
         ($($name:ident),*) => {
             match prep.variant.system.name {
@@ -443,4 +518,55 @@ pub fn run(opts: &Options) -> Result<PilRun> {
         };
     }
     controller::with_systems!(dispatch)
+}
+
+/// The case of a model file's scenario, on this build's [`crate::model_law`] (checked to be
+/// that file's law as codegen makes it now) and on the image built with the same law.
+fn run_model_file(prep: Prepared, file: &Path, elf: &Path) -> Result<PilRun> {
+    #[cfg(model_law)]
+    {
+        use crate::model_law;
+        if prep.variant.system.name != model_law::NAME {
+            return Err(ModelFileError::NoLaw {
+                file: file.to_path_buf(),
+                built: Some(model_law::NAME),
+            }
+            .into());
+        }
+        if fresh_f32_law(file)? != model_law::SOURCE {
+            return Err(ModelFileError::StaleLaw {
+                file: file.to_path_buf(),
+            }
+            .into());
+        }
+        const P: usize = model_law::Params::NAMES.len();
+        run_system::<model_law::Model, P>(prep, elf)
+    }
+    #[cfg(not(model_law))]
+    {
+        let _ = (prep, elf);
+        Err(ModelFileError::NoLaw {
+            file: file.to_path_buf(),
+            built: None,
+        }
+        .into())
+    }
+}
+
+/// What `idapbc codegen --model <file> --float f32` writes for `file` (the same library calls,
+/// with the default math for f32: the float-only kernels).
+pub fn fresh_f32_law(file: &Path) -> Result<String> {
+    use idapbc_codegen::{compile, emit_file, parse, CompileOptions, EmitOptions, Float, Math};
+    let bytes = std::fs::read(file).with_context(|| format!("cannot read {}", file.display()))?;
+    let model = parse(&bytes).map_err(|e| anyhow!("{}: {e}", file.display()))?;
+    let program = compile(&model, &CompileOptions::default())
+        .map_err(|e| anyhow!("{}: {e}", file.display()))?;
+    emit_file(
+        &program,
+        &EmitOptions {
+            float: Float::F32,
+            math: Math::default_for(Float::F32),
+        },
+    )
+    .map_err(|e| anyhow!("{}: {e}", file.display()))
 }

@@ -30,6 +30,28 @@
 pub mod harness;
 pub mod rig;
 
+/// The f32 law of a model file, when the build names one (`IDAPBC_FIRMWARE_LAW`, set by
+/// `scripts/pil.sh`; `build.rs`): the standalone file that `scripts/cross.sh --model` generated
+/// for the firmware image, compiled here too, so that the software in the loop is the same law.
+/// [`harness::run`] runs a scenario of that model file on it, once it has checked that
+/// [`model_law::SOURCE`] is what codegen makes of the scenario's model file now.
+#[cfg(model_law)]
+#[rustfmt::skip]
+#[allow(dead_code, unused, missing_docs, clippy::all, clippy::pedantic)]
+pub mod model_law {
+    include!(env!("IDAPBC_FIRMWARE_LAW"));
+
+    /// The system's name: the model's, the generated file's stem.
+    pub const NAME: &str = env!("IDAPBC_FIRMWARE_LAW_NAME");
+    /// The generated file this module was compiled from.
+    pub const SOURCE: &str = include_str!(env!("IDAPBC_FIRMWARE_LAW"));
+
+    mod law {
+        use super::*;
+        controller::impl_law!();
+    }
+}
+
 use std::fmt;
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};

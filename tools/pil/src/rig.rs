@@ -1,6 +1,6 @@
-//! The rig each system runs on in the processor-in-the-loop harness (each system's plant
-//! family declares it): what the firmware's [`Config`] needs besides the sample rate and the
-//! plant's geometry. The encoders are the
+//! The rig each system runs on in the processor-in-the-loop harness (a shipped system's plant
+//! family declares it, a model file may: the harness takes either from `System::plant.rig()`):
+//! what the firmware's [`Config`] needs besides the sample rate and the plant's geometry. The encoders are the
 //! ones the software-in-the-loop tests use (`firmware/tests/sil.rs`); a scenario's
 //! `[sensor] counts_per_rev` overrides them per coordinate.
 
@@ -9,7 +9,7 @@ use idapbc_firmware::Config;
 /// A system's rig: its plant family's (`plant/src/systems/<name>.rs`, `FAMILY.rig`).
 pub use plant::Rig;
 
-/// The rig of `system`, if it is a registered system.
+/// The rig of `system`, if it is a registered (shipped) system.
 pub fn rig(system: &str) -> Option<&'static Rig> {
     idapbc_experiment::lookup(system)
         .ok()

@@ -1,6 +1,7 @@
 //! The processor-in-the-loop harness (`idapbc_pil::harness`): what it makes of a scenario (the
 //! loop's settings, the rig, the firmware's `Config`), the named errors of bad input, and a
-//! run with the firmware in QEMU that the firmware stops with a latched fault.
+//! run with the firmware in QEMU that the firmware stops with a latched fault; a model file's
+//! scenario refused by name without its rig or without its law built in.
 //!
 //! The runs that must match the host bit for bit are `scripts/pil.sh`'s, in `scripts/test.sh`.
 //! The QEMU test here prints `skipped: <why>` without the image or QEMU, unless
@@ -10,7 +11,9 @@ use std::f64::consts::TAU;
 use std::path::PathBuf;
 
 use idapbc_experiment::{ControlMode, SHIPPED};
-use idapbc_pil::harness::{prepare, run, Options, DEFAULT_RATE_HZ, PLANT_STEP};
+use idapbc_pil::harness::{
+    fresh_f32_law, prepare, run, ModelFileError, Options, DEFAULT_RATE_HZ, PLANT_STEP,
+};
 use idapbc_pil::Firmware;
 use plant::Method;
 
@@ -212,4 +215,80 @@ fn the_dead_zone_compensation_runs_on_the_target_with_the_hosts_bits() {
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
     assert!(gap > 1.0, "compensated and plain differ by only {gap} V");
+}
+
+/// A model file's scenario: a shipped system's own model file, loaded as a file
+/// (`idapbc_experiment::load_file`), whose system then is the file's and not the registry's.
+fn model_file_scenario() -> (PathBuf, PathBuf) {
+    let json = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../controller/model/uips.json")
+        .canonicalize()
+        .unwrap();
+    let dir = std::env::temp_dir().join(format!("idapbc-pil-model-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("file-uips.toml");
+    let text = format!(
+        "model = {:?}\ndescription = \"the cart-pole's model file\"\nduration = 1.0\n\
+         output_dt = 0.001\ninitial_state = [0.05, 0.2, 0.0, 0.0]\n\n\
+         [control]\nmode = \"sampled\"\nfs = 500.0\n\n\
+         [[cases]]\nnumber = 1\nlabel = \"the model's gains\"\n",
+        json.to_str().unwrap()
+    );
+    std::fs::write(&path, text).unwrap();
+    (path, json)
+}
+
+#[test]
+fn a_model_files_scenario_needs_its_rig_and_its_law_built_in() {
+    let (path, json) = model_file_scenario();
+    let o = opts(path.to_str().unwrap(), 1);
+    let system = idapbc_experiment::load_file(&json).unwrap();
+    assert_eq!(system.file(), Some(json.as_path()));
+    if system.plant.rig().is_none() {
+        let e = prepare(&o).expect_err("a model file without a rig cannot run in the loop");
+        assert_eq!(
+            e.downcast_ref::<ModelFileError>(),
+            Some(&ModelFileError::NoRig { file: json.clone() }),
+            "{e:#}"
+        );
+        assert!(
+            format!("{e:#}").starts_with("the model file declares no rig: "),
+            "{e:#}"
+        );
+        println!("the model file declares no rig: checked the error (not the run without the law)");
+    } else if cfg!(model_law) {
+        println!("skipped: this build holds a model file's law (IDAPBC_FIRMWARE_LAW is set)");
+    } else {
+        // `cargo test` builds no model file's law in (scripts/pil.sh does, with
+        // IDAPBC_FIRMWARE_LAW): the run says so before it starts QEMU.
+        assert!(prepare(&o).is_ok());
+        let e = run(&o).expect_err("no model file's law in this build");
+        assert_eq!(
+            e.downcast_ref::<ModelFileError>(),
+            Some(&ModelFileError::NoLaw {
+                file: json.clone(),
+                built: None,
+            }),
+            "{e:#}"
+        );
+    }
+}
+
+#[test]
+fn the_law_check_compares_with_what_idapbc_codegen_writes() {
+    // `fresh_f32_law` is what `idapbc codegen --float f32` writes: the checked-in files are.
+    macro_rules! files {
+        ($($name:ident),*) => {
+            [$((stringify!($name), include_str!(concat!("../../../firmware/src/systems/", stringify!($name), ".rs")))),*]
+        };
+    }
+    for (name, checked_in) in controller::with_systems!(files) {
+        let json = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join(format!("../../controller/model/{name}.json"));
+        let fresh = fresh_f32_law(&json).unwrap();
+        assert!(
+            fresh == checked_in,
+            "{name}: fresh_f32_law differs from firmware/src/systems/{name}.rs"
+        );
+    }
 }
