@@ -3,7 +3,8 @@
 # Cortex-M4F cross build of the firmware (when scripts/setup-cross.sh can install its tools),
 # cargo test for the whole workspace (with the QEMU exchange test of the firmware, the
 # exhaustive tests of the f32 kernels and the certificates of idapbc-verify), the interval
-# enclosures against mpmath, and three short processor-in-the-loop runs.
+# enclosures against mpmath, and four short processor-in-the-loop runs (the last on the law of
+# a model file, examples/linear-cart, that no Rust code names).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup-python.sh
@@ -44,15 +45,18 @@ echo "== the firmware's embedded-hal feature: its tests, and its no_std build (n
 cargo test -p idapbc-firmware --features embedded-hal --lib --test hal --locked
 cargo build -p idapbc-firmware -p idapbc-pil-protocol --no-default-features --locked
 cargo build -p idapbc-firmware --no-default-features --features embedded-hal --locked
-echo "== processor in the loop: 2 s of cs2 case 5, furuta-cs2 case 4 and nxt-cs2 case 2, QEMU against the host"
+echo "== processor in the loop: 2 s of cs2 case 5, furuta-cs2 case 4, nxt-cs2 case 2 and examples/linear-cart/disturbance.toml case 2, QEMU against the host"
 if [ "$pil_required" = 1 ]; then
   out=target/pil-smoke
-  for run in "cs2 5 t,x,theta,x_dot,theta_dot,zeta,u1,v,d" \
-             "furuta-cs2 4 t,theta,alpha,theta_dot,alpha_dot,zeta,u1,v,d" \
-             "nxt-cs2 2 t,phi,psi,phi_dot,psi_dot,zeta,u1,v,d"; do
-    read -r scenario case header <<<"$run"
+  # The last is a model file's scenario (`model = "linear_cart.json"`): scripts/pil.sh builds
+  # the image of that file's law (scripts/cross.sh --model) and the host side with the same law.
+  for run in "cs2 5 cs2 t,x,theta,x_dot,theta_dot,zeta,u1,v,d" \
+             "furuta-cs2 4 furuta-cs2 t,theta,alpha,theta_dot,alpha_dot,zeta,u1,v,d" \
+             "nxt-cs2 2 nxt-cs2 t,phi,psi,phi_dot,psi_dot,zeta,u1,v,d" \
+             "examples/linear-cart/disturbance.toml 2 disturbance t,x,theta,x_dot,theta_dot,zeta,u1,v,d"; do
+    read -r scenario case stem header <<<"$run"
     mkdir -p "$out"
-    rm -f "$out/$scenario-case$case.csv"
+    rm -f "$out/$stem-case$case.csv"
     # The cross build's output (already shown above) goes to the log; shown on a failure.
     if ! log=$(IDAPBC_PIL_PROFILE=dev scripts/pil.sh "$scenario" --case "$case" --duration 2 \
       --out "$out" 2>"$out/pil.stderr"); then
@@ -66,7 +70,7 @@ if [ "$pil_required" = 1 ]; then
       echo "pil: $scenario case $case: '$last', expected 0 V (the firmware in QEMU gives the host loop's bits)"
       exit 1
     fi
-    csv="$out/$scenario-case$case.csv"
+    csv="$out/$stem-case$case.csv"
     rows=$(($(wc -l <"$csv") - 1))
     if [ "$(head -1 "$csv")" != "$header" ] || [ "$rows" != 2001 ]; then
       echo "pil: $csv: header '$(head -1 "$csv")', $rows rows; expected '$header' and 2001 rows"
