@@ -47,7 +47,10 @@ else
   law="$root/target/firmware-law/$name.rs"
   mkdir -p "$root/target/firmware-law"
   cargo run --profile "${IDAPBC_PIL_PROFILE:-release}" --locked -q -p idapbc -- \
-    codegen --model "$model" --float f32 --out "$law"
+    codegen --model "$model" --float f32 --out "$law.new"
+  # Replaced only when it changed: the builds that include it (the image, the pil host side)
+  # are then not redone.
+  if cmp -s "$law.new" "$law"; then rm "$law.new"; else mv "$law.new" "$law"; fi
   # Its own target directory, so that the shipped image stays where the tests look for it.
   (cd examples/board-mps2 && RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1 CARGO_TARGET_DIR="$root/target/cross-law" \
     IDAPBC_FIRMWARE_LAW="$law" /usr/bin/cargo build --release --locked -q --features model-law)
