@@ -14,7 +14,7 @@
 //! The firmware image holds every shipped system; the scenario's names the one it runs. A
 //! scenario whose system is a model file (`model = "rig.json"`) runs on the image of that
 //! file's law (`scripts/cross.sh --model`) against the same law compiled into this crate
-//! ([`crate::model_law`], when the build names it: `scripts/pil.sh` does), with the rig the
+//! (`crate::model_law`, when the build names it: `scripts/pil.sh` does), with the rig the
 //! model file declares ([`ModelFileError`] otherwise).
 
 use std::fmt;
@@ -520,7 +520,7 @@ pub fn run(opts: &Options) -> Result<PilRun> {
     controller::with_systems!(dispatch)
 }
 
-/// The case of a model file's scenario, on this build's [`crate::model_law`] (checked to be
+/// The case of a model file's scenario, on this build's `crate::model_law` (checked to be
 /// that file's law as codegen makes it now) and on the image built with the same law.
 fn run_model_file(prep: Prepared, file: &Path, elf: &Path) -> Result<PilRun> {
     #[cfg(model_law)]
