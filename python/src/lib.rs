@@ -1,0 +1,623 @@
+//! `idapbc._core`: the Rust side of the Python package `idapbc`.
+//!
+//! A model file's law on idapbc-runtime's register tapes (the same bits as the generated f64
+//! code), any function of the file through codegen's interpreter, a scenario's simulation and
+//! summary (idapbc-experiment, idapbc-report), and the certificate (idapbc-verify). Batched
+//! loops run with the GIL released. The Python modules (`idapbc/__init__.py`) wrap these in
+//! the documented API; the exception classes are created here so that every error of the Rust
+//! layers arrives as one of them, with its message once.
+
+#![forbid(unsafe_code)]
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use numpy::ndarray::{ArrayD, IxDyn};
+use numpy::{IntoPyArray, PyArray1, PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::create_exception;
+use pyo3::exceptions::PyException;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use idapbc_codegen::interp;
+use idapbc_codegen::ir::Function;
+use idapbc_experiment::Error as ExpError;
+use idapbc_runtime::{Options, Params, Runtime, RuntimeLaw};
+
+create_exception!(
+    _core,
+    IdapbcError,
+    PyException,
+    "The base of every error the idapbc package raises."
+);
+create_exception!(
+    _core,
+    ModelError,
+    IdapbcError,
+    "A model file that cannot be read or loaded (codegen's parser, the runtime's checks)."
+);
+create_exception!(
+    _core,
+    ParameterError,
+    IdapbcError,
+    "A parameter name the model does not have, or a value outside its constraint."
+);
+create_exception!(
+    _core,
+    FunctionError,
+    IdapbcError,
+    "A function the model does not have, or inputs of the wrong shape for it."
+);
+create_exception!(
+    _core,
+    ScenarioError,
+    IdapbcError,
+    "A scenario that does not load: an unknown name, a missing or invalid file, an unknown case."
+);
+create_exception!(
+    _core,
+    SimulationError,
+    IdapbcError,
+    "A closed-loop run that failed (it left the domain, the integrator failed, a plant refused)."
+);
+create_exception!(
+    _core,
+    MonteCarloError,
+    IdapbcError,
+    "A Monte Carlo's settings refused (the spread, the kept parameters, the number of runs)."
+);
+create_exception!(
+    _core,
+    CertifyError,
+    IdapbcError,
+    "A certificate that cannot be computed for this model (idapbc_verify::VerifyError)."
+);
+
+/// An experiment-layer error as the exception of its kind (the message is the error's whole
+/// `Display`, which by the layer's convention states every cause once).
+fn exp_err(e: ExpError) -> PyErr {
+    let msg = e.to_string();
+    match e {
+        ExpError::EmptyScenarioName
+        | ExpError::NoScenarioFile(_)
+        | ExpError::UnknownScenario { .. }
+        | ExpError::ScenarioFile { .. }
+        | ExpError::Scenario(_)
+        | ExpError::BadName(_)
+        | ExpError::NoCase { .. }
+        | ExpError::SideBySide { .. } => ScenarioError::new_err(msg),
+        ExpError::Run { .. } | ExpError::Sim(_) | ExpError::Plant(_) | ExpError::Config { .. } => {
+            SimulationError::new_err(msg)
+        }
+        ExpError::Law(_) => ParameterError::new_err(msg),
+        ExpError::Model(_) => ModelError::new_err(msg),
+        ExpError::Draws(_) | ExpError::MonteCarlo(_) | ExpError::Catch(_) => {
+            MonteCarloError::new_err(msg)
+        }
+        _ => IdapbcError::new_err(msg),
+    }
+}
+
+/// A loaded model file: the runtime's tapes and the parsed IR.
+#[pyclass(module = "idapbc._core", frozen)]
+pub struct Model {
+    rt: Runtime,
+    path: String,
+}
+
+fn params_from(rt: &Runtime, values: Option<&Bound<'_, PyDict>>) -> PyResult<Params> {
+    let mut p = rt.default_params();
+    if let Some(d) = values {
+        for (k, v) in d.iter() {
+            let name: String = k.extract()?;
+            let value: f64 = v.extract().map_err(|_| {
+                ParameterError::new_err(format!(
+                    "{}: parameter {name:?} must be a number, not {}",
+                    rt.model().name,
+                    v.repr().map(|r| r.to_string()).unwrap_or_default()
+                ))
+            })?;
+            p.try_set(&name, value)
+                .map_err(|e| ParameterError::new_err(e.to_string()))?;
+        }
+    }
+    p.validate()
+        .map_err(|e| ParameterError::new_err(format!("{}: {e}", rt.model().name)))?;
+    Ok(p)
+}
+
+fn function<'a>(rt: &'a Runtime, name: &str) -> PyResult<&'a Function> {
+    rt.model().function(name).ok_or_else(|| {
+        let names: Vec<&str> = rt.model().functions.iter().map(|f| f.name.as_str()).collect();
+        FunctionError::new_err(format!(
+            "{}: no function `{name}`; it has: {}",
+            rt.model().name,
+            names.join(", ")
+        ))
+    })
+}
+
+#[pymethods]
+impl Model {
+    #[new]
+    fn new(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let rt = py
+            .detach(|| Runtime::load(&path, &Options::default()))
+            .map_err(|e| ModelError::new_err(e.to_string()))?;
+        Ok(Model {
+            rt,
+            path: path.display().to_string(),
+        })
+    }
+
+    /// The path it was loaded from.
+    #[getter]
+    fn path(&self) -> &str {
+        &self.path
+    }
+
+    /// The model's name.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.rt.model().name
+    }
+
+    /// The state inputs, in order (q, then q̇).
+    #[getter]
+    fn state(&self) -> Vec<&'static str> {
+        self.rt.state().to_vec()
+    }
+
+    /// The certified interval of each state input (±inf for an unguarded one).
+    #[getter]
+    fn guard(&self) -> Vec<(f64, f64)> {
+        self.rt.guard().iter().map(|g| (g[0], g[1])).collect()
+    }
+
+    /// The parameters and their defaults, in the file's order.
+    #[getter]
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for p in &self.rt.model().params {
+            d.set_item(&p.name, p.default)?;
+        }
+        Ok(d)
+    }
+
+    /// The function names, in the file's order.
+    #[getter]
+    fn functions(&self) -> Vec<String> {
+        self.rt.model().functions.iter().map(|f| f.name.clone()).collect()
+    }
+
+    /// The input names of function `name`, in its order.
+    fn inputs(&self, name: &str) -> PyResult<Vec<String>> {
+        let m = self.rt.model();
+        let f = function(&self.rt, name)?;
+        Ok(f.inputs.iter().map(|&i| m.input(i).name.clone()).collect())
+    }
+
+    /// The output names and shapes `(rows, cols)` of function `name`.
+    fn outputs(&self, name: &str) -> PyResult<Vec<(String, u32, u32)>> {
+        let f = function(&self.rt, name)?;
+        Ok(f.outputs.iter().map(|o| (o.name.clone(), o.rows, o.cols)).collect())
+    }
+
+    /// The law at the defaults with `params` overriding them (validated).
+    #[pyo3(signature = (**params))]
+    fn law(&self, params: Option<&Bound<'_, PyDict>>) -> PyResult<Law> {
+        let p = params_from(&self.rt, params)?;
+        Ok(Law {
+            law: RuntimeLaw::build(&p),
+        })
+    }
+
+    /// The certificate (`idapbc verify --certify`), the fields of its JSON as a dict.
+    #[pyo3(signature = (law="ida", damping="model", max_boxes=1_000_000, residual_boxes=20_000, time=600.0, params=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn certify<'py>(
+        &self,
+        py: Python<'py>,
+        law: &str,
+        damping: &str,
+        max_boxes: u64,
+        residual_boxes: u64,
+        time: f64,
+        params: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let p = params_from(&self.rt, params)?;
+        let law = match law {
+            "ida" => idapbc_verify::Law::Ida,
+            "iida" => idapbc_verify::Law::Iida,
+            other => {
+                return Err(CertifyError::new_err(format!(
+                    "law must be \"ida\" or \"iida\", not {other:?}"
+                )))
+            }
+        };
+        let damping = match damping {
+            "model" => idapbc_verify::Damping::Model,
+            "none" => idapbc_verify::Damping::None,
+            other => {
+                return Err(CertifyError::new_err(format!(
+                    "damping must be \"model\" or \"none\", not {other:?}"
+                )))
+            }
+        };
+        if !(time.is_finite() && time > 0.0) {
+            return Err(CertifyError::new_err(format!(
+                "time must be a positive number of seconds, not {time}"
+            )));
+        }
+        let opts = idapbc_verify::Options {
+            max_boxes,
+            residual_boxes,
+            time: Duration::from_secs_f64(time),
+            damping,
+            law,
+        };
+        let model = self.rt.model();
+        let values = p.values().to_vec();
+        let text = py.detach(|| {
+            let cert = idapbc_verify::certify(model, &values, &opts)
+                .map_err(|e| CertifyError::new_err(e.to_string()))?;
+            idapbc_report::verify::json(&cert).map_err(|e| IdapbcError::new_err(e.to_string()))
+        })?;
+        py.import("json")?.call_method1("loads", (text,))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("<idapbc.Model {} from {:?}>", self.rt.model().name, self.path)
+    }
+}
+
+/// v, ζ̇, u1 and H_d (the outputs of `iida_step`, in its order).
+#[pyclass(module = "idapbc._core", frozen, get_all)]
+pub struct LawOutput {
+    /// The voltage.
+    v: Py<PyAny>,
+    /// ζ̇ (25).
+    zeta_dot: Py<PyAny>,
+    /// u1 (37).
+    u1: Py<PyAny>,
+    /// H_d.
+    #[pyo3(name = "H_d")]
+    h_d: Py<PyAny>,
+}
+
+#[pymethods]
+impl LawOutput {
+    fn __len__(&self) -> usize {
+        4
+    }
+    fn __getitem__(&self, py: Python<'_>, i: isize) -> PyResult<Py<PyAny>> {
+        let i = if i < 0 { i + 4 } else { i };
+        Ok(match i {
+            0 => self.v.clone_ref(py),
+            1 => self.zeta_dot.clone_ref(py),
+            2 => self.u1.clone_ref(py),
+            3 => self.h_d.clone_ref(py),
+            _ => return Err(pyo3::exceptions::PyIndexError::new_err("LawOutput has 4 fields")),
+        })
+    }
+    /// `{"v": …, "zeta_dot": …, "u1": …, "H_d": …}`.
+    fn as_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("v", &self.v)?;
+        d.set_item("zeta_dot", &self.zeta_dot)?;
+        d.set_item("u1", &self.u1)?;
+        d.set_item("H_d", &self.h_d)?;
+        Ok(d)
+    }
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let r = |o: &Py<PyAny>| -> PyResult<String> { Ok(o.bind(py).repr()?.to_string()) };
+        Ok(format!(
+            "LawOutput(v={}, zeta_dot={}, u1={}, H_d={})",
+            r(&self.v)?,
+            r(&self.zeta_dot)?,
+            r(&self.u1)?,
+            r(&self.h_d)?
+        ))
+    }
+}
+
+/// A float64 array view of `x` (converting lists, ints and non-contiguous arrays once).
+fn as_f64<'py>(x: &Bound<'py, PyAny>) -> PyResult<PyReadonlyArrayDyn<'py, f64>> {
+    if let Ok(a) = x.extract::<PyReadonlyArrayDyn<'py, f64>>() {
+        return Ok(a);
+    }
+    let np = x.py().import("numpy")?;
+    let a = np.call_method1("ascontiguousarray", (x, "float64"))?;
+    Ok(a.extract::<PyReadonlyArrayDyn<'py, f64>>()?)
+}
+
+/// A numpy shape as Python writes it: `(3,)`, `(5, 2)`.
+fn shape_text(shape: &[usize]) -> String {
+    match shape {
+        [k] => format!("({k},)"),
+        _ => format!(
+            "({})",
+            shape.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", ")
+        ),
+    }
+}
+
+/// `x` as rows of `n` values: `(rows, batched)`, or a FunctionError naming the shape.
+fn rows(a: &PyReadonlyArrayDyn<'_, f64>, n: usize, what: &str) -> PyResult<(Vec<f64>, usize, bool)> {
+    let shape = a.shape().to_vec();
+    let (count, batched) = match shape.as_slice() {
+        [k] if *k == n => (1, false),
+        [m, k] if *k == n => (*m, true),
+        _ => {
+            return Err(FunctionError::new_err(format!(
+                "{what} takes an array of shape ({n},) or (N, {n}), not {}",
+                shape_text(&shape)
+            )))
+        }
+    };
+    let view = a.as_array();
+    let flat: Vec<f64> = match view.as_slice() {
+        Some(s) => s.to_vec(),
+        None => view.iter().copied().collect(),
+    };
+    Ok((flat, count, batched))
+}
+
+/// The law of a model at one parameter set.
+#[pyclass(module = "idapbc._core", frozen)]
+pub struct Law {
+    law: RuntimeLaw,
+}
+
+#[pymethods]
+impl Law {
+    /// The state inputs, in order.
+    #[getter]
+    fn state(&self) -> Vec<&'static str> {
+        self.law.state().to_vec()
+    }
+
+    /// The certified interval of each state input.
+    #[getter]
+    fn guard(&self) -> Vec<(f64, f64)> {
+        self.law.guard().iter().map(|g| (g[0], g[1])).collect()
+    }
+
+    /// The parameter values it was built from.
+    #[getter]
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (n, v) in self.law.param_names().iter().zip(self.law.params().values()) {
+            d.set_item(*n, *v)?;
+        }
+        Ok(d)
+    }
+
+    /// ∂v/∂ζ (parameter-only).
+    #[getter]
+    fn dv_dzeta(&self) -> f64 {
+        self.law.dv_dzeta()
+    }
+
+    /// `iida_step` at `x` (shape (n,) or (N, n)) and `zeta` (a number or shape (N,)).
+    #[pyo3(signature = (x, zeta=None))]
+    fn __call__<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        zeta: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<LawOutput> {
+        let n = self.law.state().len();
+        let a = as_f64(x)?;
+        // One state: no copies, no arrays.
+        if a.ndim() == 1 && a.len() == n && zeta.map_or(true, |z| z.extract::<f64>().is_ok()) {
+            let z = match zeta {
+                Some(z) => z.extract::<f64>()?,
+                None => 0.0,
+            };
+            let view = a.as_array();
+            let r = match view.as_slice() {
+                Some(s) => self.law.step(s, z),
+                None => self.law.step(&view.iter().copied().collect::<Vec<_>>(), z),
+            };
+            return Ok(LawOutput {
+                v: r.v.into_pyobject(py)?.into_any().unbind(),
+                zeta_dot: r.zeta_dot.into_pyobject(py)?.into_any().unbind(),
+                u1: r.u1.into_pyobject(py)?.into_any().unbind(),
+                h_d: r.h_d.into_pyobject(py)?.into_any().unbind(),
+            });
+        }
+        let (flat, count, batched) = rows(&a, n, "law(x)")?;
+        if !batched {
+            return Err(FunctionError::new_err(
+                "law(x): a single state takes a single zeta (a number)",
+            ));
+        }
+        let zetas: Vec<f64> = match zeta {
+            None => vec![0.0; count],
+            Some(z) => match z.extract::<f64>() {
+                Ok(v) => vec![v; count],
+                Err(_) => {
+                    let za = as_f64(z)?;
+                    if za.shape() != [count] {
+                        return Err(FunctionError::new_err(format!(
+                            "law(x, zeta): zeta must be a number or of shape ({count},), not {}",
+                            shape_text(za.shape())
+                        )));
+                    }
+                    za.as_array().iter().copied().collect()
+                }
+            },
+        };
+        let law = &self.law;
+        let out = py.detach(|| {
+            let mut out = [
+                Vec::with_capacity(count),
+                Vec::with_capacity(count),
+                Vec::with_capacity(count),
+                Vec::with_capacity(count),
+            ];
+            for (s, &z) in flat.chunks_exact(n.max(1)).zip(&zetas) {
+                let r = law.step(s, z);
+                out[0].push(r.v);
+                out[1].push(r.zeta_dot);
+                out[2].push(r.u1);
+                out[3].push(r.h_d);
+            }
+            out
+        });
+        let [v, zd, u1, hd] = out;
+        let arr = |v: Vec<f64>| PyArray1::from_vec(py, v).into_any().unbind();
+        Ok(LawOutput {
+            v: arr(v),
+            zeta_dot: arr(zd),
+            u1: arr(u1),
+            h_d: arr(hd),
+        })
+    }
+
+    /// Any function of the model at these parameters, through codegen's interpreter: `q` of
+    /// shape (k,) or (N, k), k the function's inputs. Returns the output's array for a
+    /// function of one output, else `{output: array}`.
+    #[pyo3(signature = (name, q=None))]
+    fn function<'py>(
+        &self,
+        py: Python<'py>,
+        name: &str,
+        q: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let rt = self.law.runtime();
+        let f = function(rt, name)?;
+        let k = f.inputs.len();
+        let (flat, count, batched) = match q {
+            None if k == 0 => (Vec::new(), 1, false),
+            None => {
+                return Err(FunctionError::new_err(format!(
+                    "function({name:?}) takes q: its inputs are {}",
+                    f.inputs.iter().map(|&i| rt.model().input(i).name.as_str()).collect::<Vec<_>>().join(", ")
+                )))
+            }
+            Some(q) => {
+                let a = as_f64(q)?;
+                if k == 0 && a.len() == 0 {
+                    (Vec::new(), 1, false)
+                } else {
+                    rows(&a, k, &format!("function({name:?}, q)"))?
+                }
+            }
+        };
+        let params = self.law.params().values();
+        let sizes: Vec<usize> = f.outputs.iter().map(|o| (o.rows * o.cols) as usize).collect();
+        let values = py.detach(|| -> Result<Vec<Vec<f64>>, idapbc_codegen::Error> {
+            let mut outs: Vec<Vec<f64>> = sizes.iter().map(|s| Vec::with_capacity(s * count)).collect();
+            for i in 0..count {
+                let x = &flat[i * k..(i + 1) * k];
+                for (o, vals) in outs.iter_mut().zip(interp::eval(f, x, params)?) {
+                    o.extend(vals);
+                }
+            }
+            Ok(outs)
+        });
+        let values = values.map_err(|e| FunctionError::new_err(e.to_string()))?;
+        let d = PyDict::new(py);
+        for (o, vals) in f.outputs.iter().zip(values) {
+            let mut shape: Vec<usize> = Vec::new();
+            if batched {
+                shape.push(count);
+            }
+            match (o.rows, o.cols) {
+                (1, 1) => {}
+                (r, 1) => shape.push(r as usize),
+                (1, c) => shape.push(c as usize),
+                (r, c) => {
+                    shape.push(r as usize);
+                    shape.push(c as usize)
+                }
+            }
+            let arr = ArrayD::from_shape_vec(IxDyn(&shape), vals)
+                .map_err(|e| IdapbcError::new_err(format!("internal: {e}")))?;
+            let arr: Bound<'py, PyArrayDyn<f64>> = arr.into_pyarray(py);
+            let value = if shape.is_empty() {
+                arr.call_method0("item")?
+            } else {
+                arr.into_any()
+            };
+            if f.outputs.len() == 1 {
+                return Ok(value);
+            }
+            d.set_item(&o.name, value)?;
+        }
+        Ok(d.into_any())
+    }
+
+    fn __repr__(&self) -> String {
+        format!("<idapbc.Law of {}>", self.law.runtime().model().name)
+    }
+}
+
+/// Runs a scenario (all its cases, or `case`): `(summary JSON, {case: {column: array}})`.
+#[pyfunction]
+#[pyo3(signature = (scenario, case=None, actuator=None))]
+fn simulate<'py>(
+    py: Python<'py>,
+    scenario: &str,
+    case: Option<u32>,
+    actuator: Option<&str>,
+) -> PyResult<(String, Bound<'py, PyDict>)> {
+    let (json, trajs) = py
+        .detach(|| -> Result<_, PyErr> {
+            let sc = idapbc_experiment::load_scenario(scenario).map_err(exp_err)?;
+            let name = sc.name.clone();
+            let variant = idapbc_experiment::Prepared::new(&name, sc, actuator).map_err(exp_err)?;
+            let cases: Vec<u32> = match case {
+                Some(n) => vec![variant.case(n).map_err(exp_err)?.number],
+                None => variant.scenario.cases.iter().map(|c| c.number).collect(),
+            };
+            let trajs = idapbc_experiment::run_variant(&variant, &cases, &|| {}).map_err(exp_err)?;
+            let s = idapbc_experiment::summary::summary(&variant, &cases, &trajs, &|_| None)
+                .map_err(exp_err)?;
+            let json = idapbc_report::simulate::json(&s)
+                .map_err(|e| IdapbcError::new_err(e.to_string()))?;
+            let keep: BTreeMap<u32, idapbc_experiment::Trajectory> = trajs
+                .into_iter()
+                .filter(|(n, _)| cases.contains(n))
+                .collect();
+            Ok((json, keep))
+        })?;
+    let out = PyDict::new(py);
+    for (n, t) in trajs {
+        let cols = PyDict::new(py);
+        for name in t.names() {
+            let c = t.column(name).unwrap_or(&[]);
+            cols.set_item(name, PyArray1::from_slice(py, c))?;
+        }
+        out.set_item(n, cols)?;
+    }
+    Ok((json, out))
+}
+
+/// The shipped scenarios' names.
+#[pyfunction]
+fn shipped_scenarios() -> Vec<&'static str> {
+    idapbc_experiment::shipped_names()
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add_class::<Model>()?;
+    m.add_class::<Law>()?;
+    m.add_class::<LawOutput>()?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(shipped_scenarios, m)?)?;
+    m.add("IdapbcError", py.get_type::<IdapbcError>())?;
+    m.add("ModelError", py.get_type::<ModelError>())?;
+    m.add("ParameterError", py.get_type::<ParameterError>())?;
+    m.add("FunctionError", py.get_type::<FunctionError>())?;
+    m.add("ScenarioError", py.get_type::<ScenarioError>())?;
+    m.add("SimulationError", py.get_type::<SimulationError>())?;
+    m.add("MonteCarloError", py.get_type::<MonteCarloError>())?;
+    m.add("CertifyError", py.get_type::<CertifyError>())?;
+    Ok(())
+}
