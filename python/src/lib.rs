@@ -26,49 +26,49 @@ use idapbc_experiment::Error as ExpError;
 use idapbc_runtime::{Options, Params, Runtime, RuntimeLaw};
 
 create_exception!(
-    _core,
+    idapbc,
     IdapbcError,
     PyException,
     "The base of every error the idapbc package raises."
 );
 create_exception!(
-    _core,
+    idapbc,
     ModelError,
     IdapbcError,
     "A model file that cannot be read or loaded (codegen's parser, the runtime's checks)."
 );
 create_exception!(
-    _core,
+    idapbc,
     ParameterError,
     IdapbcError,
     "A parameter name the model does not have, or a value outside its constraint."
 );
 create_exception!(
-    _core,
+    idapbc,
     FunctionError,
     IdapbcError,
     "A function the model does not have, or inputs of the wrong shape for it."
 );
 create_exception!(
-    _core,
+    idapbc,
     ScenarioError,
     IdapbcError,
     "A scenario that does not load: an unknown name, a missing or invalid file, an unknown case."
 );
 create_exception!(
-    _core,
+    idapbc,
     SimulationError,
     IdapbcError,
     "A closed-loop run that failed (it left the domain, the integrator failed, a plant refused)."
 );
 create_exception!(
-    _core,
+    idapbc,
     MonteCarloError,
     IdapbcError,
     "A Monte Carlo's settings refused (the spread, the kept parameters, the number of runs)."
 );
 create_exception!(
-    _core,
+    idapbc,
     CertifyError,
     IdapbcError,
     "A certificate that cannot be computed for this model (idapbc_verify::VerifyError)."
@@ -144,7 +144,11 @@ impl Model {
     fn new(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
         let rt = py
             .detach(|| Runtime::load(&path, &Options::default()))
-            .map_err(|e| ModelError::new_err(e.to_string()))?;
+            .map_err(|e| match e {
+                // The read error names the file; the others name the model or a JSON path.
+                idapbc_runtime::LoadError::Io { .. } => ModelError::new_err(e.to_string()),
+                _ => ModelError::new_err(format!("{}: {e}", path.display())),
+            })?;
         Ok(Model {
             rt,
             path: path.display().to_string(),

@@ -1,0 +1,133 @@
+"""Type stubs of the Rust extension module ``idapbc._core`` (python/src/lib.rs)."""
+
+from typing import Any, Iterator, overload
+
+import numpy as np
+import numpy.typing as npt
+
+ArrayLike = npt.ArrayLike
+FloatArray = npt.NDArray[np.float64]
+
+class IdapbcError(Exception):
+    """The base of every error the idapbc package raises."""
+
+class ModelError(IdapbcError):
+    """A model file that cannot be read or loaded (codegen's parser, the runtime's checks)."""
+
+class ParameterError(IdapbcError):
+    """A parameter name the model does not have, or a value outside its constraint."""
+
+class FunctionError(IdapbcError):
+    """A function the model does not have, or inputs of the wrong shape for it."""
+
+class ScenarioError(IdapbcError):
+    """A scenario that does not load: an unknown name, a missing or invalid file, an unknown case."""
+
+class SimulationError(IdapbcError):
+    """A closed-loop run that failed (it left the domain, the integrator failed, a plant refused)."""
+
+class MonteCarloError(IdapbcError):
+    """A Monte Carlo's settings refused (the spread, the kept parameters, the number of runs)."""
+
+class CertifyError(IdapbcError):
+    """A certificate that cannot be computed for this model, or limits it cannot use."""
+
+class LawOutput:
+    """The outputs of ``iida_step``, in its order: floats for one state, arrays of shape (N,)
+    for N states. Unpacks as ``v, zeta_dot, u1, H_d = law(x)``."""
+
+    @property
+    def v(self) -> float | FloatArray:
+        """The commanded voltage."""
+    @property
+    def zeta_dot(self) -> float | FloatArray:
+        """ζ̇, (25)."""
+    @property
+    def u1(self) -> float | FloatArray:
+        """u1, (37)."""
+    @property
+    def H_d(self) -> float | FloatArray:
+        """The closed-loop energy H_d."""
+    def __len__(self) -> int: ...
+    def __getitem__(self, i: int) -> float | FloatArray: ...
+    def __iter__(self) -> Iterator[float | FloatArray]: ...
+    def as_dict(self) -> dict[str, float | FloatArray]:
+        """``{"v": …, "zeta_dot": …, "u1": …, "H_d": …}``."""
+
+class Law:
+    """The law of a model at one parameter set, on the runtime's register tapes (the bits of
+    the generated f64 code). Built by :meth:`Model.law`."""
+
+    @property
+    def state(self) -> list[str]:
+        """The state inputs, in order (q, then q̇)."""
+    @property
+    def guard(self) -> list[tuple[float, float]]:
+        """The certified interval of each state input (±inf for an unguarded one)."""
+    @property
+    def params(self) -> dict[str, float]:
+        """The parameter values it was built from."""
+    @property
+    def dv_dzeta(self) -> float:
+        """∂v/∂ζ (parameter-only)."""
+    def __call__(self, x: ArrayLike, zeta: float | ArrayLike | None = None) -> LawOutput:
+        """``iida_step`` at the state ``x``, of shape (n,) or (N, n), and ζ (a number, or an
+        array of shape (N,); default 0). The batched loop runs in Rust with the GIL released.
+        No guard is checked: outside the certified domain a value may be NaN."""
+    def function(self, name: str, q: ArrayLike | None = None) -> Any:
+        """Any function of the model at these parameters (codegen's interpreter): ``q`` of shape
+        (k,) or (N, k), k the function's inputs (:meth:`Model.inputs`). A scalar output is a
+        float (or shape (N,)), a vector (r,) (or (N, r)), a matrix (r, c) (or (N, r, c)). A
+        function of one output returns that output; of several, ``{name: value}``. Raises
+        :class:`FunctionError` for an unknown function or a wrong shape."""
+
+class Model:
+    """A loaded model file (``idapbc-graph`` JSON): every check of the file is done when it
+    loads. Built by :func:`idapbc.open`."""
+
+    def __init__(self, path: str) -> None: ...
+    @property
+    def path(self) -> str:
+        """The path it was loaded from."""
+    @property
+    def name(self) -> str:
+        """The model's name."""
+    @property
+    def state(self) -> list[str]:
+        """The state inputs, in order."""
+    @property
+    def guard(self) -> list[tuple[float, float]]:
+        """The certified interval of each state input."""
+    @property
+    def params(self) -> dict[str, float]:
+        """The parameters and their defaults, in the file's order."""
+    @property
+    def functions(self) -> list[str]:
+        """The function names, in the file's order."""
+    def inputs(self, name: str) -> list[str]:
+        """The input names of function ``name``, in its order."""
+    def outputs(self, name: str) -> list[tuple[str, int, int]]:
+        """The outputs of function ``name``: ``(name, rows, cols)``."""
+    def law(self, **params: float) -> Law:
+        """The law at the file's defaults, ``params`` overriding them by name. Raises
+        :class:`ParameterError` for an unknown name or a value outside its constraint."""
+    def certify(
+        self,
+        law: str = "ida",
+        damping: str = "model",
+        max_boxes: int = 1_000_000,
+        residual_boxes: int = 20_000,
+        time: float = 600.0,
+        params: dict[str, float] | None = None,
+    ) -> dict[str, Any]:
+        """The certificate of ``idapbc verify --certify`` (``law`` ``"ida"`` or ``"iida"``,
+        ``damping`` ``"model"`` or ``"none"``, the box and time limits), as the dict of its
+        JSON (the fields of the CLI's ``--out`` file). Runs with the GIL released."""
+
+def simulate(
+    scenario: str, case: int | None = None, actuator: str | None = None
+) -> tuple[str, dict[int, dict[str, FloatArray]]]:
+    """The summary's JSON text and the trajectories (use :func:`idapbc.simulate`)."""
+
+def shipped_scenarios() -> list[str]:
+    """The shipped scenarios' names."""
