@@ -2,7 +2,8 @@
 # Every test: the Python design tests, the drift check of every committed model JSON, the
 # Cortex-M4F cross build of the firmware (when scripts/setup-cross.sh can install its tools),
 # cargo test for the whole workspace (with the QEMU exchange test of the firmware, the
-# exhaustive tests of the f32 kernels and the certificates of idapbc-verify), the interval
+# exhaustive tests of the f32 kernels and the certificates of idapbc-verify), the Python
+# package's tests (python/tests, after building its wheel into .venv), the interval
 # enclosures against mpmath, and three short processor-in-the-loop runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -48,6 +49,10 @@ IDAPBC="$(pwd)/target/debug/idapbc" "$example/linear-cart/run.sh" >"$example/run
 }
 grep -E '^==|^   \(' "$example/run.log"
 rm -rf "$example"
+echo "== the Python package (python/): the wheel built and installed into .venv, its tests against the CLI"
+scripts/setup-python-package.sh
+# target/debug/idapbc: built by the cargo test above (the CLI's integration tests need it).
+IDAPBC_BIN="${CARGO_TARGET_DIR:-target}/debug/idapbc" .venv/bin/python -m pytest -q python/tests
 echo "== the interval enclosures of idapbc-verify against exact and mpmath oracles"
 .venv/bin/python verify/oracle/enclosures.py
 echo "== the firmware's embedded-hal feature: its tests, and its no_std build (no default features)"
