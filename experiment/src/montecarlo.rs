@@ -270,6 +270,25 @@ pub fn settled(v: &Prepared, traj: &Trajectory) -> Result<[bool; 2]> {
 
 /// Runs the Monte Carlo; `done()` after each run (from rayon's threads).
 pub fn montecarlo(v: &Prepared, spec: &McSpec, done: &(dyn Fn() + Sync)) -> Result<McResult> {
+    montecarlo_part(v, spec, 0..spec.runs, done)
+}
+
+/// The runs `indices` of the Monte Carlo of `spec` (within `0..spec.runs`): each run as
+/// [`montecarlo`] gives it (its draw depends only on the seed and its index), so that parts
+/// run anywhere and put together in index order are the whole (the Python package's
+/// executors).
+pub fn montecarlo_part(
+    v: &Prepared,
+    spec: &McSpec,
+    indices: std::ops::Range<usize>,
+    done: &(dyn Fn() + Sync),
+) -> Result<McResult> {
+    if indices.start > indices.end || indices.end > spec.runs {
+        return Err(Error::MonteCarlo(format!(
+            "runs {}..{} are not within the Monte Carlo's 0..{}",
+            indices.start, indices.end, spec.runs
+        )));
+    }
     let draws = spec.draws();
     draws.nominal(v)?;
     if spec.runs == 0 {
@@ -307,7 +326,7 @@ pub fn montecarlo(v: &Prepared, spec: &McSpec, done: &(dyn Fn() + Sync)) -> Resu
             Targets::of(&base, &case)
         })
         .transpose()?;
-    let runs: Vec<McRun> = (0..spec.runs)
+    let runs: Vec<McRun> = indices
         .into_par_iter()
         .map(|index| -> Result<McRun> {
             let drawn = draws.plant(&base, &nominal, index);

@@ -601,6 +601,50 @@ fn simulate<'py>(
     Ok((json, out))
 }
 
+/// The runs `start..stop` of a Monte Carlo (as `idapbc montecarlo`): the lines of their
+/// `runs.csv` (the header first), and the nominal ζ* and predicted final configuration.
+#[pyfunction]
+#[pyo3(signature = (scenario, case, spread, runs, seed, start, stop, keep=Vec::new(), output_dt=None, actuator=None, catchable=false))]
+#[allow(clippy::too_many_arguments)]
+fn montecarlo_part(
+    py: Python<'_>,
+    scenario: &str,
+    case: u32,
+    spread: f64,
+    runs: usize,
+    seed: u64,
+    start: usize,
+    stop: usize,
+    keep: Vec<String>,
+    output_dt: Option<f64>,
+    actuator: Option<&str>,
+    catchable: bool,
+) -> PyResult<(String, Option<f64>, (f64, f64))> {
+    use idapbc_experiment::montecarlo::{default_output_dt, montecarlo_part, McSpec};
+    py.detach(|| {
+        let sc = idapbc_experiment::load_scenario(scenario).map_err(exp_err)?;
+        let name = sc.name.clone();
+        let v = idapbc_experiment::Prepared::new(&name, sc, actuator).map_err(exp_err)?;
+        v.case(case).map_err(exp_err)?;
+        let spec = McSpec {
+            case,
+            spread,
+            runs,
+            seed,
+            keep: keep.iter().map(|k| k.trim().to_string()).collect(),
+            output_dt: Some(output_dt.unwrap_or_else(|| default_output_dt(&v))),
+            catchable,
+            objective: None,
+        };
+        let res = montecarlo_part(&v, &spec, start..stop, &|| {}).map_err(exp_err)?;
+        Ok((
+            idapbc_report::montecarlo::runs_csv(&res, &v),
+            res.zeta_star,
+            (res.q_final[0], res.q_final[1]),
+        ))
+    })
+}
+
 /// The shipped scenarios' names.
 #[pyfunction]
 fn shipped_scenarios() -> Vec<&'static str> {
@@ -615,6 +659,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<LawOutput>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(shipped_scenarios, m)?)?;
+    m.add_function(wrap_pyfunction!(montecarlo_part, m)?)?;
     m.add("IdapbcError", py.get_type::<IdapbcError>())?;
     m.add("ModelError", py.get_type::<ModelError>())?;
     m.add("ParameterError", py.get_type::<ParameterError>())?;

@@ -193,3 +193,28 @@ def test_exceptions(root, tmp_path):
                 idapbc.SimulationError, idapbc.MonteCarloError, idapbc.CertifyError, idapbc.DesignError,
                 idapbc.DesignInputError):
         assert issubclass(cls, idapbc.IdapbcError)
+
+
+def test_montecarlo_serial_executors_and_cli(cli, tmp_path):
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
+
+    args = ("cs2", "--case", "5", "--runs", "24", "--spread", "0.3", "--seed", "3")
+    run(cli, "montecarlo", *args, "--quiet", "--out", str(tmp_path))
+    want = (tmp_path / "runs.csv").read_text()
+    serial = idapbc.montecarlo("cs2", case=5, runs=24, spread=0.3, seed=3)
+    assert serial.runs_csv == want
+    assert serial.runs["run"].tolist() == list(range(24))
+    assert serial.runs["in_domain"].dtype == bool
+    with ThreadPoolExecutor(2) as ex:
+        threads = idapbc.montecarlo("cs2", case=5, runs=24, spread=0.3, seed=3, executor=ex, chunks=5)
+    assert threads.runs_csv == want
+    # Spawned, not forked: a child forked from a process whose rayon pool runs has no threads.
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as ex:
+        procs = idapbc.montecarlo("cs2", case=5, runs=24, spread=0.3, seed=3, executor=ex)
+    assert procs.runs_csv == want
+    # Another seed draws other plants.
+    assert idapbc.montecarlo("cs2", case=5, runs=24, spread=0.3, seed=4).runs_csv != want
+    with pytest.raises(idapbc.MonteCarloError, match="spread") as info:
+        idapbc.montecarlo("cs2", case=5, runs=4, spread=-1.0)
+    message_once(info.value)

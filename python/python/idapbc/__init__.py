@@ -5,6 +5,7 @@
   file, :meth:`Model.certify` for the certificate of ``idapbc verify --certify``.
 * :func:`simulate` a scenario (a shipped name or a TOML path): the trajectories as numpy
   arrays and the summary of ``idapbc simulate``.
+* :func:`montecarlo`: a case on drawn plants, the runs split over any executor.
 * :func:`design` a system module (``idapbc design rig.py``): the design engine
   (``idapbc_design``, shipped in this package).
 
@@ -37,7 +38,7 @@ from ._core import (
 )
 
 __all__ = [
-    "open", "simulate", "design", "shipped_scenarios", "Model", "Law", "LawOutput",
+    "open", "simulate", "montecarlo", "MonteCarlo", "design", "shipped_scenarios", "Model", "Law", "LawOutput",
     "Simulation", "Design", "IdapbcError", "ModelError", "ParameterError", "FunctionError",
     "ScenarioError", "SimulationError", "MonteCarloError", "CertifyError", "DesignError",
     "DesignInputError",
@@ -118,6 +119,74 @@ def simulate(scenario: PathLike, case: int | None = None, actuator: str | None =
 
     text, trajectories = _core.simulate(os.fspath(scenario), case, actuator)
     return Simulation(summary=json.loads(text), trajectories=dict(trajectories))
+
+
+@dataclass
+class MonteCarlo:
+    """The result of :func:`montecarlo`: ``runs_csv``, the text of the CLI's ``runs.csv`` (the
+    same bytes), and ``runs``, its columns (``run``, each drawn parameter, ``in_domain``,
+    ``settled_<q>``, the finals, ``zeta_final``, ``max_abs_v``, the amplitudes, ``badness``):
+    numbers as float64 arrays (``run`` as int64), flags as bool arrays."""
+
+    runs_csv: str
+    runs: dict[str, np.ndarray]
+    zeta_star: float | None
+    q_final: tuple[float, float]
+
+    def fraction(self, column: str = "in_domain") -> float:
+        """The fraction of runs whose flag ``column`` is true."""
+        return float(np.mean(self.runs[column]))
+
+
+def _columns(csv_text: str) -> dict[str, np.ndarray]:
+    lines = csv_text.splitlines()
+    header = lines[0].split(",")
+    cells = [line.split(",") for line in lines[1:]]
+    out: dict[str, np.ndarray] = {}
+    for j, name in enumerate(header):
+        col = [r[j] for r in cells]
+        if name == "run":
+            out[name] = np.array([int(c) for c in col], dtype=np.int64)
+        elif all(c in ("true", "false") for c in col):
+            out[name] = np.array([c == "true" for c in col], dtype=bool)
+        else:
+            out[name] = np.array([float(c) if c else np.nan for c in col], dtype=np.float64)
+    return out
+
+
+def montecarlo(scenario: PathLike, case: int = 1, runs: int = 1000, spread: float = 0.2, seed: int = 1, *,
+               keep: list[str] | None = None, output_dt: float | None = None, actuator: str | None = None,
+               catchable: bool = False, executor=None, chunks: int | None = None) -> MonteCarlo:
+    """The case on plants drawn around the nominal, the controller nominal, as
+    ``idapbc montecarlo SCENARIO --case … --runs … --spread … --seed …``.
+
+    Each run's draw depends only on ``seed`` and its index, so the result is the same however
+    the runs are split. With an ``executor`` (any :class:`concurrent.futures.Executor`: a
+    thread or process pool, or a ``dask.distributed`` client's ``get_executor()``; each worker
+    needs this package installed; a process pool must spawn its workers, not fork them, once this
+process has run a simulation: ``mp_context=multiprocessing.get_context("spawn")``) the runs are split into ``chunks`` parts (default: 4 per
+    worker it reports, else 8) submitted to it, and put together in index order: the result
+    equals the serial one (and the CLI's ``runs.csv``) byte for byte. Without one, the runs go
+    in parallel on this machine's threads. Raises :class:`MonteCarloError` for refused
+    settings and :class:`ScenarioError` for a scenario that does not load."""
+    name = os.fspath(scenario)
+    if runs < 1:
+        raise MonteCarloError("runs must be at least 1")
+    args = dict(keep=list(keep or []), output_dt=output_dt, actuator=actuator, catchable=catchable)
+    if executor is None:
+        text, zeta_star, q_final = _core.montecarlo_part(name, case, spread, runs, seed, 0, runs, **args)
+        return MonteCarlo(text, _columns(text), zeta_star, tuple(q_final))
+    if chunks is None:
+        workers = getattr(executor, "_max_workers", None)
+        chunks = 4 * workers if workers else 8
+    chunks = max(1, min(int(chunks), runs))
+    bounds = [runs * k // chunks for k in range(chunks + 1)]
+    futures = [executor.submit(_core.montecarlo_part, name, case, spread, runs, seed, a, b, **args)
+               for a, b in zip(bounds, bounds[1:])]
+    parts = [f.result() for f in futures]
+    header = parts[0][0].splitlines(keepends=True)[0]
+    text = header + "".join(p[0][len(header):] for p in parts)
+    return MonteCarlo(text, _columns(text), parts[0][1], tuple(parts[0][2]))
 
 
 @dataclass

@@ -131,3 +131,19 @@ def simulate(
 
 def shipped_scenarios() -> list[str]:
     """The shipped scenarios' names."""
+
+def montecarlo_part(
+    scenario: str,
+    case: int,
+    spread: float,
+    runs: int,
+    seed: int,
+    start: int,
+    stop: int,
+    keep: list[str] = ...,
+    output_dt: float | None = None,
+    actuator: str | None = None,
+    catchable: bool = False,
+) -> tuple[str, float | None, tuple[float, float]]:
+    """The runs ``start..stop`` of a Monte Carlo: their ``runs.csv`` lines (header first), the
+    nominal ζ* and the predicted final configuration (use :func:`idapbc.montecarlo`)."""
