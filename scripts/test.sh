@@ -50,7 +50,8 @@ IDAPBC="$(pwd)/target/debug/idapbc" "$example/linear-cart/run.sh" >"$example/run
   exit 1
 }
 grep -E '^==|^   \(' "$example/run.log"
-rm -rf "$example"
+# The copy (with the model file its run.sh designed) is kept for the processor in the loop.
+trap 'rm -rf "$example"' EXIT
 echo "== the Python package (python/): the wheel built and installed into .venv, its tests against the CLI"
 scripts/setup-python-package.sh
 # target/debug/idapbc: built by the cargo test above (the CLI's integration tests need it).
@@ -69,7 +70,7 @@ if [ "$pil_required" = 1 ]; then
   for run in "cs2 5 cs2 t,x,theta,x_dot,theta_dot,zeta,u1,v,d" \
              "furuta-cs2 4 furuta-cs2 t,theta,alpha,theta_dot,alpha_dot,zeta,u1,v,d" \
              "nxt-cs2 2 nxt-cs2 t,phi,psi,phi_dot,psi_dot,zeta,u1,v,d" \
-             "examples/linear-cart/disturbance.toml 2 disturbance t,x,theta,x_dot,theta_dot,zeta,u1,v,d"; do
+             "$example/linear-cart/disturbance.toml 2 disturbance t,x,theta,x_dot,theta_dot,zeta,u1,v,d"; do
     read -r scenario case stem header <<<"$run"
     mkdir -p "$out"
     rm -f "$out/$stem-case$case.csv"
