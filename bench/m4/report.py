@@ -35,6 +35,14 @@ SYSTEMS = [
     ("furuta", "ours_furuta", "casadi_float_furuta"),
     ("nxt", "ours_nxt", "casadi_float_nxt"),
 ]
+# (system, ours with the opt-in reciprocals pass): the measured proposal (build.rs).
+RECIP = [
+    ("uips", "ours_recip"),
+    ("iwp", "ours_recip_iwp"),
+    ("furuta", "ours_recip_furuta"),
+    ("nxt", "ours_recip_nxt"),
+]
+ROOT = Path(__file__).resolve().parents[2]
 CLOCK_MHZ = 168.0
 PERIODS_US = {"1 kHz": 1000.0, "250 Hz": 4000.0}
 
@@ -183,13 +191,93 @@ def by_function(out, name):
     return sorted(res.items(), key=lambda kv: -kv[1])
 
 
+def law_divisions(system):
+    """(divisions, distinct divisors, parameter-only divisors) of `iida_step` in the firmware's
+    file `firmware/src/systems/<system>.rs` (after the passes and hoisting: `self.params.*` and
+    `self.h.*` are the parameters and the hoisted values)."""
+    import re
+
+    text = (ROOT / "firmware" / "src" / "systems" / f"{system}.rs").read_text()
+    i = text.index("    pub fn iida_step(")
+    body = text[i : text.index("\n    }\n", i)]
+    divisors = re.findall(r"let t\d+: f32 = \S+ / (\S+);", body)
+    if body.count(" / ") != len(divisors):
+        sys.exit(f"{system}: a division of another form in iida_step")
+    distinct = set(divisors)
+    return len(divisors), len(distinct), len({d for d in distinct if d.startswith("self.")})
+
+
+def law_ops(system):
+    """(arithmetic ops other than divisions, divisions, state-dependent distinct divisors,
+    distinct parameters and hoisted values read) of `iida_step` in the firmware's file."""
+    import re
+
+    text = (ROOT / "firmware" / "src" / "systems" / f"{system}.rs").read_text()
+    i = text.index("    pub fn iida_step(")
+    body = text[i : text.index("\n    }\n", i)]
+    arith = 0
+    for e in re.findall(r"let (?:t\d+|\([^)]*\)): [^=]+= (.+);", body):
+        if "kernels::" in e or re.fullmatch(r"\S+ / \S+", e):
+            continue
+        if not (re.fullmatch(r"\S+ [-+*] \S+", e) or re.fullmatch(r"-\S+", e)):
+            sys.exit(f"{system}: an expression of another form in iida_step: {e}")
+        arith += 1
+    n, dist, par = law_divisions(system)
+    loads = len(set(re.findall(r"self\.(?:params|h)\.\w+", body)))
+    return arith, n, dist - par, loads
+
+
+def floor_report(out, med):
+    """The step's floor under the cycle table: the law's arithmetic after hoisting at one cycle
+    an op, every division a multiplication but one per distinct state-dependent divisor (14),
+    one pipelined load (1) per parameter or hoisted value read; plus the kernels and the call
+    as measured (the reciprocals variant's trace; the call less the bare loop's, as in the
+    measured rows)."""
+    print()
+    print(
+        "The floor of the step under the cycle table (the law after hoisting: 1 cycle per arithmetic op, every division a "
+        "multiplication but one VDIV (14) per distinct state-dependent divisor, 1 cycle per parameter or hoisted value read; "
+        "the kernels and the call as measured in the reciprocals variant, the call less the bare loop's; mean cycles per step):"
+    )
+    print()
+    print("| system | arithmetic ops | divisions | VDIV left | values read | the law's floor | kernels (measured) | the call (measured) | step floor | ours, reciprocals (measured median) | 0.4 × CasADi, VFMA at 1 | floor / CasADi, VFMA at 1 |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    bare_call = sum(v for k, v in by_function(out, "bare") if k.startswith("m4_step_"))
+    for (sysname, o, c), (_, r) in zip(SYSTEMS, RECIP):
+        arith, n, f, loads = law_ops(sysname)
+        law = arith + (n - f) + 14 * f + loads
+        fun = by_function(out, r)
+        kern = sum(v for k, v in fun if k.startswith("kernels::"))
+        # The step function's call, prologue and epilogue, beyond the bare loop's (subtracted
+        # from the measured rows too).
+        call = sum(v for k, v in fun if k.startswith("m4_step_")) - bare_call
+        step = law + kern + call
+        print(
+            f"| {sysname} | {arith} | {n} | {f} | {loads} | {law} | {kern:.0f} | {call:.0f} | {step:.0f} | {med[r]['trm']:.0f} | "
+            f"{0.4 * med[c]['fused1']:.0f} | {step / med[c]['fused1']:.3f} |"
+        )
+
+
 def cycles_report(out):
     bare = trace(out, "bare")["states"]
-    names = [n for n, _ in ROWS] + [x for _, o, c in SYSTEMS[1:] for x in (o, c)]
+    names = [n for n, _ in ROWS] + [x for _, o, c in SYSTEMS[1:] for x in (o, c)] + [r for _, r in RECIP]
     labels = dict(ROWS)
     for sysname, o, c in SYSTEMS[1:]:
         labels[o] = f"{sysname}: ours"
         labels[c] = f"{sysname}: CasADi's float C, float math"
+    for sysname, r in RECIP:
+        labels[r] = f"{sysname}: ours with the reciprocals pass (proposal)"
+    ours_of = {s: o for s, o, _ in SYSTEMS}
+    bs = [r["insns"] for r in bare]
+    bc = {k: [r[k] for r in bare] for k in ("trm", "fused1")}
+    _, bt, _, _ = parse(out / "bare.txt")
+    print()
+    print(
+        "The bare loop itself (subtracted from every row below, state by state): per iteration "
+        f"{median(bs):.0f} instructions in the trace (min {min(bs)}, max {max(bs)}), "
+        f"{median(bt) / 64 * 40:.0f} by icount (ticks×40 per repetition), cycles min {min(bc['trm'])}, "
+        f"median {median(bc['trm']):.0f}, max {max(bc['trm'])} (VFMA at 1: {median(bc['fused1']):.0f})."
+    )
     print()
     print(f"Cycles per step (the executed trace weighted by bench/m4/cycles.py, minus the bare loop; {CLOCK_MHZ:.0f} MHz, zero wait states):")
     print()
@@ -229,6 +317,37 @@ def cycles_report(out):
             f"{med[o]['trm'] / med[c]['fused1']:.3f} | {med[o]['max'] / med[c]['max']:.3f} |"
         )
     print()
+    print("The measured proposal, the reciprocals pass (median cycles; the same CasADi rows):")
+    print()
+    print("| system | ours | ours, reciprocals | ratio, VMLA = VFMA = 3 | ratio, least favourable | ratio of the worst states |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for (sysname, o, c), (_, r) in zip(SYSTEMS, RECIP):
+        print(
+            f"| {sysname} | {med[o]['trm']:.0f} | {med[r]['trm']:.0f} | {med[r]['trm'] / med[c]['trm']:.3f} | "
+            f"{med[r]['trm'] / med[c]['fused1']:.3f} | {med[r]['max'] / med[c]['max']:.3f} |"
+        )
+    for sysname, r in RECIP:
+        a, b = parse(out / f"{r}.txt")[2], parse(out / f"{ours_of[sysname]}.txt")[2]
+        worst = max(abs(x - y) / max(abs(y), 1e-3) for ra, rb in zip(a, b) for x, y in zip(ra, rb))
+        print(f"{sysname}: max rel. diff of the reciprocals variant to ours (v, zeta_dot, u1, H_d; 1024 states): {worst:.1e}")
+    print()
+    print("Divisions per step (VDIV, VSQRT: executed, median (max) over the states; the law's: static, in iida_step of firmware/src/systems/<system>.rs):")
+    print()
+    print("| system | VDIV ours | VSQRT ours | the law's divisions | distinct divisors | of them parameter-only | kernels' VDIV | fewest VDIV: state-dependent divisors + kernels' | VDIV with reciprocals |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for (sysname, o, c), (_, r) in zip(SYSTEMS, RECIP):
+        so, sr = trace(out, o)["states"], trace(out, r)["states"]
+        vd = [s["vdiv"] for s in so]
+        vs = [s["vsqrt"] for s in so]
+        vr = [s["vdiv"] for s in sr]
+        n, dist, par = law_divisions(sysname)
+        kern = [v - n for v in vd]
+        print(
+            f"| {sysname} | {median(vd):.0f} ({max(vd)}) | {median(vs):.0f} ({max(vs)}) | {n} | {dist} | {par} | "
+            f"{median(kern):.0f} ({max(kern)}) | {dist - par + median(kern):.0f} ({dist - par + max(kern)}) | {median(vr):.0f} ({max(vr)}) |"
+        )
+    floor_report(out, med)
+    print()
     print("Cycles per step by op class (mean over the states; the step's own code, the harness's functions left out, so the step's wrapper, its call and return are in):")
     print()
     from cycles import CLASSES, classify, parse_objdump
@@ -244,7 +363,7 @@ def cycles_report(out):
         print(f"| {labels[n]} | " + " | ".join(f"{row[k]:.1f}" for k in CLASSES) + f" | {sum(row.values()):.0f} |")
     print()
     print("Cycles per step by function (mean; the harness's own functions left out; the step's wrapper is its call, prologue and epilogue):")
-    for n in [o for _, o, _ in SYSTEMS] + [c for _, _, c in SYSTEMS] + ["ours_libm", "casadi_double"]:
+    for n in [o for _, o, _ in SYSTEMS] + [c for _, _, c in SYSTEMS] + [r for _, r in RECIP] + ["ours_libm", "casadi_double"]:
         top = ", ".join(f"{k} {v:.0f}" for k, v in by_function(out, n)[:8])
         print(f"* {n}: {top}")
 

@@ -5,7 +5,9 @@
 # table of BENCHMARKS.md ("Cortex-M4F"): SysTick ticks per step (median, worst) minus the bare
 # loop, the Cortex-M4 cycles per step (min, median, max: the executed trace weighted by
 # bench/m4/cycles.py, bench/m4/trace.py), flash and RAM of each step; the same ours-against-
-# CasADi's-float-C rows for iwp, furuta and nxt; the llvm-mca cross-check (bench/m4/mca.py). Usage: bench/m4/run.sh [OUT_DIR] (default target/m4).
+# CasADi's-float-C rows for iwp, furuta and nxt; the `ours_recip*` rows (every system's step with
+# the opt-in, inexact reciprocals pass: a measured proposal, build.rs); the divisions of each
+# law; the llvm-mca cross-check (bench/m4/mca.py). Usage: bench/m4/run.sh [OUT_DIR] (default target/m4).
 # Prints `skipped: <why>` and exits 0 without the cross tools (scripts/setup-cross.sh).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -56,7 +58,8 @@ done
   /usr/bin/cargo build --release --locked)
 bins="$root/target/cross/thumbv7em-none-eabihf/release"
 for b in bare ours ours_libm casadi_double casadi_float \
-         ours_iwp casadi_float_iwp ours_furuta casadi_float_furuta ours_nxt casadi_float_nxt; do
+         ours_iwp casadi_float_iwp ours_furuta casadi_float_furuta ours_nxt casadi_float_nxt \
+         ours_recip ours_recip_iwp ours_recip_furuta ours_recip_nxt; do
   # Instructions: SysTick under -icount shift=0.
   qemu-system-arm -machine mps2-an386 -cpu cortex-m4 -nodefaults -display none -nic none \
     -semihosting-config enable=on,target=native -icount shift=0 -kernel "$bins/$b" > "$out/$b.txt"
