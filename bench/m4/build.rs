@@ -28,7 +28,8 @@ fn generate_recip(out: &Path) {
         };
         let src = idapbc_codegen::generate_from_path(&json, &opts)
             .unwrap_or_else(|e| panic!("generating {}: {e}", json.display()));
-        std::fs::write(out.join(format!("{system}_recip.rs")), src).expect("write the generated file");
+        std::fs::write(out.join(format!("{system}_recip.rs")), src)
+            .expect("write the generated file");
     }
 }
 

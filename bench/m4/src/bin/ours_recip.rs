@@ -28,5 +28,9 @@ impl Step for Ours {
 
 #[cortex_m_rt::entry]
 fn main() -> ! {
-    run("ours_recip", idapbc_bench_m4::HALF_UIPS, &mut Ours(Model::new(&Params::DEFAULT)))
+    run(
+        "ours_recip",
+        idapbc_bench_m4::HALF_UIPS,
+        &mut Ours(Model::new(&Params::DEFAULT)),
+    )
 }

@@ -28,5 +28,9 @@ impl Step for Ours {
 
 #[cortex_m_rt::entry]
 fn main() -> ! {
-    run("ours_recip_iwp", idapbc_bench_m4::HALF_IWP, &mut Ours(Model::new(&Params::DEFAULT)))
+    run(
+        "ours_recip_iwp",
+        idapbc_bench_m4::HALF_IWP,
+        &mut Ours(Model::new(&Params::DEFAULT)),
+    )
 }

@@ -28,5 +28,9 @@ impl Step for Ours {
 
 #[cortex_m_rt::entry]
 fn main() -> ! {
-    run("ours_recip_nxt", idapbc_bench_m4::HALF_NXT, &mut Ours(Model::new(&Params::DEFAULT)))
+    run(
+        "ours_recip_nxt",
+        idapbc_bench_m4::HALF_NXT,
+        &mut Ours(Model::new(&Params::DEFAULT)),
+    )
 }
