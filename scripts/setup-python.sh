@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Create (or refresh) .venv with the pinned design-time Python packages.
+# Create (or refresh) .venv with the pinned Python packages: the design engine's, and those the
+# Python package's tests use (python-control, dask.distributed).
 # Idempotent: it reinstalls only when python-design/requirements.txt changes.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -1,7 +1,8 @@
 //! `idapbc._core`: the Rust side of the Python package `idapbc`.
 //!
 //! A model file's law on idapbc-runtime's register tapes (the same bits as the generated f64
-//! code), any function of the file through codegen's interpreter, a scenario's simulation and
+//! code), its plant on the runtime's `plant` tape (the one a simulation of the file runs), any
+//! function of the file through codegen's interpreter, a scenario's simulation and
 //! summary (idapbc-experiment, idapbc-report), and the certificate (idapbc-verify). Batched
 //! loops run with the GIL released. The Python modules (`idapbc/__init__.py`) wrap these in
 //! the documented API; the exception classes are created here so that every error of the Rust
@@ -14,7 +15,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use numpy::ndarray::{ArrayD, IxDyn};
-use numpy::{IntoPyArray, PyArray1, PyArrayDyn, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
@@ -23,7 +24,8 @@ use pyo3::types::PyDict;
 use idapbc_codegen::interp;
 use idapbc_codegen::ir::Function;
 use idapbc_experiment::Error as ExpError;
-use idapbc_runtime::{Options, Params, Runtime, RuntimeLaw};
+use idapbc_runtime::{Options, Params, Runtime, RuntimeLaw, RuntimePlant};
+use plant::PlantModel;
 
 create_exception!(
     idapbc,
@@ -217,6 +219,25 @@ impl Model {
         })
     }
 
+    /// The plant at the defaults with `params` overriding them (validated): q̈ = f + g v +
+    /// g_dist d of the file's `plant` function, on the runtime's tape.
+    #[pyo3(signature = (**params))]
+    fn plant(&self, params: Option<&Bound<'_, PyDict>>) -> PyResult<Plant> {
+        let p = params_from(&self.rt, params)?;
+        Plant::new(&p)
+    }
+
+    /// `self.plant(**params).to_iosys()`: the plant as a python-control `NonlinearIOSystem`.
+    #[pyo3(signature = (**params))]
+    fn plant_iosys<'py>(
+        &self,
+        py: Python<'py>,
+        params: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let plant = Bound::new(py, self.plant(params)?)?;
+        iosys(py, "plant_iosys", (plant, "plant"))
+    }
+
     /// The certificate (`idapbc verify --certify`), the fields of its JSON as a dict.
     #[pyo3(signature = (law="ida", damping="model", max_boxes=1_000_000, residual_boxes=20_000, time=600.0, params=None))]
     #[allow(clippy::too_many_arguments)]
@@ -404,6 +425,29 @@ impl Law {
         self.law.dv_dzeta()
     }
 
+    /// The plant at the law's parameters (its physical ones; gains do not enter `plant`).
+    fn plant(&self) -> PyResult<Plant> {
+        Plant::new(self.law.params())
+    }
+
+    /// The law as a python-control `NonlinearIOSystem` (idapbc._iosys.law_iosys).
+    #[pyo3(signature = (name="controller"))]
+    fn to_iosys<'py>(slf: &Bound<'py, Self>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        iosys(slf.py(), "law_iosys", (slf, name))
+    }
+
+    /// The closed loop with the law's plant, linearised at its equilibrium under a constant
+    /// `d` (idapbc._iosys.linearize).
+    #[pyo3(signature = (d=0.0, x0=None, zeta0=None))]
+    fn linearize<'py>(
+        slf: &Bound<'py, Self>,
+        d: f64,
+        x0: Option<&Bound<'py, PyAny>>,
+        zeta0: Option<f64>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        iosys(slf.py(), "linearize", (slf, d, x0, zeta0))
+    }
+
     /// `iida_step` at `x` (shape (n,) or (N, n)) and `zeta` (a number or shape (N,)).
     #[pyo3(signature = (x, zeta=None))]
     fn __call__<'py>(
@@ -560,6 +604,135 @@ impl Law {
     }
 }
 
+/// Calls `idapbc._iosys.<name>(*args)` (the python-control side, in Python).
+fn iosys<'py>(
+    py: Python<'py>,
+    name: &str,
+    args: impl pyo3::call::PyCallArgs<'py>,
+) -> PyResult<Bound<'py, PyAny>> {
+    py.import("idapbc._iosys")?.getattr(name)?.call1(args)
+}
+
+/// A model file's plant at one parameter set: q̈ = f + g v + g_dist d, the `plant` function
+/// on the runtime's tape (the plant a simulation of the file runs).
+#[pyclass(module = "idapbc._core", frozen)]
+pub struct Plant {
+    plant: RuntimePlant,
+}
+
+impl Plant {
+    fn new(p: &Params) -> PyResult<Self> {
+        let plant = RuntimePlant::new(p).map_err(|e| ModelError::new_err(e.to_string()))?;
+        Ok(Plant { plant })
+    }
+}
+
+/// `x` as one plant state `[q, q̇]`.
+fn plant_state(x: &[f64]) -> [f64; 4] {
+    [x[0], x[1], x[2], x[3]]
+}
+
+/// `v` or `d` of a batched call: a number for every state, or an array of shape (count,).
+fn per_state(value: &Bound<'_, PyAny>, count: usize, what: &str) -> PyResult<Vec<f64>> {
+    if let Ok(v) = value.extract::<f64>() {
+        return Ok(vec![v; count]);
+    }
+    let a = as_f64(value)?;
+    if a.shape() != [count] {
+        return Err(FunctionError::new_err(format!(
+            "plant.derivative(x, v, d): {what} must be a number or of shape ({count},), not {}",
+            shape_text(a.shape())
+        )));
+    }
+    Ok(a.as_array().iter().copied().collect())
+}
+
+#[pymethods]
+impl Plant {
+    /// The state, in order (q, then q̇).
+    #[getter]
+    fn state(&self) -> Vec<&'static str> {
+        self.plant.state_names().to_vec()
+    }
+
+    /// The physical parameters it was built from.
+    #[getter]
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (n, v) in PlantModel::params(&self.plant) {
+            d.set_item(n, v)?;
+        }
+        Ok(d)
+    }
+
+    /// d/dt (q, q̇) at the state `x` (shape (4,) or (N, 4)), the voltage `v` and the matched
+    /// disturbance `d` (numbers, or of shape (N,) with N states).
+    #[pyo3(signature = (x, v=None, d=None))]
+    fn derivative<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+        v: Option<&Bound<'py, PyAny>>,
+        d: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let a = as_f64(x)?;
+        let (flat, count, batched) = rows(&a, 4, "plant.derivative(x)")?;
+        let vs = match v {
+            Some(v) => per_state(v, count, "v")?,
+            None => vec![0.0; count],
+        };
+        let ds = match d {
+            Some(d) => per_state(d, count, "d")?,
+            None => vec![0.0; count],
+        };
+        let plant = &self.plant;
+        let out = py.detach(|| {
+            let mut out = Vec::with_capacity(4 * count);
+            for ((s, &v), &d) in flat.chunks_exact(4).zip(&vs).zip(&ds) {
+                out.extend(plant.derivative(&plant_state(s), v, d));
+            }
+            out
+        });
+        let arr = PyArray1::from_vec(py, out);
+        if batched {
+            Ok(arr.reshape([count, 4])?.into_any())
+        } else {
+            Ok(arr.into_any())
+        }
+    }
+
+    /// `(f, g, g_dist)` at one state `x` (shape (4,)), each of shape (2,).
+    fn terms<'py>(
+        &self,
+        py: Python<'py>,
+        x: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+        let a = as_f64(x)?;
+        let (flat, _, batched) = rows(&a, 4, "plant.terms(x)")?;
+        if batched {
+            return Err(FunctionError::new_err(
+                "plant.terms(x) takes one state, of shape (4,)",
+            ));
+        }
+        let (f, g, gd) = self.plant.terms(&plant_state(&flat));
+        Ok((
+            PyArray1::from_slice(py, &f),
+            PyArray1::from_slice(py, &g),
+            PyArray1::from_slice(py, &gd),
+        ))
+    }
+
+    /// The plant as a python-control `NonlinearIOSystem` (idapbc._iosys.plant_iosys).
+    #[pyo3(signature = (name="plant"))]
+    fn to_iosys<'py>(slf: &Bound<'py, Self>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+        iosys(slf.py(), "plant_iosys", (slf, name))
+    }
+
+    fn __repr__(&self) -> String {
+        format!("<idapbc.Plant of {}>", self.plant.runtime().model().name)
+    }
+}
+
 /// Runs a scenario (all its cases, or `case`): `(summary JSON, {case: {column: array}})`.
 #[pyfunction]
 #[pyo3(signature = (scenario, case=None, actuator=None))]
@@ -657,6 +830,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
     m.add_class::<Law>()?;
     m.add_class::<LawOutput>()?;
+    m.add_class::<Plant>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(shipped_scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo_part, m)?)?;

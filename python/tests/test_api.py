@@ -146,6 +146,7 @@ def test_design_equals_committed(root, tmp_path):
     assert (tmp_path / "iwp.design.md").read_text() == d.report
     law = d.open().law()
     assert math.isfinite(law([0.1, 0.0, 0.0, 0.0]).v)
+    assert d.law(c1=1.0).params["c1"] == 1.0 and law.params["c1"] != 1.0
 
 
 def message_once(e: BaseException) -> str:

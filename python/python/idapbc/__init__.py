@@ -8,6 +8,9 @@
 * :func:`montecarlo`: a case on drawn plants, the runs split over any executor.
 * :func:`design` a system module (``idapbc design rig.py``): the design engine
   (``idapbc_design``, shipped in this package).
+* python-control: :meth:`Law.to_iosys` and :meth:`Model.plant_iosys` (``NonlinearIOSystem``
+  objects for ``ct.interconnect`` and ``ct.input_output_response``), :meth:`Law.linearize`
+  (the closed loop's A, B at its equilibrium).
 
 Every error is an :class:`IdapbcError`, of the subclass of its kind. docs/python.md has the
 guide.
@@ -33,13 +36,15 @@ from ._core import (
     ModelError,
     MonteCarloError,
     ParameterError,
+    Plant,
     ScenarioError,
     SimulationError,
 )
+from ._iosys import Linearization
 
 __all__ = [
     "open", "simulate", "montecarlo", "MonteCarlo", "design", "shipped_scenarios", "Model", "Law", "LawOutput",
-    "Simulation", "Design", "IdapbcError", "ModelError", "ParameterError", "FunctionError",
+    "Plant", "Linearization", "Simulation", "Design", "IdapbcError", "ModelError", "ParameterError", "FunctionError",
     "ScenarioError", "SimulationError", "MonteCarloError", "CertifyError", "DesignError",
     "DesignInputError",
 ]
@@ -214,6 +219,11 @@ class Design:
         if self.path is None:
             raise IdapbcError(f"design {self.name}: not saved yet; call save(path) first")
         return open(self.path)
+
+    def law(self, **params: float) -> Law:
+        """``self.open().law(**params)``: the saved file's law (its ``to_iosys()`` and
+        ``linearize()`` are the python-control side)."""
+        return self.open().law(**params)
 
 
 def design(module: PathLike | str, out: PathLike | None = None, *, options: Mapping[str, str] | None = None,

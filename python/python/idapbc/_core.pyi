@@ -70,6 +70,16 @@ class Law:
     @property
     def dv_dzeta(self) -> float:
         """∂v/∂ζ (parameter-only)."""
+    def plant(self) -> Plant:
+        """The plant at the law's parameters (its physical ones)."""
+    def to_iosys(self, name: str = "controller") -> Any:
+        """A python-control ``NonlinearIOSystem`` of the law: inputs the state names, state
+        ``zeta`` (ζ̇ from the law), outputs ``v`` and ``u1`` (needs the package ``control``)."""
+    def linearize(
+        self, d: float = 0.0, x0: ArrayLike | None = None, zeta0: float | None = None
+    ) -> Any:
+        """The closed loop on :meth:`plant` linearised at its equilibrium under the constant
+        ``d`` (the model's ``predictions``, or ``x0``): an :class:`idapbc.Linearization`."""
     def __call__(self, x: ArrayLike, zeta: float | ArrayLike | None = None) -> LawOutput:
         """``iida_step`` at the state ``x``, of shape (n,) or (N, n), and ζ (a number, or an
         array of shape (N,); default 0). The batched loop runs in Rust with the GIL released.
@@ -80,6 +90,28 @@ class Law:
         float (or shape (N,)), a vector (r,) (or (N, r)), a matrix (r, c) (or (N, r, c)). A
         function of one output returns that output; of several, ``{name: value}``. Raises
         :class:`FunctionError` for an unknown function or a wrong shape."""
+
+class Plant:
+    """A model file's plant at one parameter set: q̈ = f + g v + g_dist d of its ``plant``
+    function, on the runtime's tape (the plant a simulation of the file runs). Built by
+    :meth:`Model.plant` or :meth:`Law.plant`."""
+
+    @property
+    def state(self) -> list[str]:
+        """The state, in order (q, then q̇)."""
+    @property
+    def params(self) -> dict[str, float]:
+        """The physical parameters it was built from."""
+    def derivative(
+        self, x: ArrayLike, v: float | ArrayLike | None = None, d: float | ArrayLike | None = None
+    ) -> FloatArray:
+        """d/dt (q, q̇) at ``x`` (shape (4,) or (N, 4)) for the voltage ``v`` and the matched
+        disturbance ``d`` (numbers, default 0, or arrays of shape (N,)): shape (4,) or (N, 4)."""
+    def terms(self, x: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(f, g, g_dist)`` at one state, each of shape (2,)."""
+    def to_iosys(self, name: str = "plant") -> Any:
+        """A python-control ``NonlinearIOSystem``: states and outputs the state names, inputs
+        ``v`` and ``d`` (needs the package ``control``)."""
 
 class Model:
     """A loaded model file (``idapbc-graph`` JSON): every check of the file is done when it
@@ -111,6 +143,11 @@ class Model:
     def law(self, **params: float) -> Law:
         """The law at the file's defaults, ``params`` overriding them by name. Raises
         :class:`ParameterError` for an unknown name or a value outside its constraint."""
+    def plant(self, **params: float) -> Plant:
+        """The plant at the file's defaults, ``params`` overriding them by name (validated)."""
+    def plant_iosys(self, **params: float) -> Any:
+        """``self.plant(**params).to_iosys()``: a python-control ``NonlinearIOSystem`` named
+        ``plant``."""
     def certify(
         self,
         law: str = "ida",
