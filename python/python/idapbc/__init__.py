@@ -159,6 +159,18 @@ def _columns(csv_text: str) -> dict[str, np.ndarray]:
     return out
 
 
+def _workers(executor) -> int | None:
+    """The workers an executor reports: a pool's ``_max_workers``, or the threads of the
+    workers of a ``dask.distributed`` client's executor (``client.get_executor()``)."""
+    n = getattr(executor, "_max_workers", None)
+    if n:
+        return int(n)
+    client = getattr(executor, "_client", None)
+    if client is not None and hasattr(client, "nthreads"):
+        return int(sum(client.nthreads().values())) or None
+    return None
+
+
 def montecarlo(scenario: PathLike, case: int = 1, runs: int = 1000, spread: float = 0.2, seed: int = 1, *,
                keep: list[str] | None = None, output_dt: float | None = None, actuator: str | None = None,
                catchable: bool = False, executor=None, chunks: int | None = None) -> MonteCarlo:
@@ -170,7 +182,7 @@ def montecarlo(scenario: PathLike, case: int = 1, runs: int = 1000, spread: floa
     thread or process pool, or a ``dask.distributed`` client's ``get_executor()``; each worker
     needs this package installed; a process pool must spawn its workers, not fork them, once this
 process has run a simulation: ``mp_context=multiprocessing.get_context("spawn")``) the runs are split into ``chunks`` parts (default: 4 per
-    worker it reports, else 8) submitted to it, and put together in index order: the result
+    worker it reports, a dask cluster's worker threads included, else 8) submitted to it, and put together in index order: the result
     equals the serial one (and the CLI's ``runs.csv``) byte for byte. Without one, the runs go
     in parallel on this machine's threads. Raises :class:`MonteCarloError` for refused
     settings and :class:`ScenarioError` for a scenario that does not load."""
@@ -182,7 +194,7 @@ process has run a simulation: ``mp_context=multiprocessing.get_context("spawn")`
         text, zeta_star, q_final = _core.montecarlo_part(name, case, spread, runs, seed, 0, runs, **args)
         return MonteCarlo(text, _columns(text), zeta_star, tuple(q_final))
     if chunks is None:
-        workers = getattr(executor, "_max_workers", None)
+        workers = _workers(executor)
         chunks = 4 * workers if workers else 8
     chunks = max(1, min(int(chunks), runs))
     bounds = [runs * k // chunks for k in range(chunks + 1)]
