@@ -4,7 +4,8 @@
 # cargo test for the whole workspace (with the QEMU exchange test of the firmware, the
 # exhaustive tests of the f32 kernels and the certificates of idapbc-verify), the worked
 # example (examples/linear-cart) end to end, the Python package's tests (python/tests, after
-# building its wheel into .venv), the interval enclosures against mpmath, and four short
+# building its wheel into .venv: python-control interop, a Monte Carlo on a dask LocalCluster)
+# and its example script (examples/python), the interval enclosures against mpmath, and four short
 # processor-in-the-loop runs (the last on the law of a model file, examples/linear-cart, that
 # no Rust code names).
 set -euo pipefail
@@ -56,6 +57,8 @@ echo "== the Python package (python/): the wheel built and installed into .venv,
 scripts/setup-python-package.sh
 # target/debug/idapbc: built by the cargo test above (the CLI's integration tests need it).
 IDAPBC_BIN="${CARGO_TARGET_DIR:-target}/debug/idapbc" .venv/bin/python -m pytest -q python/tests
+echo "== the Python API's example script (examples/python/quickstart.py)"
+.venv/bin/python examples/python/quickstart.py
 echo "== the interval enclosures of idapbc-verify against exact and mpmath oracles"
 .venv/bin/python verify/oracle/enclosures.py
 echo "== the firmware's embedded-hal feature: its tests, and its no_std build (no default features)"
