@@ -1,9 +1,10 @@
 //! docs/errors.md catalogues every error the tools can return. This test reads the error types
 //! from the sources with `syn`, so it cannot go stale: every public `enum …Error` of codegen,
 //! controller, plant, experiment, report, derive, cli, verify, the runtime and the PIL host (tools/pil) must have each of its variants in the catalogue as `` `crate::path::Enum::Variant` ``,
-//! every public `struct …Error` as `` `crate::path::Struct` ``, and every Python exception
-//! class of the design script as `` `Name` ``. Conversely, every `### \`…\`` heading of the
-//! catalogue must name something that exists.
+//! every public `struct …Error` as `` `crate::path::Struct` ``, every Python exception
+//! class of the design script as `` `Name` ``, and every exception class of the Python package
+//! (python/: its extension module's and its Python modules') as `` `idapbc.Name` ``.
+//! Conversely, every `### \`…\`` heading of the catalogue must name something that exists.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -177,6 +178,55 @@ fn python_exceptions() -> Vec<String> {
     names
 }
 
+/// The Python package's exception classes, as `idapbc.Name`: those its extension module creates
+/// (`create_exception!(idapbc, Name, Base, "doc")` in python/src/lib.rs) and those its Python
+/// modules define (`class Name(Base)` with an `…Error` or `Exception` base, python/python/idapbc).
+fn package_exceptions() -> Vec<String> {
+    let mut names = Vec::new();
+    let lib = root().join("python/src/lib.rs");
+    let text = std::fs::read_to_string(&lib).unwrap();
+    let file = syn::parse_file(&text).unwrap_or_else(|e| panic!("{}: {e}", lib.display()));
+    for item in &file.items {
+        if let syn::Item::Macro(m) = item {
+            if m.mac.path.is_ident("create_exception") {
+                let tokens: Vec<String> = m
+                    .mac
+                    .tokens
+                    .clone()
+                    .into_iter()
+                    .map(|t| t.to_string())
+                    .collect();
+                assert_eq!(
+                    tokens.first().map(String::as_str),
+                    Some("idapbc"),
+                    "{tokens:?}"
+                );
+                names.push(format!("idapbc.{}", tokens[2]));
+            }
+        }
+    }
+    let dir = root().join("python/python/idapbc");
+    let mut entries: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    entries.sort();
+    for p in entries
+        .iter()
+        .filter(|p| p.extension().is_some_and(|e| e == "py"))
+    {
+        for line in std::fs::read_to_string(p).unwrap().lines() {
+            if let Some((name, bases)) = line.strip_prefix("class ").and_then(|r| r.split_once('('))
+            {
+                if bases.contains("Exception") || bases.contains("Error") {
+                    names.push(format!("idapbc.{}", name.trim()));
+                }
+            }
+        }
+    }
+    names
+}
+
 fn catalogue() -> String {
     std::fs::read_to_string(root().join("docs/errors.md")).unwrap()
 }
@@ -230,12 +280,30 @@ fn every_error_variant_is_in_the_catalogue() {
             "docs/errors.md lacks the Python {name}"
         );
     }
+    let package = package_exceptions();
+    for name in [
+        "idapbc.IdapbcError",
+        "idapbc.ModelError",
+        "idapbc.DesignError",
+    ] {
+        assert!(
+            package.iter().any(|p| p == name),
+            "the scan of python/ did not find {name}: {package:?}"
+        );
+    }
+    for name in &package {
+        assert!(
+            doc.contains(&format!("### `{name}`")),
+            "docs/errors.md lacks the Python package's {name}"
+        );
+    }
     eprintln!(
         "docs/errors.md catalogues {} variants of the error enums, {} error types in all, \
-         and {} Python exceptions",
+         {} Python exceptions of the design script and {} of the Python package",
         found.variants,
         found.required.len(),
-        py.len()
+        py.len(),
+        package.len()
     );
 }
 
@@ -243,7 +311,8 @@ fn every_error_variant_is_in_the_catalogue() {
 fn every_catalogue_heading_names_an_existing_error() {
     let doc = catalogue();
     let found = collect();
-    let py = python_exceptions();
+    let mut py = python_exceptions();
+    py.extend(package_exceptions());
     let mut stale = Vec::new();
     for line in doc.lines() {
         let Some(rest) = line.strip_prefix("### `") else {
