@@ -17,6 +17,8 @@ use idapbc_codegen::{
 };
 pub use idapbc_codegen::{Float, Math};
 
+use crate::InputError;
+
 /// `idapbc codegen`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -36,8 +38,13 @@ pub struct Args {
     pub out: Option<PathBuf>,
 }
 
-/// The generated file for `model`, and a one-line summary of it.
+/// The generated file for `model`, and a one-line summary of it. `--math kernels` with
+/// `--float f64` is refused ([`InputError::KernelsNeedF32`]): the library would emit `libm`
+/// calls for it, under a header that says kernels.
 pub fn generate(model: &Path, float: Float, math: Math) -> Result<(String, String)> {
+    if float == Float::F64 && math == Math::Kernels {
+        return Err(InputError::KernelsNeedF32.into());
+    }
     let (bytes, _) = crate::output::read_model(model)?;
     let parsed = parse(&bytes).map_err(|e| with_file(model, e))?;
     let program = compile(&parsed, &CompileOptions::default()).map_err(|e| with_file(model, e))?;
@@ -129,6 +136,20 @@ mod tests {
         assert!(e.contains("version: unknown version 9"), "{e}");
         let e = write(&dir.join("missing.json"), Float::F64, Math::Libm, None).unwrap_err();
         assert!(format!("{e:#}").contains("cannot read"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn kernels_in_f64_are_refused_and_nothing_is_written() {
+        let dir = std::env::temp_dir().join(format!("idapbc-codegen-k64-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = dir.join("model.rs");
+        let e = write(&uips(), Float::F64, Math::Kernels, Some(&out)).unwrap_err();
+        assert_eq!(
+            e.downcast_ref::<InputError>(),
+            Some(&InputError::KernelsNeedF32)
+        );
+        assert!(!out.exists());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

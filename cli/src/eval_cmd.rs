@@ -16,6 +16,7 @@ use idapbc_codegen::ir::{Function, Model};
 
 /// `idapbc eval`.
 #[derive(clap::Args, Debug)]
+#[command(group = clap::ArgGroup::new("states").required(true).args(["inputs", "at"]))]
 pub struct Args {
     /// A model file's path, or a shipped system's name (its model file, as compiled in).
     #[arg(long)]
@@ -24,7 +25,7 @@ pub struct Args {
     #[arg(long)]
     pub function: String,
     /// A CSV of states: its header names the function's inputs; other columns are ignored.
-    #[arg(long, conflicts_with = "at", required_unless_present = "at")]
+    #[arg(long)]
     pub inputs: Option<PathBuf>,
     /// One state, `name=value,...` (every input of the function).
     #[arg(long)]
@@ -160,10 +161,12 @@ pub fn evaluate(
     Ok(out)
 }
 
-/// A CSV of numbers: its header and rows (every row as long as the header).
+/// A CSV of numbers: its header and rows (every row as long as the header). A UTF-8
+/// byte-order mark before the header (what some spreadsheets write) is skipped.
 pub fn read_states(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text);
     let mut lines = text.lines().filter(|l| !l.trim().is_empty());
     let header: Vec<String> = lines
         .next()

@@ -20,20 +20,24 @@ use crate::output::print_out;
 pub struct Args {
     /// A shipped scenario's name (`cs2`, …) or a TOML file path.
     pub scenario: String,
-    #[arg(long, default_value_t = 1)]
+    /// The case to run (its gains, initial state, disturbance and duration).
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub case: u32,
-    /// Each physical parameter of the plant is drawn uniformly within ±spread of nominal.
-    #[arg(long, default_value_t = 0.2)]
+    /// Each physical parameter of the plant is drawn uniformly within ±spread of nominal, a
+    /// fraction in [0, 1) (`0.2`: ±20 %).
+    #[arg(long, default_value_t = 0.2, allow_negative_numbers = true)]
     pub spread: f64,
-    #[arg(long, default_value_t = 1000)]
+    /// The number of drawn plants, each one simulation.
+    #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]
     pub runs: usize,
-    #[arg(long, default_value_t = 1)]
+    /// Seed of the draws (the same seed draws the same plants).
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
     /// Physical parameters kept at their nominal values, e.g. `g`.
     #[arg(long, value_delimiter = ',')]
     pub keep: Vec<String>,
     /// Output grid of each run (s). Default: 10 ms, or the scenario's if that is coarser.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub output_dt: Option<f64>,
     /// Replace the scenario's actuator by a preset of its system.
     #[arg(long)]
@@ -43,6 +47,7 @@ pub struct Args {
     /// equilibrium before it leaves its domain (the physical bound, docs/tuning.md)?
     #[arg(long)]
     pub catchable: bool,
+    /// Output directory: `montecarlo.md`, `runs.csv`, `histograms.svg` and `worst.toml`.
     #[arg(long, default_value = "out/montecarlo")]
     pub out: PathBuf,
     /// No progress bar.

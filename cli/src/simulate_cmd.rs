@@ -10,6 +10,7 @@ use anyhow::Result;
 use idapbc_experiment::{load_scenario, run_variant, Prepared};
 
 use crate::output::{print_out, write_csv};
+use crate::InputError;
 
 /// `--format`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, clap::ValueEnum)]
@@ -27,7 +28,7 @@ pub struct Args {
     /// A shipped scenario's name (`cs2`, `iwp-cs2`, …) or a TOML file path.
     pub scenario: String,
     /// Only this case (its `compare_to` partner is run too, for the metrics).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub case: Option<u32>,
     /// Where to write `<scenario>-case<N>.csv`.
     #[arg(long, default_value = "out")]
@@ -39,13 +40,16 @@ pub struct Args {
     /// `text` (a table, then the JSON summary) or `json` (the JSON only).
     #[arg(long, value_enum, default_value = "text")]
     pub format: Format,
-    /// Write every N-th row of the trajectories (1: every output step).
-    #[arg(long, default_value_t = 1)]
+    /// Write every N-th row of the trajectories (1: every output step; at least 1).
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub csv_every: usize,
 }
 
 /// The `idapbc simulate` command.
 pub fn run(args: &Args) -> Result<()> {
+    if args.csv_every == 0 {
+        return Err(InputError::CsvEveryZero.into());
+    }
     let sc = load_scenario(&args.scenario)?;
     let name = sc.name.clone();
     let variant = Prepared::new(&name, sc, args.actuator.as_deref())?;

@@ -28,7 +28,7 @@ pub struct Args {
     /// A shipped scenario's name (`cs1`, …) or a TOML file path.
     pub scenario: String,
     /// The case to tune: its other gains are kept, its tuned gains start the search.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub case: u32,
     /// The gains to tune, e.g. `k,P,K_v`. Default: for plain IDA-PBC the non-integral gains
     /// the voltage depends on, for iIDA-PBC the integral gains.
@@ -44,25 +44,26 @@ pub struct Args {
     #[arg(long, value_delimiter = ',')]
     pub tie: Vec<String>,
     /// The number of simulations, at most.
-    #[arg(long, default_value_t = 2000)]
+    #[arg(long, default_value_t = 2000, allow_negative_numbers = true)]
     pub budget: usize,
-    #[arg(long, default_value_t = 1)]
+    /// Seed of the search (its restart points; with `--robust`, also the drawn plants).
+    #[arg(long, default_value_t = 1, allow_negative_numbers = true)]
     pub seed: u64,
     /// CMA-ES population of the first run (doubled at each restart).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub population: Option<usize>,
     /// The criteria, each with an optional weight: `itae` (default), `iae`, `ise`,
     /// `amplitude` (over the scenario's oscillation window), e.g. `amplitude,itae=0.5`.
     #[arg(long, value_delimiter = ',', default_value = "itae")]
     pub criterion: Vec<String>,
     /// Integrator steps per evaluation, at most (default: 10 per output row and sample).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub max_steps: Option<u64>,
     /// Weights of the configuration coordinates, e.g. `x=1,theta=2` (default 1 each).
     #[arg(long, value_delimiter = ',')]
     pub weights: Vec<String>,
     /// Penalise max |v| above this (V). Default: the actuator's saturation, if it has one.
-    #[arg(long, conflicts_with = "no_v_limit")]
+    #[arg(long, conflicts_with = "no_v_limit", allow_negative_numbers = true)]
     pub v_limit: Option<f64>,
     /// No voltage penalty (the actuator still saturates in the simulation).
     #[arg(long)]
@@ -71,7 +72,7 @@ pub struct Args {
     #[arg(long, value_delimiter = ',')]
     pub overshoot: Vec<String>,
     /// Add this weight times the largest settling time over T.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub settling: f64,
     /// Other cases of the scenario to score and show beside the baseline, e.g. `4`.
     #[arg(long, value_delimiter = ',')]
@@ -81,11 +82,16 @@ pub struct Args {
     pub actuator: Option<String>,
     /// Robust tuning: score each candidate on `--draws` plants, every physical parameter drawn
     /// within ±SPREAD of nominal (as `idapbc montecarlo --spread`), e.g. `0.2`.
-    #[arg(long, value_name = "SPREAD")]
+    #[arg(long, value_name = "SPREAD", allow_negative_numbers = true)]
     pub robust: Option<f64>,
     /// The number of drawn plants of a robust score (fixed by the seed, common to every
     /// candidate).
-    #[arg(long, default_value_t = 16, requires = "robust")]
+    #[arg(
+        long,
+        default_value_t = 16,
+        requires = "robust",
+        allow_negative_numbers = true
+    )]
     pub draws: usize,
     /// How a robust score aggregates the draws: `mean`, `worst` or `cvar:Q` (the mean of the
     /// worst fraction 1 − Q).
@@ -94,12 +100,20 @@ pub struct Args {
     /// Physical parameters kept nominal in the draws, e.g. `g`.
     #[arg(long, value_delimiter = ',', requires = "robust")]
     pub keep: Vec<String>,
-    /// Plants of the fresh Monte Carlo the report checks the winners on.
-    #[arg(long, default_value_t = 1000, requires = "robust")]
+    /// Only with `--robust`: the plants of the fresh Monte Carlo the report checks the winners
+    /// on.
+    #[arg(
+        long,
+        default_value_t = 1000,
+        requires = "robust",
+        allow_negative_numbers = true
+    )]
     pub check_runs: usize,
-    /// Its seed (default: the search's seed + 1, which the search never used).
-    #[arg(long, requires = "robust")]
+    /// Only with `--robust`: the seed of that Monte Carlo (default: the search's seed + 1,
+    /// which the search never used).
+    #[arg(long, requires = "robust", allow_negative_numbers = true)]
     pub check_seed: Option<u64>,
+    /// Output directory: `tuned.toml`, `tune.svg`, `history.svg` and `tune.md`.
     #[arg(long, default_value = "out/tune")]
     pub out: PathBuf,
     /// No progress bar.

@@ -18,11 +18,11 @@ pub struct Args {
     /// A TOML table `name = value` overriding the JSON's parameter defaults.
     #[arg(long)]
     pub params: Option<PathBuf>,
-    /// Points of the domain to evaluate each residual at (sampled checks).
-    #[arg(long, default_value_t = 4096)]
+    /// Points of the domain to evaluate each residual at (sampled checks; at least 1).
+    #[arg(long, default_value_t = 4096, allow_negative_numbers = true)]
     pub points: usize,
     /// Seed of the point generator (printed, so a run can be repeated).
-    #[arg(long, default_value_t = 20250612)]
+    #[arg(long, default_value_t = 20250612, allow_negative_numbers = true)]
     pub seed: u64,
     /// Prove the closed loop's conditions over the whole domain instead of sampling, and
     /// state a region of attraction.
@@ -32,13 +32,13 @@ pub struct Args {
     #[arg(long, requires = "certify")]
     pub out: Option<PathBuf>,
     /// With --certify: the most boxes one check may evaluate.
-    #[arg(long, requires = "certify", default_value_t = Options::default().max_boxes)]
+    #[arg(long, requires = "certify", default_value_t = Options::default().max_boxes, allow_negative_numbers = true)]
     pub max_boxes: u64,
     /// With --certify: the most boxes a residual's bound may evaluate.
-    #[arg(long, requires = "certify", default_value_t = Options::default().residual_boxes)]
+    #[arg(long, requires = "certify", default_value_t = Options::default().residual_boxes, allow_negative_numbers = true)]
     pub residual_boxes: u64,
     /// With --certify: the time limit of the whole certificate, in seconds.
-    #[arg(long, requires = "certify", default_value_t = Options::default().time.as_secs_f64())]
+    #[arg(long, requires = "certify", default_value_t = Options::default().time.as_secs_f64(), allow_negative_numbers = true)]
     pub time: f64,
     /// With --certify: `model` (the friction as given) or `none` (the plant's friction
     /// parameters set to 0, a stated assumption).
@@ -126,6 +126,9 @@ pub fn check(
     points: usize,
     seed: u64,
 ) -> Result<bool> {
+    if points == 0 {
+        return Err(anyhow::Error::new(idapbc_verify::VerifyError::NoPoints).context("--points"));
+    }
     let (model, values) = load(model_path, params_path)?;
     let report = idapbc_verify::verify(&model, &values, points, seed)?;
     println!(

@@ -55,6 +55,14 @@ pub enum Error {
         /// What the file says.
         found: String,
     },
+    /// `version` is not an integer: a string (`"2"`), a fraction, an array, `null`.
+    #[error("{path}: the version must be the integer 2, not {found}")]
+    VersionNotInteger {
+        /// JSON path (`version`).
+        path: String,
+        /// What the file says, described (`the string "2"`, `2.5`).
+        found: String,
+    },
     /// An `op` outside the table of graph-format.md.
     #[error("{path}: unknown op {op:?}")]
     UnknownOp {
@@ -350,6 +358,7 @@ impl Error {
             | Error::Schema { path, .. }
             | Error::UnknownFormat { path, .. }
             | Error::UnknownVersion { path, .. }
+            | Error::VersionNotInteger { path, .. }
             | Error::UnknownOp { path, .. }
             | Error::WrongArity { path, .. }
             | Error::MissingField { path, .. }

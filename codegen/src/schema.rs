@@ -402,10 +402,19 @@ pub fn parse(bytes: &[u8]) -> Result<Model, Error> {
     }
     match header.version {
         Some(v) if v.as_u64() == Some(VERSION) => {}
-        Some(v) => {
+        Some(serde_json::Value::Number(n)) if n.is_u64() || n.is_i64() => {
             return Err(Error::UnknownVersion {
                 path: "version".into(),
-                found: v.to_string(),
+                found: n.to_string(),
+            })
+        }
+        Some(v) => {
+            return Err(Error::VersionNotInteger {
+                path: "version".into(),
+                found: match v {
+                    serde_json::Value::String(s) => format!("the string {s:?}"),
+                    v => v.to_string(),
+                },
             })
         }
         None => {

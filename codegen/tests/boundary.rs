@@ -64,10 +64,26 @@ fn unknown_version_is_checked_before_the_schema() {
         v["new_field_of_version_3"] = json!(true);
     });
     assert!(matches!(e, Error::UnknownVersion { found, .. } if found == "3"));
-    let e = err("version", |v| v["version"] = json!(1.5));
-    assert!(matches!(e, Error::UnknownVersion { .. }));
-    let e = err("version", |v| v["version"] = json!("2"));
-    assert!(matches!(e, Error::UnknownVersion { .. }));
+    let e = err("version", |v| v["version"] = json!(-1));
+    assert!(matches!(e, Error::UnknownVersion { found, .. } if found == "-1"));
+}
+
+#[test]
+fn a_version_that_is_not_an_integer_says_it_must_be_the_integer_2() {
+    for (value, found) in [
+        (json!("2"), "the string \"2\""),
+        (json!(2.0), "2.0"),
+        (json!(1.5), "1.5"),
+        (json!([2]), "[2]"),
+    ] {
+        let e = err("version", |v| v["version"] = value.clone());
+        assert_eq!(
+            e.to_string(),
+            format!("version: the version must be the integer 2, not {found}"),
+            "{value}"
+        );
+        assert!(matches!(e, Error::VersionNotInteger { .. }), "{value}");
+    }
 }
 
 #[test]

@@ -18,6 +18,10 @@ pub enum Error {
     /// A scenario argument that looks like a path, with no file there.
     #[error("scenario file {0} does not exist")]
     NoScenarioFile(String),
+    /// A scenario argument that is a directory (not a shipped scenario's name); `hint` names
+    /// the `.toml` files in it, or says it has none.
+    #[error("scenario {path} is a directory, not a scenario file{hint}")]
+    ScenarioIsDirectory { path: String, hint: String },
     /// A scenario name that no shipped scenario has.
     #[error("no scenario named `{name}`; shipped scenarios: {shipped} (or give a .toml path)")]
     UnknownScenario { name: String, shipped: String },

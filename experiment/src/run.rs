@@ -39,35 +39,60 @@ pub fn shipped_names() -> Vec<&'static str> {
     v.into_iter().map(|(_, n)| n).collect()
 }
 
+/// What to say about the `.toml` files directly in `dir`: `: give one of its .toml files (…)`,
+/// or that it holds none.
+fn tomls_in(dir: &Path) -> String {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .map(|entries| {
+            entries
+                .filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.ends_with(".toml"))
+                .collect()
+        })
+        .unwrap_or_default();
+    names.sort();
+    if names.is_empty() {
+        ", and it holds no .toml file".to_string()
+    } else {
+        format!(": give one of its .toml files ({})", names.join(", "))
+    }
+}
+
 /// A scenario argument: an existing file, or anything with a `/` or `.toml`, is a path;
+/// a directory is refused as one (unless its name is a shipped scenario's and it has no `/`);
 /// otherwise the name of a shipped scenario.
 pub fn load_scenario(arg: &str) -> Result<Scenario> {
     if arg.trim().is_empty() {
         return Err(Error::EmptyScenarioName);
     }
     let as_path = Path::new(arg);
-    let sc =
-        if as_path.is_file() || arg.contains('/') || arg.contains('\\') || arg.ends_with(".toml") {
-            if !as_path.is_file() {
-                return Err(Error::NoScenarioFile(arg.to_string()));
-            }
-            Scenario::load(as_path).map_err(|cause| Error::ScenarioFile {
-                what: format!("scenario {arg}"),
-                cause: Box::new(cause),
-            })?
-        } else {
-            let (path, text) = SHIPPED
-                .iter()
-                .find(|(p, _)| stem(p) == arg)
-                .ok_or_else(|| Error::UnknownScenario {
-                    name: arg.to_string(),
-                    shipped: shipped_names().join(", "),
-                })?;
-            Scenario::from_shipped(path, text).map_err(|cause| Error::ScenarioFile {
-                what: format!("shipped scenario scenarios/{path}"),
-                cause: Box::new(cause),
-            })?
-        };
+    let looks_like_path = arg.contains('/') || arg.contains('\\') || arg.ends_with(".toml");
+    let shipped = SHIPPED.iter().find(|(p, _)| stem(p) == arg);
+    if as_path.is_dir() && (looks_like_path || shipped.is_none()) {
+        return Err(Error::ScenarioIsDirectory {
+            path: arg.to_string(),
+            hint: tomls_in(as_path),
+        });
+    }
+    let sc = if as_path.is_file() || looks_like_path {
+        if !as_path.is_file() {
+            return Err(Error::NoScenarioFile(arg.to_string()));
+        }
+        Scenario::load(as_path).map_err(|cause| Error::ScenarioFile {
+            what: format!("scenario {arg}"),
+            cause: Box::new(cause),
+        })?
+    } else {
+        let (path, text) = shipped.ok_or_else(|| Error::UnknownScenario {
+            name: arg.to_string(),
+            shipped: shipped_names().join(", "),
+        })?;
+        Scenario::from_shipped(path, text).map_err(|cause| Error::ScenarioFile {
+            what: format!("shipped scenario scenarios/{path}"),
+            cause: Box::new(cause),
+        })?
+    };
     check_name(&sc.name)?;
     Ok(sc)
 }
