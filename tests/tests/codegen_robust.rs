@@ -497,7 +497,12 @@ fn apply(v: &mut Value, m: &Mutation) -> (Vec<u8>, &'static str, String) {
         }
         Mutation::Version(ver) => {
             v["version"] = ver.clone();
-            (text(v), "UnknownVersion", "version".to_string())
+            let kind = if ver.is_i64() || ver.is_u64() {
+                "UnknownVersion"
+            } else {
+                "VersionNotInteger"
+            };
+            (text(v), kind, "version".to_string())
         }
         Mutation::Format(f) => {
             v["format"] = json!(f);
@@ -523,6 +528,7 @@ fn variant(e: &Error) -> &'static str {
         Error::NonFiniteConstant { .. } => "NonFiniteConstant",
         Error::DuplicateName { .. } => "DuplicateName",
         Error::UnknownVersion { .. } => "UnknownVersion",
+        Error::VersionNotInteger { .. } => "VersionNotInteger",
         Error::UnknownFormat { .. } => "UnknownFormat",
         _ => "another variant",
     }
