@@ -132,17 +132,7 @@ impl Scenario {
     ) -> Result<Vec<(&'static str, f64)>, ScenarioError> {
         match &self.controller.model {
             None => Ok(simulated.params()),
-            Some(spec) => {
-                let system = self.system()?;
-                let p = system
-                    .plant
-                    .build(spec)
-                    .map_err(|source| ScenarioError::Plant {
-                        name: self.name.clone(),
-                        source,
-                    })?;
-                Ok(p.params())
-            }
+            Some(spec) => Ok(self.build_plant(spec)?.params()),
         }
     }
 }
@@ -486,15 +476,8 @@ impl Scenario {
             .filter(|p| p.kind == idapbc_codegen::ir::ParamKind::Physical)
             .map(|p| p.name.as_str())
             .collect();
-        let shipped = self.system()?;
         let as_overrides = |spec: &PlantSpec| -> Result<PlantSpec, ScenarioError> {
-            let hand = shipped
-                .plant
-                .build(spec)
-                .map_err(|source| ScenarioError::Plant {
-                    name: self.name.clone(),
-                    source,
-                })?;
+            let hand = self.build_plant(spec)?;
             Ok(PlantSpec {
                 preset: None,
                 overrides: hand
@@ -528,6 +511,17 @@ impl Scenario {
             source: SimError::BadConfig(format!("cannot restate the scenario as TOML: {e}")),
         })?;
         Scenario::from_toml_str(&text)
+    }
+
+    /// The plant of `spec` for this scenario's system, a refusal named by the scenario.
+    fn build_plant(&self, spec: &PlantSpec) -> Result<Box<dyn plant::PlantModel>, ScenarioError> {
+        self.system()?
+            .plant
+            .build(spec)
+            .map_err(|source| ScenarioError::Plant {
+                name: self.name.clone(),
+                source,
+            })
     }
 
     /// The system: the model file's, or the shipped system of that name.
@@ -608,12 +602,7 @@ impl Scenario {
         let system = self.system()?;
         let plant = match plant {
             Some(p) => p,
-            None => Arc::from(system.plant.build(&self.plant).map_err(|source| {
-                ScenarioError::Plant {
-                    name: self.name.clone(),
-                    source,
-                }
-            })?),
+            None => Arc::from(self.build_plant(&self.plant)?),
         };
         let state = plant.state_names();
         if state.as_slice() != system.state {
