@@ -539,9 +539,10 @@ where
     /// command to `actuator` (0 V after a fault), returns the status. Call it from the timer
     /// interrupt at [`Config::rate_hz`].
     ///
-    /// If the actuator refuses a command, [`Fault::Actuator`] latches (unless a fault already
-    /// had: the first cause is kept) and 0 V is applied at once, best effort: a drive that
-    /// fails again is left as it is, and the status says why the loop stopped.
+    /// If the sensors fail, [`Fault::Sensor`] latches; if the actuator refuses a command,
+    /// [`Fault::Actuator`] does. Either way a fault latched before is kept: the first cause
+    /// is the one reported. When the actuator refuses, 0 V is applied at once, best effort: a
+    /// drive that fails again is left as it is, and the status says why the loop stopped.
     pub fn tick<S: Sensors, A: Actuator<L::T>>(
         &mut self,
         sensors: &mut S,
@@ -549,10 +550,9 @@ where
     ) -> Status {
         let command = match sensors.read() {
             Ok(counts) => self.step_sample(counts, sensors.sequence()),
-            Err(SensorFault) => {
-                self.fault = Some(Fault::Sensor);
-                Command::off(Fault::Sensor)
-            }
+            // A fault latched earlier is the first cause and stays the one reported: a
+            // sensor that fails afterwards is a consequence to be read from the board.
+            Err(SensorFault) => Command::off(*self.fault.get_or_insert(Fault::Sensor)),
         };
         match actuator.apply(&command) {
             Ok(()) => command.status,

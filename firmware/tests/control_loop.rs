@@ -204,6 +204,26 @@ fn tick_reads_steps_and_applies_every_period_even_on_a_fault() {
 }
 
 #[test]
+fn a_sensor_failure_after_a_latched_fault_keeps_the_first_cause() {
+    let c = cfg();
+    let mut ctl = ControlLoopF32::new(&Params::DEFAULT, &c).unwrap();
+    let mut drive = Recorder(Vec::new());
+    // The pendulum falls out of the domain: OutOfDomain latches.
+    let st = ctl.tick(&mut Fixed(counts_at(&c, 0.0, 1.6)), &mut drive);
+    assert_eq!(st, Status::Fault(Fault::OutOfDomain));
+    // Then the encoder read fails: the loop stays off and still names the first cause.
+    let st = ctl.tick(&mut Failing, &mut drive);
+    assert_eq!(st, Status::Fault(Fault::OutOfDomain));
+    assert_eq!(ctl.fault(), Some(Fault::OutOfDomain));
+    assert_eq!((drive.0[1].volts, drive.0[1].duty), (0.0, 0.0));
+    // A sensor failure with nothing latched before is itself the cause.
+    ctl.reset();
+    let st = ctl.tick(&mut Failing, &mut drive);
+    assert_eq!(st, Status::Fault(Fault::Sensor));
+    assert_eq!(ctl.fault(), Some(Fault::Sensor));
+}
+
+#[test]
 fn configuration_and_parameters_are_validated_with_names() {
     let name = |c: Config| ControlLoopF32::new(&Params::DEFAULT, &c).unwrap_err().name;
     let c = cfg();
