@@ -14,6 +14,8 @@
 //! * [`montecarlo`]: the case on plants drawn around the nominal ([`draws`]), the controller
 //!   nominal; [`catch`]: the gain-free test of whether a drawn plant can be caught at all.
 //! * [`robust`]: the tuner's robust objective, a risk measure over drawn plants.
+//! * [`region`]: the real loop's certified region (`idapbc_verify::certify_real_loop`)
+//!   checked by simulation of the hand-written plant, and the basin measured by bisection.
 //! * [`replay`]: the scenarios a tune and a Monte Carlo write for `simulate` to replay.
 //! * [`error`]: the one error type of the layer ([`Error`]).
 //!
@@ -26,6 +28,7 @@ pub mod error;
 pub mod law;
 pub mod metrics;
 pub mod montecarlo;
+pub mod region;
 pub mod replay;
 pub mod robust;
 pub mod run;

@@ -72,6 +72,12 @@ pub enum VerifyError {
         /// Why.
         reason: String,
     },
+    /// `--loop real` needs the rig's supply (the saturation it proves is never reached).
+    #[error("--loop real: the model `{model}` declares no `rig` with a positive `supply`: the real loop's region keeps |v| below the supply, so it needs one")]
+    NoRig {
+        /// The model's name.
+        model: String,
+    },
     /// A sampled verification asked for no points: it would check nothing.
     #[error(
         "the sampled checks need at least 1 point, not 0: a sample of no points checks nothing"

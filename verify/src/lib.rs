@@ -20,7 +20,10 @@ pub mod params;
 pub mod sampled;
 pub mod tape;
 
-pub use certify::{certify, Certificate, Check, Damping, Law, Options, Status};
+pub use certify::{
+    certify, certify_real_loop, Certificate, Check, Damping, Law, Options, RealLoop,
+    RealLoopOptions, Status,
+};
 pub use error::VerifyError;
 pub use interval::Interval;
 pub use sampled::{verify, Report, Row, REL_TOL};

@@ -111,7 +111,7 @@ impl<'m> Tape<'m> {
     /// Evaluates every node over the box `x` (one interval per declared input). Input `k` is
     /// jet variable `k` when `k < N`, a constant otherwise.
     pub fn eval<const N: usize>(&self, x: &[Interval], out: &mut Vec<Slot<N>>) {
-        self.eval_inner(x, None, out);
+        self.eval_inner(x, None, None, None, out);
     }
 
     /// [`Tape::eval`], with every node's value tightened by its mean-value and second-order
@@ -126,17 +126,39 @@ impl<'m> Tape<'m> {
         at_c: &[Slot<N>],
         out: &mut Vec<Slot<N>>,
     ) {
-        self.eval_inner(x, Some((c, at_c)), out);
+        self.eval_inner(x, Some((c, at_c)), None, None, out);
+    }
+
+    /// Evaluates every node with input `k`'s jet given by `seeds[k]`: the jet variables are
+    /// then whatever the seeds differentiate with respect to (an affine change of coordinates
+    /// `x = x₀ + T y` seeds input `k` with value `x₀ₖ + Σⱼ Tₖⱼ yⱼ` over the box of `y` and
+    /// gradient row `Tₖ`). With `centered = Some((y_box, y_c, at_c))`, every node's value is
+    /// tightened by its Taylor forms in `y` around `y_c`, `at_c` the seeded slots at `y_c`.
+    pub fn eval_seeded<const N: usize>(
+        &self,
+        seeds: &[Jet<N>],
+        centered: Option<(&[Interval; N], &[f64; N], &[Slot<N>])>,
+        out: &mut Vec<Slot<N>>,
+    ) {
+        let x: Vec<Interval> = seeds.iter().map(|j| j.v).collect();
+        match centered {
+            None => self.eval_inner(&x, None, Some(seeds), None, out),
+            Some((yb, yc, at_c)) => self.eval_inner(&x, Some((&yc[..], at_c)), Some(seeds), Some(yb), out),
+        }
     }
 
     fn eval_inner<const N: usize>(
         &self,
         x: &[Interval],
         centered: Option<(&[f64], &[Slot<N>])>,
+        seeds: Option<&[Jet<N>]>,
+        ybox: Option<&[Interval; N]>,
         out: &mut Vec<Slot<N>>,
     ) {
-        let xa: [Interval; N] =
-            core::array::from_fn(|i| x.get(i).copied().unwrap_or(Interval::ZERO));
+        let xa: [Interval; N] = match ybox {
+            Some(y) => *y,
+            None => core::array::from_fn(|i| x.get(i).copied().unwrap_or(Interval::ZERO)),
+        };
         let ca: [f64; N] =
             core::array::from_fn(|i| centered.and_then(|(c, _)| c.get(i).copied()).unwrap_or(0.0));
         out.clear();
@@ -151,7 +173,10 @@ impl<'m> Tape<'m> {
                     .and_then(|k| x.get(k).map(|v| (k, *v)))
                 {
                     Some((k, v)) if v.is_finite() => Slot {
-                        j: Jet::var(v, k),
+                        j: match seeds {
+                            Some(sd) => sd[k],
+                            None => Jet::var(v, k),
+                        },
                         ok: true,
                         smooth: true,
                     },

@@ -39,6 +39,7 @@ mod friction;
 mod iida;
 mod md;
 mod potential;
+pub mod real_loop;
 mod residual;
 mod roa;
 mod ties;
@@ -51,6 +52,7 @@ use potential::check_potential;
 use residual::check_residual;
 
 pub use friction::{FrictionCase, FrictionKind};
+pub use real_loop::{certify_real_loop, LevelTry, LoopWitness, RealLoop, RealLoopOptions};
 use roa::region_of_attraction;
 
 /// The `format` of a certificate file.
