@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use anyhow::{Context, Result};
-use idapbc_verify::{Damping, Law, Options, REL_TOL};
+use idapbc_verify::{Damping, Law, Options, RealLoopOptions, Status, REL_TOL};
 
 /// `idapbc verify`.
 #[derive(clap::Args, Debug)]
@@ -48,6 +48,21 @@ pub struct Args {
     /// parameters' c1, c2, c3 and K_v_hat: Proposition 2).
     #[arg(long, requires = "certify", value_enum, default_value_t = LawArg::Ida)]
     pub law: LawArg,
+    /// With --certify: `model` (the conditions of IDA-PBC and a region of H_d, as the model
+    /// states them) or `real` (a region of attraction of the loop as it runs: iida_step with
+    /// ζ on the model's plant with its friction, |v| below the rig's supply; --max-boxes is
+    /// then per level of the search).
+    #[arg(long = "loop", requires = "certify", value_enum, default_value_t = LoopArg::Model)]
+    pub loop_kind: LoopArg,
+}
+
+/// `--loop`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LoopArg {
+    /// The model's conditions (today's certificate).
+    Model,
+    /// The loop as it runs.
+    Real,
 }
 
 /// `--law`.
@@ -94,6 +109,27 @@ pub fn run(args: &Args) -> Result<bool> {
                 "--time must be a positive number of seconds, not {}",
                 args.time
             );
+        }
+        if args.loop_kind == LoopArg::Real {
+            let opts = RealLoopOptions {
+                max_boxes: args.max_boxes,
+                time: Duration::from_secs_f64(args.time),
+                ..RealLoopOptions::default()
+            };
+            let region = idapbc_verify::certify_real_loop(&model, &values, &opts)?;
+            println!(
+                "idapbc verify --certify --loop real: {} ({})",
+                args.model.display(),
+                model.name
+            );
+            print!("{}", region.summary());
+            if let Some(out) = &args.out {
+                let text = serde_json::to_string_pretty(&region)
+                    .context("the region as JSON")?;
+                idapbc_report::write_file(out, &format!("{text}\n"))?;
+                println!("wrote {}", out.display());
+            }
+            return Ok(region.status == Status::Proved);
         }
         let opts = Options {
             max_boxes: args.max_boxes,
