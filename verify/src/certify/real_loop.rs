@@ -65,6 +65,8 @@ pub struct RealLoopOptions {
     /// `P` solves `(A + αI)ᵀP + P(A + αI) = −Q` with `α` this fraction of the linearised
     /// loop's decay rate (0: the plain Lyapunov equation), so that `V̇ ≤ −2αV` near `x*`.
     pub shift: f64,
+    /// The most boxes the inner contraction argument may evaluate for one inner level.
+    pub inner_boxes: u64,
     /// The first level tried, if not the largest the domain allows.
     pub c_start: Option<f64>,
 }
@@ -79,6 +81,7 @@ impl Default for RealLoopOptions {
             node_taylor: true,
             domain_scaled_q: true,
             shift: 0.5,
+            inner_boxes: 200,
             c_start: None,
         }
     }
@@ -930,26 +933,52 @@ pub fn certify_real_loop(
         [Interval::new(-h, h); DIM]
     };
     // The inner set: contraction in |y| on the cube around {|y|² ≤ r}.
-    let inner = |r: f64, w: &mut Work| -> Result<f64, String> {
-        let yb = cube(r);
-        let (ex, _) = sys.centered(&cs, &yb, &[0.0; DIM], w, true);
-        if !(ex.ok && ex.smooth) {
-            return Err("the law or the plant is not certified defined and smooth on the inner box".into());
-        }
-        let vm = ex.v.v.mag();
-        if !(vm < supply) {
-            return Err(format!("|v| ≤ {vm:.3e} is not certified below the supply"));
-        }
-        let yd = cs.ydot(&ex.f);
-        let mut m = [[Interval::ZERO; DIM]; DIM];
-        for i in 0..DIM {
-            for j in 0..DIM {
-                m[i][j] = yd[i].g[j].add(yd[j].g[i]).neg();
+    // The inner set: contraction in |y| on every box of a cover of {|y|² ≤ r} (branch and
+    // bound: a box of the cube [−√r, √r]⁵ outside the ball is discarded, one where the
+    // conditions are undecided is split). Returns |v|'s bound and the boxes.
+    let inner = |r: f64, w: &mut Work| -> (Result<f64, String>, u64) {
+        let mut vmax: f64 = 0.0;
+        let limits = Limits {
+            max_boxes: opts.inner_boxes,
+            deadline,
+        };
+        let (proof, boxes) = bnb::prove::<String>(cube(r).to_vec(), limits, |b| {
+            if sum_sq(b).lo > r {
+                return Step::Done(f64::INFINITY);
             }
-        }
-        interval_cholesky(&m)
-            .map(|_| vm)
-            .map_err(|(k, s)| format!("−(J_y + J_yᵀ) not certified positive definite on the inner box (pivot {k} ∈ [{:.3e}, {:.3e}])", s.lo, s.hi))
+            let yb: [Interval; DIM] = core::array::from_fn(|i| b[i]);
+            let yc: [f64; DIM] = core::array::from_fn(|i| b[i].mid());
+            let (ex, ec) = sys.centered(&cs, &yb, &yc, w, true);
+            if !(ex.ok && ex.smooth && ec.ok) {
+                return Step::Split((1 << DIM) - 1);
+            }
+            let vm = enclose(&ex.v, &ec.v, &yb, &yc, true).mag();
+            if !(vm < supply) {
+                return Step::Split((1 << DIM) - 1);
+            }
+            let yd = cs.ydot(&ex.f);
+            let mut m = [[Interval::ZERO; DIM]; DIM];
+            for i in 0..DIM {
+                for j in 0..DIM {
+                    m[i][j] = yd[i].g[j].add(yd[j].g[i]).neg();
+                }
+            }
+            match interval_cholesky(&m) {
+                Ok(least) => {
+                    vmax = vmax.max(vm);
+                    Step::Done(least)
+                }
+                Err(_) => Step::Split((1 << DIM) - 1),
+            }
+        });
+        let res = match proof {
+            Proof::Proved(_) => Ok(vmax),
+            Proof::Refuted(w) => Err(w),
+            Proof::Unknown(why, _) => Err(format!(
+                "−(J_y + J_yᵀ) ≻ 0 and |v| < supply not proved on {{V ≤ {r:.3e}}}: {why}"
+            )),
+        };
+        (res, boxes)
     };
     let guard_dim = guarded;
     // 4. The levels.
@@ -971,18 +1000,25 @@ pub fn certify_real_loop(
         let mut r = c / 2.0;
         let mut inner_v = None;
         let mut why = String::new();
+        let mut inner_boxes = 0;
         for _ in 0..40 {
-            match inner(r, w) {
+            let (res, n) = inner(r, w);
+            inner_boxes += n;
+            match res {
                 Ok(vm) => {
                     inner_v = Some(vm);
                     break;
                 }
                 Err(e) => why = e,
             }
+            if Instant::now() > deadline {
+                break;
+            }
             r /= 4.0;
         }
+        out.boxes += inner_boxes;
         let Some(inner_v) = inner_v else {
-            log(out, r, Status::Unknown, 0, format!("unknown: the inner contraction argument fails for every r tried: {why}"));
+            log(out, r, Status::Unknown, 0, format!("unknown: the inner contraction argument fails for every r tried ({inner_boxes} boxes): {why}"));
             return (Status::Unknown, None, 0.0, 0.0);
         };
         // A point of the shell where a condition surely fails.
