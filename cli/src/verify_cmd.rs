@@ -124,8 +124,7 @@ pub fn run(args: &Args) -> Result<bool> {
             );
             print!("{}", region.summary());
             if let Some(out) = &args.out {
-                let text = serde_json::to_string_pretty(&region)
-                    .context("the region as JSON")?;
+                let text = serde_json::to_string_pretty(&region).context("the region as JSON")?;
                 idapbc_report::write_file(out, &format!("{text}\n"))?;
                 println!("wrote {}", out.display());
             }

@@ -215,16 +215,38 @@ fn certify_loop_real_prints_the_region_writes_it_and_exits_1_unless_proved() {
     let dir = tempfile::tempdir().unwrap();
     let json = dir.path().join("region.json");
     let out = Command::new(env!("CARGO_BIN_EXE_idapbc"))
-        .args(["verify", "--model", "iwp", "--certify", "--loop", "real", "--time", "0.5", "--out"])
+        .args([
+            "verify",
+            "--model",
+            "iwp",
+            "--certify",
+            "--loop",
+            "real",
+            "--time",
+            "0.5",
+            "--out",
+        ])
         .arg(&json)
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(out.status.code(), Some(1), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    for line in ["real loop: x = (theta, phi, theta_dot, phi_dot, zeta)", "region {", "boxes ", "status: unknown", "supply 24 V"] {
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for line in [
+        "real loop: x = (theta, phi, theta_dot, phi_dot, zeta)",
+        "region {",
+        "boxes ",
+        "status: unknown",
+        "supply 24 V",
+    ] {
         assert!(stdout.contains(line), "no {line:?} in:\n{stdout}");
     }
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(v["format"], "idapbc-real-loop-region");
     assert_eq!(v["status"], "unknown");
     assert_eq!(v["p"].as_array().map(|a| a.len()), Some(5));

@@ -94,7 +94,11 @@ fn region_index(region: &RealLoop, plant: &dyn PlantModel) -> std::result::Resul
 /// this config.
 fn law(system: &System, config: Config<f64>) -> Result<GeneratedLaw> {
     let m = system.model();
-    let params: Vec<(String, f64)> = m.params.iter().map(|p| (p.name.clone(), p.default)).collect();
+    let params: Vec<(String, f64)> = m
+        .params
+        .iter()
+        .map(|p| (p.name.clone(), p.default))
+        .collect();
     Ok(system.law(&params, config)?)
 }
 
@@ -180,7 +184,8 @@ pub fn check_region(
             }
             Err(e) => {
                 if out.failures.len() < 10 {
-                    out.failures.push(format!("run {k} from {:?}: {e}", starts[k]));
+                    out.failures
+                        .push(format!("run {k} from {:?}: {e}", starts[k]));
                 }
             }
         }

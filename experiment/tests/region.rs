@@ -40,13 +40,20 @@ fn every_run_from_inside_the_iwp_region_converges_below_the_supply() {
     let c = check_region(s, &r, r.c, 100, 20260612, 30.0).expect("runs");
     assert!(c.passed(), "{c:#?}");
     assert!(c.max_abs_v < r.supply && c.max_v_ratio <= 1.0, "{c:#?}");
-    assert!(c.max_abs_v <= r.v_max * (1.0 + 1e-9), "the simulated |v| {} is above the certified bound {}", c.max_abs_v, r.v_max);
+    assert!(
+        c.max_abs_v <= r.v_max * (1.0 + 1e-9),
+        "the simulated |v| {} is above the certified bound {}",
+        c.max_abs_v,
+        r.v_max
+    );
 }
 
 #[test]
 fn the_measured_basin_is_at_least_the_certified_bound_from_rest() {
     let (s, r) = iwp();
-    let b = measure_basin(s, &r, 10, 30.0).expect("runs").expect("a guarded coordinate");
+    let b = measure_basin(s, &r, 10, 30.0)
+        .expect("runs")
+        .expect("a guarded coordinate");
     let bound = r.bound_from_rest.expect("a guarded coordinate");
     assert!(
         b.offset >= bound * (1.0 - 1e-2),
@@ -75,7 +82,10 @@ fn a_thousand_runs_per_system() {
         let (s, r) = region(name, &opts);
         println!("== {name}\n{}", r.summary());
         for l in &r.levels {
-            println!("    level c = {:.4e}, r = {:.3e}: {} boxes, {:.1} s: {}", l.c, l.r, l.boxes, l.seconds, l.message);
+            println!(
+                "    level c = {:.4e}, r = {:.3e}: {} boxes, {:.1} s: {}",
+                l.c, l.r, l.boxes, l.seconds, l.message
+            );
         }
         // The basin is measured for every system (it needs x*, P and the supply, not a proof).
         let b = measure_basin(s, &r, 14, 30.0).expect("runs");
@@ -90,7 +100,10 @@ fn a_thousand_runs_per_system() {
             continue;
         }
         if let (Some(b), Some(bound)) = (&b, r.bound_from_rest) {
-            println!("  certified bound from rest {bound:.6e}: certified/measured = {:.3}", bound / b.offset);
+            println!(
+                "  certified bound from rest {bound:.6e}: certified/measured = {:.3}",
+                bound / b.offset
+            );
         }
         let c = check_region(s, &r, r.c, 1000, 20260612, 30.0).expect("runs");
         println!(

@@ -29,14 +29,19 @@ fn main() {
     if files.is_empty() {
         files = ["uips", "furuta", "iwp", "nxt"]
             .iter()
-            .map(|s| format!("{}/../controller/model/{s}.json", env!("CARGO_MANIFEST_DIR")))
+            .map(|s| {
+                format!(
+                    "{}/../controller/model/{s}.json",
+                    env!("CARGO_MANIFEST_DIR")
+                )
+            })
             .collect();
     }
     for f in files {
         let bytes = std::fs::read(&f).expect("readable");
         let m = idapbc_codegen::parse(&bytes).expect("a valid model");
-        let r = certify_real_loop(&m, &m.default_params(), &opts)
-            .expect("a 2-DOF model with a rig");
+        let r =
+            certify_real_loop(&m, &m.default_params(), &opts).expect("a 2-DOF model with a rig");
         println!("== {}", m.name);
         print!("{}", r.summary());
         for l in &r.levels {

@@ -143,7 +143,9 @@ impl<'m> Tape<'m> {
         let x: Vec<Interval> = seeds.iter().map(|j| j.v).collect();
         match centered {
             None => self.eval_inner(&x, None, Some(seeds), None, out),
-            Some((yb, yc, at_c)) => self.eval_inner(&x, Some((&yc[..], at_c)), Some(seeds), Some(yb), out),
+            Some((yb, yc, at_c)) => {
+                self.eval_inner(&x, Some((&yc[..], at_c)), Some(seeds), Some(yb), out)
+            }
         }
     }
 

@@ -10,7 +10,10 @@ use idapbc_verify::certify::real_loop::{lyapunov, uniform_in_ball, DIM};
 use idapbc_verify::{certify_real_loop, RealLoopOptions, Status, VerifyError};
 
 fn model(name: &str) -> Model {
-    let path = format!("{}/../controller/model/{name}.json", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../controller/model/{name}.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
     idapbc_codegen::parse(&std::fs::read(path).expect("the shipped model")).expect("valid")
 }
 
@@ -26,7 +29,11 @@ fn quick() -> RealLoopOptions {
 fn with(m: &Model, changes: &[(&str, f64)]) -> Vec<f64> {
     let mut p = m.default_params();
     for (name, v) in changes {
-        let i = m.params.iter().position(|q| q.name == *name).expect("a parameter");
+        let i = m
+            .params
+            .iter()
+            .position(|q| q.name == *name)
+            .expect("a parameter");
         p[i] = *v;
     }
     p
@@ -58,13 +65,21 @@ fn the_iwp_region_is_proved_and_its_containment_api_agrees_with_v() {
         let u = uniform_in_ball(&mut rng, DIM);
         let x = r.from_unit_ball(&u, r.c).expect("a point");
         let n2: f64 = u.iter().map(|v| v * v).sum();
-        assert!((r.value(&x) - n2 * r.c).abs() <= 1e-9 * r.c, "{} vs {}", r.value(&x), n2 * r.c);
-        assert_eq!(r.contains(&x), n2 < 1.0 - 1e-6 || r.value(&x) < r.c * (1.0 - 1e-9));
+        assert!(
+            (r.value(&x) - n2 * r.c).abs() <= 1e-9 * r.c,
+            "{} vs {}",
+            r.value(&x),
+            n2 * r.c
+        );
+        assert_eq!(
+            r.contains(&x),
+            n2 < 1.0 - 1e-6 || r.value(&x) < r.c * (1.0 - 1e-9)
+        );
     }
     // P is symmetric and V is its quadratic form.
-    for i in 0..DIM {
-        for j in 0..DIM {
-            assert!((r.p[i][j] - r.p[j][i]).abs() <= 1e-12 * r.p[i][i].abs().max(r.p[j][j].abs()));
+    for (i, row) in r.p.iter().enumerate() {
+        for (j, pij) in row.iter().enumerate() {
+            assert!((pij - r.p[j][i]).abs() <= 1e-12 * r.p[i][i].abs().max(r.p[j][j].abs()));
         }
     }
     let json = serde_json::to_value(&r).expect("serialisable");
@@ -74,7 +89,8 @@ fn the_iwp_region_is_proved_and_its_containment_api_agrees_with_v() {
 #[test]
 fn a_destabilising_damping_gain_is_not_proved() {
     let m = model("iwp");
-    let r = certify_real_loop(&m, &with(&m, &[("K_v", -5.0), ("K_v_hat", -5.0)]), &quick()).expect("runs");
+    let r = certify_real_loop(&m, &with(&m, &[("K_v", -5.0), ("K_v_hat", -5.0)]), &quick())
+        .expect("runs");
     assert_ne!(r.status, Status::Proved, "{}", r.summary());
     assert!(r.c == 0.0 && !r.contains(&r.x_star));
 }
@@ -84,7 +100,8 @@ fn negative_friction_is_not_proved() {
     // Friction turned into a strong negative damping on the pendulum and the wheel (the law's
     // nominal model and the plant alike: one parameter vector).
     let m = model("iwp");
-    let r = certify_real_loop(&m, &with(&m, &[("b1", -2.0), ("b2", -2.0)]), &quick()).expect("runs");
+    let r =
+        certify_real_loop(&m, &with(&m, &[("b1", -2.0), ("b2", -2.0)]), &quick()).expect("runs");
     assert_ne!(r.status, Status::Proved, "{}", r.summary());
 }
 
@@ -105,10 +122,10 @@ fn the_lyapunov_solution_of_a_diagonal_system_is_diagonal() {
         r[i] = -((i + 1) as f64);
     }
     let p = lyapunov(&a, &[1.0; DIM]).expect("solvable");
-    for i in 0..DIM {
-        for j in 0..DIM {
+    for (i, row) in p.iter().enumerate() {
+        for (j, pij) in row.iter().enumerate() {
             let want = if i == j { 0.5 / (i + 1) as f64 } else { 0.0 };
-            assert!((p[i][j] - want).abs() < 1e-14, "P[{i}][{j}] = {}", p[i][j]);
+            assert!((pij - want).abs() < 1e-14, "P[{i}][{j}] = {pij}");
         }
     }
 }

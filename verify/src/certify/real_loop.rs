@@ -7,8 +7,10 @@
 //!
 //! 1. `x*`: Newton on `F = 0` from `(q*, 0, 0)`; `F(x*)` enclosed.
 //! 2. `A = ∂F/∂x(x*)` from forward-mode jets at the point.
-//! 3. `P` from `AᵀP + PA = −I` (the Kronecker form, in f64), `P ≻ 0` by an interval Cholesky
-//!    factorisation; if it is not, `A` is not Hurwitz and the result is `refuted`.
+//! 3. `P` from `(A + αI)ᵀP + P(A + αI) = −Q` (the Kronecker form, in f64; `Q` the identity in
+//!    the coordinates scaled by the domain, `α` half the linearised loop's decay rate), `P ≻ 0`
+//!    by an interval Cholesky factorisation; if it is not, `A` is not Hurwitz and the result
+//!    is `refuted`. The search runs in `y = M (x − x*)`, `V = |y|²`, `P = MᵀM`.
 //! 4. The largest level `c` of a decreasing ladder (then refined by bisection) for which
 //!    interval branch and bound proves, on the shell `{r ≤ V ≤ c}` inside the box enclosing
 //!    the ellipsoid `{V ≤ c}`, `V = (x − x*)ᵀP(x − x*)`: `V̇ = 2(x − x*)ᵀP F(x) < 0` (the
@@ -21,6 +23,9 @@
 //!    equilibrium, to which every solution in it converges.
 //!
 //! What the supervisor reads: [`RealLoop::value`], [`RealLoop::contains`].
+
+// Matrix code: indices read as the formulas do, and `!(x > 0.0)` refuses NaN on purpose.
+#![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
 use std::time::{Duration, Instant};
 
@@ -342,14 +347,23 @@ impl<'m> Sys<'m> {
 
     /// Over the box `yb` of `y`, every node tightened (if `nodes`) by its Taylor forms around
     /// `yc`; and at `yc`.
-    fn centered(&self, cs: &Coords, yb: &[Interval; DIM], yc: &[f64; DIM], w: &mut Work, nodes: bool) -> (Eval, Eval) {
+    fn centered(
+        &self,
+        cs: &Coords,
+        yb: &[Interval; DIM],
+        yc: &[f64; DIM],
+        w: &mut Work,
+        nodes: bool,
+    ) -> (Eval, Eval) {
         let sc = cs.seeds(&yc.map(Interval::point));
         let sb = cs.seeds(yb);
         self.step.eval_seeded::<DIM>(&sc, None, &mut w.sc);
         self.plant.eval_seeded::<DIM>(&sc[..4], None, &mut w.pc);
         if nodes {
-            self.step.eval_seeded::<DIM>(&sb, Some((yb, yc, &w.sc)), &mut w.sx);
-            self.plant.eval_seeded::<DIM>(&sb[..4], Some((yb, yc, &w.pc)), &mut w.px);
+            self.step
+                .eval_seeded::<DIM>(&sb, Some((yb, yc, &w.sc)), &mut w.sx);
+            self.plant
+                .eval_seeded::<DIM>(&sb[..4], Some((yb, yc, &w.pc)), &mut w.px);
         } else {
             self.step.eval_seeded::<DIM>(&sb, None, &mut w.sx);
             self.plant.eval_seeded::<DIM>(&sb[..4], None, &mut w.px);
@@ -477,7 +491,11 @@ fn enclose_inverse(m: &[[f64; DIM]; DIM], r: &[[f64; DIM]; DIM]) -> Option<[[Int
         let mut row = Interval::ZERO;
         let mut rrow = Interval::ZERO;
         for j in 0..DIM {
-            let mut e = if i == j { Interval::ONE } else { Interval::ZERO };
+            let mut e = if i == j {
+                Interval::ONE
+            } else {
+                Interval::ZERO
+            };
             for k in 0..DIM {
                 e = e.sub(Interval::point(r[i][k]).mul(Interval::point(m[k][j])));
             }
@@ -492,7 +510,9 @@ fn enclose_inverse(m: &[[f64; DIM]; DIM], r: &[[f64; DIM]; DIM]) -> Option<[[Int
     }
     let delta = rn.mul(beta).div(Interval::ONE.sub(beta)).hi;
     Some(core::array::from_fn(|i| {
-        core::array::from_fn(|j| Interval::new(next_down(r[i][j] - delta), next_up(r[i][j] + delta)))
+        core::array::from_fn(|j| {
+            Interval::new(next_down(r[i][j] - delta), next_up(r[i][j] + delta))
+        })
     }))
 }
 
@@ -710,10 +730,7 @@ pub fn certify_real_loop(
         step,
         plant,
     };
-    let names: Vec<String> = order
-        .iter()
-        .map(|&i| model.input(i).name.clone())
-        .collect();
+    let names: Vec<String> = order.iter().map(|&i| model.input(i).name.clone()).collect();
     let dom: Vec<[f64; 2]> = order.iter().map(|&i| model.input(i).domain).collect();
     let guarded = order[..2].iter().position(|&i| model.input(i).guarded);
     let mut assumptions = vec![
@@ -805,7 +822,11 @@ pub fn certify_real_loop(
     let qd: [f64; DIM] = core::array::from_fn(|i| {
         if opts.domain_scaled_q {
             let h = 0.5 * (dom[i][1] - dom[i][0]);
-            if h > 0.0 { 1.0 / (h * h) } else { 1.0 }
+            if h > 0.0 {
+                1.0 / (h * h)
+            } else {
+                1.0
+            }
         } else {
             1.0
         }
@@ -818,7 +839,8 @@ pub fn certify_real_loop(
         for (i, r) in ash.iter_mut().enumerate() {
             r[i] += alpha;
         }
-        lyapunov(&ash, &qd).is_some_and(|p| cholesky(&p.iter().map(|r| r.to_vec()).collect::<Vec<_>>()).is_some())
+        lyapunov(&ash, &qd)
+            .is_some_and(|p| cholesky(&p.iter().map(|r| r.to_vec()).collect::<Vec<_>>()).is_some())
     };
     let mut alpha_s = 0.0;
     if opts.shift > 0.0 && pd(0.0) {
@@ -846,7 +868,7 @@ pub fn certify_real_loop(
         return finish(
             out,
             Status::Unknown,
-            "unknown: the Lyapunov equation AᵀP + PA = −I is singular (two eigenvalues of A sum to 0): A is not certified Hurwitz".into(),
+            "unknown: the Lyapunov equation (A + αI)ᵀP + P(A + αI) = −Q is singular (two eigenvalues of A + αI sum to 0): A is not certified Hurwitz".into(),
         );
     };
     out.p = p.iter().map(|r| r.to_vec()).collect();
@@ -861,14 +883,18 @@ pub fn certify_real_loop(
         return finish(
             out,
             status,
-            format!("{why}: A = ∂F/∂x(x*) is not Hurwitz: the solution P of AᵀP + PA = −I is not positive definite (Cholesky pivot {k} ∈ [{:.3e}, {:.3e}]); the equilibrium of the real loop is not asymptotically stable", s.lo, s.hi),
+            format!("{why}: A = ∂F/∂x(x*) is not Hurwitz: the solution P of AᵀP + PA = −Q is not positive definite (Cholesky pivot {k} ∈ [{:.3e}, {:.3e}]); the equilibrium of the real loop is not asymptotically stable", s.lo, s.hi),
         );
     }
     // The coordinates y: x = x* + T y, T = L⁻ᵀ (upper triangular), T⁻¹ enclosed by interval
     // back substitution (T z = e_j).
     let pv: Vec<Vec<f64>> = out.p.clone();
     let Some(l) = cholesky(&pv) else {
-        return finish(out, Status::Unknown, "unknown: P has no f64 Cholesky factor".into());
+        return finish(
+            out,
+            Status::Unknown,
+            "unknown: P has no f64 Cholesky factor".into(),
+        );
     };
     // T = L⁻ᵀ: solve Lᵀ T = I column by column (f64; T is then taken exactly).
     let mut t = [[0.0; DIM]; DIM];
@@ -901,7 +927,11 @@ pub fn certify_real_loop(
         }
     }
     let Some(tiv) = enclose_inverse(&mm, &rr) else {
-        return finish(out, Status::Unknown, "unknown: the inverse of the change of coordinates could not be enclosed".into());
+        return finish(
+            out,
+            Status::Unknown,
+            "unknown: the inverse of the change of coordinates could not be enclosed".into(),
+        );
     };
     let xs: [f64; DIM] = core::array::from_fn(|i| x[i]);
     let cs = Coords { xs, t: tiv, m: mm };
@@ -913,7 +943,10 @@ pub fn certify_real_loop(
             })
         })
     });
-    out.p = pcert.iter().map(|r| r.iter().map(|v| v.mid()).collect()).collect();
+    out.p = pcert
+        .iter()
+        .map(|r| r.iter().map(|v| v.mid()).collect())
+        .collect();
     out.t_inv = mm.iter().map(|r| r.to_vec()).collect();
     // The ellipsoid {|y|² ≤ c} spans x*_i ± sqrt(c Σ_j (M⁻¹)_ij²): c_dom keeps it in the domain.
     let mut c_dom = f64::INFINITY;
@@ -926,7 +959,11 @@ pub fn certify_real_loop(
     }
     out.c_domain = c_dom;
     if !(c_dom > 0.0) {
-        return finish(out, Status::Unknown, "unknown: x* is on the boundary of the domain".into());
+        return finish(
+            out,
+            Status::Unknown,
+            "unknown: x* is on the boundary of the domain".into(),
+        );
     }
     let cube = |c: f64| -> [Interval; DIM] {
         let h = next_up(c.sqrt());
@@ -983,7 +1020,10 @@ pub fn certify_real_loop(
     let guard_dim = guarded;
     // 4. The levels.
     let mut rng = SplitMix64(0x5eed_4ea1_100b);
-    let mut attempt = |c: f64, out: &mut RealLoop, w: &mut Work| -> (Status, Option<LoopWitness>, f64, f64) {
+    let mut attempt = |c: f64,
+                       out: &mut RealLoop,
+                       w: &mut Work|
+     -> (Status, Option<LoopWitness>, f64, f64) {
         let t0 = Instant::now();
         let log = |out: &mut RealLoop, r: f64, status, boxes, message: String| {
             out.boxes += boxes;
@@ -1026,7 +1066,7 @@ pub fn certify_real_loop(
             let yb = y.map(Interval::point);
             let (e, _) = sys.centered(&cs, &yb, y, w, false);
             let vv = sum_sq(&yb);
-            if !(vv.lo >= r && vv.hi <= c) || !e.ok {
+            if vv.lo < r || vv.hi > c || !e.ok {
                 return None;
             }
             let vd = vdot(&yb, &cs.ydot(&e.f)).v;
@@ -1062,7 +1102,16 @@ pub fn certify_real_loop(
             }
             let y: [f64; DIM] = core::array::from_fn(|i| u[i] * c.sqrt());
             if let Some(wit) = check_point(&y, w) {
-                log(out, r, Status::Refuted, 0, format!("refuted by a sample of the shell: {} at V = {:.6e}", wit.detail, wit.v_level));
+                log(
+                    out,
+                    r,
+                    Status::Refuted,
+                    0,
+                    format!(
+                        "refuted by a sample of the shell: {} at V = {:.6e}",
+                        wit.detail, wit.v_level
+                    ),
+                );
                 return (Status::Refuted, Some(wit), r, 0.0);
             }
         }
@@ -1098,18 +1147,44 @@ pub fn certify_real_loop(
         });
         match proof {
             Proof::Proved(m) => {
-                log(out, r, Status::Proved, boxes, format!("proved: V̇ ≤ −{m:.3e} on the shell, |v| ≤ {vmax:.6e} V < {supply} V"));
+                log(
+                    out,
+                    r,
+                    Status::Proved,
+                    boxes,
+                    format!("proved: V̇ ≤ −{m:.3e} on the shell, |v| ≤ {vmax:.6e} V < {supply} V"),
+                );
                 (Status::Proved, None, r, vmax)
             }
             Proof::Refuted(wit) => {
-                log(out, r, Status::Refuted, boxes, format!("refuted: {} at V = {:.6e}", wit.detail, wit.v_level));
+                log(
+                    out,
+                    r,
+                    Status::Refuted,
+                    boxes,
+                    format!("refuted: {} at V = {:.6e}", wit.detail, wit.v_level),
+                );
                 (Status::Refuted, Some(wit), r, 0.0)
             }
             Proof::Unknown(why, b) => {
                 let y: Vec<f64> = b.iter().map(|i| i.mid()).collect();
                 let x = cs.x_of(&y);
-                let at: Vec<String> = x.iter().zip(&names).map(|(v, n)| format!("{n} ≈ {v:.4e}")).collect();
-                log(out, r, Status::Unknown, boxes, format!("unknown: {why} (near {}, V ≈ {:.4e})", at.join(", "), sum_sq(&b).mid()));
+                let at: Vec<String> = x
+                    .iter()
+                    .zip(&names)
+                    .map(|(v, n)| format!("{n} ≈ {v:.4e}"))
+                    .collect();
+                log(
+                    out,
+                    r,
+                    Status::Unknown,
+                    boxes,
+                    format!(
+                        "unknown: {why} (near {}, V ≈ {:.4e})",
+                        at.join(", "),
+                        sum_sq(&b).mid()
+                    ),
+                );
                 (Status::Unknown, None, r, 0.0)
             }
         }
@@ -1160,7 +1235,8 @@ pub fn certify_real_loop(
             out.c = c;
             out.r = r;
             out.v_max = vm;
-            out.bound_from_rest = guard_dim.map(|u| next_down(Interval::point(c).div(pcert[u][u]).sqrt().lo));
+            out.bound_from_rest =
+                guard_dim.map(|u| next_down(Interval::point(c).div(pcert[u][u]).sqrt().lo));
             let tail = match failed {
                 None => "the whole ellipsoid that fits the domain".to_string(),
                 Some(f) => format!("the next level up, {f:.6e}, was not proved"),
@@ -1171,7 +1247,10 @@ pub fn certify_real_loop(
             finish(out, Status::Proved, msg)
         }
         None => {
-            let last = out.levels.last().map_or(String::new(), |l| l.message.clone());
+            let last = out
+                .levels
+                .last()
+                .map_or(String::new(), |l| l.message.clone());
             let msg = match last_status {
                 Status::Refuted => format!(
                     "refuted at every level tried down to c = {:.3e}: {last}",
@@ -1179,10 +1258,18 @@ pub fn certify_real_loop(
                 ),
                 _ => format!(
                     "no level proved ({}; last: {last})",
-                    if Instant::now() > deadline { "the time limit was reached" } else { "every level tried failed" },
+                    if Instant::now() > deadline {
+                        "the time limit was reached"
+                    } else {
+                        "every level tried failed"
+                    },
                 ),
             };
-            let s = if last_status == Status::Refuted { Status::Refuted } else { Status::Unknown };
+            let s = if last_status == Status::Refuted {
+                Status::Refuted
+            } else {
+                Status::Unknown
+            };
             finish(out, s, msg)
         }
     }
