@@ -91,7 +91,8 @@ fn a_destabilising_damping_gain_is_not_proved() {
     let m = model("iwp");
     let r = certify_real_loop(&m, &with(&m, &[("K_v", -5.0), ("K_v_hat", -5.0)]), &quick())
         .expect("runs");
-    assert_ne!(r.status, Status::Proved, "{}", r.summary());
+    assert_eq!(r.status, Status::Refuted, "{}", r.summary());
+    assert!(r.message.contains("not Hurwitz"), "{}", r.message);
     assert!(r.c == 0.0 && !r.contains(&r.x_star));
 }
 
