@@ -69,11 +69,11 @@ mod ffi {
     }
 }
 
-/// `casadi_iida_step(x[5], p[18]) -> (v, ζ̇, u1, H_d)`, the parameters passed at every call.
+/// `casadi_iida_step(x[5], p[N]) -> (v, ζ̇, u1, H_d)`, the parameters passed at every call.
 #[derive(Clone, Debug)]
 pub struct Casadi {
     #[allow(dead_code)]
-    p: [f64; 18],
+    p: [f64; Params::NAMES.len()],
 }
 
 impl Casadi {
@@ -94,7 +94,7 @@ impl Casadi {
             // SX functions need no work vectors (casadi_iida_step_work: sz_iw = sz_w = 0).
             let arg = [s.as_ptr(), self.p.as_ptr()];
             // SAFETY: `arg` holds the 2 inputs (5 and 18 entries), `res` the 4 scalar outputs,
-            // as the generated signature `(x[5], p[18]) -> (v, zeta_dot, u1, H_d)` needs.
+            // as the generated signature `(x[5], p[N]) -> (v, zeta_dot, u1, H_d)` needs.
             unsafe {
                 let res = [o, o.add(1), o.add(2), o.add(3)];
                 ffi::casadi_iida_step(
@@ -119,7 +119,7 @@ impl Casadi {
 #[derive(Clone, Debug)]
 pub struct CasadiHoisted {
     #[allow(dead_code)]
-    p: [f64; 18],
+    p: [f64; Params::NAMES.len()],
     #[allow(dead_code)]
     e: [f64; N_HOISTED],
 }

@@ -880,9 +880,58 @@ fn emit_laws(program: &Program, opts: &EmitOptions) -> Result<TokenStream, Error
             }
         });
     }
-    if methods.is_empty() {
-        return Ok(quote!());
-    }
+    // The swing-up: every model with roles has `law_swingup`, `None` without one, so that
+    // `controller::impl_law!` is the same for all of them.
+    let emitted = ifc
+        .swingup
+        .as_ref()
+        .and_then(|sw| {
+            program
+                .functions
+                .iter()
+                .find(|f| f.name == crate::interface::swingup::FUNCTION)
+                .map(|f| (sw, f))
+        });
+    let body = match emitted {
+        Some((sw, f)) => {
+            let pattern = ifc
+                .state()
+                .map(|g| {
+                    if sw.args.contains(&g) {
+                        let b = binding(g)?;
+                        Ok(quote!(#b))
+                    } else {
+                        Ok(quote!(_))
+                    }
+                })
+                .collect::<Result<Vec<_>, Error>>()?;
+            let args = sw.args.iter().map(|&g| binding(g)).collect::<Result<Vec<_>, Error>>()?;
+            let callee = ident(&f.name)?;
+            let v = ident(&f.outputs[sw.v].name)?;
+            let e = ident(&f.outputs[sw.e].name)?;
+            // Two distinct outputs (the interface checked both), so the function returns a struct.
+            let pick = quote!(Some([o.#v, o.#e]));
+            quote! {
+                let [#(#pattern),*] = *state;
+                let o = self.#callee(#(#args),*);
+                #pick
+            }
+        }
+        None => quote! {
+            let _ = state;
+            None
+        },
+    };
+    let method = ident(crate::interface::LAW_SWINGUP)?;
+    methods.push(quote! {
+        /// The swing-up (docs/math/swingup.md) on a state in the order of [`STATE`]: `[v, E]`,
+        /// or `None` if the model has none.
+        #[inline]
+        #[must_use]
+        pub fn #method(&self, state: &[Scalar; STATE_LEN]) -> Option<[#ty; 2]> {
+            #body
+        }
+    });
     let allow = allows();
     Ok(quote! {
         /// The standard interface: the law on the state array.

@@ -247,6 +247,14 @@ pub enum Error {
         /// Its role.
         role: &'static str,
     },
+    /// A `swingup` function without the scalar output the controllers read.
+    #[error("{path}: the swing-up has no scalar output `{output}` (docs/math/swingup.md: v, a, E, E_star, E_hang)")]
+    SwingUpOutput {
+        /// JSON path of the function's `outputs`.
+        path: String,
+        /// The missing output.
+        output: &'static str,
+    },
     /// A `const` (or a parameter default or domain bound) that is NaN or infinite.
     #[error("{path}: non-finite number {value}")]
     NonFiniteConstant {
@@ -376,6 +384,7 @@ impl Error {
             | Error::GuardedInput { path, .. }
             | Error::IntegralGain { path, .. }
             | Error::LawInput { path, .. }
+            | Error::SwingUpOutput { path, .. }
             | Error::NonFiniteConstant { path, .. }
             | Error::DefaultOutOfRange { path, .. }
             | Error::ZeroProofRole { path, .. }

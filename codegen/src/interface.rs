@@ -19,6 +19,37 @@ pub const DIAG: &str = "iida_diag";
 pub const DV_DZETA: &str = "dv_dzeta";
 /// The predicted equilibria of the closed loop under a disturbance (a JSON function).
 pub const PREDICTIONS: &str = "predictions";
+/// The energy-pumping swing-up (docs/math/swingup.md), a JSON function of the state (q, q̇)
+/// that a model which can swing up has, and its outputs.
+pub mod swingup {
+    /// The function.
+    pub const FUNCTION: &str = "swingup";
+    /// The voltage (S4).
+    pub const V: &str = "v";
+    /// The actuated coordinate's commanded acceleration (S3).
+    pub const A: &str = "a";
+    /// The unactuated coordinate's energy E_u (S1).
+    pub const E: &str = "E";
+    /// E_u at the upright, E* (S2).
+    pub const E_STAR: &str = "E_star";
+    /// E_u hanging at rest (S2).
+    pub const E_HANG: &str = "E_hang";
+}
+
+/// The outputs of [`PREDICTIONS`] (Remark 6): the equilibria of plain IDA-PBC and of
+/// iIDA-PBC under the constant disturbance d, ζ* and the input at rest.
+pub mod prediction {
+    /// Plain IDA-PBC's equilibrium (q, q̇), 4 × 1.
+    pub const X_IDA: &str = "x_ida";
+    /// iIDA-PBC's equilibrium (q*, 0), 4 × 1.
+    pub const X_IIDA: &str = "x_iida";
+    /// iIDA-PBC's ζ* (needs c1 c3 > 0).
+    pub const ZETA_STAR: &str = "zeta_star";
+    /// The generalised input at rest, u*.
+    pub const U_STAR: &str = "u_star";
+    /// The voltage at rest, v*.
+    pub const V_STAR: &str = "v_star";
+}
 /// The desired inertia matrix M_d(q), which `idapbc verify` checks positive definite (a JSON
 /// function).
 pub const M_D: &str = "M_d";
@@ -85,6 +116,9 @@ pub const K_V_HAT: &str = "K_v_hat";
 pub const LAW_STEP: &str = "law_step";
 /// The generated method that calls [`DIAG`] on a state array and ζ.
 pub const LAW_DIAG: &str = "law_diag";
+/// The generated method that calls [`swingup::FUNCTION`] on a state array: `Some([v, E])`,
+/// or `None` for a model without a swing-up (every model with roles has the method).
+pub const LAW_SWINGUP: &str = "law_swingup";
 
 /// The law functions and the generated methods that call them, in emission order.
 pub const LAWS: [(&str, &str); 2] = [(STEP, LAW_STEP), (DIAG, LAW_DIAG)];
@@ -101,6 +135,8 @@ pub mod role {
     pub const D: &str = "d";
     /// A parameter: an iIDA-PBC gain (c1, c2, c3).
     pub const INTEGRAL: &str = "integral";
+    /// A parameter: a gain of the swing-up (docs/math/swingup.md).
+    pub const SWINGUP: &str = "swingup";
 }
 
 /// A model's resolved roles: which inputs make up the state, which is ζ, which parameters
@@ -119,6 +155,20 @@ pub struct Interface {
     pub integral: Vec<ParamId>,
     /// The law functions the model has ([`LAWS`] order), with their arguments resolved.
     pub laws: Vec<Law>,
+    /// The model's swing-up ([`swingup::FUNCTION`]), if it has one.
+    pub swingup: Option<SwingUp>,
+}
+
+/// The swing-up function, resolved: its arguments are state entries, and its outputs
+/// [`swingup::V`] and [`swingup::E`] are scalars.
+#[derive(Clone, PartialEq, Eq, Debug)]
+pub struct SwingUp {
+    /// One per declared input, in its order: the state entry that feeds it.
+    pub args: Vec<InputId>,
+    /// The position of the output `v` in the function's outputs.
+    pub v: usize,
+    /// The position of the output `E`.
+    pub e: usize,
 }
 
 impl Interface {
@@ -282,6 +332,39 @@ pub(crate) fn resolve(
         });
     }
 
+    let swingup = match functions.iter().find(|f| f.name == swingup::FUNCTION) {
+        None => None,
+        Some(f) => {
+            let mut args = Vec::with_capacity(f.inputs.len());
+            for (k, &g) in f.inputs.iter().enumerate() {
+                match inputs[g.index()].role {
+                    Some(InputRole::Q | InputRole::QDot) => args.push(g),
+                    other => {
+                        return Err(Error::LawInput {
+                            path: format!("{}.inputs[{k}]", f.json_path()),
+                            function: swingup::FUNCTION,
+                            name: inputs[g.index()].name.clone(),
+                            role: other.map_or("none", InputRole::name),
+                        })
+                    }
+                }
+            }
+            let scalar = |name: &'static str| {
+                f.outputs
+                    .iter()
+                    .position(|o| o.name == name && (o.rows, o.cols) == (1, 1))
+                    .ok_or_else(|| Error::SwingUpOutput {
+                        path: format!("{}.outputs", f.json_path()),
+                        output: name,
+                    })
+            };
+            Some(SwingUp {
+                args,
+                v: scalar(swingup::V)?,
+                e: scalar(swingup::E)?,
+            })
+        }
+    };
     let ids = |v: Vec<usize>| v.into_iter().map(InputId::new).collect();
     Ok(Some(Interface {
         q: ids(q),
@@ -290,5 +373,6 @@ pub(crate) fn resolve(
         d: d.first().map(|&k| InputId::new(k)),
         integral,
         laws,
+        swingup,
     }))
 }

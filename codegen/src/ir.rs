@@ -520,6 +520,8 @@ impl InputRole {
 pub enum ParamRole {
     /// An iIDA-PBC gain (c1, c2, c3): all of them 0 is plain IDA-PBC.
     Integral,
+    /// A gain of the swing-up (`swingup`, docs/math/swingup.md).
+    SwingUp,
 }
 
 impl ParamRole {
@@ -527,6 +529,7 @@ impl ParamRole {
     pub fn name(self) -> &'static str {
         match self {
             ParamRole::Integral => interface::role::INTEGRAL,
+            ParamRole::SwingUp => interface::role::SWINGUP,
         }
     }
 }

@@ -204,6 +204,8 @@ enum RawInputRole {
 enum RawParamRole {
     #[serde(rename = "integral")]
     Integral,
+    #[serde(rename = "swingup")]
+    SwingUp,
 }
 
 #[derive(Deserialize, Debug)]
@@ -612,6 +614,7 @@ fn validate(raw: RawFile, sha256: String) -> Result<Model, Error> {
             constraint,
             role: p.role.map(|r| match r {
                 RawParamRole::Integral => ParamRole::Integral,
+                RawParamRole::SwingUp => ParamRole::SwingUp,
             }),
         });
     }

@@ -1,7 +1,7 @@
 //! The controllers: [`IdaPbc`] (13)-(17) and [`IIdaPbc`] (24)-(37).
 
 use crate::error::{names, ParamError, StepError};
-use crate::law::{Diagnostics, Kernel, Law, Raw};
+use crate::law::{Diagnostics, Kernel, Law, Raw, SwingUp};
 use crate::real::Real;
 
 /// What the controllers need besides the parameters and the model's guard.
@@ -365,5 +365,32 @@ impl<M: Kernel> IIdaPbc<M> {
     /// ∂v/∂ζ (hoisted; for the cart-pole c1 c3 g_d / g1).
     pub fn dv_dzeta(&self) -> M::T {
         self.dv_dzeta
+    }
+
+    /// The model's swing-up at a state (docs/math/swingup.md), saturated as the law's voltage
+    /// is; `Ok(None)` for a model without one. It runs outside the law's domain (it brings the
+    /// state into it), so only a non-finite input or voltage is an error.
+    pub fn swingup(&self, s: &M::State) -> Result<Option<SwingUp<M::T>>, StepError> {
+        for (&v, &name) in s.as_ref().iter().zip(self.model.state_names()) {
+            if !v.is_finite() {
+                return Err(StepError::NonFiniteInput {
+                    name,
+                    value: v.to_f64(),
+                });
+            }
+        }
+        let Some(o) = self.model.raw_swingup(s) else {
+            return Ok(None);
+        };
+        if !o.v.is_finite() {
+            return Err(StepError::NonFiniteOutput {
+                name: names::VOLTAGE,
+                value: o.v.to_f64(),
+            });
+        }
+        Ok(Some(SwingUp {
+            v: saturate(o.v, self.config.v_max).0,
+            e: o.e,
+        }))
     }
 }

@@ -26,6 +26,14 @@ pub struct Diagnostics<T> {
     pub eps: T,
 }
 
+/// One evaluation of the swing-up (docs/math/swingup.md): the voltage (S4) and the unactuated
+/// coordinate's energy E_u (S1).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SwingUp<T> {
+    pub v: T,
+    pub e: T,
+}
+
 /// A generated model the controllers can run on. The state's size, names and guard are the
 /// model's: `State` is `[T; STATE.len()]`, in the order of [`Law::STATE`].
 pub trait Law: Sized {
@@ -55,6 +63,8 @@ pub trait Law: Sized {
     fn diag(&self, s: &Self::State, zeta: Self::T) -> Diagnostics<Self::T>;
     /// ∂v/∂ζ, parameter-only (hoisted): its sign tells anti-windup which way ζ pushes v.
     fn dv_dzeta(&self) -> Self::T;
+    /// The swing-up at a state (`swingup`), `None` for a model without one.
+    fn swingup(&self, s: &Self::State) -> Option<SwingUp<Self::T>>;
 }
 
 /// What the controllers run: a law at one parameter set, whose state's names and guard are
@@ -74,6 +84,8 @@ pub trait Kernel {
     fn raw_diag(&self, s: &Self::State, zeta: Self::T) -> Diagnostics<Self::T>;
     /// ∂v/∂ζ ([`Law::dv_dzeta`]).
     fn raw_dv_dzeta(&self) -> Self::T;
+    /// The swing-up ([`Law::swingup`]), `None` for a model without one.
+    fn raw_swingup(&self, s: &Self::State) -> Option<SwingUp<Self::T>>;
 }
 
 impl<M: Law> Kernel for M {
@@ -99,12 +111,16 @@ impl<M: Law> Kernel for M {
     fn raw_dv_dzeta(&self) -> Self::T {
         Law::dv_dzeta(self)
     }
+    #[inline]
+    fn raw_swingup(&self, s: &Self::State) -> Option<SwingUp<Self::T>> {
+        Law::swingup(self, s)
+    }
 }
 
 /// Implements [`Law`] for the generated `Model` of the module it is invoked in, through the
 /// standard interface the code generator emits (`Scalar`, `STATE`, `STATE_LEN`, `GUARD`,
 /// `Params::{NAMES, validate, without_integral, get, set}`, `Model::{law_step, law_diag,
-/// dv_dzeta}`). Invoke it right after `idapbc_derive::model!`, or beside an `include!` or
+/// law_swingup, dv_dzeta}`). Invoke it right after `idapbc_derive::model!`, or beside an `include!` or
 /// `mod` of a standalone file from `idapbc codegen`:
 ///
 /// ```ignore
@@ -176,6 +192,11 @@ macro_rules! impl_law {
             #[inline]
             fn dv_dzeta(&self) -> Scalar {
                 Model::dv_dzeta(self)
+            }
+
+            #[inline]
+            fn swingup(&self, s: &[Scalar; STATE_LEN]) -> ::core::option::Option<$crate::SwingUp<Scalar>> {
+                self.law_swingup(s).map(|[v, e]| $crate::SwingUp { v, e })
             }
         }
     };

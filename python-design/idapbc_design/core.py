@@ -33,6 +33,25 @@ LAW_GAINS = (
     ("c3", "iIDA-PBC gain c3 of (24), (29)", "nonnegative", "integral"),
 )
 
+# The swing-up's gains (docs/math/swingup.md, (S3)): (name, doc, constraint). The units are
+# the actuated coordinate q_a's: a is its commanded acceleration.
+SWINGUP_GAINS = (
+    ("k_E", "swing-up energy gain of (S3), per unit of q̇_u: a = a_max tanh(k_E ẽ q̇_u g_u/g_a) − …", "positive"),
+    ("a_max", "swing-up's largest pumping acceleration of the actuated coordinate, (S3)", "positive"),
+    ("k_a", "swing-up centring gain on the actuated coordinate, (S3), 1/s²", "nonnegative"),
+    ("k_ad", "swing-up damping gain on the actuated rate, (S3), 1/s", "nonnegative"),
+)
+
+
+def swingup_gains(**defaults: float) -> tuple[Parameter, ...]:
+    """The swing-up's gains with the system's defaults (all four needed); a module that lists
+    them gets the exported `swingup` (docs/math/swingup.md)."""
+    names = [g[0] for g in SWINGUP_GAINS]
+    if sorted(defaults) != sorted(names):
+        raise ValueError(f"swingup_gains needs defaults for exactly {names}, got {sorted(defaults)}")
+    return tuple(Parameter(n, "1", doc, float(defaults[n]), "gain", c, "swingup") for n, doc, c in SWINGUP_GAINS)
+
+
 # Tolerance for "this component of J_2 vanishes identically": relative to the terms that
 # cancel in it, at every sampled point of every parameter set. res_kinetic then certifies
 # the simplified J_2 over the whole domain.
@@ -144,6 +163,9 @@ def validate(system: System) -> None:
     for n, _, c, role in LAW_GAINS:
         if n not in have or have[n].constraint != c or have[n].role != role:
             raise ValueError(f"{system.name}: the law gain {n} must be declared through core.law_gains")
+    swing = sorted(p.name for p in system.parameters if p.role == "swingup")
+    if swing and swing != sorted(n for n, *_ in SWINGUP_GAINS):
+        raise ValueError(f"{system.name}: the swing-up gains must be declared through core.swingup_gains, got {swing}")
 
 
 def _inv2(A: ca.SX) -> ca.SX:
@@ -335,6 +357,42 @@ def _inertia(designed: constructive.Designed, m: Model):
         return None
     return InertiaResidual(r, sc, "q", "(K), constructive.md §2",
                            "Kinetic condition (K): −G⊥_s γᵀ (dM/ds) γ + γ_s d/ds(G⊥ M γ), γ = M⁻¹ M_d G⊥ᵀ.")
+
+
+def _swingup(system: System, s: Symbols, m: Model, q: ca.SX, qd: ca.SX, q_star: ca.SX, plant_f: ca.SX,
+             plant_g: ca.SX) -> Fn:
+    """The energy-pumping swing-up of docs/math/swingup.md, from the module's own M, V and plant.
+
+    E_u = ½ M_uu q̇_u² + V(q) (S1) is the energy of the unactuated (guarded) coordinate u with
+    the actuated one a held; E* = V(q*) and E_hang = V at q_u* + π (S2). At a state, the
+    voltage moves q̈_a by g_a v and q̈_u by g_u v, so an acceleration a of q_a moves q̈_u by
+    (g_u/g_a) a and E_u at the rate M_uu q̇_u (g_u/g_a) a: (S3) pumps with the sign of
+    (E* − E_u) q̇_u g_u/g_a (Åström and Furuta's law, smoothed by tanh) and centres q_a; (S4)
+    is the voltage that gives q̈_a = a on the plant's own model."""
+    qs = [i for i in system.inputs if i.role == "q"]
+    iu = next(k for k, i in enumerate(qs) if i.guarded)
+    ia = 1 - iu
+    M_uu = m.M[iu, iu]
+    if ca.depends_on(M_uu, q) or ca.depends_on(ca.gradient(m.V, q)[ia], q):
+        raise ValueError(f"{system.name}: the swing-up (docs/math/swingup.md) needs M_uu constant and V independent "
+                         f"of the actuated coordinate {qs[ia].name}: E_u = ½ M_uu q̇_u² + V is then the unactuated "
+                         "coordinate's own energy")
+    if ca.depends_on(plant_g, qd):
+        raise ValueError(f"{system.name}: the swing-up needs the plant's input gain g independent of q̇")
+    k_E, a_max, k_a, k_ad = (s[n] for n, *_ in SWINGUP_GAINS)
+    E_u = 0.5 * M_uu * qd[iu] ** 2 + m.V  # (S1)
+    E_star = ca.substitute(m.V, q, q_star)  # (S2)
+    hang = ca.SX(q_star)
+    hang[iu] = hang[iu] + np.pi
+    E_hang = ca.substitute(m.V, q, hang)
+    g_a, g_u = plant_g[ia], plant_g[iu]
+    pump = a_max * ca.tanh(k_E * (E_star - E_u) / (E_star - E_hang) * qd[iu] * g_u / g_a)
+    a = pump - k_a * (q[ia] - q_star[ia]) - k_ad * qd[ia]  # (S3)
+    v = (a - plant_f[ia]) / g_a  # (S4)
+    return Fn("swingup", "Energy-pumping swing-up (docs/math/swingup.md): the voltage v (S4) for the actuated "
+              "coordinate's acceleration a (S3), and the unactuated coordinate's energy E (S1) with its targets "
+              "E_star (the upright) and E_hang (S2).", "(S1)-(S4)", "control", s.names["q"] + s.names["q_dot"],
+              [("v", v), ("a", a), ("E", E_u), ("E_star", E_star), ("E_hang", E_hang)])
 
 
 def _assemble(system: System, s: Symbols, m: Model, options, seed: int, derive_j2: bool,
@@ -542,6 +600,8 @@ def _assemble(system: System, s: Symbols, m: Model, options, seed: int, derive_j
     F(Fn("iida_diag", "Diagnostics of one iIDA-PBC step: u_es, u_di, u_c, H_d and ε.",
          "(13), (5), (24), (17), (26)", "control", QPZ,
          [("u_es", ex["u_es"]), ("u_di", ex["u_di"]), ("u_c", ex["u_c"]), ("H_d", ex["H_d"]), ("eps", ex["eps"])]))
+    if any(p.role == "swingup" for p in system.parameters):
+        F(_swingup(system, s, m, q, qd, q_star, plant_f, plant_g))
     # v is affine in ζ with a parameter-only slope (for the cart-pole c1 c3 g_d/g1, in which Δ
     # cancels); SX cannot always cancel it, so it is exported at rest and
     # checks.check_zeta_structure proves it state-free over the domain.

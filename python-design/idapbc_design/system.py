@@ -24,8 +24,9 @@ ROLES = ("q", "q_dot", "zeta", "d")
 KINDS = ("physical", "gain")
 CONSTRAINTS = ("positive", "nonnegative", "any")
 # A parameter role the core gives meaning to: "integral" marks c1, c2, c3 of (24)-(25),
-# all zero for plain IDA-PBC.
-PARAM_ROLES = (None, "integral")
+# all zero for plain IDA-PBC; "swingup" the gains of the energy-pumping swing-up
+# (docs/math/swingup.md), whose presence makes the core export `swingup`.
+PARAM_ROLES = (None, "integral", "swingup")
 
 
 @dataclass(frozen=True)

@@ -76,6 +76,19 @@ impl RuntimeLaw {
         })
     }
 
+    /// The swing-up at a state (`Law::swingup`): `[v, E]`, `None` for a model without one.
+    pub fn swingup(&self, s: &[f64]) -> Option<[f64; 2]> {
+        let inner = &*self.params.rt.0;
+        let (tape, v, e) = inner.swingup.as_ref()?;
+        Some(self.image.with(|r| {
+            for (&reg, &x) in inner.state_regs.iter().zip(s) {
+                r[reg.index()] = x;
+            }
+            tape.run(r);
+            [r[v.index()], r[e.index()]]
+        }))
+    }
+
     /// u_es, u_di, u_c, H_d and ε at a state and ζ (`Law::diag`).
     pub fn diag(&self, s: &[f64], zeta: f64) -> Diagnostics<f64> {
         let inner = &*self.params.rt.0;
@@ -192,5 +205,8 @@ impl controller::Kernel for RuntimeLaw {
     }
     fn raw_dv_dzeta(&self) -> f64 {
         RuntimeLaw::dv_dzeta(self)
+    }
+    fn raw_swingup(&self, s: &[f64; 4]) -> Option<controller::SwingUp<f64>> {
+        RuntimeLaw::swingup(self, s).map(|[v, e]| controller::SwingUp { v, e })
     }
 }

@@ -94,6 +94,8 @@ pub(crate) struct Inner {
     pub(crate) dv_dzeta: Reg,
     /// `None` for a model that is not 2-DOF.
     pub(crate) plant: Option<PlantTape>,
+    /// The swing-up's tape and its `v`, `E` registers; `None` for a model without one.
+    pub(crate) swingup: Option<(Tape, Reg, Reg)>,
     /// Instructions and blocks per tape: prelude, iida_step, iida_diag, plant.
     pub(crate) sizes: [(usize, usize); 4],
 }
@@ -223,7 +225,10 @@ impl Runtime {
             }
         }
 
-        let names: Vec<String> = [STEP, DIAG, DV_DZETA, PLANT].map(String::from).to_vec();
+        let mut names: Vec<String> = [STEP, DIAG, DV_DZETA, PLANT].map(String::from).to_vec();
+        if iface.swingup.is_some() {
+            names.push(idapbc_codegen::interface::swingup::FUNCTION.into());
+        }
         let program = compile(
             &model,
             &CompileOptions {
@@ -259,6 +264,15 @@ impl Runtime {
         let ((diag, diag_regs), diag_f) = diag;
         let ((_, dv_regs), dv_f) = dv;
         let ((plant_tape, plant_regs), plant_f) = pl;
+        // The interface checked its outputs `v` and `E`: scalars, at these positions.
+        let swingup = match (&iface.swingup, tapes.next()) {
+            (Some(sw), Some(((tape, regs), f))) => Some((
+                tape,
+                regs[f.outputs[sw.v].nodes[0].index()],
+                regs[f.outputs[sw.e].nodes[0].index()],
+            )),
+            _ => None,
+        };
         let step_out = StepOut {
             v: scalar(step_f, &step_regs, STEP, "v")?,
             zeta_dot: scalar(step_f, &step_regs, STEP, "zeta_dot")?,
@@ -334,6 +348,7 @@ impl Runtime {
             diag_out,
             dv_dzeta,
             plant,
+            swingup,
             sizes,
             model,
         };

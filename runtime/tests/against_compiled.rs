@@ -120,6 +120,15 @@ fn law_deviation<M: Law<T = f64>>(rt: &Runtime, _opts: &Options) -> Deviation {
         ] {
             dev.see(what, x, y, [s[0], s[1], s[2], s[3], s[4], 0.0]);
         }
+        // The swing-up: present in both or in neither, the same voltage and energy.
+        match (compiled.swingup(&a), runtime.swingup(&s[..4])) {
+            (Some(w), Some([v, e])) => {
+                dev.see("swingup v", v, w.v, [s[0], s[1], s[2], s[3], s[4], 0.0]);
+                dev.see("swingup E", e, w.e, [s[0], s[1], s[2], s[3], s[4], 0.0]);
+            }
+            (None, None) => {}
+            (w, g) => panic!("the swing-up: compiled {w:?}, runtime {g:?}"),
+        }
         let (want, got) = (compiled.diag(&a, s[4]), runtime.diag(&s[..4], s[4]));
         for (what, x, y) in [
             ("u_es", got.u_es, want.u_es),

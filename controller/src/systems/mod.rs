@@ -11,13 +11,13 @@
 //! computed in `f64` by `Model::new` and then rounded. Editing a JSON rebuilds this crate.
 //!
 //! The list below is the Rust side's registry of systems: adding a system adds one entry, its
-//! name and its parameters. The parameter list is an assertion: if the JSON's parameters
-//! change, the list stops compiling, here, instead of `Params` changing silently.
+//! name. Its parameters are the JSON's, stated nowhere else (a change of them shows in the
+//! codegen snapshots and the firmware's drift test, not in a list restated here).
 //! [`with_systems!`](crate::with_systems) hands the names to other crates (the experiment
 //! layer's registry, the tests that run for every system).
 
 macro_rules! systems {
-    ($d:tt $($(#[$doc:meta])* $name:ident: [$($p:ident),* $(,)?],)*) => {
+    ($d:tt $($(#[$doc:meta])* $name:ident,)*) => {
         $(
             $(#[$doc])*
             #[doc = concat!("\n\nGenerated from `model/", stringify!($name), ".json`.")]
@@ -28,14 +28,14 @@ macro_rules! systems {
 
                 /// The model in `f64`.
                 pub mod f64 {
-                    idapbc_derive::model!($name, float = f64, params = [$($p),*]);
+                    idapbc_derive::model!($name, float = f64);
                     crate::impl_law!();
                 }
 
                 /// The model in `f32` (hoisted values computed in `f64` by `Model::new`, then
                 /// rounded).
                 pub mod f32 {
-                    idapbc_derive::model!($name, float = f32, params = [$($p),*]);
+                    idapbc_derive::model!($name, float = f32);
                     crate::impl_law!();
                 }
             }
@@ -53,11 +53,11 @@ macro_rules! systems {
 
 systems! {$
     /// The paper's cart-pole (docs/math/uips.md).
-    uips: [g, r, R, B, kt, l, b1, b2, J, m, M, k, P, K_v, K_v_hat, c1, c2, c3],
+    uips,
     /// The inertia-wheel pendulum with a DC motor on the wheel (docs/math/iwp.md).
-    iwp: [I1, I2, m3, b1, b2, kt, R, a1, a2, a3, P, K_v, K_v_hat, c1, c2, c3],
+    iwp,
     /// The rotary (Furuta) pendulum on QUBE-Servo 2 parameters (docs/math/furuta.md).
-    furuta: [Rm, kt, km, Mr, Lr, Mp, Lp, Dr, Dp, g, g_g, A, a, P, K_v, K_v_hat, c1, c2, c3],
+    furuta,
     /// The two-wheeled self-balancing robot LEGO NXTway-GS (docs/math/nxt.md).
-    nxt: [g, m, R, M, H, J_m, R_m, K_b, K_t, n, f_m, f_w, g_g, C, a, P, K_v, K_v_hat, c1, c2, c3],
+    nxt,
 }

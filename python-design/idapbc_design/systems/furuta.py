@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ..core import law_gains, z_gain
+from ..core import law_gains, swingup_gains, z_gain
 from ..system import Construction, Input, K1, Model, Parameter, Rig, System
 
 INPUTS = (
@@ -43,6 +43,7 @@ PARAMETERS = (
     Parameter("a", "kg*m^2", "M_d₁₁, a constant", 1.65e-3, "gain", "positive"),
     Parameter("P", "1", "potential shaping gain on z², P > 0", 5e-4, "gain", "positive"),
     *law_gains(K_v=0.05, K_v_hat=0.05, c1=0.1, c2=10.0, c3=10.0),
+    *swingup_gains(k_E=50.0, a_max=100.0, k_a=20.0, k_ad=5.0),
 )
 
 

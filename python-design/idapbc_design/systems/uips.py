@@ -12,7 +12,7 @@ import math
 
 import casadi as ca
 
-from ..core import law_gains
+from ..core import law_gains, swingup_gains
 from ..system import Construction, Extra, Input, K2, Model, Parameter, Rig, System
 
 CONVENTIONS = ("paper", "first-principles")
@@ -45,6 +45,7 @@ PARAMETERS = (
     Parameter("k", "1", "inertia shaping gain, φ(θ) = k sin θ, k > 0 (Table II step 2)", 5.0, "gain", "positive"),
     Parameter("P", "1", "potential shaping gain, P > 0 (Table II step 4)", 10.0, "gain", "positive"),
     *law_gains(K_v=25.0, K_v_hat=25.0, c1=0.2, c2=0.2, c3=0.2),
+    *swingup_gains(k_E=20.0, a_max=8.0, k_a=15.0, k_ad=6.0),
 )
 
 

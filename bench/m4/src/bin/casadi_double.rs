@@ -18,7 +18,7 @@ extern "C" {
 
 #[no_mangle]
 #[inline(never)]
-pub fn m4_step_casadi_double(p: &[f32; 18], s: &[f32; 5]) -> [f32; 4] {
+pub fn m4_step_casadi_double(p: &[f32; Params::NAMES.len()], s: &[f32; 5]) -> [f32; 4] {
     let mut out = [0.0f32; 4];
     let [o0, o1, o2, o3] = &mut out;
     let arg = [s.as_ptr(), p.as_ptr()];
@@ -42,7 +42,7 @@ pub fn m4_step_casadi_double(p: &[f32; 18], s: &[f32; 5]) -> [f32; 4] {
     out
 }
 
-struct Casadi([f32; 18]);
+struct Casadi([f32; Params::NAMES.len()]);
 impl Step for Casadi {
     fn step(&mut self, s: &[f32; 5]) -> [f32; 4] {
         m4_step_casadi_double(&self.0, s)
