@@ -38,6 +38,7 @@ fn reproduce(c: &mut Criterion) {
                 &out,
                 reproduce_cmd::DEFAULT_CSV_EVERY,
                 false,
+                false,
             )
             .expect("reproduce")
         })

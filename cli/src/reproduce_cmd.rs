@@ -30,12 +30,15 @@ pub fn default_plan() -> Result<Vec<Prepared>> {
     Ok(idapbc_experiment::reproduce_plan()?)
 }
 
-/// Runs a plan into `out` (`idapbc_report::reproduce::reproduce`), with a progress bar.
+/// Runs a plan into `out` (`idapbc_report::reproduce::reproduce`), with a progress bar; with
+/// `with_swingup`, also the swing-up section (the shipped swing-up scenarios and the real
+/// loop's certificates).
 pub fn reproduce(
     plan: &[Prepared],
     out: &Path,
     csv_every: usize,
     progress: bool,
+    with_swingup: bool,
 ) -> Result<Output> {
     let bar = if progress {
         ProgressBar::new(lib::runs(plan) as u64)
@@ -47,7 +50,7 @@ pub fn reproduce(
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
-    let o = lib::reproduce(plan, out, csv_every, &|what| {
+    let o = lib::reproduce(plan, out, csv_every, with_swingup, &|what| {
         bar.set_message(what.to_string());
         bar.inc(1);
     });
@@ -60,7 +63,7 @@ pub fn run(args: &Args) -> Result<()> {
     let plan = default_plan()?;
     let t0 = Instant::now();
     let every = if args.full_rate { 1 } else { DEFAULT_CSV_EVERY };
-    let o = reproduce(&plan, &args.out, every, true)?;
+    let o = reproduce(&plan, &args.out, every, true, true)?;
     print_out(&format!(
         "idapbc reproduce: {} scenario variants, {} runs in {:.2} s: {} CSVs ({}), {} figures, {} certificates, {}\n",
         plan.len(),

@@ -55,6 +55,10 @@ pub enum Error {
     Metric(#[from] MetricError),
     #[error(transparent)]
     Model(#[from] idapbc_codegen::Error),
+    /// A swing-up run that cannot start: no swing-up in the model, or no certified region to
+    /// hand over into (`why`).
+    #[error("{system}: the swing-up cannot run: {why}")]
+    SwingUp { system: &'static str, why: String },
     /// A case's run that failed, with which case of which variant.
     #[error("{variant} case {case} ({label}): simulation failed: {cause}")]
     Run {

@@ -12,6 +12,7 @@ trait DynLaw: Send + Sync {
     fn eval(&self, s: &State, zeta: f64) -> Result<controller::Output<f64>, StepError>;
     fn step(&mut self, s: &State, dt: f64) -> Result<controller::Step<f64>, StepError>;
     fn reset(&mut self, zeta0: f64);
+    fn swingup(&self, s: &State) -> Result<Option<controller::SwingUp<f64>>, StepError>;
 }
 
 impl<L> DynLaw for IIdaPbc<L>
@@ -26,6 +27,9 @@ where
     }
     fn reset(&mut self, zeta0: f64) {
         IIdaPbc::reset(self, zeta0)
+    }
+    fn swingup(&self, s: &State) -> Result<Option<controller::SwingUp<f64>>, StepError> {
+        IIdaPbc::swingup(self, s)
     }
 }
 
@@ -61,6 +65,19 @@ where
     Ok(GeneratedLaw {
         law: Box::new(IIdaPbc::<L>::new(&p, config)?),
     })
+}
+
+impl GeneratedLaw {
+    /// The model's swing-up at a measured state (docs/math/swingup.md): `(v, E_u)`, `None`
+    /// for a model without one; compiled for a shipped system, on the model file's tapes
+    /// otherwise, as the law is.
+    pub fn swingup(&self, meas: &State) -> Result<Option<(f64, f64)>, ControlError> {
+        Ok(self
+            .law
+            .swingup(meas)
+            .map_err(control_error)?
+            .map(|o| (o.v, o.e)))
+    }
 }
 
 fn control_error(e: StepError) -> ControlError {

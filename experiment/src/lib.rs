@@ -17,6 +17,8 @@
 //! * [`region`]: the real loop's certified region (`idapbc_verify::certify_real_loop`)
 //!   checked by simulation of the hand-written plant, and the basin measured by bisection.
 //! * [`replay`]: the scenarios a tune and a Monte Carlo write for `simulate` to replay.
+//! * [`swingup`]: from hanging to balanced: the model file's swing-up and the supervisor that
+//!   hands over to iIDA-PBC inside the region `verify --certify --loop real` proved.
 //! * [`error`]: the one error type of the layer ([`Error`]).
 //!
 //! The command line (`idapbc`) only parses arguments, prints and writes files on top of this.
@@ -35,6 +37,7 @@ pub mod run;
 pub mod scenario;
 pub mod sim;
 pub mod summary;
+pub mod swingup;
 pub mod system;
 pub mod trajectory;
 pub mod tune;

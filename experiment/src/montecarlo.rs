@@ -333,7 +333,10 @@ pub fn montecarlo_part(
             let result = drawn.plant.clone().map_err(Error::from).and_then(|p| {
                 let mut cfg = base.config.clone();
                 cfg.plant = p;
-                run_case(base.system, &cfg, &params, config)
+                match &base.scenario.swingup {
+                    Some(sw) => crate::swingup::run_on(&base, &cfg, &params, sw.clone()).map(|(t, _)| t),
+                    None => run_case(base.system, &cfg, &params, config),
+                }
             });
             let cost = match (&spec.objective, &targets) {
                 (Some(o), Some(t)) => Some(score_run(o, &base, t, &result)?.cost),

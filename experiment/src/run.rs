@@ -239,7 +239,11 @@ pub fn run_case(
 /// One case of a variant, with its own parameters and the scenario's `[controller]` settings.
 pub fn run_variant_case(v: &Prepared, case: &Case) -> Result<Trajectory> {
     let params = v.params(case)?;
-    run_case(v.system, &v.config, &params, v.scenario.controller.config()).map_err(|e| Error::Run {
+    let run = match &v.scenario.swingup {
+        Some(spec) => crate::swingup::run_case(v, &params, spec.clone()).map(|(t, _)| t),
+        None => run_case(v.system, &v.config, &params, v.scenario.controller.config()),
+    };
+    run.map_err(|e| Error::Run {
         variant: v.name.clone(),
         case: case.number,
         label: case.label.clone(),

@@ -66,6 +66,11 @@ pub struct Scenario {
     pub metrics: MetricsSpec,
     #[serde(default)]
     pub reproduce: ReproduceSpec,
+    /// `[swingup]`: start in the model's swing-up and hand over to the law inside the
+    /// certified region of the real loop (crate::swingup). The initial state may then lie
+    /// outside the law's domain (hanging).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub swingup: Option<crate::swingup::SwingUpSpec>,
     pub cases: Vec<Case>,
 }
 
@@ -300,6 +305,12 @@ pub enum ScenarioError {
         case: u32,
         target: u32,
     },
+    #[error("scenario {name}: [swingup], but {system}'s model file has no function `swingup` (its design module declares no swing-up gains, core.swingup_gains)")]
+    NoSwingUp { name: String, system: &'static str },
+    #[error("scenario {name}: [swingup] runs the supervisor as the firmware does, sampled: give control = {{ mode = \"sampled\", fs = … }}")]
+    SwingUpNotSampled { name: String },
+    #[error("scenario {name}: [swingup] {why}")]
+    SwingUpFree { name: String, why: String },
     #[error("scenario {name}: initial {input} = {value} is outside the law's certified domain [{lo}, {hi}]")]
     InitialOutOfDomain {
         name: String,
@@ -653,9 +664,28 @@ impl Scenario {
         let name = || self.name.clone();
         let system = self.system()?;
         let cfg = self.sim_config()?;
+        if self.swingup.is_some() {
+            if system
+                .model()
+                .function(idapbc_codegen::interface::swingup::FUNCTION)
+                .is_none()
+            {
+                return Err(ScenarioError::NoSwingUp {
+                    name: name(),
+                    system: system.name,
+                });
+            }
+            if !matches!(self.control, ControlMode::Sampled { .. }) {
+                return Err(ScenarioError::SwingUpNotSampled { name: name() });
+            }
+            if let Some(spec) = &self.swingup {
+                spec.free_index(system)
+                    .map_err(|why| ScenarioError::SwingUpFree { name: name(), why })?;
+            }
+        }
         for (i, &v) in self.initial_state.iter().enumerate() {
             let [lo, hi] = system.guard[i];
-            if !(lo <= v && v <= hi) {
+            if self.swingup.is_none() && !(lo <= v && v <= hi) {
                 return Err(ScenarioError::InitialOutOfDomain {
                     name: name(),
                     input: system.state[i],

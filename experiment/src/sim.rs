@@ -50,6 +50,10 @@ pub enum ControlError {
     OutOfDomain(String),
     #[error("controller computed a non-finite {0}")]
     NonFinite(String),
+    /// After the hand-over from the swing-up, the state left the certified region
+    /// (crate::swingup).
+    #[error("the loop left the certified region after the hand-over: {0}")]
+    LeftRegion(String),
     #[error("controller failed: {0}")]
     Other(String),
 }

@@ -230,22 +230,35 @@ pub fn predictions_of(v: &Prepared, case: &Case, d: f64) -> Result<Predictions> 
             })
     };
     let plain = case.is_plain_ida_pbc(v.system);
-    let x = get(if plain { "x_ida" } else { "x_iida" })?;
+    use idapbc_codegen::interface::prediction;
+    let x = get(if plain {
+        prediction::X_IDA
+    } else {
+        prediction::X_IIDA
+    })?;
     let mut q = Named::default();
     for (name, value) in v.system.state[..2].iter().zip(x) {
         q.push(name, *value);
     }
-    let scalar = |name| get(name).map(|o| o.first().copied().unwrap_or(f64::NAN));
+    let scalar = |name| {
+        get(name)?
+            .first()
+            .copied()
+            .ok_or_else(|| Error::NoPredictions {
+                system: v.system.name,
+                what: format!("the predictions' output {name} is empty"),
+            })
+    };
     Ok(Predictions {
         d,
         q,
         zeta: if plain {
             None
         } else {
-            Some(scalar("zeta_star")?)
+            Some(scalar(prediction::ZETA_STAR)?)
         },
-        u1: scalar("u_star")?,
-        v: scalar("v_star")?,
+        u1: scalar(prediction::U_STAR)?,
+        v: scalar(prediction::V_STAR)?,
     })
 }
 

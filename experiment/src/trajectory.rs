@@ -13,6 +13,9 @@ pub const TIME: &str = "t";
 pub const LAW_COLUMNS: [&str; 4] = ["zeta", "u1", "v", "d"];
 /// The voltage the motor got, after the voltage offset and the actuator model (not in the CSV).
 pub const V_MOTOR: &str = "v_motor";
+/// The supervisor's mode, the last CSV column of a swing-up run (crate::swingup): 0 while
+/// the swing-up runs, 1 once the iIDA-PBC law has the loop.
+pub const MODE: &str = "mode";
 
 /// The rows of one run. Columns by name through [`Trajectory::column`].
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -21,6 +24,8 @@ pub struct Trajectory {
     pub t: Vec<f64>,
     /// The state, then the law's columns, then `v_motor`.
     cols: [Vec<f64>; 9],
+    /// [`MODE`], for a supervised run only.
+    mode: Option<Vec<f64>>,
 }
 
 /// A CSV cell: the shortest decimal that reads back to the same `f64`, scientific only for
@@ -41,7 +46,33 @@ impl Trajectory {
             state_names,
             t: Vec::with_capacity(n),
             cols: std::array::from_fn(|_| Vec::with_capacity(n)),
+            mode: None,
         }
+    }
+
+    /// Wraps state column `i` (an angle) into (centre − π, centre + π].
+    pub fn wrap_column(&mut self, i: usize, centre: f64) {
+        use std::f64::consts::PI;
+        for x in &mut self.cols[i] {
+            let d = *x - centre;
+            *x = centre + (d - 2.0 * PI * ((d + PI) / (2.0 * PI)).floor());
+        }
+    }
+
+    /// Adds the [`MODE`] column of a supervised run: 0 from the start, then each switch
+    /// `(t, law)` in time order sets it to 1 (`law`) or back to 0 from `t` on.
+    pub fn set_modes(&mut self, switches: &[(f64, bool)]) {
+        let mut k = 0;
+        let mut m = 0.0;
+        let mut col = Vec::with_capacity(self.t.len());
+        for &t in &self.t {
+            while k < switches.len() && switches[k].0 <= t {
+                m = if switches[k].1 { 1.0 } else { 0.0 };
+                k += 1;
+            }
+            col.push(m);
+        }
+        self.mode = Some(col);
     }
 
     /// Appends one row.
@@ -78,6 +109,9 @@ impl Trajectory {
         v.extend(self.state_names);
         v.extend(LAW_COLUMNS);
         v.push(V_MOTOR);
+        if self.mode.is_some() {
+            v.push(MODE);
+        }
         v
     }
 
@@ -85,6 +119,9 @@ impl Trajectory {
     pub fn column(&self, name: &str) -> Option<&[f64]> {
         if name == TIME {
             return Some(&self.t);
+        }
+        if name == MODE {
+            return self.mode.as_deref();
         }
         let i = self
             .state_names
@@ -105,10 +142,10 @@ impl Trajectory {
         ])
     }
 
-    /// The CSV header: `t`, the state names, the law's columns.
+    /// The CSV header: `t`, the state names, the law's columns (and the mode of a supervised run).
     pub fn csv_header(&self) -> String {
-        let n = self.names();
-        n[..n.len() - 1].join(",")
+        let n: Vec<&str> = self.names().into_iter().filter(|n| *n != V_MOTOR).collect();
+        n.join(",")
     }
 
     /// Writes the CSV, every `every`-th row (1: all; the last row is always written).
@@ -118,7 +155,7 @@ impl Trajectory {
         let n = self.len();
         for i in (0..n).filter(|&i| i % every == 0 || i + 1 == n) {
             let mut line = csv_num(self.t[i]);
-            for c in &self.cols[..8] {
+            for c in self.cols[..8].iter().chain(&self.mode) {
                 line.push(',');
                 line.push_str(&csv_num(c[i]));
             }

@@ -80,6 +80,12 @@ fn every_shipped_case_through_the_model_file_gives_the_compiled_summary() {
     let mut failures = Vec::new();
     for (path, text) in SHIPPED {
         let sc = Scenario::from_shipped(path, text).unwrap();
+        if sc.swingup.is_some() {
+            // The hand-over needs the real loop's certificate, minutes per system: the runtime's
+            // swing-up is compared with the compiled one in runtime/tests/against_compiled.rs.
+            eprintln!("{path}: left out (a swing-up: its hand-over region is a certificate)");
+            continue;
+        }
         let cfg = sc.sim_config().unwrap();
         if cfg.actuator.v_dz.is_some_and(|v| v > 0.0) {
             // The motor's dead zone switches the voltage off below |v_dz|: the run is not a

@@ -361,9 +361,13 @@ pub struct Histogram<'a> {
     pub label: String,
     pub values: &'a [f64],
     pub reference: Option<f64>,
+    /// Per value: drawn in red, stacked on the others (a Monte Carlo's runs that completed
+    /// but did not settle). `None`: no value is.
+    pub flagged: Option<&'a [bool]>,
 }
 
-/// Histograms stacked vertically, `bins` bins each.
+/// Histograms stacked vertically, `bins` bins each, the counts on a log scale so that a bin
+/// of one run shows beside a bin of a thousand; flagged values stacked in red.
 pub fn histogram_figure(path: &Path, title: &str, panels: &[Histogram], bins: usize) -> Result<()> {
     if panels.is_empty() || bins == 0 {
         return Err(no_data(format!("{title}: nothing to plot")));
@@ -400,11 +404,19 @@ pub fn histogram_figure(path: &Path, title: &str, panels: &[Histogram], bins: us
         }
         let width = (hi - lo) / bins as f64;
         let mut counts = vec![0u32; bins];
-        for v in &vals {
+        let mut red = vec![0u32; bins];
+        for (k, v) in h.values.iter().enumerate() {
+            if !v.is_finite() {
+                continue;
+            }
             let i = (((v - lo) / width) as usize).min(bins - 1);
             counts[i] += 1;
+            if h.flagged.and_then(|f| f.get(k)).copied().unwrap_or(false) {
+                red[i] += 1;
+            }
         }
         let top_count = counts.iter().copied().max().unwrap_or(1).max(1);
+        let (floor, ceil) = (0.7f64, f64::from(top_count) * 1.8);
         let mut chart = ChartBuilder::on(area)
             .margin_left(10)
             .margin_right(20)
@@ -412,12 +424,19 @@ pub fn histogram_figure(path: &Path, title: &str, panels: &[Histogram], bins: us
             .margin_bottom(4)
             .x_label_area_size(42)
             .y_label_area_size(70)
-            .build_cartesian_2d(lo..hi, 0u32..top_count + top_count / 10 + 1)
+            .build_cartesian_2d(lo..hi, (floor..ceil).log_scale())
             .map_err(err)?;
         chart
             .configure_mesh()
             .x_desc(h.label.as_str())
-            .y_desc("runs")
+            .y_desc("runs (log)")
+            .y_label_formatter(&|v| {
+                if (v.log10() - v.log10().round()).abs() < 1e-9 {
+                    format!("{}", v.round())
+                } else {
+                    String::new()
+                }
+            })
             .x_label_formatter(&|v| tick(*v, hi - lo))
             .x_labels(10)
             .label_style((FONT, 13))
@@ -426,16 +445,33 @@ pub fn histogram_figure(path: &Path, title: &str, panels: &[Histogram], bins: us
             .light_line_style(RGBColor(242, 242, 242).stroke_width(1))
             .draw()
             .map_err(err)?;
+        // The whole bin in red, then its unflagged part over it: red shows the flagged share.
         chart
-            .draw_series(counts.iter().enumerate().map(|(i, &c)| {
+            .draw_series(counts.iter().enumerate().filter(|(_, &c)| c > 0).map(|(i, &c)| {
                 let x0 = lo + i as f64 * width;
-                Rectangle::new([(x0, 0), (x0 + width, c)], color(0).mix(0.7).filled())
+                Rectangle::new([(x0, floor), (x0 + width, f64::from(c))], RGBColor(214, 39, 40).mix(0.8).filled())
             }))
+            .map_err(err)?;
+        chart
+            .draw_series(
+                counts
+                    .iter()
+                    .zip(&red)
+                    .enumerate()
+                    .filter(|(_, (&c, &r))| c > r)
+                    .map(|(i, (&c, &r))| {
+                        let x0 = lo + i as f64 * width;
+                        Rectangle::new(
+                            [(x0, floor), (x0 + width, f64::from(c - r))],
+                            color(0).mix(0.7).filled(),
+                        )
+                    }),
+            )
             .map_err(err)?;
         if let Some(r) = h.reference.filter(|r| r.is_finite()) {
             chart
                 .draw_series(LineSeries::new(
-                    vec![(r, 0), (r, top_count + top_count / 10 + 1)],
+                    vec![(r, floor), (r, ceil)],
                     color(3).stroke_width(2),
                 ))
                 .map_err(err)?;

@@ -116,6 +116,8 @@ struct Completed<'a> {
     amps: [Vec<f64>; 2],
     zetas: Vec<f64>,
     vmax: Vec<f64>,
+    /// Per completed run: it did not settle (drawn red).
+    unsettled: Vec<bool>,
 }
 
 impl<'a> McReport<'a> {
@@ -127,6 +129,7 @@ impl<'a> McReport<'a> {
             amps: [col(&|r| r.amplitude[0]), col(&|r| r.amplitude[1])],
             zetas: col(&|r| r.zeta),
             vmax: col(&|r| r.max_abs_v),
+            unsettled: done.iter().map(|r| !r.stable()).collect(),
             done,
         }
     }
@@ -176,6 +179,7 @@ impl<'a> McReport<'a> {
                 ),
                 values: &c.finals[i],
                 reference: Some(res.q_final[i]),
+                flagged: Some(&c.unsettled),
             });
         }
         if !case.is_plain_ida_pbc(v.system) {
@@ -183,6 +187,7 @@ impl<'a> McReport<'a> {
                 label: format!("ζ(T) [{}] (line: nominal ζ*)", unit(v.system.unit("zeta"))),
                 values: &c.zetas,
                 reference: res.zeta_star,
+                flagged: Some(&c.unsettled),
             });
         }
         for (i, &n) in q.iter().enumerate() {
@@ -194,22 +199,26 @@ impl<'a> McReport<'a> {
                 ),
                 values: &c.amps[i],
                 reference: None,
+                flagged: Some(&c.unsettled),
             });
         }
         panels.push(Histogram {
             label: "max |v| [V]".into(),
             values: &c.vmax,
             reference: None,
+            flagged: Some(&c.unsettled),
         });
         figures::histogram_figure(
             path,
             &format!(
-                "{} case {}: {} runs, every physical parameter ±{} %, seed {}",
+                "{} case {}: {} runs, parameters ±{} %, seed {}; red: {} not settled; {} left the domain (not binned)",
                 v.name,
                 case.number,
                 res.runs.len(),
                 100.0 * self.spec.spread,
-                self.spec.seed
+                self.spec.seed,
+                c.unsettled.iter().filter(|&&u| u).count(),
+                res.runs.len() - c.done.len()
             ),
             &panels,
             40,

@@ -32,3 +32,28 @@ pub fn header(o: &mut String, cells: &[String]) {
         cells.iter().map(|_| "---").collect::<Vec<_>>().join("|")
     );
 }
+
+/// A figure's title: the description, which names its scenario first (`nxt-cs2, …`), or
+/// `name: description` when it does not; the name is never said twice.
+pub fn titled(name: &str, description: &str) -> String {
+    let d = description.trim();
+    if d.is_empty() {
+        name.to_string()
+    } else if d.starts_with(name) {
+        d.to_string()
+    } else {
+        format!("{name}: {d}")
+    }
+}
+
+#[cfg(test)]
+mod title_tests {
+    use super::titled;
+
+    #[test]
+    fn a_title_names_its_scenario_once() {
+        assert_eq!(titled("nxt-cs2", "nxt-cs2, from psi = 0.2 rad"), "nxt-cs2, from psi = 0.2 rad");
+        assert_eq!(titled("exp-ideal", "EXP, rig parameters"), "exp-ideal: EXP, rig parameters");
+        assert_eq!(titled("cs1", ""), "cs1");
+    }
+}

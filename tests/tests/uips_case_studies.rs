@@ -469,7 +469,7 @@ fn reproduce_smoke_test_on_a_tiny_scenario() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
     let plan = tiny_plan();
-    let o = reproduce_cmd::reproduce(&plan, &out, 1, false).unwrap();
+    let o = reproduce_cmd::reproduce(&plan, &out, 1, false, false).unwrap();
     assert_eq!(o.csvs.len(), 6);
     for name in ["tiny", "tiny-rig"] {
         for n in 1..=3 {
@@ -568,10 +568,10 @@ fn reproduce_smoke_test_on_a_tiny_scenario() {
 
     // Deterministic: a second run gives the same bytes.
     let out2 = dir.path().join("out2");
-    reproduce_cmd::reproduce(&plan, &out2, 1, false).unwrap();
+    reproduce_cmd::reproduce(&plan, &out2, 1, false, false).unwrap();
     // The default CSV step writes every 10th row and the last one.
     let out3 = dir.path().join("out3");
-    reproduce_cmd::reproduce(&plan, &out3, reproduce_cmd::DEFAULT_CSV_EVERY, false).unwrap();
+    reproduce_cmd::reproduce(&plan, &out3, reproduce_cmd::DEFAULT_CSV_EVERY, false, false).unwrap();
     let short = read(&out3.join("tiny-case1.csv"));
     assert_eq!(short.lines().count(), 1 + 51, "rows every 10 ms, 0..0.5 s");
     assert_eq!(

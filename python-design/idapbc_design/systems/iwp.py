@@ -41,7 +41,7 @@ PARAMETERS = (
     Parameter("a3", "kg*m^2", "M_d₂₂", 13.5, "gain", "positive"),
     Parameter("P", "1", "potential shaping gain on z², P > 0", 5e-5, "gain", "positive"),
     *law_gains(K_v=5.0, K_v_hat=5.0, c1=2.0, c2=1.0, c3=1.0),
-    *swingup_gains(k_E=1e4, a_max=300.0, k_a=0.0, k_ad=2.0),
+    *swingup_gains(k_E=300.0, a_max=300.0, k_a=0.0, k_ad=2.0),
 )
 
 

@@ -6,6 +6,7 @@
 //! results are put back in their order, so the output is the same whatever the scheduling.
 
 pub mod report;
+pub mod swingup;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -159,12 +160,15 @@ pub fn runs(plan: &[Prepared]) -> usize {
 }
 
 /// Runs a plan into `out`: CSVs (every `csv_every`-th row), `figures/<name>.svg`,
-/// `summary.json`, `certificates/<system>[-iida][-damping-none].json`, `report.md`. `done` is called
-/// after each run with its name (from rayon's threads; for a progress bar).
+/// `summary.json`, `certificates/<system>[-iida][-damping-none].json`, `report.md`; with
+/// `with_swingup` also the swing-up section ([`swingup::run`]: the shipped swing-up scenarios
+/// and the real loop's certificates). `done` is called after each run with its name (from
+/// rayon's threads; for a progress bar).
 pub fn reproduce(
     plan: &[Prepared],
     out: &Path,
     csv_every: usize,
+    with_swingup: bool,
     done: &(dyn Fn(&str) + Sync),
 ) -> Result<Output> {
     create_dir(&out.join("figures"))?;
@@ -206,7 +210,7 @@ pub fn reproduce(
         .enumerate()
         .map(|(i, v)| {
             let fig = out.join("figures").join(format!("{}.svg", v.name));
-            let title = format!("{}: {}", v.name, v.description);
+            let title = crate::text::titled(&v.name, &v.description);
             figures::scenario_figure(
                 &fig,
                 &title,
@@ -239,7 +243,16 @@ pub fn reproduce(
         let name = format!("{}.json", certificate_stem(c));
         write_file(&dir.join(&name), &crate::verify::json(c)?)?;
     }
-    let md = report::render(plan, &summaries, &certs, CERTIFY_RESIDUAL_BOXES);
+    let mut md = report::render(plan, &summaries, &certs, CERTIFY_RESIDUAL_BOXES);
+    let mut figs = figs;
+    let mut csvs = csvs;
+    if with_swingup {
+        let sw = swingup::run(out, csv_every)?;
+        md.push('\n');
+        md.push_str(&sw.markdown);
+        figs.extend(sw.figures);
+        csvs.extend(sw.csvs);
+    }
     let report = out.join("report.md");
     write_file(&report, &md)?;
     Ok(Output {
