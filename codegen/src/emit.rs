@@ -882,16 +882,13 @@ fn emit_laws(program: &Program, opts: &EmitOptions) -> Result<TokenStream, Error
     }
     // The swing-up: every model with roles has `law_swingup`, `None` without one, so that
     // `controller::impl_law!` is the same for all of them.
-    let emitted = ifc
-        .swingup
-        .as_ref()
-        .and_then(|sw| {
-            program
-                .functions
-                .iter()
-                .find(|f| f.name == crate::interface::swingup::FUNCTION)
-                .map(|f| (sw, f))
-        });
+    let emitted = ifc.swingup.as_ref().and_then(|sw| {
+        program
+            .functions
+            .iter()
+            .find(|f| f.name == crate::interface::swingup::FUNCTION)
+            .map(|f| (sw, f))
+    });
     let body = match emitted {
         Some((sw, f)) => {
             let pattern = ifc
@@ -905,7 +902,11 @@ fn emit_laws(program: &Program, opts: &EmitOptions) -> Result<TokenStream, Error
                     }
                 })
                 .collect::<Result<Vec<_>, Error>>()?;
-            let args = sw.args.iter().map(|&g| binding(g)).collect::<Result<Vec<_>, Error>>()?;
+            let args = sw
+                .args
+                .iter()
+                .map(|&g| binding(g))
+                .collect::<Result<Vec<_>, Error>>()?;
             let callee = ident(&f.name)?;
             let v = ident(&f.outputs[sw.v].name)?;
             let e = ident(&f.outputs[sw.e].name)?;

@@ -1007,7 +1007,15 @@ fn law_methods_follow_the_function_selection() {
     assert!(src.contains("pub const STATE: [&str; STATE_LEN]"));
     assert!(src.contains("pub const fn without_integral"));
     let src = select(&["predictions"]);
-    assert!(!src.contains("law_") && src.contains("pub const GUARD"));
+    assert!(
+        !src.contains("law_step") && !src.contains("law_diag") && src.contains("pub const GUARD")
+    );
+    // `law_swingup` is in every model with roles: `None` when its function is not emitted.
+    let swing = src
+        .split("pub fn law_swingup(")
+        .nth(1)
+        .expect("law_swingup");
+    assert!(swing[..swing.find("\n    }").unwrap()].contains("None"));
     let _ = LawArg::Zeta;
 }
 

@@ -195,7 +195,10 @@ macro_rules! impl_law {
             }
 
             #[inline]
-            fn swingup(&self, s: &[Scalar; STATE_LEN]) -> ::core::option::Option<$crate::SwingUp<Scalar>> {
+            fn swingup(
+                &self,
+                s: &[Scalar; STATE_LEN],
+            ) -> ::core::option::Option<$crate::SwingUp<Scalar>> {
                 self.law_swingup(s).map(|[v, e]| $crate::SwingUp { v, e })
             }
         }

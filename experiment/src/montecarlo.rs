@@ -334,7 +334,9 @@ pub fn montecarlo_part(
                 let mut cfg = base.config.clone();
                 cfg.plant = p;
                 match &base.scenario.swingup {
-                    Some(sw) => crate::swingup::run_on(&base, &cfg, &params, sw.clone()).map(|(t, _)| t),
+                    Some(sw) => {
+                        crate::swingup::run_on(&base, &cfg, &params, sw.clone()).map(|(t, _)| t)
+                    }
                     None => run_case(base.system, &cfg, &params, config),
                 }
             });

@@ -41,12 +41,15 @@ impl SwingUpSpec {
         let Some(n) = &self.free else {
             return Ok(None);
         };
-        let i = system.state[..2].iter().position(|q| q == n).ok_or_else(|| {
-            format!(
-                "free = {n:?} is not a configuration coordinate ({}, {})",
-                system.state[0], system.state[1]
-            )
-        })?;
+        let i = system.state[..2]
+            .iter()
+            .position(|q| q == n)
+            .ok_or_else(|| {
+                format!(
+                    "free = {n:?} is not a configuration coordinate ({}, {})",
+                    system.state[0], system.state[1]
+                )
+            })?;
         let model = system.model();
         let input = model.input_id(n);
         let plant = model.function(idapbc_codegen::interface::primitive::PLANT);
@@ -374,15 +377,11 @@ pub fn real_loop(
     if let Some(r) = slot.as_ref() {
         return Ok(r.clone());
     }
-    let cert = idapbc_verify::certify_real_loop(
-        system.model(),
-        &values,
-        &real_loop_options(),
-    )
-    .map_err(|e| crate::Error::SwingUp {
-        system: system.name,
-        why: format!("the real loop's certificate: {e}"),
-    })?;
+    let cert = idapbc_verify::certify_real_loop(system.model(), &values, &real_loop_options())
+        .map_err(|e| crate::Error::SwingUp {
+            system: system.name,
+            why: format!("the real loop's certificate: {e}"),
+        })?;
     let cert = Arc::new(cert);
     *slot = Some(cert.clone());
     Ok(cert)
@@ -411,7 +410,9 @@ pub fn region_of(system: &'static System, params: &[(String, f64)]) -> crate::Re
         <[f64; 5]>::try_from(cert.x_star.as_slice()),
         rows.map(<[[f64; 5]; 5]>::try_from),
     ) else {
-        return Err(err("the real loop's region is not over (q, q̇, ζ) of a 2-DOF system".into()));
+        return Err(err(
+            "the real loop's region is not over (q, q̇, ζ) of a 2-DOF system".into(),
+        ));
     };
     Ok(Arc::new(Region {
         x_star,

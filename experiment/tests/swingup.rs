@@ -36,7 +36,10 @@ fn the_hand_over_is_the_first_sample_inside_the_region_and_no_earlier() {
         free: None,
     };
     let (traj, h) = run_in(&v, &v.config, &params, spec, r.clone()).unwrap();
-    assert!(h.t.is_some(), "the swing-up brings the cart-pole into the region");
+    assert!(
+        h.t.is_some(),
+        "the swing-up brings the cart-pole into the region"
+    );
     let mode = traj.column("mode").unwrap();
     let first = mode.iter().position(|&m| m == 1.0).unwrap();
     // The supervisor sees the encoders' counts, the log the plant's state: a margin of 1 %
@@ -46,10 +49,20 @@ fn the_hand_over_is_the_first_sample_inside_the_region_and_no_earlier() {
         r.value(&[s[0], s[1], s[2], s[3], 0.0])
     };
     for i in 0..first {
-        assert!(value(i) > 0.99 * r.c, "t = {}: inside the region, yet the swing-up ran on", traj.t[i]);
+        assert!(
+            value(i) > 0.99 * r.c,
+            "t = {}: inside the region, yet the swing-up ran on",
+            traj.t[i]
+        );
     }
-    assert!(value(first) < 1.01 * r.c, "the hand-over sample is inside the region");
-    assert!(traj.t[first] > 0.5, "the cart-pole starts hanging: no hand-over at once");
+    assert!(
+        value(first) < 1.01 * r.c,
+        "the hand-over sample is inside the region"
+    );
+    assert!(
+        traj.t[first] > 0.5,
+        "the cart-pole starts hanging: no hand-over at once"
+    );
 }
 
 #[test]
@@ -88,7 +101,10 @@ fn free_is_only_a_coordinate_the_plant_does_not_depend_on() {
     assert!(matches!(e, Error::SwingUp { .. }), "{e}");
     assert!(e.to_string().contains("depends on it"), "{e}");
     let e = run_in(&v, &v.config, &params, spec("psi"), r.clone()).unwrap_err();
-    assert!(e.to_string().contains("not a configuration coordinate"), "{e}");
+    assert!(
+        e.to_string().contains("not a configuration coordinate"),
+        "{e}"
+    );
     // The wheel's angle is free: the law balances with the wheel where it was handed over.
     let (traj, h) = run_in(&v, &v.config, &params, spec("phi"), r).unwrap();
     assert!(h.t.is_some());
@@ -96,5 +112,8 @@ fn free_is_only_a_coordinate_the_plant_does_not_depend_on() {
     let theta = traj.column("theta").unwrap()[n];
     let phi = traj.column("phi").unwrap()[n];
     assert!(theta.abs() < 0.01, "balanced: θ(T) = {theta}");
-    assert!(phi.abs() > 1.0, "the wheel's angle is not driven back to 0: φ(T) = {phi}");
+    assert!(
+        phi.abs() > 1.0,
+        "the wheel's angle is not driven back to 0: φ(T) = {phi}"
+    );
 }

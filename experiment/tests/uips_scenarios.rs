@@ -30,13 +30,13 @@ fn common_settings() {
             Some("paper")
         );
         // The file names only the gains that differ from the model's defaults; the loaded
-        // case lists all seven (the values, defaults included, are checked against the spec
+        // case lists all of the model's gains (the values, defaults included, are checked against the spec
         // below).
         let s = sc.system().unwrap();
         let path = format!("{}/../scenarios/uips/{n}.toml", env!("CARGO_MANIFEST_DIR"));
         let raw: toml::Table = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
         for (c, r) in sc.cases.iter().zip(raw["cases"].as_array().unwrap()) {
-            assert_eq!(c.gains.len(), 7, "{n} case {}", c.number);
+            assert_eq!(c.gains.len(), s.gains().len(), "{n} case {}", c.number);
             for p in s.model().params.iter().filter(|p| r.get(&p.name).is_some()) {
                 let v = r[&p.name]
                     .as_float()

@@ -69,6 +69,7 @@ macro_rules! flat_struct {
 }
 flat_struct!(iida_stepOut: v, zeta_dot, u1, H_d);
 flat_struct!(iida_diagOut: u_es, u_di, u_c, H_d, eps);
+flat_struct!(swingupOut: v, a, E, E_star, E_hang);
 flat_struct!(predictionsOut: x_ida, x_iida, zeta_star, u_star, v_star);
 flat_struct!(plantOut: f, g, g_dist);
 flat_struct!(res_kineticOut: residual, scale);
@@ -121,6 +122,7 @@ fn evaluate(a: &m32::Model, b: &m64::Model, p: &Point) -> Vec<(&'static str, Vec
     f!(voltage(x, th, xd, thd, z; x6, th6, xd6, thd6, z6));
     f!(iida_step(x, th, xd, thd, z; x6, th6, xd6, thd6, z6));
     f!(iida_diag(x, th, xd, thd, z; x6, th6, xd6, thd6, z6));
+    f!(swingup(x, th, xd, thd; x6, th6, xd6, thd6));
     f!(dv_dzeta(;));
     f!(predictions(d; d6));
     f!(res_kinetic(x, th; x6, th6));

@@ -447,10 +447,19 @@ pub fn histogram_figure(path: &Path, title: &str, panels: &[Histogram], bins: us
             .map_err(err)?;
         // The whole bin in red, then its unflagged part over it: red shows the flagged share.
         chart
-            .draw_series(counts.iter().enumerate().filter(|(_, &c)| c > 0).map(|(i, &c)| {
-                let x0 = lo + i as f64 * width;
-                Rectangle::new([(x0, floor), (x0 + width, f64::from(c))], RGBColor(214, 39, 40).mix(0.8).filled())
-            }))
+            .draw_series(
+                counts
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, &c)| c > 0)
+                    .map(|(i, &c)| {
+                        let x0 = lo + i as f64 * width;
+                        Rectangle::new(
+                            [(x0, floor), (x0 + width, f64::from(c))],
+                            RGBColor(214, 39, 40).mix(0.8).filled(),
+                        )
+                    }),
+            )
             .map_err(err)?;
         chart
             .draw_series(

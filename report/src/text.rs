@@ -52,8 +52,14 @@ mod title_tests {
 
     #[test]
     fn a_title_names_its_scenario_once() {
-        assert_eq!(titled("nxt-cs2", "nxt-cs2, from psi = 0.2 rad"), "nxt-cs2, from psi = 0.2 rad");
-        assert_eq!(titled("exp-ideal", "EXP, rig parameters"), "exp-ideal: EXP, rig parameters");
+        assert_eq!(
+            titled("nxt-cs2", "nxt-cs2, from psi = 0.2 rad"),
+            "nxt-cs2, from psi = 0.2 rad"
+        );
+        assert_eq!(
+            titled("exp-ideal", "EXP, rig parameters"),
+            "exp-ideal: EXP, rig parameters"
+        );
         assert_eq!(titled("cs1", ""), "cs1");
     }
 }

@@ -260,7 +260,11 @@ pub fn q_star(model: &Model, params: &[f64]) -> Vec<(String, f64)> {
     let Some(f) = model.function(interface::PREDICTIONS) else {
         return Vec::new();
     };
-    let Some(k) = f.outputs.iter().position(|o| o.name == interface::prediction::X_IIDA) else {
+    let Some(k) = f
+        .outputs
+        .iter()
+        .position(|o| o.name == interface::prediction::X_IIDA)
+    else {
         return Vec::new();
     };
     let args = vec![0.0; f.inputs.len()];

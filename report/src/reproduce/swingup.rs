@@ -147,15 +147,13 @@ pub fn run(out: &Path, csv_every: usize) -> Result<Output> {
                     let _ = label;
                 }
             }
-            if let Ok(p) = v.params(
-                v.scenario
-                    .case(r.case)
-                    .ok_or_else(|| Error::from(idapbc_experiment::Error::NoCase {
-                        scenario: v.name.clone(),
-                        case: r.case,
-                        known: String::new(),
-                    }))?,
-            ) {
+            if let Ok(p) = v.params(v.scenario.case(r.case).ok_or_else(|| {
+                Error::from(idapbc_experiment::Error::NoCase {
+                    scenario: v.name.clone(),
+                    case: r.case,
+                    known: String::new(),
+                })
+            })?) {
                 if !certified
                     .iter()
                     .any(|(s, q)| std::ptr::eq(*s, v.system) && *q == p)
@@ -239,7 +237,9 @@ pub fn run(out: &Path, csv_every: usize) -> Result<Output> {
             .map(|b| format!("±{}", fmt(b.offset)))
             .unwrap_or_else(|| "—".into());
         let ratio = match (&basin, cert.bound_from_rest) {
-            (Some(b), Some(c)) if cert.status == idapbc_verify::certify::Status::Proved && b.offset > 0.0 => {
+            (Some(b), Some(c))
+                if cert.status == idapbc_verify::certify::Status::Proved && b.offset > 0.0 =>
+            {
                 fmt(c / b.offset)
             }
             _ => "—".into(),
