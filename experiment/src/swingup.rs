@@ -108,9 +108,11 @@ impl Region {
             .sum()
     }
 
-    /// V(x) < c.
+    /// V(x) < c (1 − margin): the certificate's own test
+    /// ([`idapbc_verify::certify::real_loop::CONTAINS_MARGIN`]), so that a hand-over is inside
+    /// what was proved despite the rounding of V.
     pub fn contains(&self, x: &[f64; 5]) -> bool {
-        self.value(x) < self.c
+        self.value(x) < self.c * (1.0 - idapbc_verify::certify::real_loop::CONTAINS_MARGIN)
     }
 }
 

@@ -46,6 +46,10 @@ use super::Status;
 pub const DIM: usize = 5;
 type J5 = Jet<DIM>;
 
+/// The relative margin of [`RealLoop::contains`], `V < c (1 − margin)`: it absorbs the f64
+/// evaluation of `V`, so that a state said inside is inside the proved region.
+pub const CONTAINS_MARGIN: f64 = 1e-9;
+
 /// The format name of a real-loop region.
 pub const REAL_LOOP_FORMAT: &str = "idapbc-real-loop-region";
 
@@ -208,7 +212,7 @@ impl RealLoop {
     pub fn contains(&self, x: &[f64]) -> bool {
         self.status == Status::Proved
             && x.iter().all(|v| v.is_finite())
-            && self.value(x) < self.c * (1.0 - 1e-9)
+            && self.value(x) < self.c * (1.0 - CONTAINS_MARGIN)
     }
 
     /// The point of the ellipsoid `{V ≤ level}` that `u` (a point of the unit ball) maps to:
