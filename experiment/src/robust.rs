@@ -12,6 +12,8 @@
 //! best score before the candidate's generation, so what is run, and every score, depends on
 //! the seed only, never on the order the threads finish in.
 
+use std::ops::Range;
+
 use rayon::prelude::*;
 
 use crate::cost::Targets;
@@ -173,6 +175,15 @@ impl RobustScore {
     }
 }
 
+/// Runs batches of a candidate's draws somewhere else: the Python package's executor
+/// (`idapbc.tune(…, executor=…)`). It returns, in index order, what [`RobustEval::run_draws`]
+/// returns for the same case and range. A draw is a function of the seed, its index and the
+/// case alone, so the search is the same wherever its draws run.
+pub trait DrawRunner: Send + Sync {
+    /// The scores of `case`'s draws `draws`.
+    fn run(&self, case: &Case, draws: Range<usize>) -> Result<Vec<DrawScore>>;
+}
+
 /// The drawn plants and the settings of every candidate's runs.
 #[derive(Debug, Clone)]
 pub struct RobustEval {
@@ -251,18 +262,74 @@ impl RobustEval {
         })
     }
 
+    /// The scores of `case`'s draws `draws` (in parallel on this machine's threads): what a
+    /// [`DrawRunner`] computes elsewhere.
+    pub fn run_draws(
+        &self,
+        obj: &Objective,
+        case: &Case,
+        draws: Range<usize>,
+    ) -> Result<Vec<DrawScore>> {
+        let batch = self.plants.get(draws.clone()).ok_or_else(|| {
+            Error::Draws(format!(
+                "draws {}..{} are not among the {} drawn plants",
+                draws.start,
+                draws.end,
+                self.plants.len()
+            ))
+        })?;
+        let params = self.base.params(case)?;
+        let targets = Targets::of(&self.base, case)?;
+        self.run_batch(obj, &targets, &params, batch)
+    }
+
+    fn run_batch(
+        &self,
+        obj: &Objective,
+        targets: &Targets,
+        params: &[(String, f64)],
+        batch: &[Drawn],
+    ) -> Result<Vec<DrawScore>> {
+        batch
+            .par_iter()
+            .map(|d| self.run_draw(obj, targets, params, d))
+            .collect()
+    }
+
     /// The robust score of `case`, abandoned after a batch once its lower bound is above
     /// `incumbent` (`f64::INFINITY`: every draw runs).
     pub fn score(&self, obj: &Objective, case: &Case, incumbent: f64) -> Result<RobustScore> {
+        self.score_with(obj, case, incumbent, None)
+    }
+
+    /// [`RobustEval::score`] with each batch run by `runner` (on this machine without one).
+    pub fn score_with(
+        &self,
+        obj: &Objective,
+        case: &Case,
+        incumbent: f64,
+        runner: Option<&dyn DrawRunner>,
+    ) -> Result<RobustScore> {
         let params = self.base.params(case)?;
         let targets = Targets::of(&self.base, case)?;
         let n = self.plants.len();
         let mut draws: Vec<DrawScore> = Vec::with_capacity(n);
-        for batch in self.plants.chunks(BATCH) {
-            let done: Vec<DrawScore> = batch
-                .par_iter()
-                .map(|d| self.run_draw(obj, &targets, &params, d))
-                .collect::<Result<_>>()?;
+        for (k, batch) in self.plants.chunks(BATCH).enumerate() {
+            let done = match runner {
+                Some(r) => {
+                    let range = k * BATCH..k * BATCH + batch.len();
+                    let got = r.run(case, range.clone())?;
+                    let indices: Vec<usize> = got.iter().map(|d| d.index).collect();
+                    if !indices.iter().copied().eq(range.clone()) {
+                        return Err(Error::Draws(format!(
+                            "the draw runner returned draws {indices:?} for draws {}..{}",
+                            range.start, range.end
+                        )));
+                    }
+                    got
+                }
+                None => self.run_batch(obj, &targets, &params, batch)?,
+            };
             draws.extend(done);
             let costs: Vec<f64> = draws.iter().map(|d| d.cost).collect();
             if draws.len() < n && self.spec.risk.lower_bound(&costs, n) > incumbent {

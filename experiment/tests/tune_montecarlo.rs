@@ -4,9 +4,9 @@
 use idapbc_experiment::catch::{Catch, CatchTest};
 use idapbc_experiment::cost;
 use idapbc_experiment::montecarlo::{self, Ending, McSpec};
-use idapbc_experiment::robust::{Risk, RobustEval, RobustSpec, BATCH};
+use idapbc_experiment::robust::{DrawRunner, DrawScore, Risk, RobustEval, RobustSpec, BATCH};
 use idapbc_experiment::tune::{self, Criterion, Objective, TuneSpec};
-use idapbc_experiment::{load_scenario, run_variant_case, Prepared, Scenario};
+use idapbc_experiment::{load_scenario, run_variant_case, Case, Prepared, Scenario};
 
 fn variant(name: &str) -> Prepared {
     let sc = load_scenario(name).unwrap();
@@ -346,6 +346,74 @@ fn a_20_candidate_robust_tune_repeats_for_a_seed_on_the_monte_carlo_s_draws() {
     // Another seed draws other plants and searches differently.
     let c = tune::tune(&v, &robust_spec(20, 8), &|_| {}).unwrap();
     assert_ne!(c.robust.unwrap().start.cost, ra.start.cost);
+}
+
+/// A worker elsewhere: its own scenario load and its own draws, from the spec and seed alone
+/// (as the Python package's `robust_draws` on an executor), counting the batches it ran.
+struct Remote {
+    spec: TuneSpec,
+    batches: std::sync::atomic::AtomicUsize,
+    shift: usize,
+}
+
+impl DrawRunner for Remote {
+    fn run(
+        &self,
+        case: &Case,
+        draws: std::ops::Range<usize>,
+    ) -> idapbc_experiment::Result<Vec<DrawScore>> {
+        self.batches
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let v = variant("cs1");
+        let eval = RobustEval::new(
+            &v,
+            self.spec.robust.as_ref().unwrap(),
+            self.spec.seed,
+            self.spec.max_steps,
+        )?;
+        let mut got = eval.run_draws(&self.spec.objective, case, draws)?;
+        for d in &mut got {
+            d.index += self.shift;
+        }
+        Ok(got)
+    }
+}
+
+#[test]
+fn a_robust_tune_whose_draws_run_elsewhere_is_the_same_tune() {
+    let v = variant("cs1");
+    let spec = robust_spec(12, 7);
+    let here = tune::tune(&v, &spec, &|_| {}).unwrap();
+    let remote = Remote {
+        spec: spec.clone(),
+        batches: Default::default(),
+        shift: 0,
+    };
+    let there = tune::tune_with(&v, &spec, &|_| {}, Some(&remote)).unwrap();
+    assert!(remote.batches.into_inner() > 0, "the runner never ran");
+    let (a, b) = (here.robust.clone().unwrap(), there.robust.clone().unwrap());
+    assert_eq!(here.best, there.best);
+    assert_eq!(a.best, b.best);
+    assert_eq!(a.start, b.start);
+    assert_eq!((a.sims, a.abandoned), (b.sims, b.abandoned));
+    let bits = |r: &tune::TuneResult| -> Vec<(usize, u64)> {
+        r.history
+            .iter()
+            .map(|h| (h.evals, h.best.to_bits()))
+            .collect()
+    };
+    assert_eq!(bits(&here), bits(&there));
+    // A runner that answers for other draws is refused by name, not used.
+    let wrong = Remote {
+        spec: spec.clone(),
+        batches: Default::default(),
+        shift: 1,
+    };
+    let e = tune::tune_with(&v, &spec, &|_| {}, Some(&wrong)).unwrap_err();
+    assert!(
+        format!("{e:#}").contains("the draw runner returned draws [1, 2, 3, 4] for draws 0..4"),
+        "{e:#}"
+    );
 }
 
 #[test]

@@ -22,7 +22,7 @@ pub mod space;
 
 pub use objective::{score, score_run, Criterion, Objective, Score};
 pub use search::{
-    default_max_steps, fresh_check, tune, HistoryPoint, Progress, RobustOutcome, TuneResult,
-    TuneSpec,
+    default_max_steps, fresh_check, tune, tune_with, HistoryPoint, Progress, RobustOutcome,
+    TuneResult, TuneSpec,
 };
 pub use space::{default_gains, dimensions, with_gains, Dimension};

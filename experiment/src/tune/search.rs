@@ -11,7 +11,7 @@ use cmaes::{CMAESOptions, DVector};
 use super::objective::{score, Objective, Score};
 use super::space::{dimensions, with_gains, Dimension};
 use crate::error::{Error, Result};
-use crate::robust::{RobustEval, RobustScore, RobustSpec};
+use crate::robust::{DrawRunner, RobustEval, RobustScore, RobustSpec};
 use crate::run::Prepared;
 use crate::scenario::Case;
 
@@ -130,6 +130,17 @@ pub fn tune(
     spec: &TuneSpec,
     on_eval: &(dyn Fn(&Progress) + Sync),
 ) -> Result<TuneResult> {
+    tune_with(v, spec, on_eval, None)
+}
+
+/// [`tune`] with a robust search's draws run by `runner` (the Python package's executor); the
+/// result is the same as [`tune`]'s.
+pub fn tune_with(
+    v: &Prepared,
+    spec: &TuneSpec,
+    on_eval: &(dyn Fn(&Progress) + Sync),
+    runner: Option<&dyn DrawRunner>,
+) -> Result<TuneResult> {
     spec.objective.validate(v)?;
     let robust = spec
         .robust
@@ -193,7 +204,7 @@ pub fn tune(
     let cost_of = |c: &Case, incumbent: f64| -> Result<(f64, Option<f64>)> {
         match &robust {
             Some(r) => {
-                let s = r.score(&spec.objective, c, incumbent)?;
+                let s = r.score_with(&spec.objective, c, incumbent, runner)?;
                 sims.fetch_add(s.draws.len(), Ordering::Relaxed);
                 if s.abandoned {
                     abandoned.fetch_add(1, Ordering::Relaxed);
@@ -250,7 +261,7 @@ pub fn tune(
     let (start_score, _) = score(&spec.objective, v, &start_case)?;
     let start_robust = robust
         .as_ref()
-        .map(|r| r.score(&spec.objective, &start_case, f64::INFINITY))
+        .map(|r| r.score_with(&spec.objective, &start_case, f64::INFINITY, runner))
         .transpose()?;
     evals.fetch_add(1, Ordering::Relaxed);
     sims.fetch_add(
@@ -338,7 +349,7 @@ pub fn tune(
     let (best_score, _) = score(&spec.objective, v, &best_case)?;
     let robust = match (robust, start_robust) {
         (Some(r), Some(start)) => Some(RobustOutcome {
-            best: r.score(&spec.objective, &best_case, f64::INFINITY)?,
+            best: r.score_with(&spec.objective, &best_case, f64::INFINITY, runner)?,
             start,
             sims: sims.load(Ordering::Relaxed),
             abandoned: abandoned.load(Ordering::Relaxed),
