@@ -1191,6 +1191,9 @@ fn emit_function(
 
 /// The generated code as tokens (what the `model!` macro expands to).
 pub fn emit_tokens(program: &Program, opts: &EmitOptions) -> Result<TokenStream, Error> {
+    if opts.float == Float::F64 && opts.math == Math::Kernels {
+        return Err(Error::KernelsNeedF32);
+    }
     let ty = float_ty(opts.float);
     let prefix = temp_prefix(program);
     let params = emit_params(program, &ty, opts.float)?;

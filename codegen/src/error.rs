@@ -328,6 +328,10 @@ pub enum Error {
         /// Given.
         found: usize,
     },
+    /// f64 code with the float-only kernels asked for: they exist in f32 only
+    /// (docs/kernels.md), so the code would call `libm` under a header that says otherwise.
+    #[error("the math kernels are f32 functions: f64 code takes libm or std, or generate f32")]
+    KernelsNeedF32,
     /// A bug in this crate, caught by an external check: generated tokens that `syn` does not
     /// parse, or a float literal that `proc-macro2` does not lex. Please report.
     #[error("{path}: internal error: {message}")]
@@ -393,6 +397,8 @@ impl Error {
             | Error::TooLarge { path, .. }
             | Error::EvalArity { path, .. }
             | Error::Internal { path, .. } => path,
+            // An option, not a place in the file.
+            Error::KernelsNeedF32 => ".",
         }
     }
 }

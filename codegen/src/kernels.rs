@@ -20,9 +20,9 @@
 //! | `hypot` | [`f32::hypot`] (`libm`'s `hypotf` computes in `f64`) |
 //!
 //! Every other math op falls back to `libm` (its f32 function; `docs/kernels.md` says which of
-//! those are float-only). The kernels' square roots are `libm`'s `sqrtf` (float-only). f64 code, and the hoisted values (computed in f64 once, in
-//! `Model::new`), always use `libm`: [`Math::Kernels`](crate::Math::Kernels) on f64 is
-//! [`Math::Libm`](crate::Math::Libm).
+//! those are float-only). The kernels' square roots are `libm`'s `sqrtf` (float-only). The hoisted values (computed in f64 once, in `Model::new`)
+//! always use `libm`; f64 code with [`Math::Kernels`](crate::Math::Kernels) is refused
+//! ([`Error::KernelsNeedF32`](crate::Error::KernelsNeedF32)).
 
 use std::collections::BTreeSet;
 

@@ -117,6 +117,9 @@ fn generated_code_has_no_heap_indexing_unwrap_or_unsafe() {
     for (json, name) in cases {
         for float in [Float::F64, Float::F32] {
             for math in [Math::Libm, Math::Std, Math::Kernels] {
+                if float == Float::F64 && math == Math::Kernels {
+                    continue; // refused (`kernels_replace_libm_for_their_ops_only`)
+                }
                 let src = gen(&json, float, math);
                 let a = audit(&src);
                 assert_eq!(a.index_exprs, 0, "{name}");
@@ -469,7 +472,7 @@ const ALL_OPS: &str = include_str!("fixtures/all_ops.json");
 
 /// f32 with `Math::Kernels`: sin, cos (fused), log and atan go to the emitted module
 /// `kernels`, every other math op to libm's f32 function; the module holds only what is
-/// called; f64 code and the hoisted values are libm's.
+/// called; the hoisted values are libm's, and f64 code with the kernels is refused.
 #[test]
 fn kernels_replace_libm_for_their_ops_only() {
     let k = gen(ALL_OPS.as_bytes(), Float::F32, Math::Kernels);
@@ -503,14 +506,19 @@ fn kernels_replace_libm_for_their_ops_only() {
     let u = gen(&uips(), Float::F32, Math::Kernels);
     assert!(u.contains("pub fn sincos(") && u.contains("pub fn log("));
     assert!(!u.contains("pub fn atan("), "an unused kernel is emitted");
-    // f64: no kernels (the same code as libm, up to the header's name of the math).
-    let k64 = gen(&uips(), Float::F64, Math::Kernels);
-    let l64 = gen(&uips(), Float::F64, Math::Libm);
-    assert!(!k64.contains("mod kernels"));
-    assert_eq!(
-        k64.lines().skip(4).collect::<Vec<_>>(),
-        l64.lines().skip(4).collect::<Vec<_>>()
+    // f64 with the kernels is refused: they are f32 functions, and the code would call libm
+    // under a header that says "math kernels".
+    let k64 = generate(
+        &uips(),
+        &Options {
+            emit: EmitOptions {
+                float: Float::F64,
+                math: Math::Kernels,
+            },
+            ..Options::default()
+        },
     );
+    assert_eq!(k64, Err(idapbc_codegen::Error::KernelsNeedF32));
     // The default math of f32 is the kernels, of f64 libm.
     assert_eq!(Math::default_for(Float::F32), Math::Kernels);
     assert_eq!(Math::default_for(Float::F64), Math::Libm);
