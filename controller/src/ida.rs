@@ -144,12 +144,19 @@ pub struct Step<T> {
 
 /// Every state input and ζ finite, every guarded input inside the certified domain.
 fn check_state<M: Kernel>(model: &M, s: &M::State, zeta: M::T) -> Result<(), StepError> {
-    for ((&v, &name), &[lo, hi]) in s
-        .as_ref()
-        .iter()
-        .zip(model.state_names())
-        .zip(model.guard())
-    {
+    check_inputs(s.as_ref(), model.state_names(), model.guard(), zeta)
+}
+
+/// The law's test of its inputs, on slices (for a law whose state is not a [`Kernel`]'s, as
+/// the Python package's runtime law): every state input and `zeta` finite, every input inside
+/// its closed interval of `guard` (the certified domain; ±∞ for an unguarded one).
+pub fn check_inputs<T: Real>(
+    state: &[T],
+    state_names: &[&'static str],
+    guard: &[[T; 2]],
+    zeta: T,
+) -> Result<(), StepError> {
+    for ((&v, &name), &[lo, hi]) in state.iter().zip(state_names).zip(guard) {
         if !v.is_finite() {
             return Err(StepError::NonFiniteInput {
                 name,

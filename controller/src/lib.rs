@@ -25,6 +25,6 @@ mod law;
 mod real;
 
 pub use error::{names, ParamError, StepError};
-pub use ida::{Centre, Config, DeadZone, IIdaPbc, IdaPbc, Output, Step};
+pub use ida::{check_inputs, Centre, Config, DeadZone, IIdaPbc, IdaPbc, Output, Step};
 pub use law::{params_by_name, Diagnostics, Kernel, Law, Raw, SwingUp};
 pub use real::Real;
