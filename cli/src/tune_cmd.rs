@@ -184,16 +184,7 @@ pub fn spec(args: &Args, v: &Prepared) -> Result<TuneSpec> {
             Some((n, w)) => (n.trim(), number(w, &format!("--criterion {n}"))?),
             None => (c.trim(), 1.0),
         };
-        let crit = Criterion::ALL
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, c)| *c)
-            .ok_or_else(|| {
-                anyhow!(
-                    "--criterion {name:?}: known criteria are {}",
-                    Criterion::ALL.map(|(n, _)| n).join(", ")
-                )
-            })?;
+        let crit = Criterion::parse(name)?;
         criteria.push((crit, w));
     }
     let mut overshoot = BTreeMap::new();

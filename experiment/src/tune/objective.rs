@@ -33,6 +33,21 @@ impl Criterion {
         ("amplitude", Criterion::Amplitude),
     ];
 
+    /// The criterion of this name (`itae`, `iae`, `ise`, `amplitude`).
+    pub fn parse(name: &str) -> Result<Criterion> {
+        let name = name.trim();
+        Self::ALL
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, c)| *c)
+            .ok_or_else(|| {
+                Error::Objective(format!(
+                    "criterion {name:?}: known criteria are {}",
+                    Self::ALL.map(|(n, _)| n).join(", ")
+                ))
+            })
+    }
+
     pub fn name(self) -> &'static str {
         Self::ALL
             .iter()
