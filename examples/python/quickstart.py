@@ -1,5 +1,6 @@
 """The idapbc Python API in one pass: design a system (the inertia-wheel pendulum), open its
-model file, evaluate the law on numpy arrays, simulate a scenario of that file, certify the law.
+model file, evaluate the law on numpy arrays, simulate a scenario of that file, certify the law,
+generate its f32 code.
 
     pip install ./python            # from the repository root (Rust and a C linker needed)
     python examples/python/quickstart.py [OUT_DIR]
@@ -66,8 +67,10 @@ c3 = 1.0
 
 def main(out: Path) -> None:
     # 1. Design: the engine shipped in the package derives, checks and serialises the model
-    #    file (a system module's path, `rig.py`, works the same as a shipped name).
-    design = idapbc.design("iwp", out=out / "iwp.json")
+    #    file (`idapbc.load("rig.py")` takes a system module's path as `shipped` a name).
+    system = idapbc.shipped("iwp")
+    design = system.design()
+    design.save(out / "iwp.json")
     print(f"design {design.name}: {len(design.checks)} checks, model file {design.path}")
 
     # 2. Open it and build the law at chosen gains (every parameter validated).
@@ -110,6 +113,11 @@ def main(out: Path) -> None:
         print(f"  {check['status']:>8}  {check['name']}")
     proved = sum(c["status"] == "proved" for c in cert["checks"])
     print(f"certificate: {proved} of {len(cert['checks'])} checks proved, {cert['boxes']} boxes")
+
+    # 6. The firmware's f32 code of the same file (what `idapbc codegen --float f32` writes).
+    src = design.codegen("f32")
+    (out / "iwp_f32.rs").write_text(src, encoding="utf-8")
+    print(f"codegen: {len(src.splitlines())} lines of no_std f32 Rust in {out / 'iwp_f32.rs'}")
 
 
 if __name__ == "__main__":

@@ -15,7 +15,9 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use numpy::ndarray::{ArrayD, IxDyn};
-use numpy::{IntoPyArray, PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use numpy::{
+    IntoPyArray, PyArray1, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyUntypedArrayMethods,
+};
 use pyo3::create_exception;
 use pyo3::exceptions::PyException;
 use pyo3::prelude::*;
@@ -26,6 +28,8 @@ use idapbc_codegen::ir::Function;
 use idapbc_experiment::Error as ExpError;
 use idapbc_runtime::{Options, Params, Runtime, RuntimeLaw, RuntimePlant};
 use plant::PlantModel;
+
+mod tune;
 
 create_exception!(
     idapbc,
@@ -53,6 +57,12 @@ create_exception!(
 );
 create_exception!(
     idapbc,
+    DomainError,
+    IdapbcError,
+    "A state the law is not defined at: a guarded coordinate outside the certified domain, or a non-finite input (controller::StepError)."
+);
+create_exception!(
+    idapbc,
     ScenarioError,
     IdapbcError,
     "A scenario that does not load: an unknown name, a missing or invalid file, an unknown case."
@@ -68,6 +78,12 @@ create_exception!(
     MonteCarloError,
     IdapbcError,
     "A Monte Carlo's settings refused (the spread, the kept parameters, the number of runs)."
+);
+create_exception!(
+    idapbc,
+    TuneError,
+    IdapbcError,
+    "A tune's settings refused (the gains, their bounds, the budget, the objective), or its search failed."
 );
 create_exception!(
     idapbc,
@@ -97,6 +113,10 @@ fn exp_err(e: ExpError) -> PyErr {
         ExpError::Draws(_) | ExpError::MonteCarlo(_) | ExpError::Catch(_) => {
             MonteCarloError::new_err(msg)
         }
+        ExpError::Objective(_)
+        | ExpError::Space(_)
+        | ExpError::Search(_)
+        | ExpError::Evaluation(_) => TuneError::new_err(msg),
         _ => IdapbcError::new_err(msg),
     }
 }
@@ -131,7 +151,12 @@ fn params_from(rt: &Runtime, values: Option<&Bound<'_, PyDict>>) -> PyResult<Par
 
 fn function<'a>(rt: &'a Runtime, name: &str) -> PyResult<&'a Function> {
     rt.model().function(name).ok_or_else(|| {
-        let names: Vec<&str> = rt.model().functions.iter().map(|f| f.name.as_str()).collect();
+        let names: Vec<&str> = rt
+            .model()
+            .functions
+            .iter()
+            .map(|f| f.name.as_str())
+            .collect();
         FunctionError::new_err(format!(
             "{}: no function `{name}`; it has: {}",
             rt.model().name,
@@ -154,6 +179,20 @@ impl Model {
         Ok(Model {
             rt,
             path: path.display().to_string(),
+        })
+    }
+
+    /// A model file's text, loaded as [`Model::new`] loads a file; `name` says where it came
+    /// from in messages.
+    #[staticmethod]
+    #[pyo3(signature = (text, name="<text>"))]
+    fn from_json(py: Python<'_>, text: &str, name: &str) -> PyResult<Self> {
+        let rt = py
+            .detach(|| Runtime::from_json(text.as_bytes(), &Options::default()))
+            .map_err(|e| ModelError::new_err(format!("{name}: {e}")))?;
+        Ok(Model {
+            rt,
+            path: name.to_string(),
         })
     }
 
@@ -194,7 +233,12 @@ impl Model {
     /// The function names, in the file's order.
     #[getter]
     fn functions(&self) -> Vec<String> {
-        self.rt.model().functions.iter().map(|f| f.name.clone()).collect()
+        self.rt
+            .model()
+            .functions
+            .iter()
+            .map(|f| f.name.clone())
+            .collect()
     }
 
     /// The input names of function `name`, in its order.
@@ -207,7 +251,10 @@ impl Model {
     /// The output names and shapes `(rows, cols)` of function `name`.
     fn outputs(&self, name: &str) -> PyResult<Vec<(String, u32, u32)>> {
         let f = function(&self.rt, name)?;
-        Ok(f.outputs.iter().map(|o| (o.name.clone(), o.rows, o.cols)).collect())
+        Ok(f.outputs
+            .iter()
+            .map(|o| (o.name.clone(), o.rows, o.cols))
+            .collect())
     }
 
     /// The law at the defaults with `params` overriding them (validated).
@@ -293,7 +340,11 @@ impl Model {
     }
 
     fn __repr__(&self) -> String {
-        format!("<idapbc.Model {} from {:?}>", self.rt.model().name, self.path)
+        format!(
+            "<idapbc.Model {} from {:?}>",
+            self.rt.model().name,
+            self.path
+        )
     }
 }
 
@@ -323,7 +374,11 @@ impl LawOutput {
             1 => self.zeta_dot.clone_ref(py),
             2 => self.u1.clone_ref(py),
             3 => self.h_d.clone_ref(py),
-            _ => return Err(pyo3::exceptions::PyIndexError::new_err("LawOutput has 4 fields")),
+            _ => {
+                return Err(pyo3::exceptions::PyIndexError::new_err(
+                    "LawOutput has 4 fields",
+                ))
+            }
         })
     }
     /// `{"v": …, "zeta_dot": …, "u1": …, "H_d": …}`.
@@ -363,13 +418,21 @@ fn shape_text(shape: &[usize]) -> String {
         [k] => format!("({k},)"),
         _ => format!(
             "({})",
-            shape.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", ")
+            shape
+                .iter()
+                .map(|k| k.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
         ),
     }
 }
 
 /// `x` as rows of `n` values: `(rows, batched)`, or a FunctionError naming the shape.
-fn rows(a: &PyReadonlyArrayDyn<'_, f64>, n: usize, what: &str) -> PyResult<(Vec<f64>, usize, bool)> {
+fn rows(
+    a: &PyReadonlyArrayDyn<'_, f64>,
+    n: usize,
+    what: &str,
+) -> PyResult<(Vec<f64>, usize, bool)> {
     let shape = a.shape().to_vec();
     let (count, batched) = match shape.as_slice() {
         [k] if *k == n => (1, false),
@@ -395,6 +458,20 @@ pub struct Law {
     law: RuntimeLaw,
 }
 
+impl Law {
+    /// The controller's test of the law's inputs ([`controller::check_inputs`]), as a
+    /// `DomainError` naming the row of a batch.
+    fn check(&self, s: &[f64], zeta: f64, row: Option<usize>) -> PyResult<()> {
+        controller::check_inputs(s, self.law.state(), self.law.guard(), zeta).map_err(|e| {
+            let at = row.map(|r| format!(" (row {r})")).unwrap_or_default();
+            DomainError::new_err(format!(
+                "{}: law(x){at}: {e}",
+                self.law.runtime().model().name
+            ))
+        })
+    }
+}
+
 #[pymethods]
 impl Law {
     /// The state inputs, in order.
@@ -413,7 +490,12 @@ impl Law {
     #[getter]
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        for (n, v) in self.law.param_names().iter().zip(self.law.params().values()) {
+        for (n, v) in self
+            .law
+            .param_names()
+            .iter()
+            .zip(self.law.params().values())
+        {
             d.set_item(*n, *v)?;
         }
         Ok(d)
@@ -448,13 +530,16 @@ impl Law {
         iosys(slf.py(), "linearize", (slf, d, x0, zeta0))
     }
 
-    /// `iida_step` at `x` (shape (n,) or (N, n)) and `zeta` (a number or shape (N,)).
-    #[pyo3(signature = (x, zeta=None))]
+    /// `iida_step` at `x` (shape (n,) or (N, n)) and `zeta` (a number or shape (N,)). With
+    /// `check` (the default), a state outside the certified domain or not finite is a
+    /// `DomainError`, as the controller's step refuses it; `check=False` evaluates anyway.
+    #[pyo3(signature = (x, zeta=None, *, check=true))]
     fn __call__<'py>(
         &self,
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
         zeta: Option<&Bound<'py, PyAny>>,
+        check: bool,
     ) -> PyResult<LawOutput> {
         let n = self.law.state().len();
         let a = as_f64(x)?;
@@ -465,10 +550,18 @@ impl Law {
                 None => 0.0,
             };
             let view = a.as_array();
-            let r = match view.as_slice() {
-                Some(s) => self.law.step(s, z),
-                None => self.law.step(&view.iter().copied().collect::<Vec<_>>(), z),
+            let owned;
+            let s = match view.as_slice() {
+                Some(s) => s,
+                None => {
+                    owned = view.iter().copied().collect::<Vec<_>>();
+                    &owned
+                }
             };
+            if check {
+                self.check(s, z, None)?;
+            }
+            let r = self.law.step(s, z);
             return Ok(LawOutput {
                 v: r.v.into_pyobject(py)?.into_any().unbind(),
                 zeta_dot: r.zeta_dot.into_pyobject(py)?.into_any().unbind(),
@@ -498,6 +591,11 @@ impl Law {
                 }
             },
         };
+        if check {
+            for (row, (s, &z)) in flat.chunks_exact(n.max(1)).zip(&zetas).enumerate() {
+                self.check(s, z, Some(row))?;
+            }
+        }
         let law = &self.law;
         let out = py.detach(|| {
             let mut out = [
@@ -543,7 +641,11 @@ impl Law {
             None => {
                 return Err(FunctionError::new_err(format!(
                     "function({name:?}) takes q: its inputs are {}",
-                    f.inputs.iter().map(|&i| rt.model().input(i).name.as_str()).collect::<Vec<_>>().join(", ")
+                    f.inputs
+                        .iter()
+                        .map(|&i| rt.model().input(i).name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 )))
             }
             Some(q) => {
@@ -556,9 +658,16 @@ impl Law {
             }
         };
         let params = self.law.params().values();
-        let sizes: Vec<usize> = f.outputs.iter().map(|o| (o.rows * o.cols) as usize).collect();
+        let sizes: Vec<usize> = f
+            .outputs
+            .iter()
+            .map(|o| (o.rows * o.cols) as usize)
+            .collect();
         let values = py.detach(|| -> Result<Vec<Vec<f64>>, idapbc_codegen::Error> {
-            let mut outs: Vec<Vec<f64>> = sizes.iter().map(|s| Vec::with_capacity(s * count)).collect();
+            let mut outs: Vec<Vec<f64>> = sizes
+                .iter()
+                .map(|s| Vec::with_capacity(s * count))
+                .collect();
             for i in 0..count {
                 let x = &flat[i * k..(i + 1) * k];
                 for (o, vals) in outs.iter_mut().zip(interp::eval(f, x, params)?) {
@@ -706,7 +815,11 @@ impl Plant {
         &self,
         py: Python<'py>,
         x: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<f64>>,
+    )> {
         let a = as_f64(x)?;
         let (flat, _, batched) = rows(&a, 4, "plant.terms(x)")?;
         if batched {
@@ -742,26 +855,25 @@ fn simulate<'py>(
     case: Option<u32>,
     actuator: Option<&str>,
 ) -> PyResult<(String, Bound<'py, PyDict>)> {
-    let (json, trajs) = py
-        .detach(|| -> Result<_, PyErr> {
-            let sc = idapbc_experiment::load_scenario(scenario).map_err(exp_err)?;
-            let name = sc.name.clone();
-            let variant = idapbc_experiment::Prepared::new(&name, sc, actuator).map_err(exp_err)?;
-            let cases: Vec<u32> = match case {
-                Some(n) => vec![variant.case(n).map_err(exp_err)?.number],
-                None => variant.scenario.cases.iter().map(|c| c.number).collect(),
-            };
-            let trajs = idapbc_experiment::run_variant(&variant, &cases, &|| {}).map_err(exp_err)?;
-            let s = idapbc_experiment::summary::summary(&variant, &cases, &trajs, &|_| None)
-                .map_err(exp_err)?;
-            let json = idapbc_report::simulate::json(&s)
-                .map_err(|e| IdapbcError::new_err(e.to_string()))?;
-            let keep: BTreeMap<u32, idapbc_experiment::Trajectory> = trajs
-                .into_iter()
-                .filter(|(n, _)| cases.contains(n))
-                .collect();
-            Ok((json, keep))
-        })?;
+    let (json, trajs) = py.detach(|| -> Result<_, PyErr> {
+        let sc = idapbc_experiment::load_scenario(scenario).map_err(exp_err)?;
+        let name = sc.name.clone();
+        let variant = idapbc_experiment::Prepared::new(&name, sc, actuator).map_err(exp_err)?;
+        let cases: Vec<u32> = match case {
+            Some(n) => vec![variant.case(n).map_err(exp_err)?.number],
+            None => variant.scenario.cases.iter().map(|c| c.number).collect(),
+        };
+        let trajs = idapbc_experiment::run_variant(&variant, &cases, &|| {}).map_err(exp_err)?;
+        let s = idapbc_experiment::summary::summary(&variant, &cases, &trajs, &|_| None)
+            .map_err(exp_err)?;
+        let json =
+            idapbc_report::simulate::json(&s).map_err(|e| IdapbcError::new_err(e.to_string()))?;
+        let keep: BTreeMap<u32, idapbc_experiment::Trajectory> = trajs
+            .into_iter()
+            .filter(|(n, _)| cases.contains(n))
+            .collect();
+        Ok((json, keep))
+    })?;
     let out = PyDict::new(py);
     for (n, t) in trajs {
         let cols = PyDict::new(py);
@@ -818,6 +930,31 @@ fn montecarlo_part(
     })
 }
 
+/// The generated Rust of a model file's text (`idapbc codegen`): `float` "f64" or "f32",
+/// `math` "libm", "std" or "kernels" (f32 only; default: kernels for f32, libm for f64).
+#[pyfunction]
+#[pyo3(signature = (text, name, float="f64", math=None))]
+fn codegen(
+    py: Python<'_>,
+    text: &str,
+    name: &str,
+    float: &str,
+    math: Option<&str>,
+) -> PyResult<String> {
+    use idapbc_codegen::{Float, Math};
+    let float: Float = float.parse().map_err(|e: String| ModelError::new_err(e))?;
+    let math = match math {
+        Some(m) => m.parse().map_err(|e: String| ModelError::new_err(e))?,
+        None => Math::default_for(float),
+    };
+    let opts = idapbc_codegen::Options {
+        emit: idapbc_codegen::EmitOptions { float, math },
+        ..Default::default()
+    };
+    py.detach(|| idapbc_codegen::generate(text.as_bytes(), &opts))
+        .map_err(|e| ModelError::new_err(format!("{name}: {e}")))
+}
+
 /// The shipped scenarios' names.
 #[pyfunction]
 fn shipped_scenarios() -> Vec<&'static str> {
@@ -834,6 +971,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(shipped_scenarios, m)?)?;
     m.add_function(wrap_pyfunction!(montecarlo_part, m)?)?;
+    m.add_function(wrap_pyfunction!(tune::tune, m)?)?;
+    m.add_function(wrap_pyfunction!(tune::robust_draws, m)?)?;
+    m.add_function(wrap_pyfunction!(codegen, m)?)?;
     m.add("IdapbcError", py.get_type::<IdapbcError>())?;
     m.add("ModelError", py.get_type::<ModelError>())?;
     m.add("ParameterError", py.get_type::<ParameterError>())?;
@@ -842,5 +982,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SimulationError", py.get_type::<SimulationError>())?;
     m.add("MonteCarloError", py.get_type::<MonteCarloError>())?;
     m.add("CertifyError", py.get_type::<CertifyError>())?;
+    m.add("TuneError", py.get_type::<TuneError>())?;
+    m.add("DomainError", py.get_type::<DomainError>())?;
     Ok(())
 }

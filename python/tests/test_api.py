@@ -149,6 +149,48 @@ def test_design_equals_committed(root, tmp_path):
     assert d.law(c1=1.0).params["c1"] == 1.0 and law.params["c1"] != 1.0
 
 
+def test_system_design_in_memory(cli, root, tmp_path):
+    sys_ = idapbc.shipped("iwp")
+    assert sys_.name == "iwp" and "c1" in sys_.gains and "I1" not in sys_.gains
+    d = sys_.design(c1=0.5)
+    # Nothing written: the model is loaded from the text, with the changed default.
+    assert d.path is None and d.model.params["c1"] == 0.5
+    assert sys_.parameters["c1"] != 0.5 and d.law().params["c1"] == 0.5
+    assert json.loads(d.json)["parameters"] == json.loads(sys_.design(c1=0.5).json)["parameters"]
+    # The generated code is the command's, of the same file.
+    saved = d.save(tmp_path / "iwp.json")
+    want = run(cli, "codegen", "--model", str(saved), "--float", "f32").stdout
+    assert d.codegen("f32") == want
+    assert d.codegen().startswith("// @generated") and "f64" in d.codegen()
+    # python-control and the linearisation from the design, and the plant from the system.
+    lin = d.linearize()
+    assert lin.A.shape == (5, 5) and np.all(np.linalg.eigvals(lin.A).real < 0)
+    assert d.to_iosys().ninputs == 4
+    assert sys_.plant_iosys().nstates == 4
+    # A module on disk goes the same way: the worked example's, as its command designs it.
+    module = root / "examples/linear-cart/linear_cart.py"
+    rig = idapbc.load(module)
+    assert rig.source == module and rig.name == "linear_cart"
+    run(cli, "design", str(module), "--out", str(tmp_path / "linear_cart.json"))
+    assert rig.design().json == (tmp_path / "linear_cart.json").read_text()
+
+
+def test_the_law_refuses_states_outside_its_domain(root):
+    law = idapbc.open(root / "controller/model/uips.json").law()
+    lo, hi = law.guard[1]
+    inside = np.array([0.0, 0.5 * hi, 0.0, 0.0])
+    outside = np.array([0.0, 1.01 * hi, 0.0, 0.0])
+    with pytest.raises(idapbc.DomainError, match=r"law\(x\): theta = .* is outside the law's certified domain"):
+        law(outside)
+    with pytest.raises(idapbc.DomainError, match=r"\(row 1\): theta"):
+        law(np.vstack([inside, outside]))
+    with pytest.raises(idapbc.DomainError, match="non-finite input x_dot"):
+        law(np.array([0.0, 0.0, np.nan, 0.0]))
+    # check=False evaluates anyway (the caller's choice), and inside the domain both agree.
+    assert math.isfinite(law(outside, check=False).v)
+    assert law(inside).v == law(inside, check=False).v
+
+
 def message_once(e: BaseException) -> str:
     s = str(e)
     head = s[:40]
@@ -175,6 +217,11 @@ def test_exceptions(root, tmp_path):
         (idapbc.CertifyError, lambda: m.certify(law="pid"), "law must be"),
         (idapbc.DesignInputError, lambda: idapbc.design(tmp_path / "nosuch.py"), "nosuch.py"),
         (idapbc.DesignInputError, lambda: idapbc.design("nosuch"), "no shipped system"),
+        (idapbc.DesignInputError, lambda: idapbc.load(tmp_path / "nosuch.py"), "nosuch.py"),
+        (idapbc.DesignInputError, lambda: idapbc.shipped("nosuch"), "no shipped system"),
+        (idapbc.ParameterError, lambda: idapbc.shipped("iwp").design(nosuch=1.0), "no parameter 'nosuch'"),
+        (idapbc.DomainError, lambda: law([0.0, 3.0, 0.0, 0.0]), "outside the law's certified domain"),
+        (idapbc.ModelError, lambda: idapbc.Design("x", "{", "", []).model, "design x"),
     ]
     for cls, call, match in cases:
         with pytest.raises(cls, match=match) as info:
@@ -192,7 +239,7 @@ def test_exceptions(root, tmp_path):
     message_once(info.value)
     for cls in (idapbc.ModelError, idapbc.ParameterError, idapbc.FunctionError, idapbc.ScenarioError,
                 idapbc.SimulationError, idapbc.MonteCarloError, idapbc.CertifyError, idapbc.DesignError,
-                idapbc.DesignInputError):
+                idapbc.DesignInputError, idapbc.DomainError, idapbc.TuneError):
         assert issubclass(cls, idapbc.IdapbcError)
 
 

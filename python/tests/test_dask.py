@@ -1,6 +1,6 @@
-"""`idapbc.montecarlo` over a dask.distributed cluster: a LocalCluster of two worker processes
-(spawned, as distributed starts them), the parts submitted through `client.get_executor()`,
-equals the serial run byte for byte."""
+"""`idapbc.montecarlo` and a robust `idapbc.tune` over a dask.distributed cluster: a
+LocalCluster of two worker processes (spawned, as distributed starts them), the work submitted
+through `client.get_executor()`, equals the serial run byte for byte."""
 
 from __future__ import annotations
 
@@ -27,11 +27,18 @@ def test_montecarlo_dask_equals_serial():
             mc = idapbc.montecarlo("cs2", **args, executor=ex)
         done = time.perf_counter()
         workers = {t["worker"] for t in ts.data}
+        tune_args = dict(gains=["k"], budget=12, seed=7, robust=0.2, draws=8)
+        with client.get_executor() as ex:
+            tuned = idapbc.tune("cs1", **tune_args, executor=ex)
+        tuned_at = time.perf_counter()
         # An error on a worker reaches the caller as the same class, with its message.
         with client.get_executor() as ex, pytest.raises(idapbc.ScenarioError, match="has no case 99"):
             idapbc.montecarlo("cs2", case=99, runs=4, executor=ex)
     print(f"dask: cluster up in {up - start:.2f} s, the Monte Carlo in {done - up:.2f} s, "
-          f"{len(ts.data)} parts on {len(workers)} workers")
+          f"{len(ts.data)} parts on {len(workers)} workers; the robust tune in {tuned_at - done:.2f} s")
+    serial_tune = idapbc.tune("cs1", **tune_args)
+    assert tuned.best == serial_tune.best and tuned.robust == serial_tune.robust
+    assert (tuned.history == serial_tune.history).all()
     assert mc.runs_csv == serial.runs_csv
     assert mc.zeta_star == serial.zeta_star and mc.q_final == serial.q_final
     # 4 parts per worker thread (idapbc reads the cluster's threads), spread over both workers.

@@ -1,16 +1,20 @@
 """IDA-PBC and iIDA-PBC controllers for underactuated robots, from Python.
 
+* :func:`load` a system module (``rig.py``, which imports ``idapbc_design``) or take a
+  :func:`shipped` one; :meth:`System.design` runs the design engine (``idapbc_design``,
+  shipped in this package) and returns a :class:`Design`: its law, certificate, generated code
+  and python-control systems, with nothing written to disk unless you :meth:`Design.save` it.
 * :func:`open` a model file (``idapbc-graph`` JSON): its law on the runtime's register tapes
   (the same bits as the generated f64 code), :meth:`Law.function` for any function of the
   file, :meth:`Model.certify` for the certificate of ``idapbc verify --certify``.
 * :func:`simulate` a scenario (a shipped name or a TOML path): the trajectories as numpy
   arrays and the summary of ``idapbc simulate``.
 * :func:`montecarlo`: a case on drawn plants, the runs split over any executor.
-* :func:`design` a system module (``idapbc design rig.py``): the design engine
-  (``idapbc_design``, shipped in this package).
-* python-control: :meth:`Law.to_iosys` and :meth:`Model.plant_iosys` (``NonlinearIOSystem``
-  objects for ``ct.interconnect`` and ``ct.input_output_response``), :meth:`Law.linearize`
-  (the closed loop's A, B at its equilibrium).
+* :func:`tune`: the gain search of ``idapbc tune``; a robust one's draws on any executor.
+* python-control: :meth:`Design.to_iosys` (:meth:`Law.to_iosys`) and
+  :meth:`System.plant_iosys` (``NonlinearIOSystem`` objects for ``ct.interconnect`` and
+  ``ct.input_output_response``), :meth:`Design.linearize` (the closed loop's A, B at its
+  equilibrium).
 
 Every error is an :class:`IdapbcError`, of the subclass of its kind. docs/python.md has the
 guide.
@@ -28,6 +32,7 @@ import numpy as np
 from . import _core
 from ._core import (
     CertifyError,
+    DomainError,
     FunctionError,
     IdapbcError,
     Law,
@@ -39,14 +44,15 @@ from ._core import (
     Plant,
     ScenarioError,
     SimulationError,
+    TuneError,
 )
 from ._iosys import Linearization
 
 __all__ = [
-    "open", "simulate", "montecarlo", "MonteCarlo", "design", "shipped_scenarios", "Model", "Law", "LawOutput",
-    "Plant", "Linearization", "Simulation", "Design", "IdapbcError", "ModelError", "ParameterError", "FunctionError",
-    "ScenarioError", "SimulationError", "MonteCarloError", "CertifyError", "DesignError",
-    "DesignInputError",
+    "load", "shipped", "System", "open", "simulate", "montecarlo", "MonteCarlo", "tune", "Tuning", "design",
+    "shipped_scenarios", "Model", "Law", "LawOutput", "Plant", "Linearization", "Simulation", "Design",
+    "IdapbcError", "ModelError", "ParameterError", "FunctionError", "DomainError", "ScenarioError",
+    "SimulationError", "MonteCarloError", "TuneError", "CertifyError", "DesignError", "DesignInputError",
 ]
 
 __version__ = "0.1.0"
@@ -207,15 +213,89 @@ process has run a simulation: ``mp_context=multiprocessing.get_context("spawn")`
 
 
 @dataclass
+class Tuning:
+    """The result of :func:`tune`, the fields of ``idapbc tune``'s report.
+
+    ``best`` and ``start``: the tuned gains, found and at the start; ``case``: the case's whole
+    gain table with the tuned ones (a ``[[cases]]`` entry); ``best_score`` and ``start_score``:
+    their nominal scores (``cost``, ``criterion``, ``settling``, ``overshoot``, ``max_abs_v``,
+    ``failure``); ``cost``: the search's best cost (the robust one for a robust search);
+    ``history``: (candidates evaluated, best cost) rows; ``robust``: ``None``, or the robust
+    scores of the best and the start (``cost``, ``stable_fraction``, ``abandoned``, ``draws``
+    as ``(index, cost, stable, failure)``), the simulations run and the candidates abandoned."""
+
+    best: dict[str, float]
+    start: dict[str, float]
+    case: dict[str, float]
+    best_score: dict
+    start_score: dict
+    cost: float
+    evals: int
+    runs: int
+    history: np.ndarray
+    robust: dict | None
+
+
+def _pairs(items: Mapping[str, Any] | None) -> dict:
+    return {str(k): v for k, v in (items or {}).items()}
+
+
+def tune(scenario: PathLike, case: int = 1, gains: list[str] | None = None, *, start: Mapping[str, float] | None = None,
+         bounds: Mapping[str, tuple[float, float]] | None = None, ties: Mapping[str, str] | None = None,
+         budget: int = 2000, seed: int = 1, population: int | None = None, max_steps: int | None = None,
+         criterion: str | Mapping[str, float] = "itae", weights: Mapping[str, float] | None = None,
+         v_limit: float | None = None, overshoot: Mapping[str, float] | None = None, settling: float = 0.0,
+         robust: float | None = None, draws: int = 16, risk: str = "mean", keep: list[str] | None = None,
+         actuator: str | None = None, executor=None) -> Tuning:
+    """The gain search of ``idapbc tune SCENARIO --case … --gains … --budget … --seed …`` (CMA-ES
+    with restarts; the same result as the command for the same settings).
+
+    ``ties`` maps a follower gain to the tuned gain it equals; ``criterion`` is a name or
+    ``{name: weight}``; ``v_limit`` defaults to the actuator's saturation (``float("inf")``:
+    none). With ``robust`` (a spread, as ``--robust``), each candidate is scored on ``draws``
+    plants by the ``risk`` measure. Its draws run on this machine's threads, or, with an
+    ``executor`` (any :class:`concurrent.futures.Executor`, e.g. a ``dask.distributed``
+    client's ``get_executor()``), one task per draw: a draw depends only on the seed, its
+    index and the candidate, so the search is the same. Raises :class:`TuneError` for refused
+    settings, :class:`ScenarioError` for a scenario that does not load."""
+    crit = [(criterion, 1.0)] if isinstance(criterion, str) else [(str(k), float(w)) for k, w in criterion.items()]
+    spec = dict(case=int(case), gains=list(gains or []), start=_pairs(start),
+                bounds={k: (float(lo), float(hi)) for k, (lo, hi) in _pairs(bounds).items()},
+                ties=[(str(f), str(l)) for f, l in _pairs(ties).items()], budget=int(budget), seed=int(seed),
+                population=population, max_steps=max_steps, criterion=crit, weights=_pairs(weights),
+                v_limit=v_limit, overshoot=_pairs(overshoot), settling=float(settling), robust=robust,
+                draws=int(draws), risk=str(risk), keep=list(keep or []))
+    name = os.fspath(scenario)
+    batch = None
+    if executor is not None:
+        if robust is None:
+            raise TuneError("tune: an executor runs a robust search's draws; give robust=SPREAD, or no executor")
+
+        def batch(case_gains, a, b):
+            futures = [executor.submit(_core.robust_draws, name, spec, case_gains, i, i + 1, actuator)
+                       for i in range(a, b)]
+            return [row for f in futures for row in f.result()]
+
+    r = _core.tune(name, spec, actuator, batch)
+    history = np.array(r["history"], dtype=np.float64).reshape(-1, 2)
+    cost = r["robust"]["best"]["cost"] if r["robust"] else r["best_score"]["cost"]
+    return Tuning(best=r["best"], start=r["start"], case=r["case"], best_score=r["best_score"],
+                  start_score=r["start_score"], cost=cost, evals=r["evals"], runs=r["runs"], history=history,
+                  robust=r["robust"])
+
+
+@dataclass
 class Design:
     """A design by the engine: the model file's text (``json``), its design report
-    (``report``, the ``.design.md``), and the lines of its checks (``checks``)."""
+    (``report``, the ``.design.md``), and the lines of its checks (``checks``). Everything
+    below works from the text in memory; :meth:`save` writes it."""
 
     name: str
     json: str
     report: str
     checks: list[str]
     path: Path | None = None
+    _model: Model | None = field(default=None, repr=False, compare=False)
 
     def save(self, path: PathLike) -> Path:
         """Writes the JSON to ``path`` and the report beside it (``<stem>.design.md``)."""
@@ -226,28 +306,157 @@ class Design:
         self.path = p
         return p
 
+    @property
+    def model(self) -> Model:
+        """The model file, loaded from the text (the same checks as :func:`open`)."""
+        if self._model is None:
+            where = str(self.path) if self.path is not None else f"design {self.name}"
+            self._model = Model.from_json(self.json, where)
+        return self._model
+
     def open(self) -> Model:
-        """The saved model file, loaded (:meth:`save` first)."""
+        """The saved model file, loaded from disk (:meth:`save` first); :attr:`model` needs no
+        file."""
         if self.path is None:
-            raise IdapbcError(f"design {self.name}: not saved yet; call save(path) first")
+            raise IdapbcError(f"design {self.name}: not saved yet; call save(path) first, or use design.model")
         return open(self.path)
 
     def law(self, **params: float) -> Law:
-        """``self.open().law(**params)``: the saved file's law (its ``to_iosys()`` and
-        ``linearize()`` are the python-control side)."""
-        return self.open().law(**params)
+        """The law at these parameters (the others at the design's defaults): numpy in,
+        numpy out; ``to_iosys()`` and ``linearize()`` are the python-control side."""
+        return self.model.law(**params)
+
+    def certify(self, law: str = "ida", **limits) -> dict:
+        """The certificate of ``idapbc verify --certify`` as a dict, the fields of its
+        CERT.json: ``law`` ``"ida"`` (plain IDA-PBC) or ``"iida"`` (Proposition 2);
+        ``limits``: ``damping``, ``max_boxes``, ``residual_boxes``, ``time`` (s), ``params``."""
+        return self.model.certify(law=law, **limits)
+
+    def to_iosys(self, name: str = "controller", **params: float):
+        """The controller at these parameters as a python-control ``NonlinearIOSystem``
+        (inputs the state, state ζ, outputs v and u1)."""
+        return self.law(**params).to_iosys(name)
+
+    def plant_iosys(self, name: str = "plant", **params: float):
+        """The model's plant as a python-control ``NonlinearIOSystem`` (states the state,
+        inputs v and d)."""
+        return self.model.plant(**params).to_iosys(name)
+
+    def linearize(self, d: float = 0.0, **params: float) -> Linearization:
+        """The closed loop (this law on the model's plant) linearised at its equilibrium under a
+        constant ``d``: ``A``, ``B``, for comparison with ``ct.lqr``."""
+        return self.law(**params).linearize(d)
+
+    def codegen(self, float: str = "f64", math: str | None = None) -> str:  # noqa: A002 - the command's flag
+        """The generated Rust (``idapbc codegen --float … --math …``): ``float`` ``"f64"`` or
+        ``"f32"``, ``math`` ``"libm"``, ``"std"`` or ``"kernels"`` (f32; the f32 default)."""
+        where = str(self.path) if self.path is not None else f"design {self.name}"
+        return _core.codegen(self.json, where, float, math)
+
+
+class System:
+    """A system ready for the design engine: a module (:func:`load`) or a shipped system
+    (:func:`shipped`). ``parameters`` maps each declared parameter to its default;
+    :meth:`design` derives M_d, V_d, J₂ and the domain, with any of them changed."""
+
+    def __init__(self, engine_system, source: Path | None):
+        self._system = engine_system
+        self.source = source
+        self._designs: dict = {}
+
+    @property
+    def name(self) -> str:
+        return self._system.name
+
+    @property
+    def title(self) -> str:
+        return self._system.title
+
+    @property
+    def parameters(self) -> dict[str, float]:
+        return {p.name: p.default for p in self._system.parameters}
+
+    @property
+    def gains(self) -> list[str]:
+        """The parameters that are gains (of the law, the integral action or the swing-up)."""
+        return [p.name for p in self._system.parameters if p.kind == "gain"]
+
+    def __repr__(self) -> str:
+        where = f" from {str(self.source)!r}" if self.source else " (shipped)"
+        return f"<idapbc.System {self.name}{where}>"
+
+    def design(self, out: PathLike | None = None, *, options: Mapping[str, str] | None = None, numeric: bool = False,
+               points: int | None = None, **params: float) -> Design:
+        """Derives, checks and serialises a design, as ``idapbc design MODULE --out OUT``,
+        with the given parameters' defaults changed (``sys.design(k=2.0)``: a gain, or a
+        physical parameter). With ``out``, the JSON and its report are written there (the same
+        bytes as the command's). Raises :class:`ParameterError` for a name the system does not
+        declare, :class:`DesignError` for a refused design and :class:`DesignInputError` for
+        an input the engine cannot use."""
+        from dataclasses import replace
+
+        known = self.parameters
+        unknown = sorted(set(params) - set(known))
+        if unknown:
+            raise ParameterError(f"{self.name}: no parameter {', '.join(map(repr, unknown))}; "
+                                 f"it declares {', '.join(known)}")
+        system = self._system
+        if params:
+            try:
+                values = {k: float(v) for k, v in params.items()}
+            except (TypeError, ValueError) as e:
+                raise ParameterError(f"{self.name}: parameters must be numbers ({e})") from None
+            system = replace(system, parameters=tuple(
+                replace(p, default=values[p.name]) if p.name in values else p for p in system.parameters))
+        return _design(system, self.source, out, options, numeric, points)
+
+    def plant_iosys(self, name: str = "plant", **params: float):
+        """The plant (from the module's M, V, G, D and actuator map: the model file's
+        ``plant`` function) as a python-control ``NonlinearIOSystem``. Designs once, at the
+        defaults, if no design was made yet."""
+        if "default" not in self._designs:
+            self._designs["default"] = self.design()
+        return self._designs["default"].plant_iosys(name, **params)
+
+
+def load(path: PathLike) -> System:
+    """The system module at ``path`` (it imports ``idapbc_design`` and binds ``SYSTEM``).
+    Raises :class:`DesignInputError` for a module that does not import or binds no system."""
+    from idapbc_design import loader
+
+    p = Path(os.fspath(path))
+    try:
+        return System(loader.load(p), p)
+    except loader.ModuleError as e:
+        raise DesignInputError(str(e), e) from None
+
+
+def shipped(name: str) -> System:
+    """A shipped system (``uips``, ``iwp``, ``furuta``, ``nxt``). Raises
+    :class:`DesignInputError` naming the shipped ones for another name."""
+    from idapbc_design.__main__ import UsageError
+    from idapbc_design.__main__ import shipped as registry
+
+    try:
+        return System(registry(name), None)
+    except UsageError as e:
+        raise DesignInputError(str(e), e) from None
 
 
 def design(module: PathLike | str, out: PathLike | None = None, *, options: Mapping[str, str] | None = None,
-           numeric: bool = False, points: int | None = None) -> Design:
-    """Derives, checks and serialises a design, as ``idapbc design MODULE --out OUT``.
+           numeric: bool = False, points: int | None = None, **params: float) -> Design:
+    """``load(module).design(…)`` for a module's path (``rig.py``), ``shipped(module).design(…)``
+    for a shipped system's name (``uips``): see :meth:`System.design`."""
+    name = os.fspath(module)
+    is_path = name.endswith(".py") or os.sep in name or Path(name).is_file()
+    system = load(name) if is_path else shipped(name)
+    return system.design(out, options=options, numeric=numeric, points=points, **params)
 
-    ``module`` is a system module's path (``rig.py``, which imports ``idapbc_design`` and binds
-    ``SYSTEM``) or a shipped system's name (``uips``). With ``out``, the JSON and its report
-    are written there (the same bytes as the command's). Raises :class:`DesignError` for a
-    refused design and :class:`DesignInputError` for an input the engine cannot use."""
+
+def _design(system, source: Path | None, out: PathLike | None, options: Mapping[str, str] | None, numeric: bool,
+            points: int | None) -> Design:
     from idapbc_design import checks, loader
-    from idapbc_design.__main__ import UsageError, generate, shipped
+    from idapbc_design.__main__ import UsageError, generate
     from idapbc_design.errors import DesignError as EngineDesignError
     from idapbc_design.export import ExportError
     from idapbc_design.series import SeriesError
@@ -255,16 +464,9 @@ def design(module: PathLike | str, out: PathLike | None = None, *, options: Mapp
 
     opts = {str(k): str(v) for k, v in (options or {}).items()}
     npoints = checks.DEFAULT_POINTS if points is None else points
-    where = ""
+    where = f"{source}: " if source is not None else ""
+    command = f"idapbc design {source.name}" if source is not None else None
     try:
-        name = os.fspath(module)
-        if name.endswith(".py") or os.sep in name or Path(name).is_file():
-            path = Path(name)
-            system = loader.load(path)
-            where = f"{path}: "
-            source, command = path, f"idapbc design {path.name}"
-        else:
-            system, source, command = shipped(name), None, None
         json_name = Path(out).name if out is not None else f"{system.name}.json"
         text, md, reports = generate(system, opts, npoints, numeric, json_name, source, command)
     except (UsageError, loader.ModuleError) as e:

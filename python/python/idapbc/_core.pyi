@@ -29,6 +29,12 @@ class SimulationError(IdapbcError):
 class MonteCarloError(IdapbcError):
     """A Monte Carlo's settings refused (the spread, the kept parameters, the number of runs)."""
 
+class DomainError(IdapbcError):
+    """A state the law is not defined at: a guarded coordinate outside the certified domain, or a non-finite input."""
+
+class TuneError(IdapbcError):
+    """A tune's settings refused (the gains, their bounds, the budget, the objective), or its search failed."""
+
 class CertifyError(IdapbcError):
     """A certificate that cannot be computed for this model, or limits it cannot use."""
 
@@ -80,10 +86,13 @@ class Law:
     ) -> Any:
         """The closed loop on :meth:`plant` linearised at its equilibrium under the constant
         ``d`` (the model's ``predictions``, or ``x0``): an :class:`idapbc.Linearization`."""
-    def __call__(self, x: ArrayLike, zeta: float | ArrayLike | None = None) -> LawOutput:
+    def __call__(self, x: ArrayLike, zeta: float | ArrayLike | None = None, *, check: bool = True) -> LawOutput:
         """``iida_step`` at the state ``x``, of shape (n,) or (N, n), and ζ (a number, or an
         array of shape (N,); default 0). The batched loop runs in Rust with the GIL released.
-        No guard is checked: outside the certified domain a value may be NaN."""
+        With ``check`` (the default), a state outside the certified domain (:attr:`guard`) or
+        not finite raises :class:`DomainError` naming the coordinate (and the row), as the
+        controller's step refuses it; ``check=False`` evaluates anyway (a value there may be
+        NaN)."""
     def function(self, name: str, q: ArrayLike | None = None) -> Any:
         """Any function of the model at these parameters (codegen's interpreter): ``q`` of shape
         (k,) or (N, k), k the function's inputs (:meth:`Model.inputs`). A scalar output is a
@@ -118,6 +127,10 @@ class Model:
     loads. Built by :func:`idapbc.open`."""
 
     def __init__(self, path: str) -> None: ...
+    @staticmethod
+    def from_json(text: str, name: str = "<text>") -> Model:
+        """A model file's text, loaded with the checks of a file; ``name`` is its name in
+        messages."""
     @property
     def path(self) -> str:
         """The path it was loaded from."""
@@ -184,3 +197,17 @@ def montecarlo_part(
 ) -> tuple[str, float | None, tuple[float, float]]:
     """The runs ``start..stop`` of a Monte Carlo: their ``runs.csv`` lines (header first), the
     nominal ζ* and the predicted final configuration (use :func:`idapbc.montecarlo`)."""
+
+def codegen(text: str, name: str, float: str = "f64", math: str | None = None) -> str:
+    """The generated Rust of a model file's text (``idapbc codegen``); ``math`` defaults to
+    ``kernels`` for f32 and ``libm`` for f64 (kernels in f64 is a :class:`ModelError`)."""
+
+def tune(scenario: str, spec: dict[str, Any], actuator: str | None = None,
+         score_batch: Any | None = None) -> dict[str, Any]:
+    """The search of ``spec`` (the settings of :func:`idapbc.tune`) as a dict;
+    ``score_batch(gains, start, stop)`` runs a robust search's draws."""
+
+def robust_draws(scenario: str, spec: dict[str, Any], gains: dict[str, float], start: int, stop: int,
+                 actuator: str | None = None) -> list[tuple[int, float, bool, str | None]]:
+    """The draws ``start..stop`` of the candidate with the gain table ``gains``:
+    ``(index, cost, stable, failure)``, as the search would compute them (an executor's task)."""

@@ -29,7 +29,7 @@ def law_iosys(law, name: str = "controller"):
     """The law as a ``NonlinearIOSystem``: inputs the state names (q, then q̇), one state
     ``zeta`` (the iIDA-PBC integral state, ζ̇ = ``zeta_dot`` of the law), outputs ``v`` and
     ``u1``. Continuous time; the law's values are those of ``law(x, zeta)`` (the runtime's
-    tapes, no guard checked)."""
+    tapes): a state outside the certified domain raises :class:`DomainError` there too."""
     ct = _control()
 
     def updfcn(t, x, u, params):
