@@ -59,22 +59,29 @@ extern crate std;
 
 #[cfg(feature = "embedded-hal")]
 pub mod hal;
+pub mod swingup;
 pub mod systems;
 pub mod velocity;
 
 use core::fmt;
 
 pub use controller::{Law, ParamError, Real, Step, StepError};
+use swingup::Supervisor;
+pub use swingup::{Mode, Region, SwingUpConfig};
 use velocity::VelocityFilter;
 
 /// The float types a [`ControlLoop`] runs in: f32 (the firmware) and f64 (its twin, for
 /// comparison).
 pub trait Float: Real {
+    /// The unit roundoff (half the machine epsilon): every rounding is within this relative
+    /// error (the bounds of [`Region::contains`]).
+    const UNIT_ROUNDOFF: Self;
     /// An encoder count (difference) as this float.
     fn from_i32(v: i32) -> Self;
 }
 
 impl Float for f32 {
+    const UNIT_ROUNDOFF: f32 = f32::EPSILON / 2.0;
     #[inline]
     fn from_i32(v: i32) -> f32 {
         // Exact below 2^24 counts; one rounding above.
@@ -83,6 +90,7 @@ impl Float for f32 {
 }
 
 impl Float for f64 {
+    const UNIT_ROUNDOFF: f64 = f64::EPSILON / 2.0;
     #[inline]
     fn from_i32(v: i32) -> f64 {
         f64::from(v)
@@ -146,6 +154,9 @@ pub enum Fault {
     MissedSample,
     /// [`Actuator::apply`] failed: the drive may not be doing what the law asked.
     Actuator,
+    /// After the hand-over from the swing-up, the state left the certified region
+    /// ([`ControlLoop::with_swingup`] without `recover`).
+    LeftRegion,
 }
 
 /// What one control period did.
@@ -155,6 +166,9 @@ pub enum Status {
     Running,
     /// The voltage is clipped at ±v_max; ζ was held if integrating would wind it up.
     Saturated,
+    /// The swing-up has the loop ([`ControlLoop::with_swingup`]): its voltage, saturated at
+    /// ±v_max, is applied.
+    SwingUp,
     /// The output is 0 V (see [`Fault`]).
     Fault(Fault),
 }
@@ -167,7 +181,7 @@ impl Status {
 
     /// A one-byte code for a status register or telemetry: 0 running, 1 saturated, 2 out of
     /// domain, 3 non-finite input, 4 non-finite output, 5 sensor fault, 6 count jump, 7 missed
-    /// sample, 8 actuator fault.
+    /// sample, 8 actuator fault, 9 swing-up, 10 left the certified region.
     pub fn code(self) -> u8 {
         match self {
             Status::Running => 0,
@@ -179,6 +193,8 @@ impl Status {
             Status::Fault(Fault::CountJump) => 6,
             Status::Fault(Fault::MissedSample) => 7,
             Status::Fault(Fault::Actuator) => 8,
+            Status::SwingUp => 9,
+            Status::Fault(Fault::LeftRegion) => 10,
         }
     }
 }
@@ -193,6 +209,7 @@ impl fmt::Display for Fault {
             Fault::CountJump => "an encoder count jumped by more than max_rate allows",
             Fault::MissedSample => "a sample was missed or repeated (sequence gap)",
             Fault::Actuator => "the motor drive could not be set",
+            Fault::LeftRegion => "the state left the certified region after the hand-over",
         })
     }
 }
@@ -400,6 +417,8 @@ pub struct ControlLoop<L: Law> {
     /// The previous sample's counts and sequence number (none after a reset).
     prev: Option<Counts>,
     prev_seq: Option<u32>,
+    /// The swing-up and its hand-over ([`ControlLoop::with_swingup`]).
+    supervisor: Option<Supervisor<L::T>>,
 }
 
 fn fault_of(e: &StepError) -> Fault {
@@ -457,7 +476,31 @@ where
                 .map(|i| config.count_limit(config.max_rate[i], config.per_count[i])),
             prev: None,
             prev_seq: None,
+            supervisor: None,
         })
+    }
+
+    /// [`ControlLoop::new`], starting in the model's swing-up: the loop hands over to
+    /// iIDA-PBC at the first sample whose state (with ζ = ζ*) is inside `swingup`'s region, and
+    /// at no other time (see [`swingup`]). The model must have a swing-up (its design module
+    /// declares `core.swingup_gains`).
+    pub fn with_swingup(
+        params: &L::Params,
+        config: &Config,
+        swingup: &SwingUpConfig,
+    ) -> Result<Self, ParamError> {
+        let mut ctl = Self::new(params, config)?;
+        if !matches!(ctl.law.swingup(&L::State::default()), Ok(Some(_))) {
+            return Err(ParamError {
+                name: "swingup",
+                value: 0.0,
+                requirement: "a model with a swing-up (its module declares core.swingup_gains)",
+            });
+        }
+        let sv = Supervisor::new(swingup, config.per_count)?;
+        ctl.law.reset(sv.zeta_star);
+        ctl.supervisor = Some(sv);
+        Ok(ctl)
     }
 
     /// The sample checks: a sequence gap ([`Fault::MissedSample`]) or a count change beyond
@@ -495,13 +538,18 @@ where
     /// [`Fault::CountJump`]; both latch like every fault.
     pub fn step_sample(&mut self, counts: Counts, seq: Option<u32>) -> Command<L::T> {
         let bad_sample = self.check_sample(counts, seq);
-        let s = self.state.as_mut();
+        let seen = match &self.supervisor {
+            Some(sv) => sv.view(counts),
+            None => counts,
+        };
         for (i, (&n, rate)) in counts.iter().zip(&mut self.rates).enumerate() {
+            // The rates follow the raw counts (a wrapped angle's jump is not a rate).
+            let r = rate.update(n);
+            let s = self.state.as_mut();
             // The state has four entries (checked at construction): q_i, then q̇_i at i + 2.
             if let Some(q) = s.get_mut(i) {
-                *q = L::T::from_i32(n) * self.per_count[i];
+                *q = L::T::from_i32(seen[i]) * self.per_count[i];
             }
-            let r = rate.update(n);
             if let Some(q_dot) = s.get_mut(i + 2) {
                 *q_dot = r;
             }
@@ -512,6 +560,14 @@ where
         if let Some(f) = self.fault {
             return Command::off(f);
         }
+        if self.supervisor.is_some() {
+            return self.supervised(seen);
+        }
+        self.balance()
+    }
+
+    /// One period of iIDA-PBC on the state.
+    fn balance(&mut self) -> Command<L::T> {
         match self.law.step(&self.state, self.dt) {
             Ok(s) => {
                 self.last = Some(s);
@@ -520,18 +576,82 @@ where
                 } else {
                     Status::Running
                 };
-                Command {
-                    volts: s.v,
-                    duty: s.v * self.inv_supply,
-                    status,
+                self.command(s.v, status)
+            }
+            Err(e) => self.law_fault(e),
+        }
+    }
+
+    fn command(&self, volts: L::T, status: Status) -> Command<L::T> {
+        Command {
+            volts,
+            duty: volts * self.inv_supply,
+            status,
+        }
+    }
+
+    fn law_fault(&mut self, e: StepError) -> Command<L::T> {
+        let f = fault_of(&e);
+        self.last_error = Some(e);
+        self.fault = Some(f);
+        Command::off(f)
+    }
+
+    /// A period with the supervisor: the hand-over test, then the swing-up or the law.
+    fn supervised(&mut self, seen: Counts) -> Command<L::T> {
+        let Some(sv) = self.supervisor.as_mut() else {
+            return self.balance();
+        };
+        if sv.mode == Mode::SwingUp && sv.may_take_over(self.state.as_ref()) {
+            sv.take_over(seen);
+            let zeta_star = sv.zeta_star;
+            if let Some((i, star)) = sv.free {
+                // The free coordinate from its new origin: at x*'s count.
+                let q_star = L::T::from_i32(star) * self.per_count[i];
+                if let Some(q) = self.state.as_mut().get_mut(i) {
+                    *q = q_star;
                 }
             }
-            Err(e) => {
-                let f = fault_of(&e);
-                self.last_error = Some(e);
-                self.fault = Some(f);
-                Command::off(f)
+            self.law.reset(zeta_star);
+        }
+        match sv.mode {
+            Mode::SwingUp => self.swing(),
+            Mode::Balance => {
+                let c = self.balance();
+                let Some(sv) = self.supervisor.as_mut() else {
+                    return c;
+                };
+                let Some(s) = self.last else {
+                    return c;
+                };
+                if c.status.is_fault()
+                    || sv
+                        .region
+                        .contains(&Supervisor::x(self.state.as_ref(), s.zeta))
+                {
+                    return c;
+                }
+                if sv.recover {
+                    sv.mode = Mode::SwingUp;
+                    return self.swing();
+                }
+                self.fault = Some(Fault::LeftRegion);
+                Command::off(Fault::LeftRegion)
             }
+        }
+    }
+
+    /// One period of the swing-up (saturated at v_max); ζ stays at ζ*.
+    fn swing(&mut self) -> Command<L::T> {
+        self.last = None;
+        match self.law.swingup(&self.state) {
+            Ok(Some(s)) => self.command(s.v, Status::SwingUp),
+            // `with_swingup` checked that the model has one; were it gone, no voltage is valid.
+            Ok(None) => {
+                self.fault = Some(Fault::NonFiniteOutput);
+                Command::off(Fault::NonFiniteOutput)
+            }
+            Err(e) => self.law_fault(e),
         }
     }
 
@@ -580,6 +700,16 @@ where
         self.last_error = None;
         self.prev = None;
         self.prev_seq = None;
+        if let Some(sv) = &mut self.supervisor {
+            sv.mode = Mode::SwingUp;
+            sv.origin = 0;
+            self.law.reset(sv.zeta_star);
+        }
+    }
+
+    /// Which law has the loop, with a swing-up ([`ControlLoop::with_swingup`]).
+    pub fn mode(&self) -> Option<Mode> {
+        self.supervisor.as_ref().map(|s| s.mode)
     }
 
     /// The state the law saw at the last period: q from the counts, q̇ estimated.
