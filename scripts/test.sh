@@ -97,6 +97,24 @@ if [ "$pil_required" = 1 ]; then
       exit 1
     fi
   done
+  echo "== processor in the loop: iwp-swingup, 10 s from hanging to balanced (the hand-over inside the region verify --certify --loop real proves), QEMU against the host"
+  csv="$out/iwp-swingup-case1.csv"
+  rm -f "$csv"
+  if ! log=$(IDAPBC_PIL_PROFILE=dev scripts/pil.sh iwp-swingup --case 1 --out "$out" 2>"$out/pil.stderr"); then
+    echo "$log"
+    cat "$out/pil.stderr"
+    exit 1
+  fi
+  echo "$log"
+  if [ "$(tail -1 <<<"$log")" != "max |v_PIL - v_SIL| = 0 V" ] || ! grep -q "hand-over at t = " <<<"$log"; then
+    echo "pil: iwp-swingup: expected a hand-over and 0 V between the firmware in QEMU and the host loop"
+    exit 1
+  fi
+  if [ "$(head -1 "$csv")" != "t,theta,phi,theta_dot,phi_dot,zeta,u1,v,d,mode" ] \
+    || [ "$(($(wc -l <"$csv") - 1))" != 10001 ] || [ "$(tail -1 "$csv" | awk -F, '{print $NF}')" != 1 ]; then
+    echo "pil: $csv: header '$(head -1 "$csv")', expected 10001 rows ending in mode 1 (balancing)"
+    exit 1
+  fi
 else
   echo "skipped: the processor-in-the-loop runs: $cross_skipped"
 fi

@@ -8,7 +8,8 @@
 //! | frame | direction | layout (bytes) |
 //! |---|---|---|
 //! | [`Hello`] | firmware → host, once at start | `"IDPH"`, version u8, channels u8, systems S u8, 0 u8, S × (name \[u8; 16\], params u8, 0 u8 × 3), check u32 |
-//! | [`Setup`] | host → firmware, once | `"IDPC"`, system name \[u8; 16\], params P u8, dead zone u8 (0 none, 1 centred at 0, 2 centred on the integral action), 0 u8 × 2, params f32 × P, config f64 × 10, check u32 |
+//! | [`Setup`] | host → firmware, once | `"IDPC"`, system name \[u8; 16\], params P u8, dead zone u8 (0 none, 1 centred at 0, 2 centred on the integral action), swing-up u8 (0 none, 1 a [`SwingUpFrame`] follows), 0 u8, params f32 × P, config f64 × 10, check u32 |
+//! | [`SwingUpFrame`] | host → firmware, right after a [`Setup`] that announces it | `"IDPU"`, x* f64 × 5, P f64 × 25 (row-major), c f64, handover f64, recover u8, wrap coordinate u8 (255 none), free coordinate u8 (255 none), 0 u8, wrap counts per revolution u32, check u32 |
 //! | [`Sample`] | host → firmware, per period | `"IDPS"`, seq u32, counts i32 × N, check u32 |
 //! | [`Reply`] | firmware → host, per period (and once after `Setup`) | `"IDPR"`, seq u32, volts f32, duty f32, zeta f32, u1 f32, status u8, 0 u8 × 3, ticks u32, check u32 |
 //! | end | host → firmware | `"IDPE"`, 0 u32 × 2, padded with zeros to the frame the firmware waits for: it exits with status 0 |
@@ -23,10 +24,10 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
-use idapbc_firmware::Config;
+use idapbc_firmware::{Config, SwingUpConfig};
 
 /// The protocol version in [`Hello`].
-pub const VERSION: u8 = 2;
+pub const VERSION: u8 = 3;
 
 /// Magic of [`Hello`].
 pub const MAGIC_HELLO: [u8; 4] = *b"IDPH";
@@ -36,6 +37,8 @@ pub const MAGIC_SETUP: [u8; 4] = *b"IDPC";
 pub const MAGIC_SAMPLE: [u8; 4] = *b"IDPS";
 /// Magic of [`Reply`].
 pub const MAGIC_REPLY: [u8; 4] = *b"IDPR";
+/// Magic of [`SwingUpFrame`].
+pub const MAGIC_SWINGUP: [u8; 4] = *b"IDPU";
 /// Magic of the end frame.
 pub const MAGIC_END: [u8; 4] = *b"IDPE";
 
@@ -329,6 +332,8 @@ pub struct Setup<const P: usize> {
     pub params: [f32; P],
     /// The loop's configuration.
     pub config: Config,
+    /// Whether a [`SwingUpFrame`] follows: the loop starts in the swing-up.
+    pub swingup: bool,
 }
 
 impl<const P: usize> Setup<P> {
@@ -352,7 +357,7 @@ impl<const P: usize> Setup<P> {
         let mut w = Writer::new(buf);
         w.bytes(&MAGIC_SETUP);
         w.bytes(&self.system);
-        w.bytes(&[p, dz_on, 0, 0]);
+        w.bytes(&[p, dz_on, u8::from(self.swingup), 0]);
         for v in self.params {
             w.bytes(&v.to_le_bytes());
         }
@@ -382,8 +387,14 @@ impl<const P: usize> Setup<P> {
             return Decoded::Corrupt;
         }
         let mut r = Reader { buf: frame, at: 4 };
-        let (Some(system), Some([p, dz_on, _, _])) = (r.take::<NAME_LEN>(), r.take::<4>()) else {
+        let (Some(system), Some([p, dz_on, swingup, _])) = (r.take::<NAME_LEN>(), r.take::<4>())
+        else {
             return Decoded::Corrupt;
+        };
+        let swingup = match swingup {
+            0 => false,
+            1 => true,
+            _ => return Decoded::Corrupt,
         };
         let centre = match dz_on {
             0 => None,
@@ -420,6 +431,84 @@ impl<const P: usize> Setup<P> {
                 v_supply,
                 dead_zone: centre.map(|centre| controller::DeadZone { v_dz, band, centre }),
                 max_rate: [mr0, mr1],
+            },
+            swingup,
+        })
+    }
+}
+
+/// The swing-up's settings (`idapbc_firmware::SwingUpConfig`: the certified region, the
+/// hand-over level, how the angle wraps), sent right after a [`Setup`] whose `swingup` is set.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SwingUpFrame {
+    /// The settings.
+    pub config: SwingUpConfig,
+}
+
+/// "None" for a coordinate byte.
+const NO_COORDINATE: u8 = 255;
+
+impl SwingUpFrame {
+    /// The frame's size.
+    pub const LEN: usize = 4 + 8 * 32 + 4 + 4 + 4;
+
+    /// Writes the frame; its length (`None` if it does not fit, or a coordinate is ≥ 255).
+    pub fn encode(&self, buf: &mut [u8]) -> Option<usize> {
+        let c = &self.config;
+        let coord = |i: Option<usize>| match i {
+            None => Some(NO_COORDINATE),
+            Some(i) => u8::try_from(i).ok().filter(|&b| b != NO_COORDINATE),
+        };
+        let wrap = coord(c.wrap.map(|w| w.0))?;
+        let free = coord(c.free)?;
+        let mut w = Writer::new(buf);
+        w.bytes(&MAGIC_SWINGUP);
+        for v in c.x_star.iter().chain(c.p.iter().flatten()) {
+            w.bytes(&v.to_le_bytes());
+        }
+        w.bytes(&c.c.to_le_bytes());
+        w.bytes(&c.handover.to_le_bytes());
+        w.bytes(&[u8::from(c.recover), wrap, free, 0]);
+        w.bytes(&c.wrap.map_or(0, |w| w.1).to_le_bytes());
+        w.finish()
+    }
+
+    /// Reads a whole frame of [`SwingUpFrame::LEN`] bytes.
+    pub fn decode(frame: &[u8]) -> Decoded<Self> {
+        if is_end(frame) {
+            return Decoded::End;
+        }
+        if frame.len() != Self::LEN || !checked(frame, MAGIC_SWINGUP) {
+            return Decoded::Corrupt;
+        }
+        let mut r = Reader { buf: frame, at: 4 };
+        let mut v = [0.0f64; 32];
+        for x in &mut v {
+            match r.f64() {
+                Some(y) => *x = y,
+                None => return Decoded::Corrupt,
+            }
+        }
+        let (Some([recover, wrap, free, _]), Some(cpr)) = (r.take::<4>(), r.u32()) else {
+            return Decoded::Corrupt;
+        };
+        let recover = match recover {
+            0 => false,
+            1 => true,
+            _ => return Decoded::Corrupt,
+        };
+        let coord = |b: u8| (b != NO_COORDINATE).then_some(usize::from(b));
+        let x_star = core::array::from_fn(|i| v[i]);
+        let p = core::array::from_fn(|i| core::array::from_fn(|j| v[5 + 5 * i + j]));
+        Decoded::Frame(SwingUpFrame {
+            config: SwingUpConfig {
+                x_star,
+                p,
+                c: v[30],
+                handover: v[31],
+                recover,
+                wrap: coord(wrap).map(|i| (i, cpr)),
+                free: coord(free),
             },
         })
     }
@@ -616,6 +705,7 @@ mod tests {
                     dead_zone,
                     ..config()
                 },
+                swingup: dead_zone.is_some(),
             };
             let n = s.encode(&mut buf).unwrap();
             assert_eq!(n, Setup::<3>::LEN);
@@ -630,6 +720,26 @@ mod tests {
             assert_eq!(Setup::<3>::decode(&buf[..n]), Decoded::Frame(s));
             // The wrong P is not this frame.
             assert_eq!(Setup::<4>::decode(&buf[..n]), Decoded::Corrupt);
+        }
+
+        for (wrap, free, recover) in [(Some((0, 4096)), Some(1), true), (None, None, false)] {
+            let f = SwingUpFrame {
+                config: SwingUpConfig {
+                    x_star: [0.0, 0.1, 0.0, 0.0, -0.5],
+                    p: core::array::from_fn(|i| core::array::from_fn(|j| (i * 5 + j) as f64)),
+                    c: 2.5e-2,
+                    handover: 0.5,
+                    recover,
+                    wrap,
+                    free,
+                },
+            };
+            let mut big = [0u8; 512];
+            let n = f.encode(&mut big).unwrap();
+            assert_eq!(n, SwingUpFrame::LEN);
+            assert_eq!(SwingUpFrame::decode(&big[..n]), Decoded::Frame(f));
+            big[100] ^= 1;
+            assert_eq!(SwingUpFrame::decode(&big[..n]), Decoded::Corrupt);
         }
 
         let s = Sample {

@@ -8,7 +8,8 @@
 //! picks one at set-up. A real board builds only its own system's loop (one `ControlLoop<Model>`).
 //!
 //! 1. Sends [`Hello`] (protocol version, channels, the systems with their parameter counts).
-//! 2. Reads [`Setup`] (the system, its model's parameters and the loop's `Config`), builds the
+//! 2. Reads [`Setup`] (the system, its model's parameters and the loop's `Config`; and, if it
+//!    announces one, the [`SwingUpFrame`]: the loop then starts in the swing-up), builds the
 //!    loop and answers with a [`Reply`] of status [`SETUP_ACCEPTED`], [`SETUP_UNKNOWN_SYSTEM`]
 //!    or [`SETUP_REFUSED`] (invalid parameters or configuration).
 //! 3. Per period: reads a [`Sample`], runs `ControlLoop::tick` with it (the frame's sequence
@@ -32,8 +33,8 @@ use idapbc_firmware::{
     Actuator, ActuatorFault, Command, ControlLoop, Counts, Law, SensorFault, Sensors, Status,
 };
 use idapbc_pil_protocol::{
-    name_bytes, name_str, Decoded, Hello, Reply, Sample, Setup, SetupHead, SystemInfo, MAX_SYSTEMS,
-    SETUP_ACCEPTED, SETUP_REFUSED, SETUP_UNKNOWN_SYSTEM,
+    name_bytes, name_str, Decoded, Hello, Reply, Sample, Setup, SetupHead, SwingUpFrame,
+    SystemInfo, MAX_SYSTEMS, SETUP_ACCEPTED, SETUP_REFUSED, SETUP_UNKNOWN_SYSTEM,
 };
 
 /// Encoder channels (the two configuration coordinates).
@@ -165,7 +166,21 @@ where
     for (name, &v) in L::PARAMS.iter().zip(&setup.params) {
         L::set_param(&mut params, name, v);
     }
-    let mut ctl = match ControlLoop::<L>::new(&params, &setup.config) {
+    let built = if setup.swingup {
+        // The swing-up's frame follows the set-up (its region, hand-over level and wrap).
+        let mut sw = [0u8; SwingUpFrame::LEN];
+        if !link.read_exact(&mut sw) {
+            exit(true);
+        }
+        match SwingUpFrame::decode(&sw) {
+            Decoded::Frame(f) => ControlLoop::<L>::with_swingup(&params, &setup.config, &f.config),
+            Decoded::End => exit(true),
+            Decoded::Corrupt => exit(false),
+        }
+    } else {
+        ControlLoop::<L>::new(&params, &setup.config)
+    };
+    let mut ctl = match built {
         Ok(c) => c,
         Err(_) => {
             send(link, &Reply::to_setup(SETUP_REFUSED));

@@ -27,8 +27,8 @@ use idapbc_experiment::{
     load_scenario, simulate_sampled, ControlError, ControlMode, DiscreteController, SampleOutput,
     SimConfig, Trajectory,
 };
-use idapbc_firmware::{Config, ControlLoop, Counts, Law, Status};
-use idapbc_pil_protocol::{name_bytes, Reply, Sample, Setup};
+use idapbc_firmware::{Config, ControlLoop, Counts, Law, Status, SwingUpConfig};
+use idapbc_pil_protocol::{name_bytes, Reply, Sample, Setup, SwingUpFrame};
 use plant::{IntegratorConfig, Method};
 
 use crate::rig::Rig;
@@ -128,6 +128,42 @@ pub struct Prepared {
     pub params: Vec<(String, f64)>,
     /// The system's rig.
     pub rig: &'static Rig,
+    /// A swing-up scenario's (`[swingup]`): the region the real loop's certificate proved for
+    /// the case's gains, the hand-over at [`HANDOVER`] of it, the guarded angle wrapped.
+    pub swingup: Option<SwingUpConfig>,
+}
+
+/// The firmware's hand-over level of a swing-up run, as a fraction of the certified level:
+/// the board's state is estimated (docs/firmware.md, "The swing-up").
+pub const HANDOVER: f64 = 0.5;
+
+/// The firmware's swing-up settings of a scenario case with `[swingup]`: the real loop's
+/// certified region (`idapbc_experiment::swingup::region_of`, an error when none is proved),
+/// the guarded angle wrapped (the experiment supervisor's choice: the guarded coordinate in
+/// radians), the spec's free coordinate and `recover`.
+fn swingup_config(
+    variant: &idapbc_experiment::Prepared,
+    spec: &idapbc_experiment::swingup::SwingUpSpec,
+    params: &[(String, f64)],
+    counts: [u32; 2],
+) -> Result<SwingUpConfig> {
+    let system = variant.system;
+    let region = idapbc_experiment::swingup::region_of(system, params)?;
+    let free = spec
+        .free_index(system)
+        .map_err(|e| anyhow!("{}: {e}", system.name))?;
+    let wrap = (0..2).find(|&i| {
+        system.guard[i].iter().all(|b| b.is_finite()) && system.unit(system.state[i]) == "rad"
+    });
+    Ok(SwingUpConfig {
+        x_star: region.x_star,
+        p: region.p,
+        c: region.c,
+        handover: HANDOVER,
+        recover: spec.recover,
+        wrap: wrap.map(|i| (i, counts[i])),
+        free,
+    })
 }
 
 /// The scenario case of `opts`, checked, with the loop's settings.
@@ -183,6 +219,10 @@ pub fn prepare(opts: &Options) -> Result<Prepared> {
         .validate()
         .map_err(|e| anyhow!("scenario {name}: the firmware's configuration: {e}"))?;
     let params = variant.params(variant.case(case)?)?;
+    let swingup = match &variant.scenario.swingup {
+        Some(spec) => Some(swingup_config(&variant, spec, &params, counts)?),
+        None => None,
+    };
     Ok(Prepared {
         variant,
         case,
@@ -190,6 +230,7 @@ pub fn prepare(opts: &Options) -> Result<Prepared> {
         config,
         params,
         rig,
+        swingup,
     })
 }
 
@@ -220,6 +261,8 @@ pub fn status_name(code: u8) -> &'static str {
         6 => "count jump",
         7 => "missed sample",
         8 => "actuator fault",
+        9 => "swing-up",
+        10 => "left the certified region",
         _ => "unknown status",
     }
 }
@@ -240,6 +283,32 @@ pub struct PilController<L: Law<T = f32>> {
     pub first_mismatch: Option<(u32, f32, f32)>,
     /// Periods with status saturated.
     pub saturated: u64,
+    /// Every switch between the swing-up and the law, as the firmware's status says:
+    /// `(t, true)` to the law, `(t, false)` back.
+    pub switches: Vec<(f64, bool)>,
+    swinging: bool,
+}
+
+/// The loop of `params` and `config`, with the swing-up when there is one.
+fn control_loop<L: Law<T = f32>>(
+    params: &L::Params,
+    config: &Config,
+    swingup: Option<&SwingUpConfig>,
+) -> Result<ControlLoop<L>> {
+    match swingup {
+        Some(sw) => ControlLoop::<L>::with_swingup(params, config, sw),
+        None => ControlLoop::<L>::new(params, config),
+    }
+    .map_err(|e| anyhow!("the loop's parameters: {e}"))
+}
+
+/// A switch of the mode at `t`, if this period's status changed it.
+fn switch(swinging: &mut bool, t: f64, status: Status, switches: &mut Vec<(f64, bool)>) {
+    let now = status == Status::SwingUp;
+    if now != *swinging {
+        switches.push((t, !now));
+        *swinging = now;
+    }
 }
 
 impl<L: Law<T = f32>> PilController<L> {
@@ -249,9 +318,9 @@ impl<L: Law<T = f32>> PilController<L> {
         system: &str,
         params: &L::Params,
         config: &Config,
+        swingup: Option<&SwingUpConfig>,
     ) -> Result<Self> {
-        let host = ControlLoop::<L>::new(params, config)
-            .map_err(|e| anyhow!("the loop's parameters: {e}"))?;
+        let host = control_loop::<L>(params, config, swingup)?;
         if L::PARAMS.len() != P {
             bail!("{system}: {} parameters, not {P}", L::PARAMS.len());
         }
@@ -263,9 +332,11 @@ impl<L: Law<T = f32>> PilController<L> {
             system: name_bytes(system).ok_or_else(|| anyhow!("bad system name {system:?}"))?,
             params: values,
             config: *config,
+            swingup: swingup.is_some(),
         };
+        let frame = swingup.map(|c| SwingUpFrame { config: *c });
         let mut fw = Firmware::spawn(elf)?;
-        fw.setup(&setup)?;
+        fw.setup_with(&setup, frame.as_ref())?;
         Ok(PilController {
             fw: Some(fw),
             host,
@@ -275,6 +346,8 @@ impl<L: Law<T = f32>> PilController<L> {
             lockstep_max: 0.0,
             first_mismatch: None,
             saturated: 0,
+            switches: Vec::new(),
+            swinging: swingup.is_some(),
         })
     }
 
@@ -330,8 +403,15 @@ impl<L: Law<T = f32>> DiscreteController for PilController<L> {
         if r.volts.to_bits() != h.volts.to_bits() && self.first_mismatch.is_none() {
             self.first_mismatch = Some((self.seq.wrapping_sub(1), r.volts, h.volts));
         }
+        let status = match r.status {
+            0 => Status::Running,
+            1 => Status::Saturated,
+            9 => Status::SwingUp,
+            _ => Status::Fault(idapbc_firmware::Fault::Sensor),
+        };
+        switch(&mut self.swinging, t, status, &mut self.switches);
         match r.status {
-            0 => {}
+            0 | 9 => {}
             1 => self.saturated += 1,
             code => {
                 return Err(ControlError::Other(format!(
@@ -353,16 +433,24 @@ pub struct HostController<L: Law<T = f32>> {
     ctl: ControlLoop<L>,
     config: Config,
     seq: u32,
+    /// As [`PilController::switches`].
+    pub switches: Vec<(f64, bool)>,
+    swinging: bool,
 }
 
 impl<L: Law<T = f32>> HostController<L> {
-    /// The loop with these parameters and configuration.
-    pub fn new(params: &L::Params, config: &Config) -> Result<Self> {
+    /// The loop with these parameters and configuration, and the swing-up if given.
+    pub fn new(
+        params: &L::Params,
+        config: &Config,
+        swingup: Option<&SwingUpConfig>,
+    ) -> Result<Self> {
         Ok(HostController {
-            ctl: ControlLoop::<L>::new(params, config)
-                .map_err(|e| anyhow!("the loop's parameters: {e}"))?,
+            ctl: control_loop::<L>(params, config, swingup)?,
             config: *config,
             seq: 0,
+            switches: Vec::new(),
+            swinging: swingup.is_some(),
         })
     }
 }
@@ -385,14 +473,13 @@ impl<L: Law<T = f32>> DiscreteController for HostController<L> {
                 self.ctl.last_error()
             )));
         }
-        let s = self
-            .ctl
-            .last_step()
-            .ok_or_else(|| ControlError::Other("no step ran".into()))?;
+        switch(&mut self.swinging, t, c.status, &mut self.switches);
+        // In the swing-up no law step ran: ζ and u1 are 0, as the board's reply says.
+        let (zeta, u1) = self.ctl.last_step().map_or((0.0, 0.0), |s| (s.zeta, s.u1));
         Ok(SampleOutput {
             v: f64::from(c.volts),
-            zeta: f64::from(s.zeta),
-            u1: f64::from(s.u1),
+            zeta: f64::from(zeta),
+            u1: f64::from(u1),
         })
     }
 }
@@ -421,6 +508,9 @@ pub struct PilRun {
     pub saturated: u64,
     /// The SysTick ticks per period, sorted.
     pub ticks: Vec<u32>,
+    /// A swing-up run's first hand-over in the SIL run (the PIL run's is the same when the
+    /// trajectories are identical).
+    pub handover: Option<f64>,
     /// Wall time of the PIL run (QEMU's start included) and of the SIL run.
     pub wall_pil: Duration,
     pub wall_sil: Duration,
@@ -461,18 +551,29 @@ fn run_system<L: Law<T = f32>, const P: usize>(prep: Prepared, elf: &Path) -> Re
     let what = format!("{} case {}", prep.variant.name, prep.case);
 
     let t0 = Instant::now();
-    let mut pil = PilController::<L>::start::<P>(elf, system, &params, &prep.config)?;
+    let sw = prep.swingup.as_ref();
+    let mut pil = PilController::<L>::start::<P>(elf, system, &params, &prep.config, sw)?;
     let traj = simulate_sampled(&prep.sim, &mut pil).with_context(|| format!("{what} in the loop"));
     let finished = pil.finish();
-    let pil_traj = traj?;
+    let mut pil_traj = traj?;
     finished?;
     let wall_pil = t0.elapsed();
 
     let t1 = Instant::now();
-    let mut host = HostController::<L>::new(&params, &prep.config)?;
-    let sil =
+    let mut host = HostController::<L>::new(&params, &prep.config, sw)?;
+    let mut sil =
         simulate_sampled(&prep.sim, &mut host).with_context(|| format!("{what}, host loop"))?;
     let wall_sil = t1.elapsed();
+    // A swing-up run: the mode column, and the guarded angle as the loop saw it (wrapped).
+    if let Some(s) = sw {
+        for (traj, switches) in [(&mut pil_traj, &pil.switches), (&mut sil, &host.switches)] {
+            traj.set_modes(switches);
+            if let Some((i, _)) = s.wrap {
+                traj.wrap_column(i, s.x_star[i]);
+            }
+        }
+    }
+    let handover = host.switches.iter().find(|s| s.1).map(|s| s.0);
 
     let (max_dv, _) = column_gap(&pil_traj, &sil, "v")?;
     let mut identical = pil_traj.t == sil.t;
@@ -492,6 +593,7 @@ fn run_system<L: Law<T = f32>, const P: usize>(prep: Prepared, elf: &Path) -> Re
         sil,
         max_dv,
         identical,
+        handover,
         wall_pil,
         wall_sil,
     })

@@ -13,6 +13,7 @@
 //!     system: name_bytes("uips").unwrap(),
 //!     params: Params::DEFAULT.to_array(),
 //!     config,
+//!     swingup: false,
 //! };
 //! let mut fw = Firmware::spawn(&Firmware::default_elf()).unwrap();
 //! fw.setup(&setup).unwrap();
@@ -60,8 +61,8 @@ use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::time::Duration;
 
 use idapbc_pil_protocol::{
-    encode_end, name_str, Decoded, Hello, Reply, Sample, Setup, SetupHead, SETUP_ACCEPTED,
-    SETUP_UNKNOWN_SYSTEM, VERSION,
+    encode_end, name_str, Decoded, Hello, Reply, Sample, Setup, SetupHead, SwingUpFrame,
+    SETUP_ACCEPTED, SETUP_UNKNOWN_SYSTEM, VERSION,
 };
 
 /// What can go wrong on the host side of the exchange.
@@ -323,6 +324,21 @@ impl Firmware {
     /// Sends the set-up; the firmware's answer must be "accepted". The system must be one the
     /// image holds, with P parameters.
     pub fn setup<const P: usize>(&mut self, s: &Setup<P>) -> Result<(), PilError> {
+        self.setup_with(s, None)
+    }
+
+    /// [`Firmware::setup`], with the swing-up's frame after it when `swingup` is given (then
+    /// `s.swingup` must say so, and the loop starts in the swing-up).
+    pub fn setup_with<const P: usize>(
+        &mut self,
+        s: &Setup<P>,
+        swingup: Option<&SwingUpFrame>,
+    ) -> Result<(), PilError> {
+        if s.swingup != swingup.is_some() {
+            return Err(PilError::Protocol {
+                what: "the set-up's swing-up flag and the swing-up frame disagree".into(),
+            });
+        }
         let name = name_str(&s.system).unwrap_or("?").to_string();
         let known = self
             .hello
@@ -339,6 +355,13 @@ impl Firmware {
         s.encode(&mut buf).ok_or(PilError::Protocol {
             what: "set-up does not fit".into(),
         })?;
+        if let Some(f) = swingup {
+            let at = buf.len();
+            buf.resize(at + SwingUpFrame::LEN, 0);
+            f.encode(&mut buf[at..]).ok_or(PilError::Protocol {
+                what: "the swing-up frame does not fit (a coordinate ≥ 255?)".into(),
+            })?;
+        }
         self.write(&buf, "sending the set-up")?;
         self.waiting_len = Sample::<2>::LEN;
         let r = self.read_reply("the set-up's answer")?;

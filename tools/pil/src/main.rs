@@ -71,6 +71,29 @@ fn run(a: &Args) -> Result<()> {
         p.sim.sensor.counts_per_rev.map(|n| n.unwrap_or(0)),
         c.v_max
     );
+    if let Some(sw) = &p.swingup {
+        // The guarded angle's final value, as the loop saw it (wrapped).
+        let last = |name: &str| {
+            r.sil
+                .column(name)
+                .and_then(|c| c.last().copied())
+                .unwrap_or(f64::NAN)
+        };
+        let q = &p.variant.system.state;
+        println!(
+            "pil: swing-up: the certified region c = {:.4e} (verify --certify --loop real), hand-over below {} c; {}; at the end {} = {:.3e}, {} = {:.3e}",
+            sw.c,
+            sw.handover,
+            match r.handover {
+                Some(t) => format!("hand-over at t = {t} s"),
+                None => "no hand-over".to_string(),
+            },
+            q[0],
+            last(&q[0]),
+            q[1],
+            last(&q[1]),
+        );
+    }
     let tick = |q: usize| r.ticks.get(q).copied().unwrap_or(0);
     println!(
         "pil: {} periods ({} saturated); SysTick ticks per period: median {}, max {}",

@@ -43,6 +43,7 @@ fn setup() -> Setup<P> {
         system: name_bytes("uips").unwrap(),
         params: Params::DEFAULT.to_array(),
         config: config(),
+        swingup: false,
     }
 }
 
@@ -278,6 +279,7 @@ fn set_ups_it_cannot_run_are_named_errors() {
             [2048, 2048],
             [TAU, TAU],
         ),
+        swingup: false,
     };
     fw.setup(&furuta).unwrap();
     let mut host =
