@@ -245,17 +245,25 @@ impl RealLoop {
                 .collect::<Vec<_>>()
                 .join(", ")
         ));
-        s.push_str(&format!(
-            "  region {{(x − x*)ᵀ P (x − x*) < c}}: c = {:.6e}, inner r = {:.6e} (domain allows c ≤ {:.6e})\n",
-            self.c, self.r, self.c_domain
-        ));
-        if let (Some(g), Some(b)) = (&self.guarded, self.bound_from_rest) {
-            s.push_str(&format!("  bound from rest: |{g} − {g}*| < {b:.6e}\n"));
+        if self.status == Status::Proved {
+            s.push_str(&format!(
+                "  region {{(x − x*)ᵀ P (x − x*) < c}}: c = {:.6e}, inner r = {:.6e} (domain allows c ≤ {:.6e})\n",
+                self.c, self.r, self.c_domain
+            ));
+            if let (Some(g), Some(b)) = (&self.guarded, self.bound_from_rest) {
+                s.push_str(&format!("  bound from rest: |{g} − {g}*| < {b:.6e}\n"));
+            }
+            s.push_str(&format!(
+                "  |v| ≤ {:.6e} V on the region (supply {} V)\n",
+                self.v_max, self.supply
+            ));
+        } else {
+            // Nothing to report of a region: no c, no bound of |v|.
+            s.push_str(&format!(
+                "  no region proved (the domain allows c ≤ {:.6e}; supply {} V)\n",
+                self.c_domain, self.supply
+            ));
         }
-        s.push_str(&format!(
-            "  |v| ≤ {:.6e} V on the region (supply {} V)\n",
-            self.v_max, self.supply
-        ));
         for a in &self.assumptions {
             s.push_str(&format!("  assumes: {a}\n"));
         }
