@@ -8,17 +8,16 @@
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use std::time::Instant;
+use std::sync::Mutex;
 
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 
 use idapbc_experiment::robust::{Risk, RobustSpec};
-use idapbc_experiment::summary::fmt;
-use idapbc_experiment::tune::{self, Criterion, Objective, TuneResult, TuneSpec};
+use idapbc_experiment::tune::session::{session, Event, Stage};
+use idapbc_experiment::tune::{Criterion, Objective, TuneResult, TuneSpec};
 use idapbc_experiment::{load_scenario, replay, Case, Prepared};
-use idapbc_report::tune::{progress_text, RobustReport, Row, TuneReport};
+use idapbc_report::tune::{progress_text, RobustReport, TuneReport};
 
 use crate::output::print_out;
 
@@ -299,138 +298,57 @@ fn progress_bar(args: &Args, len: usize, what: &str) -> ProgressBar {
     bar
 }
 
-/// The case with the tuned gains, labelled.
-fn tuned_case(base: &Case, spec: &TuneSpec, res: &TuneResult, what: &str) -> Case {
-    tune::with_gains(
-        base,
-        &res.best,
-        &spec.ties,
-        format!(
-            "{what}: {}",
-            res.best
-                .iter()
-                .map(|(n, v)| format!("{n}={}", fmt(*v)))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    )
-}
-
-/// The `idapbc tune` command.
+/// The `idapbc tune` command: its arguments into a [`TuneSpec`], the session
+/// (`idapbc_experiment::tune::session`), its outputs (`idapbc_report::tune`).
 pub fn run(args: &Args) -> Result<()> {
     let sc = load_scenario(&args.scenario)?;
     let name = sc.name.clone();
     let v = Prepared::new(&name, sc, args.actuator.as_deref())?;
     let spec = spec(args, &v)?;
-    for n in &args.compare {
-        v.case(*n)?;
-    }
     let check_seed = check_seed(args)?;
     if spec.robust.is_some() && args.check_runs == 0 {
         bail!("--check-runs must be at least 1");
     }
-    let what = if spec.robust.is_some() {
-        "robust evaluations"
-    } else {
-        "evaluations"
-    };
-    let bar = progress_bar(args, spec.budget, what);
-    let t0 = Instant::now();
-    let res = tune::tune(&v, &spec, &|p| {
-        bar.set_message(progress_text(p));
-        bar.inc(1);
-    })?;
-    let seconds = t0.elapsed().as_secs_f64();
-    bar.finish_and_clear();
-    let base = v.case(spec.case)?.clone();
-    let start_case = tune::with_gains(
-        &base,
-        &res.dims
-            .iter()
-            .map(|d| (d.name.clone(), d.start))
-            .collect::<Vec<_>>(),
-        &spec.ties,
-        format!("baseline: case {} ({})", base.number, base.label),
-    );
-    // A robust tune: the nominal search of the same arguments.
-    let nominal = match &spec.robust {
-        Some(_) => {
-            let mut plain = spec.clone();
-            plain.robust = None;
-            let bar = progress_bar(args, plain.budget, "nominal evaluations");
-            let t1 = Instant::now();
-            let r = tune::tune(&v, &plain, &|p| {
-                bar.set_message(progress_text(p));
-                bar.inc(1);
-            })?;
-            bar.finish_and_clear();
-            Some((r, t1.elapsed().as_secs_f64()))
+    let robust = spec.robust.is_some();
+    let bar: Mutex<ProgressBar> = Mutex::new(ProgressBar::hidden());
+    let on = |e: Event| {
+        let mut b = bar.lock().unwrap_or_else(|p| p.into_inner());
+        match e {
+            Event::Start(stage, len) => {
+                let what = match stage {
+                    Stage::Search if robust => "robust evaluations",
+                    Stage::Search => "evaluations",
+                    Stage::Nominal => "nominal evaluations",
+                    Stage::Check => "check runs",
+                };
+                *b = progress_bar(args, len, what);
+            }
+            Event::Eval(_, p) => {
+                b.set_message(progress_text(&p));
+                b.inc(1);
+            }
+            Event::CheckRun => b.inc(1),
+            Event::Done(_) => b.finish_and_clear(),
         }
-        None => None,
     };
-    let mut jobs = match &nominal {
-        Some((nr, _)) => vec![
-            (
-                "robust".to_string(),
-                tuned_case(&base, &spec, &res, "robust-tuned"),
-            ),
-            (
-                "nominal winner".to_string(),
-                tuned_case(&base, &spec, nr, "nominal-tuned"),
-            ),
-            ("baseline".to_string(), start_case),
-        ],
-        None => vec![
-            ("tuned".to_string(), tuned_case(&base, &spec, &res, "tuned")),
-            ("baseline".to_string(), start_case),
-        ],
-    };
-    for n in &args.compare {
-        let c = v.case(*n)?.clone();
-        jobs.push((format!("case {n}"), c));
-    }
-    let rows: Vec<Row> = jobs
-        .into_par_iter()
-        .map(|(name, case)| {
-            let (score, summary) = tune::score(&spec.objective, &v, &case)?;
-            Ok(Row {
-                name,
-                case,
-                score,
-                summary,
-            })
-        })
-        .collect::<Result<_>>()?;
-    // The fresh Monte Carlo of the robust winner, the nominal winner and the baseline.
-    let robust = match nominal {
-        Some((nominal, nominal_seconds)) => {
-            let bar = progress_bar(args, 3 * args.check_runs, "check runs");
-            let t2 = Instant::now();
-            let cases: Vec<Case> = rows[..3].iter().map(|r| r.case.clone()).collect();
-            let checks =
-                tune::fresh_check(&v, &cases, &spec, args.check_runs, check_seed, &|| {
-                    bar.inc(1)
-                })?;
-            bar.finish_and_clear();
-            Some(RobustReport {
-                nominal_command: command_nominal(args, &spec, &nominal),
-                nominal,
-                nominal_seconds,
-                checks,
-                check_runs: args.check_runs,
-                check_seed,
-                check_seconds: t2.elapsed().as_secs_f64(),
-            })
-        }
-        None => None,
-    };
+    let s = session(&v, &spec, &args.compare, args.check_runs, check_seed, &on)?;
+    let robust = s.robust.map(|c| RobustReport {
+        nominal_command: command_nominal(args, &spec, &c.nominal),
+        nominal: c.nominal,
+        nominal_seconds: c.nominal_seconds,
+        checks: c.checks,
+        check_runs: c.check_runs,
+        check_seed: c.check_seed,
+        check_seconds: c.check_seconds,
+    });
+    let (res, rows) = (&s.res, &s.rows);
     let report = TuneReport {
         v: &v,
         spec: &spec,
-        res: &res,
-        rows: &rows,
-        command: command(args, &spec, &tuned_names(&res), true),
-        seconds,
+        res,
+        rows,
+        command: command(args, &spec, &tuned_names(res), true),
+        seconds: s.seconds,
         robust: robust.as_ref(),
     };
     let out = &args.out;

@@ -11,19 +11,14 @@ use idapbc_experiment::cost::FAIL_COST;
 use idapbc_experiment::montecarlo::{McResult, McRun};
 use idapbc_experiment::robust::BATCH;
 use idapbc_experiment::summary::{fmt, fmt_metric};
-use idapbc_experiment::tune::{Progress, Score, TuneResult, TuneSpec};
-use idapbc_experiment::{run_variant_case, Case, CaseSummary, Prepared};
+use idapbc_experiment::tune::{Progress, TuneResult, TuneSpec};
+use idapbc_experiment::{run_variant_case, Case, Prepared};
 
 use crate::figures::{self, FigureError, Line};
 use crate::text::symbol;
 
-/// One row of the before/after table.
-pub struct Row {
-    pub name: String,
-    pub case: Case,
-    pub score: Score,
-    pub summary: Option<CaseSummary>,
-}
+/// One row of the before/after table (scored by `idapbc_experiment::tune::session`).
+pub use idapbc_experiment::tune::session::Row;
 
 /// `k = 1.000, P = 5.000`.
 pub fn pairs_text(values: &[(String, f64)]) -> String {

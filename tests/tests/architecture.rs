@@ -180,3 +180,54 @@ fn the_glob_and_the_owner_rule() {
     assert_eq!(owner("tests/tests/case_studies.rs", &s), None);
     assert_eq!(owner("scenarios/uips/cs1.toml", &s), Some("uips"));
 }
+
+/// The crates whose `[dependencies]` (not dev or build) name `dep`, among the workspace's
+/// members and the crates kept out of it (the Python package, the board, the M4 benchmark).
+fn depending_on(dep: &str) -> Vec<String> {
+    let manifest = std::fs::read_to_string(root().join("Cargo.toml")).unwrap();
+    let members = manifest
+        .split("members = [")
+        .nth(1)
+        .and_then(|m| m.split(']').next())
+        .expect("the workspace lists its members");
+    let mut crates: Vec<String> = members
+        .split(',')
+        .map(|m| m.trim().trim_matches('"').to_string())
+        .filter(|m| !m.is_empty())
+        .collect();
+    crates.extend(["python", "examples/board-mps2", "bench/m4"].map(String::from));
+    let mut found: Vec<String> = crates
+        .into_iter()
+        .filter(|c| {
+            let Ok(text) = std::fs::read_to_string(root().join(c).join("Cargo.toml")) else {
+                return false;
+            };
+            let mut in_deps = false;
+            text.lines().any(|l| {
+                let l = l.trim();
+                if l.starts_with('[') {
+                    in_deps = l == "[dependencies]";
+                    return false;
+                }
+                in_deps
+                    && l.split(['=', ' ', '.'])
+                        .next()
+                        .is_some_and(|name| name == dep)
+            })
+        })
+        .collect();
+    found.sort();
+    found
+}
+
+/// ARCHITECTURE.md's invariants on error handling and parallelism: `anyhow` only in the
+/// binaries' crates (the command, the PIL tool), the libraries' errors typed; rayon only
+/// where runs are planned and run (experiment, and report's reproduce plan and figures),
+/// never in the command, which is dispatch.
+#[test]
+fn anyhow_and_rayon_are_where_the_map_says() {
+    assert_eq!(depending_on("anyhow"), ["cli", "tools/pil"]);
+    assert_eq!(depending_on("rayon"), ["experiment", "report"]);
+    // Not vacuous: the scan sees the dependencies every crate has.
+    assert!(depending_on("idapbc-codegen").len() >= 5);
+}

@@ -14,10 +14,12 @@
 //! * [`space`]: which gains are searched, where and on which scale ([`Dimension`],
 //!   [`dimensions`], [`default_gains`]);
 //! * [`search`]: the CMA-ES driver with restarts ([`TuneSpec`], [`tune`]) and a robust
-//!   tune's fresh check ([`fresh_check`]).
+//!   tune's fresh check ([`fresh_check`]);
+//! * [`session`]: what `idapbc tune` runs, as one call ([`session()`](session::session)).
 
 pub mod objective;
 pub mod search;
+pub mod session;
 pub mod space;
 
 pub use objective::{score, score_run, Criterion, Objective, Score};
