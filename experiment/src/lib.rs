@@ -55,5 +55,5 @@ pub use sim::{
     ControlMode, ControlOutput, DiscreteController, EulerZoh, SampleOutput, SimConfig, SimError,
 };
 pub use summary::{CaseSummary, Num, Summary};
-pub use system::{load_file, lookup, LawError, Plants, System, SYSTEMS};
+pub use system::{load_file, lookup, LawError, Plants, Rig, System, SYSTEMS};
 pub use trajectory::Trajectory;

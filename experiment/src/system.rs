@@ -11,7 +11,7 @@ use std::sync::{Mutex, OnceLock};
 use controller::{Config, IIdaPbc, Law};
 use idapbc_codegen::ir::{Model, ParamKind, ParamRole};
 use idapbc_runtime::{LoadError, Runtime, RuntimeLaw, RuntimePlant};
-use plant::{Actuator, PlantError, PlantModel, PlantSpec, Rig};
+use plant::{Actuator, PlantError, PlantModel, PlantSpec};
 
 use crate::law::{build_law, GeneratedLaw};
 
@@ -49,10 +49,41 @@ pub enum LawError {
     },
 }
 
+/// A system's rig as the firmware's configuration needs it (encoders, supply, plausible rates,
+/// dead zone): the model file's `rig`, which the design module declares, for a shipped system
+/// as for a model file. The hand-written plants hold physics only.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rig {
+    /// What it is, in words.
+    pub what: String,
+    /// Encoder counts per revolution on the two configuration coordinates, in state order.
+    pub counts_per_rev: [u32; 2],
+    /// The H-bridge supply (V), also the firmware's saturation.
+    pub v_supply: f64,
+    /// The largest plausible rate of each coordinate (SI units per second).
+    pub max_rate: [f64; 2],
+    /// The motor's dead zone (V), if it has one.
+    pub v_dz: Option<f64>,
+}
+
+impl Rig {
+    /// A 2-DOF model file's rig (`None` for another number of coordinates: the experiment
+    /// layer runs 2-DOF systems only, and a model file is checked to be one when it loads).
+    fn of(r: &idapbc_codegen::ir::Rig) -> Option<Rig> {
+        Some(Rig {
+            what: r.what.clone(),
+            counts_per_rev: r.counts_per_rev.as_slice().try_into().ok()?,
+            v_supply: r.supply,
+            max_rate: r.max_rate.as_slice().try_into().ok()?,
+            v_dz: r.dead_zone,
+        })
+    }
+}
+
 /// Where a system's plant comes from.
 #[derive(Clone)]
 pub enum Plants {
-    /// A shipped system's hand-written plant family (its presets, actuators and rig).
+    /// A shipped system's hand-written plant family (its presets and actuators).
     Shipped(plant::Family),
     /// The `plant` function of a model file (q̈ = f + g v + g_dist d, from the module's M, V,
     /// D and actuator map): one preset, `default` (the file's defaults), overrides by the
@@ -96,7 +127,7 @@ impl Plants {
             Plants::Shipped(f) => f.actuator(name),
             Plants::File { rig, .. } => match name {
                 "ideal" => Some(Actuator::ideal()),
-                SUPPLY => rig.map(|r| Actuator {
+                SUPPLY => rig.as_ref().map(|r| Actuator {
                     v_max: Some(r.v_supply),
                     v_dz: r.v_dz,
                 }),
@@ -111,18 +142,9 @@ impl Plants {
             Plants::Shipped(f) => f.actuator_names(),
             Plants::File { rig, .. } => {
                 let mut v = vec!["ideal"];
-                v.extend(rig.map(|_| SUPPLY));
+                v.extend(rig.as_ref().map(|_| SUPPLY));
                 v
             }
-        }
-    }
-
-    /// The rig the firmware runs on (software and processor in the loop): a shipped family's
-    /// (which a test checks against its model file's), or a model file's, if it declares one.
-    pub fn rig(&self) -> Option<&Rig> {
-        match self {
-            Plants::Shipped(f) => Some(&f.rig),
-            Plants::File { rig, .. } => rig.as_ref(),
         }
     }
 }
@@ -201,6 +223,8 @@ pub struct System {
     /// The law's guard (`Law::GUARD`).
     pub guard: &'static [[f64; 2]],
     source: Source,
+    /// [`System::rig`], read from the model file once.
+    rig: OnceLock<Option<Rig>>,
 }
 
 /// Where a system's law comes from.
@@ -239,6 +263,7 @@ macro_rules! system {
                 model: OnceLock::new(),
                 law: build_law::<controller::systems::$name::f64::Model>,
             },
+            rig: OnceLock::new(),
         }
     };
 }
@@ -312,13 +337,7 @@ pub fn load_file(path: &Path) -> Result<&'static System, LawError> {
         name,
         plant: Plants::File {
             name,
-            rig: runtime.model().rig.as_ref().map(|r| Rig {
-                what: leak_str(&r.what),
-                counts_per_rev: [r.counts_per_rev[0], r.counts_per_rev[1]],
-                v_supply: r.supply,
-                max_rate: [r.max_rate[0], r.max_rate[1]],
-                v_dz: r.dead_zone,
-            }),
+            rig: runtime.model().rig.as_ref().and_then(Rig::of),
             runtime: runtime.clone(),
         },
         state: leak_slice(runtime.state().to_vec()),
@@ -327,6 +346,7 @@ pub fn load_file(path: &Path) -> Result<&'static System, LawError> {
             path: key.clone(),
             runtime,
         },
+        rig: OnceLock::new(),
     }));
     loaded.push((key, system));
     Ok(system)
@@ -341,6 +361,14 @@ fn leak_str(s: &str) -> &'static str {
 }
 
 impl System {
+    /// The rig the firmware runs on (software and processor in the loop): the model file's,
+    /// if its design module declares one (every shipped one does).
+    pub fn rig(&self) -> Option<&Rig> {
+        self.rig
+            .get_or_init(|| self.model().rig.as_ref().and_then(Rig::of))
+            .as_ref()
+    }
+
     /// The model file's metadata (units, docs, domains, parameters) and its functions, for
     /// the interpreter. The same bytes were validated when `model!` expanded them at compile
     /// time, so this cannot fail.

@@ -1,7 +1,7 @@
 //! Software in the loop, for every system of `controller::with_systems!`: the firmware's
 //! [`ControlLoop`] on the checked-in f32 file of `src/systems/<name>.rs`, on the system's
 //! independent plant (harness: `common/mod.rs`), with the rig its plant family declares
-//! (`FAMILY.rig`: encoders, supply, plausible rates), under its disturbance scenario.
+//! (its model file's rig, `System::rig()`: encoders, supply, plausible rates), under its disturbance scenario.
 //!
 //! What each system runs and the bounds it must meet are data, `tests/sil/<name>.toml`
 //! (scenario, cases, rates, bands, tolerances): this file holds no system's numbers. Per case
@@ -105,7 +105,7 @@ where
         "{}: another system's scenario",
         check.scenario
     );
-    let rig = v.system.plant.rig().expect("a shipped system has a rig");
+    let rig = v.system.rig().expect("a shipped system has a rig");
     let t_step = v
         .config
         .disturbance

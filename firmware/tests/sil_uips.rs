@@ -1,8 +1,8 @@
 //! Software in the loop, what only the cart-pole checks (its CS2 run is in `sil.rs`, with
 //! every system's): the f32 and f64 loops without quantisation, and EXP with the rig
 //! actuator's dead zone. The firmware's [`ControlLoop`] (f32, the checked-in generated file)
-//! on the independent plant (see `common/mod.rs` for the harness), with the rig of the plant
-//! family (`FAMILY.rig`: 4096-count encoders on θ and on the motor shaft for x, through the
+//! on the independent plant (see `common/mod.rs` for the harness), with the rig of the model
+//! file (`System::rig`: 4096-count encoders on θ and on the motor shaft for x, through the
 //! r = 0.019099 m pulley: 29.3 µm per count; 12 V). Run with `-- --nocapture
 //! --test-threads=1` to see the figures that docs/firmware.md reports.
 //!
@@ -14,25 +14,31 @@ use common::*;
 use controller::systems::uips::f64 as m64;
 use idapbc_firmware::systems::uips as m32;
 use idapbc_firmware::Config;
-use plant::systems::uips::FAMILY;
 
-const COUNTS: [u32; 2] = FAMILY.rig.counts_per_rev;
-const SUPPLY: f64 = FAMILY.rig.v_supply;
+/// The cart-pole rig's encoders and supply (its model file's).
+fn rig() -> ([u32; 2], f64) {
+    let r = variant("cs2")
+        .system
+        .rig()
+        .expect("the cart-pole declares its rig");
+    (r.counts_per_rev, r.v_supply)
+}
 
 /// With encoders so fine that quantisation vanishes (1 nm, 1 nrad per count), the f32 and f64
 /// loops differ only by their arithmetic.
 #[test]
 fn f32_and_f64_loops_differ_by_arithmetic_only_without_quantisation() {
     let v = variant("cs2");
+    let (counts, supply) = rig();
     println!("CS2 SIL without quantisation (1e-9 per count): f32 against f64");
     println!("  fs    case  gap x(m)   gap th(rad)  gap v(V)   gap zeta");
     for fs in [1000.0, 200.0] {
         for n in [2, 6] {
-            let mut cfg = sil_config(&v, fs, COUNTS);
+            let mut cfg = sil_config(&v, fs, counts);
             cfg.sensor = plant::Sensor::ideal();
             let fw = Config {
                 per_count: [1e-9, 1e-9],
-                ..firmware_config(&sil_config(&v, fs, COUNTS), fs, SUPPLY)
+                ..firmware_config(&sil_config(&v, fs, counts), fs, supply)
             };
             let a = run::<m32::Model>(&cfg, &params::<m32::Model>(&v, n), &fw).traj;
             let b = run::<m64::Model>(&cfg, &params::<m64::Model>(&v, n), &fw).traj;
@@ -53,6 +59,7 @@ fn f32_and_f64_loops_differ_by_arithmetic_only_without_quantisation() {
 #[test]
 fn exp_rig_actuator_leaves_a_bounded_oscillation_around_the_equilibrium() {
     let v = variant("exp");
+    let (counts, supply) = rig();
     assert_eq!(v.config.actuator, plant::systems::uips::RIG_ACTUATOR);
     let window = v.scenario.metrics.oscillation_window.unwrap();
     let end = v.config.duration;
@@ -63,8 +70,8 @@ fn exp_rig_actuator_leaves_a_bounded_oscillation_around_the_equilibrium() {
     println!("  fs    case  amp x(mm)  amp th(mrad)  mean x(mm)  mean th(mrad)  max|th|(mrad)  saturated  last sat.(s)  | ideal amp x(mm)  f64 amp x(mm)");
     for fs in [1000.0, 200.0] {
         for n in [2, 4] {
-            let cfg = sil_config(&v, fs, COUNTS);
-            let fw = firmware_config(&cfg, fs, SUPPLY);
+            let cfg = sil_config(&v, fs, counts);
+            let fw = firmware_config(&cfg, fs, supply);
             let p32 = params::<m32::Model>(&v, n);
             let a = run::<m32::Model>(&cfg, &p32, &fw);
             let tr = &a.traj;

@@ -11,7 +11,7 @@ mod common;
 use idapbc_experiment::{ControlError, DiscreteController, SampleOutput};
 use idapbc_firmware::systems::iwp::Model as Iwp;
 use idapbc_firmware::systems::nxt::Model as Nxt;
-use idapbc_firmware::{Config, ControlLoop, Fault, Law, Mode, Real, Region, Status, SwingUpConfig};
+use idapbc_firmware::{Config, ControlLoop, Fault, Law, Mode, Region, Status, SwingUpConfig};
 use idapbc_rng::SplitMix64;
 
 fn exact_v(x_star: &[f64; 5], p: &[[f64; 5]; 5], x: &[f32; 5]) -> f64 {

@@ -18,5 +18,5 @@ pub mod systems;
 pub use actuator::{Actuator, ActuatorError};
 pub use disturbance::{Disturbance, DisturbanceError};
 pub use integrate::{ConfigError, IntegrateError, IntegratorConfig, Method, OdeSystem, Solver};
-pub use model::{Drive, Family, Observable, PlantError, PlantModel, PlantSpec, Range, Rig, State};
+pub use model::{Drive, Family, Observable, PlantError, PlantModel, PlantSpec, Range, State};
 pub use sensor::{Sensor, SensorError};

@@ -177,25 +177,6 @@ pub struct Family {
     pub build: fn(&PlantSpec) -> Result<Box<dyn PlantModel>, PlantError>,
     /// Named actuators of this system's rigs, besides `ideal`.
     pub actuators: &'static [(&'static str, Actuator)],
-    /// The rig the firmware runs on in the processor-in-the-loop harness.
-    pub rig: Rig,
-}
-
-/// A system's rig: what a firmware configuration needs besides the sample rate and the
-/// plant's geometry (`tools/pil`; the software-in-the-loop tests use the same encoders).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Rig {
-    /// What it is, in words.
-    pub what: &'static str,
-    /// Encoder counts per revolution on the two configuration coordinates, in state order.
-    pub counts_per_rev: [u32; 2],
-    /// The H-bridge supply (V), also the firmware's saturation.
-    pub v_supply: f64,
-    /// The largest plausible rate of each coordinate (SI units per second): well above what
-    /// the rig reaches, so that a count change beyond it is a glitch.
-    pub max_rate: [f64; 2],
-    /// The motor's dead zone (V), if it has one.
-    pub v_dz: Option<f64>,
 }
 
 impl fmt::Debug for Family {

@@ -208,7 +208,8 @@ fn the_json_plant_is_the_hand_written_plant_at_10000_states() {
             let iface = m.interface.as_ref().unwrap();
             m.input(iface.d.expect("a d input")).domain
         };
-        let v_max = sys.family.rig.v_supply;
+        // The rig's supply, as its model file declares it.
+        let v_max = rt.model().rig.as_ref().expect("a shipped rig").supply;
         let mut r = SplitMix64::new(0xD1CE);
         let (mut dev, mut plain) = (Deviation::default(), Deviation::default());
         for s in states(&rt, STATES, 0xACCE1) {

@@ -86,10 +86,9 @@ fn the_test_can_fail() {
     );
 }
 
-/// The rig has two sources for a shipped system, its design module (in the model file, which
-/// the tools read) and its hand-written plant family (`FAMILY.rig`, the software in the loop's
-/// historical source): they must say the same, and the file's `per_rev` must be what the
-/// hand-written plant's encoders measure at the file's defaults.
+/// A shipped system's rig is its model file's (the design module declares it; the hand-written
+/// plants hold physics only): the file's `per_rev` must be what the hand-written plant's
+/// encoders measure at the file's defaults, and those defaults its first preset.
 #[test]
 fn every_shipped_rig_is_its_model_files() {
     for system in SYSTEMS.iter() {
@@ -98,16 +97,14 @@ fn every_shipped_rig_is_its_model_files() {
             .rig
             .as_ref()
             .unwrap_or_else(|| panic!("{}: the model file declares no rig", system.name));
-        let hand = system.plant.rig().expect("a shipped family has a rig");
-        assert_eq!(file.what, hand.what, "{}: what", system.name);
-        assert_eq!(file.supply, hand.v_supply, "{}: supply", system.name);
-        assert_eq!(file.dead_zone, hand.v_dz, "{}: dead zone", system.name);
+        let rig = system.rig().expect("a 2-DOF model file's rig");
+        assert_eq!(rig.v_supply, file.supply, "{}: supply", system.name);
         assert_eq!(
-            file.counts_per_rev, hand.counts_per_rev,
-            "{}: encoders",
+            rig.counts_per_rev[..],
+            file.counts_per_rev[..],
+            "{}",
             system.name
         );
-        assert_eq!(file.max_rate, hand.max_rate, "{}: max rates", system.name);
         let plant = system.plant.build(&PlantSpec::default()).unwrap();
         let params = system
             .controller_params(&plant.params(), &Default::default())

@@ -19,7 +19,7 @@
 use std::f64::consts::TAU;
 
 use crate::actuator::Actuator;
-use crate::model::{apply_overrides, Family, PlantError, PlantModel, PlantSpec, Rig, State};
+use crate::model::{apply_overrides, Family, PlantError, PlantModel, PlantSpec, State};
 
 /// The rotary pendulum's plant family: preset `qube` (Quanser's `qube2_rotpen_param.m`),
 /// actuator `qube` (the amplifier's ±10 V).
@@ -28,15 +28,6 @@ pub const FAMILY: Family = Family {
     presets: &["qube"],
     build,
     actuators: &[("qube", QUBE_AMPLIFIER)],
-    rig: Rig {
-        what: "Quanser's QUBE-Servo 2: 2048-count encoders on the arm and the pendulum, its \
-               10 V amplifier; at most 300 rad/s on the arm (no-load speed at 10 V about \
-               240 rad/s) and 100 rad/s on the pendulum",
-        counts_per_rev: [2048, 2048],
-        v_supply: 10.0,
-        max_rate: [300.0, 100.0],
-        v_dz: None,
-    },
 };
 
 /// The QUBE-Servo 2 amplifier: ±10 V, no dead zone modelled.

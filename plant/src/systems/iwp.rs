@@ -16,7 +16,7 @@
 use std::f64::consts::TAU;
 
 use crate::actuator::Actuator;
-use crate::model::{apply_overrides, Family, PlantError, PlantModel, PlantSpec, Rig, State};
+use crate::model::{apply_overrides, Family, PlantError, PlantModel, PlantSpec, State};
 
 /// The inertia-wheel pendulum's plant family: preset `default` (docs/math/iwp.md's table),
 /// actuator `supply` (the assumed 24 V supply, no dead zone).
@@ -25,15 +25,6 @@ pub const FAMILY: Family = Family {
     presets: &["default"],
     build,
     actuators: &[("supply", SUPPLY)],
-    rig: Rig {
-        what: "the inertia-wheel pendulum: 4096-count encoders on the pendulum and the wheel, \
-               24 V (docs/math/iwp.md); at most 50 rad/s and 200 rad/s (the wheel's no-load \
-               speed at 24 V is about 105 rad/s)",
-        counts_per_rev: [4096, 4096],
-        v_supply: 24.0,
-        max_rate: [50.0, 200.0],
-        v_dz: None,
-    },
 };
 
 /// The assumed 24 V supply as a saturation (docs/math/iwp.md, parameter table).

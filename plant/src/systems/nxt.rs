@@ -22,9 +22,7 @@
 use std::f64::consts::TAU;
 
 use crate::actuator::Actuator;
-use crate::model::{
-    apply_overrides, Family, Observable, PlantError, PlantModel, PlantSpec, Rig, State,
-};
+use crate::model::{apply_overrides, Family, Observable, PlantError, PlantModel, PlantSpec, State};
 
 /// The robot's plant family: preset `nxtway-gs` (Yamamoto's parameters), actuator `nxt` (the
 /// NXT's ±8 V supply).
@@ -33,15 +31,6 @@ pub const FAMILY: Family = Family {
     presets: &["nxtway-gs"],
     build,
     actuators: &[("nxt", NXT_SUPPLY)],
-    rig: Rig {
-        what: "LEGO NXTway-GS: the NXT motor's 360-count encoder on φ, ψ quantised to 2π/4096, \
-               the 8 V battery; at most 100 rad/s on φ (the motor's no-load speed at 8 V is \
-               about 17 rad/s) and 50 rad/s on ψ",
-        counts_per_rev: [360, 4096],
-        v_supply: 8.0,
-        max_rate: [100.0, 50.0],
-        v_dz: None,
-    },
 };
 
 /// The NXT's battery: ±8 V, no dead zone modelled.

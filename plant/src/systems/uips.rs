@@ -29,7 +29,7 @@ use std::f64::consts::TAU;
 use serde::{Deserialize, Serialize};
 
 use crate::actuator::Actuator;
-use crate::model::{apply_overrides, Family, PlantError, PlantModel, PlantSpec, Rig, State};
+use crate::model::{apply_overrides, Family, PlantError, PlantModel, PlantSpec, State};
 
 /// The cart-pole's plant family: presets `paper` (the simulation values) and `rig`; option
 /// `convention`; actuator `rig` (12 V supply, 2 V dead zone).
@@ -38,14 +38,6 @@ pub const FAMILY: Family = Family {
     presets: &["paper", "rig"],
     build,
     actuators: &[("rig", RIG_ACTUATOR)],
-    rig: Rig {
-        what: "the cart-pole rig: 4096-count encoders on the pendulum and on the motor shaft \
-               (behind the pulley), 12 V; at most 10 m/s and 50 rad/s",
-        counts_per_rev: [4096, 4096],
-        v_supply: 12.0,
-        max_rate: [10.0, 50.0],
-        v_dz: Some(2.0),
-    },
 };
 
 /// The paper's rig (docs/math/uips.md section 5): 12 V supply, no motion below about 2 V.

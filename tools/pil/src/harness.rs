@@ -37,7 +37,7 @@ use crate::Firmware;
 /// Why a scenario of a model file cannot run in the loop.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum ModelFileError {
-    /// The model file declares no rig (its `System::plant.rig()` is `None`): the firmware's
+    /// The model file declares no rig (its `System::rig()` is `None`): the firmware's
     /// configuration needs its encoders, its supply and its plausible rates.
     NoRig {
         /// The model file.
@@ -173,7 +173,7 @@ pub fn prepare(opts: &Options) -> Result<Prepared> {
     let variant = idapbc_experiment::Prepared::new(&name, sc, opts.actuator.as_deref())?;
     let case = variant.case(opts.case)?.number;
     let system = variant.system;
-    let rig = match (system.plant.rig(), system.file()) {
+    let rig = match (system.rig(), system.file()) {
         (Some(rig), _) => rig,
         (None, Some(file)) => {
             return Err(ModelFileError::NoRig {

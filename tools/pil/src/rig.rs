@@ -1,19 +1,17 @@
-//! The rig each system runs on in the processor-in-the-loop harness (a shipped system's plant
-//! family declares it, a model file may: the harness takes either from `System::plant.rig()`):
-//! what the firmware's [`Config`] needs besides the sample rate and the plant's geometry. The encoders are the
+//! The rig each system runs on in the processor-in-the-loop harness (its model file's, which
+//! the design module declares: `System::rig()`): what the firmware's [`Config`] needs besides
+//! the sample rate and the plant's geometry. The encoders are the
 //! ones the software-in-the-loop tests use (`firmware/tests/sil.rs`); a scenario's
 //! `[sensor] counts_per_rev` overrides them per coordinate.
 
 use idapbc_firmware::Config;
 
-/// A system's rig: its plant family's (`plant/src/systems/<name>.rs`, `FAMILY.rig`).
-pub use plant::Rig;
+/// A system's rig: its model file's (`idapbc_experiment::Rig`).
+pub use idapbc_experiment::Rig;
 
 /// The rig of `system`, if it is a registered (shipped) system.
 pub fn rig(system: &str) -> Option<&'static Rig> {
-    idapbc_experiment::lookup(system)
-        .ok()
-        .and_then(|s| s.plant.rig())
+    idapbc_experiment::lookup(system).ok().and_then(|s| s.rig())
 }
 
 /// The firmware's configuration at `rate_hz` with these encoders (`counts_per_rev`, which may

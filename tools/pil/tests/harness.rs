@@ -244,7 +244,7 @@ fn a_model_files_scenario_needs_its_rig_and_its_law_built_in() {
     let o = opts(path.to_str().unwrap(), 1);
     let system = idapbc_experiment::load_file(&json).unwrap();
     assert_eq!(system.file(), Some(json.as_path()));
-    if system.plant.rig().is_none() {
+    if system.rig().is_none() {
         let e = prepare(&o).expect_err("a model file without a rig cannot run in the loop");
         assert_eq!(
             e.downcast_ref::<ModelFileError>(),
