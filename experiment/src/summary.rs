@@ -423,8 +423,8 @@ pub fn summarize(
         .transpose()?;
     let observables = observables(v, traj, predictions.as_ref(), &settling)?;
     let mut gains = Named::default();
-    for g in v.system.gains() {
-        gains.push(g, case.gain(v.system, g));
+    for p in v.system.gain_decls() {
+        gains.push(&p.name, case.gain_of(p));
     }
     Ok(CaseSummary {
         case: case.number,

@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Mutex, OnceLock};
 
 use controller::{Config, IIdaPbc, Law};
-use idapbc_codegen::ir::{Model, ParamKind, ParamRole};
+use idapbc_codegen::ir::{Model, ParamDecl, ParamKind, ParamRole};
 use idapbc_runtime::{LoadError, Runtime, RuntimeLaw, RuntimePlant};
 use plant::{Actuator, PlantError, PlantModel, PlantSpec, Rig};
 
@@ -393,24 +393,30 @@ impl System {
             .and_then(|i| i.symbol.as_deref())
     }
 
-    /// The names of the integral gains (c1, c2, c3).
-    pub fn integral_gains(&self) -> Vec<&str> {
+    /// The declarations of the integral gains (c1, c2, c3), in the model's order.
+    pub fn integral_decls(&self) -> impl Iterator<Item = &ParamDecl> {
         self.model()
             .params
             .iter()
             .filter(|p| p.role == Some(ParamRole::Integral))
-            .map(|p| p.name.as_str())
-            .collect()
     }
 
-    /// The names of the model's gains.
-    pub fn gains(&self) -> Vec<&str> {
+    /// The names of the integral gains (c1, c2, c3).
+    pub fn integral_gains(&self) -> Vec<&str> {
+        self.integral_decls().map(|p| p.name.as_str()).collect()
+    }
+
+    /// The declarations of the model's gains, in the model's order.
+    pub fn gain_decls(&self) -> impl Iterator<Item = &ParamDecl> {
         self.model()
             .params
             .iter()
             .filter(|p| p.kind == ParamKind::Gain)
-            .map(|p| p.name.as_str())
-            .collect()
+    }
+
+    /// The names of the model's gains.
+    pub fn gains(&self) -> Vec<&str> {
+        self.gain_decls().map(|p| p.name.as_str()).collect()
     }
 
     /// Every parameter of the controller for a case, in the model's order: each physical one

@@ -199,12 +199,15 @@ fn the_shipped_scenarios_say_what_their_docs_say() {
             let c: Vec<[f64; 3]> = sc
                 .cases
                 .iter()
-                .map(|k| ["c1", "c2", "c3"].map(|g| k.gain(s, g)))
+                .map(|k| ["c1", "c2", "c3"].map(|g| k.gain(s, g).unwrap()))
                 .collect();
             assert_eq!(c, sh.c, "{n}");
             for k in &sc.cases {
-                let got: Vec<(&str, f64)> =
-                    sys.gains.iter().map(|&(g, _)| (g, k.gain(s, g))).collect();
+                let got: Vec<(&str, f64)> = sys
+                    .gains
+                    .iter()
+                    .map(|&(g, _)| (g, k.gain(s, g).unwrap()))
+                    .collect();
                 assert_eq!(got, sys.gains, "{n} case {}", k.number);
             }
             assert_eq!(sc.disturbance, sh.disturbance, "{n}");

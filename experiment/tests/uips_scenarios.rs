@@ -12,7 +12,7 @@ fn gains(sc: &Scenario) -> Vec<[f64; 7]> {
     let system = sc.system().unwrap();
     sc.cases
         .iter()
-        .map(|c| ["k", "P", "K_v", "K_v_hat", "c1", "c2", "c3"].map(|g| c.gain(system, g)))
+        .map(|c| ["k", "P", "K_v", "K_v_hat", "c1", "c2", "c3"].map(|g| c.gain(system, g).unwrap()))
         .collect()
 }
 

@@ -152,7 +152,7 @@ fn cs3_gap_shrinks_as_c2_grows() {
     let s = summary(&v, &paired, &trajs, &|_| None).unwrap();
     let c2: Vec<f64> = paired
         .iter()
-        .map(|n| v.scenario.case(*n).unwrap().gain(v.system, "c2"))
+        .map(|n| v.scenario.case(*n).unwrap().gain(v.system, "c2").unwrap())
         .collect();
     assert!(c2[0] < c2[1] && c2[1] < c2[2], "{c2:?}");
     for signal in ["x", "theta", "zeta"] {
@@ -190,7 +190,7 @@ fn cs4_oscillation_is_bounded_and_shrinks_with_c3() {
         .scenario
         .cases
         .iter()
-        .map(|c| c.gain(v.system, "c3"))
+        .map(|c| c.gain(v.system, "c3").unwrap())
         .collect();
     assert!(c3.windows(2).all(|p| p[0] < p[1]), "{c3:?}");
     // Not rejected (a residual oscillation remains), bounded, smaller as c3 grows.

@@ -2,9 +2,10 @@
 
 use std::collections::BTreeMap;
 
+use idapbc_codegen::ir::{ParamDecl, ParamKind};
 use serde::{Deserialize, Serialize};
 
-use crate::system::System;
+use crate::system::{LawError, System};
 
 /// One numbered case: any of the model's gains by name (the rest keep the model's
 /// defaults).
@@ -26,22 +27,32 @@ pub struct Case {
 impl Case {
     /// All the integral gains 0: plain IDA-PBC.
     pub fn is_plain_ida_pbc(&self, system: &System) -> bool {
-        system
-            .integral_gains()
-            .iter()
-            .all(|g| self.gain(system, g) == 0.0)
+        system.integral_decls().all(|p| self.gain_of(p) == 0.0)
     }
 
-    /// The value of a gain in this case: its own, else the model's default.
-    pub fn gain(&self, system: &System, name: &str) -> f64 {
-        self.gains.get(name).copied().unwrap_or_else(|| {
-            system
-                .model()
-                .params
-                .iter()
-                .find(|p| p.name == name)
-                .map(|p| p.default)
-                .unwrap_or(f64::NAN)
-        })
+    /// The value of the gain `name` in this case: its own, else the model's default. A name
+    /// the model does not declare as a gain is an error naming it and the model's gains (a
+    /// value for it would be made up, and a NaN would only surface as a failed run).
+    pub fn gain(&self, system: &System, name: &str) -> Result<f64, LawError> {
+        match system.model().params.iter().find(|p| p.name == name) {
+            Some(p) if p.kind == ParamKind::Gain => Ok(self.gain_of(p)),
+            Some(_) => Err(LawError::PhysicalAsGain {
+                system: system.name,
+                name: name.to_string(),
+            }),
+            None => Err(LawError::UnknownGain {
+                system: system.name,
+                name: name.to_string(),
+                known: system.gains().join(", "),
+            }),
+        }
+    }
+
+    /// The value in this case of a gain the model declares ([`System::gain_decls`],
+    /// [`System::integral_decls`]): its own, else the declared default. Taking the
+    /// declaration rather than a name is what makes it infallible.
+    pub fn gain_of(&self, gain: &ParamDecl) -> f64 {
+        debug_assert_eq!(gain.kind, ParamKind::Gain, "{} is not a gain", gain.name);
+        self.gains.get(&gain.name).copied().unwrap_or(gain.default)
     }
 }

@@ -6,6 +6,7 @@ use plant::Disturbance;
 
 use super::*;
 use crate::sim::ControlMode;
+use crate::system::LawError;
 
 const MINIMAL: &str = r#"
 name = "t"
@@ -39,7 +40,7 @@ fn minimal_parses_with_defaults() {
     // A gain the case does not set keeps the model's default.
     let short = MINIMAL.replacen("k = 1.0\n", "", 1);
     let s = Scenario::from_toml_str(&short).unwrap();
-    assert_eq!(s.cases[0].gain(s.system().unwrap(), "k"), 5.0);
+    assert_eq!(s.cases[0].gain(s.system().unwrap(), "k").unwrap(), 5.0);
 }
 
 #[test]
@@ -221,4 +222,28 @@ fn sensors_and_actuators_by_name() {
     );
     let ideal = s.sim_config_with(None, Some("ideal")).unwrap();
     assert!(ideal.actuator.is_ideal());
+}
+
+#[test]
+fn a_gain_the_model_does_not_have_is_a_named_error_not_nan() {
+    let s = Scenario::from_toml_str(MINIMAL).unwrap();
+    let system = s.system().unwrap();
+    let case = &s.cases[0];
+    let e = case.gain(system, "c4").unwrap_err();
+    assert!(
+        matches!(&e, LawError::UnknownGain { system: "uips", name, .. } if name == "c4"),
+        "{e}"
+    );
+    let text = e.to_string();
+    assert!(
+        text.contains("\"c4\"") && text.contains("k, P, K_v, K_v_hat, c1, c2, c3"),
+        "{text}"
+    );
+    // A physical parameter is not a case's gain either: the plant sets it.
+    let e = case.gain(system, "M").unwrap_err();
+    assert!(matches!(e, LawError::PhysicalAsGain { .. }), "{e}");
+    // The model's own gains, by declaration, cannot fail.
+    for p in system.gain_decls() {
+        assert_eq!(case.gain(system, &p.name).unwrap(), case.gain_of(p));
+    }
 }

@@ -82,7 +82,10 @@ impl Scenario {
                     case: c.number,
                     source,
                 })?;
-            let positive = integral.iter().filter(|g| c.gain(system, g) > 0.0).count();
+            let positive = system
+                .integral_decls()
+                .filter(|p| c.gain_of(p) > 0.0)
+                .count();
             if positive != 0 && positive != integral.len() {
                 return Err(ScenarioError::MixedIntegralGains {
                     name: name(),

@@ -146,7 +146,7 @@ pub fn dimensions(v: &Prepared, spec: &TuneSpec) -> Result<Vec<Dimension>> {
             .start
             .get(name)
             .copied()
-            .unwrap_or_else(|| case.gain(v.system, name));
+            .unwrap_or_else(|| case.gain_of(p));
         if !p.constraint.holds(start) {
             return Err(Error::Space(format!(
                 "start value {name} = {start} must be {}",
