@@ -41,7 +41,6 @@ CLOSED_TOL = 1e-12
 # Op weights of the per-step cost that picks among equivalent forms: a call to a
 # transcendental function costs about as much as a handful of arithmetic ops.
 CALL_WEIGHT = 8
-_DEBUG = False  # TEMP
 
 
 @dataclass
@@ -426,10 +425,6 @@ class _Forms:
             raise ValueError("no closed form equals the reference")
         scored = [(self.cost(sx, with_gradient), sp.count_ops(form), str(form), form, sx) for form, sx in candidates]
         scored.sort(key=lambda t: t[:3])
-        if _DEBUG:
-            print("=== best", "(with gradient)" if with_gradient else "")
-            for t in scored:
-                print("   ", t[0], t[1], t[2][:120], "   SX:", str(t[4])[:140])
         return scored[0][3], scored[0][4]
 
 
@@ -597,146 +592,312 @@ class _Builder:
         return Piece(None, ser.sx(ctx.sx[ctx.s_name]))
 
 
-def derive(system: System, s, model: Model, interval: tuple[float, float], numeric: bool = False) -> Designed:
-    """M_d, z and V_d of ``model.construction`` on ``interval`` of the shape coordinate."""
-    c = model.construction
-    check_class(system, s, model, c)
-    ctx = _Context(system, s, c, interval, numeric)
-    si, oi, x = ctx.si, ctx.oi, ctx.s
-    S, O = s[ctx.s_name], s[ctx.o_name]
-    M, G, Gp, V = (ctx.sympy(e, atoms=True) for e in (model.M, model.G, model.G_perp, model.V))
-    q_star = [0.0, 0.0] if model.q_star is None else [float(v) for v in ca.evalf(ca.SX(model.q_star)).full().ravel()]
-    s_star, o_star = q_star[si], q_star[oi]
-    q_syms = [ctx.syms[n] for n in s.names["q"]]
-    gpv = sp.cancel((Gp * sp.Matrix([sp.diff(V, v) for v in q_syms]))[0, 0])
-    gpv_sx = ca.mtimes(model.G_perp, ca.gradient(model.V, s.q))
-    entries = [(M[i, j], model.M[i, j]) for i, j in ((0, 0), (0, 1), (1, 1)) if ca.depends_on(model.M[i, j], S)]
-    b = _Builder(ctx, _Forms(ctx, [model.M, model.G, model.G_perp, ca.gradient(model.V, s.q)]), entries)
+# ---------------------------------------------------------------------------------------------
+# The derivation: the class (§1), the kinetic step (K1, §2.2, or K2, §2.3), then the potential
+# step (§3). Each step computes; the report's text for it is written apart, further below.
 
-    g_at = _sx_fn(ctx, gpv_sx)
-    scale = float(np.abs(g_at(ctx.points())).max())
-    if abs(float(g_at(np.array([s_star]))[0])) > 1e-12 * (1.0 + scale):
-        raise _fail(system, "the equilibrium (constructive.md §3)",
+# The upper triangle of a symmetric 2×2 matrix, in the order the entries are derived.
+_UPPER = ((0, 0), (0, 1), (1, 1))
+
+
+@dataclass
+class _Shared:
+    """What every step reads: the model in sympy (compound parameters kept as atoms) beside
+    the model itself (SX), the shape component of q*, and the builder that chooses among
+    equivalent forms and collects the report's items."""
+
+    ctx: _Context
+    build: _Builder
+    model: Model
+    M: sp.Matrix
+    G: sp.Matrix
+    G_perp: sp.Matrix
+    s_star: float
+
+    @property
+    def shape_sx(self) -> ca.SX:
+        return self.ctx.sx[self.ctx.s_name]
+
+
+@dataclass
+class _Kinetic:
+    """What the kinetic step hands the potential step, and the core."""
+
+    M_d: ca.SX
+    gamma: ca.SX  # 2×1, γ = M⁻¹ M_d G⊥ᵀ, in the order of q
+    gamma_s: Piece  # γ's shape component
+    ratio: Piece  # γ_o/γ_s, the slope of the characteristics of (15)
+    inertia: RankOneInertia | None = None  # K2's ODE, for the core's short ∇_q of the kinetic energy
+    kinetic_residual: tuple[ca.SX, ca.SX] | None = None  # K1's (K) and its scale, for res_inertia
+
+
+@dataclass
+class _Riccati:
+    """γ_o' = A γ_o² + B γ_o + C solved: its kind, and a closed form or a series."""
+
+    kind: str  # constant, a quadrature, linear, Bernoulli, Riccati
+    A: sp.Expr
+    B: sp.Expr
+    C: sp.Expr
+    closed: sp.Expr | None
+    series: series.Series | None
+    method: str
+
+
+def derive(system: System, s, model: Model, interval: tuple[float, float], numeric: bool = False) -> Designed:
+    """M_d, z and V_d of ``model.construction`` on ``interval`` of the shape coordinate: the
+    class is checked (constructive.md §1), then the kinetic step (K1, §2.2, or K2, §2.3) gives
+    M_d and γ, and the potential step (§3) z and V_d."""
+    construction = model.construction
+    check_class(system, s, model, construction)
+    ctx = _Context(system, s, construction, interval, numeric)
+    shape_sx = s[ctx.s_name]
+    M, G, G_perp, V = (ctx.sympy(e, atoms=True) for e in (model.M, model.G, model.G_perp, model.V))
+    q_star = [0.0, 0.0] if model.q_star is None else [float(v) for v in ca.evalf(ca.SX(model.q_star)).full().ravel()]
+    s_star, o_star = q_star[ctx.si], q_star[ctx.oi]
+    # G⊥∇V: the potential force the actuator cannot reach, which V_d must reproduce (15).
+    q_syms = [ctx.syms[n] for n in s.names["q"]]
+    unactuated = sp.cancel((G_perp * sp.Matrix([sp.diff(V, v) for v in q_syms]))[0, 0])
+    unactuated_sx = ca.mtimes(model.G_perp, ca.gradient(model.V, s.q))
+    model_entries = [(M[i, j], model.M[i, j]) for i, j in _UPPER if ca.depends_on(model.M[i, j], shape_sx)]
+    build = _Builder(ctx, _Forms(ctx, [model.M, model.G, model.G_perp, ca.gradient(model.V, s.q)]), model_entries)
+    _check_equilibrium(ctx, unactuated_sx, s_star)
+
+    shared = _Shared(ctx, build, model, M, G, G_perp, s_star)
+    if isinstance(construction.kinetic, K1):
+        kinetic = _kinetic_k1(shared, construction.kinetic)
+    else:
+        kinetic = _kinetic_k2(shared, construction.kinetic)
+    z, V_d = _potential(shared, construction, kinetic, unactuated, unactuated_sx, o_star)
+    return Designed(M_d=kinetic.M_d, V_d=V_d, z=z, gamma=kinetic.gamma, gamma_s=kinetic.gamma_s.sx,
+                    inertia=kinetic.inertia, kinetic_residual=kinetic.kinetic_residual, items=build.items,
+                    shape=ctx.s_name, other=ctx.o_name, frozen=tuple(sorted(build.frozen)), interval=ctx.interval,
+                    legend=dict(sorted(ctx.legend.items())))
+
+
+def _check_equilibrium(ctx: _Context, unactuated_sx: ca.SX, s_star: float) -> None:
+    """∇V_d(q*) = 0 needs (G⊥∇V)(s*) = 0 (constructive.md §3): otherwise no V_d can have its
+    minimum at q*, and the construction is refused before anything is solved."""
+    force = _sx_fn(ctx, unactuated_sx)
+    scale = float(np.abs(force(ctx.points())).max())
+    if abs(float(force(np.array([s_star]))[0])) > 1e-12 * (1.0 + scale):
+        raise _fail(ctx.system, "the equilibrium (constructive.md §3)",
                     f"G⊥∇V ≠ 0 at {ctx.s_name} = {s_star:g}: q* is not an equilibrium any V_d can have")
 
-    kin = c.kinetic
-    inertia = kinetic_residual = None
-    s_word = ctx.s_name
-    if isinstance(kin, K1):
-        gs = ctx.atom("γ_s", kin.gamma_s)
-        go0 = ctx.atom("γ_o0", kin.gamma_o0)
-        free = ctx.atom("f", kin.free)
-        if symbolic.is_identically_zero(ctx.expand_atoms(gs), [x]):
-            raise _fail(system, "K1", "γ_s ≡ 0: the potential PDE (15) cannot be solved along s")
-        n = Gp * M
-        dM = M.diff(x)
-        Gps = Gp[0, si]
-        n_s, n_o = n[0, si], n[0, oi]
-        if symbolic.is_identically_zero(n_o, [x]):
-            raise _fail(system, "K1, (K)", f"(G⊥ M)_{ctx.o_name} ≡ 0: (K) does not determine γ_{ctx.o_name}")
-        # (K) solved for γ_o': a Riccati equation A γ_o² + B γ_o + C (constructive.md §2).
-        A = sp.cancel(Gps * dM[oi, oi] / (gs * n_o))
-        B = sp.cancel((2 * Gps * dM[si, oi] - sp.diff(n_o, x)) / n_o)
-        C = sp.cancel((Gps * dM[si, si] * gs - sp.diff(n_s, x) * gs - n_s * sp.diff(gs, x)) / n_o)
-        for coefficient in (A, B, C):
-            ctx.restrict(ctx.to_sx(coefficient), s_star)
-        kind, go_sym, ser, method = _solve_riccati(ctx, A, B, C, go0, s_star)
-        eq = (f"(K) with γ_{s_word} = {ctx.show(gs)} and γ_{ctx.o_name}({s_star:g}) = "
-              f"{ctx.show(go0)}: γ_{ctx.o_name}' = A γ_{ctx.o_name}² + B γ_{ctx.o_name} + C, "
-              f"{kind} (A = {ctx.show(A)}, B = {ctx.show(B)}, "
-              f"C = {ctx.show(C)})")
-        if ser is not None:
-            b.frozen |= set(ser.frozen)
-            go = Piece(None, ser.sx(S))
-            b.items.append(Item(f"γ_{ctx.o_name}", eq, ser.method(), ser.describe(), ser))
-        else:
-            go = b.closed(go_sym)
-            b.items.append(Item(f"γ_{ctx.o_name}", eq, method, ctx.show(go.sym)))
-        gs_piece = Piece(gs, ctx.to_sx(gs))
-        gamma = _vec2(si, gs_piece.sx, go.sx)
-        # M_d from M_d G⊥ᵀ = M γ and Gᵀ M_d G = f, in the basis {G, G⊥ᵀ} (constructive.md §2).
-        md_eq = f"M_d G⊥ᵀ = M γ, Gᵀ M_d G = {ctx.show(free)}"
-        if go.sym is not None:
-            Md = _md_from_gamma(M, G, Gp, sp.Matrix(_vec2(si, gs, go.sym, sympy=True)), free)
-            entries = {ij: b.closed(Md[ij]) for ij in ((0, 0), (0, 1), (1, 1))}
-            simplified = ca.blockcat([[entries[0, 0].sx, entries[0, 1].sx], [entries[0, 1].sx, entries[1, 1].sx]])
-            # Or M_d as the algebra on the γ just chosen (M γ shares γ_o between two entries,
-            # as the Furuta's hand design did): whichever costs less per step, with ∂M_d/∂s.
-            algebra = _md_from_gamma_sx(model.M, model.G, model.G_perp, gamma, ctx.to_sx(free))
-            costs = [b.forms.cost(e, True) for e in (simplified, algebra)]
-            M_d = simplified if costs[0] <= costs[1] else algebra
-            shown = sp.Matrix(2, 2, lambda i, j: entries[min(i, j), max(i, j)].sym)
-            form = "the entries simplified" if M_d is simplified else "M γ on the chosen γ"
-            b.items.append(Item("M_d", md_eq, f"algebra on γ (closed form; {form}, the cheaper per step)",
-                                ctx.show(shown)))
-        else:
-            M_d = _md_from_gamma_sx(model.M, model.G, model.G_perp, gamma, ctx.to_sx(free))
-            b.items.append(Item("M_d", md_eq, "algebra on the series γ", "the same algebra on the series"))
-        # (K) itself, exported as res_inertia (it vanishes identically when M is constant).
-        dM_sx = ca.jacobian(ca.vec(model.M), S).reshape((2, 2))
-        t1 = -model.G_perp[0, si] * ca.mtimes([gamma.T, dM_sx, gamma])
-        t2 = gs_piece.sx * ca.jacobian(ca.mtimes(model.G_perp, ca.mtimes(model.M, gamma)), S)
-        kinetic_residual = (t1 + t2, ca.fabs(t1) + ca.fabs(t2))
-        ratio = Piece(None if go.sym is None else go.sym / gs, go.sx / gs_piece.sx)
-    else:
-        phi = ctx.sympy(kin.phi)
-        s0 = float(kin.s0)
-        Md0 = ctx.sympy(kin.M_d0)
-        GGt = G * G.T
-        entries = {}
-        for ij in ((0, 0), (0, 1), (1, 1)):
-            # M_d(s) = M_d(s₀) + ∫_s^{s₀} φ G Gᵀ = M_d(s₀) − ∫_{s₀}^s φ G Gᵀ.
-            F = b.quadrature(f"M_d[{ij[0]}][{ij[1]}]", "K2", Piece(phi * GGt[ij], kin.phi * ca.mtimes(
-                model.G, model.G.T)[ij]), s0, record=False)
-            if F.sym is not None:
-                entries[ij] = b.closed(Md0[ij] - F.sym)
-            else:
-                entries[ij] = Piece(None, ctx.to_sx(Md0[ij]) - F.sx)
-        M_d = ca.blockcat([[entries[0, 0].sx, entries[0, 1].sx], [entries[0, 1].sx, entries[1, 1].sx]])
-        closed = all(p.sym is not None for p in entries.values())
-        eq = (f"dM_d/d{s_word} = −φ G Gᵀ, φ = {sp.sstr(phi)}, M_d({sp.sstr(sp.nsimplify(s0, [sp.pi]))}) = "
-              f"{sp.sstr(Md0.tolist())} (constructive.md §2, K2)")
-        if closed:
-            Md = sp.Matrix(2, 2, lambda i, j: entries[min(i, j), max(i, j)].sym)
-            res = Md.diff(x) + phi * GGt
-            check = _verified(ctx, sum(sp.Abs(r) for r in res), sum(sp.Abs(e) for e in (phi * GGt)) + 1e-300) \
-                if not all(symbolic.is_identically_zero(r, [x]) for r in res) else "substituted back: zero exactly (sympy)"
-            b.items.append(Item("M_d", eq, f"closed form (sympy integrate), {check}", sp.sstr(Md.tolist())))
-        else:
-            b.items.append(Item("M_d", eq, series_method(b), "Chebyshev series, see below"))
-        phi_pair = _vec2(si, kin.phi, ca.SX(0))
-        inertia = RankOneInertia((phi_pair[0], phi_pair[1]), "constructive.md §2 (K2)",
-                                 f"Inertia ODE residual dM_d/d{s_word} + φ G Gᵀ.")
-        gamma = ca.mtimes(ca.solve(model.M, M_d), model.G_perp.T)
-        if closed:
-            gam = (M.inv() * Md * Gp.T).applyfunc(sp.cancel)
-            gs_piece = b.closed(gam[si])
-            ratio = Piece(sp.cancel(gam[oi] / gam[si]), gamma[oi] / gamma[si])
-            b.items.append(Item("γ", "γ = M⁻¹ M_d G⊥ᵀ", "algebra (closed form)",
-                                sp.sstr([sp.factor_terms(sp.trigsimp(g)) for g in gam])))
-        else:
-            gs_piece = Piece(None, gamma[si])
-            ratio = Piece(None, gamma[oi] / gamma[si])
 
-    # --- §3: V_d = ∫ G⊥∇V / γ_s + Φ(z), z = q_o − q_o* − ∫ γ_o/γ_s.
-    pot = Piece(None if gs_piece.sym is None else gpv / gs_piece.sym, gpv_sx / gs_piece.sx)
-    Iv = b.quadrature(f"∫ G⊥∇V/γ_{s_word}", "(15) along the characteristics (constructive.md §3)", pot,
-                      s_star, with_gradient=True)
-    Z = b.quadrature(f"∫ γ_{ctx.o_name}/γ_{s_word}", f"γᵀ∇z = 0 (constructive.md §3): z = {ctx.o_name} − "
-                     f"{ctx.o_name}* − ∫ γ_{ctx.o_name}/γ_{s_word}", ratio, s_star, with_gradient=True)
-    z = O - o_star - Z.sx if o_star != 0 else O - Z.sx
-    if c.Phi is None:
-        if "P" not in {p.name for p in system.parameters}:
-            raise _fail(system, "Φ (constructive.md §3)", "the default Φ = (P/2) z² needs a gain named P")
-        Phi = s["P"] / 2 * z**2
+def _symmetric(entries: dict[tuple[int, int], Piece]) -> ca.SX:
+    """The symmetric 2×2 SX matrix of its upper-triangle pieces."""
+    return ca.blockcat([[entries[0, 0].sx, entries[0, 1].sx], [entries[0, 1].sx, entries[1, 1].sx]])
+
+
+# --- K1 (constructive.md §2.2), for a constant G.
+
+def _kinetic_k1(st: _Shared, kin: K1) -> _Kinetic:
+    """K1: with γ_s and γ_o(s*) prescribed, (K1) −G⊥_s γᵀ (dM/ds) γ + γ_s d/ds (G⊥ M γ) = 0
+    is a Riccati equation for γ_o (constructive.md §2.2); M_d then follows from
+    M_d G⊥ᵀ = M γ and the free entry f = Gᵀ M_d G."""
+    ctx, build = st.ctx, st.build
+    gamma_s = ctx.atom("γ_s", kin.gamma_s)
+    gamma_o0 = ctx.atom("γ_o0", kin.gamma_o0)
+    free = ctx.atom("f", kin.free)
+    if symbolic.is_identically_zero(ctx.expand_atoms(gamma_s), [ctx.s]):
+        raise _fail(ctx.system, "K1", "γ_s ≡ 0: the potential PDE (15) cannot be solved along s")
+    A, B, C = _riccati_coefficients(st, gamma_s)
+    for coefficient in (A, B, C):
+        ctx.restrict(ctx.to_sx(coefficient), st.s_star)
+    kind, closed, solved_series, method = _solve_riccati(ctx, A, B, C, gamma_o0, st.s_star)
+    riccati = _Riccati(kind, A, B, C, closed, solved_series, method)
+    if riccati.series is not None:
+        build.frozen |= set(riccati.series.frozen)
+        gamma_o = Piece(None, riccati.series.sx(st.shape_sx))
     else:
-        Phi = c.Phi(z)
-    V_d = Iv.sx + Phi
-    b.items.append(Item("V_d", "(15): V_d = ∫ G⊥∇V/γ_s + Φ(z)", "the sum of the two",
-                        f"∫ G⊥∇V/γ_{s_word} + " + ("(P/2) z²" if c.Phi is None else "Φ(z)")))
-    return Designed(M_d=M_d, V_d=V_d, z=z, gamma=gamma, gamma_s=gs_piece.sx, inertia=inertia,
-                    kinetic_residual=kinetic_residual, items=b.items, shape=ctx.s_name, other=ctx.o_name,
-                    frozen=tuple(sorted(b.frozen)), interval=ctx.interval, legend=dict(sorted(ctx.legend.items())))
+        gamma_o = build.closed(riccati.closed)
+    gamma_s_piece = Piece(gamma_s, ctx.to_sx(gamma_s))
+    gamma = _vec2(ctx.si, gamma_s_piece.sx, gamma_o.sx)
+    M_d, M_d_shown, M_d_form = _md_k1(st, gamma_s, gamma_o, gamma, free)
+    _report_k1(st, gamma_s, gamma_o0, free, riccati, gamma_o, M_d_shown, M_d_form)
+    ratio = Piece(None if gamma_o.sym is None else gamma_o.sym / gamma_s, gamma_o.sx / gamma_s_piece.sx)
+    return _Kinetic(M_d, gamma, gamma_s_piece, ratio, kinetic_residual=_k1_residual(st, gamma, gamma_s_piece.sx))
+
+
+def _riccati_coefficients(st: _Shared, gamma_s: sp.Expr) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """(K1) solved for γ_o' (constructive.md §2.2): with n = G⊥ M and ' = d/ds,
+
+        A = G⊥_s M'_oo / (γ_s n_o),  B = (2 G⊥_s M'_so − n_o') / n_o,
+        C = (G⊥_s M'_ss γ_s − n_s' γ_s − n_s γ_s') / n_o.
+
+    Refused where n_o ≡ 0: (K1) then does not determine γ_o."""
+    ctx = st.ctx
+    s, si, oi = ctx.s, ctx.si, ctx.oi  # s: the shape coordinate, as sympy
+    n = st.G_perp * st.M
+    dM = st.M.diff(s)
+    g_perp_s = st.G_perp[0, si]
+    n_s, n_o = n[0, si], n[0, oi]
+    if symbolic.is_identically_zero(n_o, [s]):
+        raise _fail(ctx.system, "K1, (K)", f"(G⊥ M)_{ctx.o_name} ≡ 0: (K) does not determine γ_{ctx.o_name}")
+    A = sp.cancel(g_perp_s * dM[oi, oi] / (gamma_s * n_o))
+    B = sp.cancel((2 * g_perp_s * dM[si, oi] - sp.diff(n_o, s)) / n_o)
+    C = sp.cancel((g_perp_s * dM[si, si] * gamma_s - sp.diff(n_s, s) * gamma_s - n_s * sp.diff(gamma_s, s)) / n_o)
+    return A, B, C
+
+
+def _md_k1(st: _Shared, gamma_s: sp.Expr, gamma_o: Piece, gamma: ca.SX, free: sp.Expr):
+    """M_d from M_d G⊥ᵀ = M γ and Gᵀ M_d G = f, in the basis {G, G⊥ᵀ} (constructive.md §2.2):
+    M_d = f u uᵀ + (Gᵀm)(u wᵀ + w uᵀ) + (vᵀm) w wᵀ. With a closed-form γ_o, whichever costs less
+    per step (with ∂M_d/∂s): the entries simplified one by one, or that algebra on the γ just
+    chosen (M γ shares γ_o between two entries, as the Furuta's hand design did); with a
+    series γ_o, the algebra.
+
+    Returns (M_d, its closed form or None, which of the two forms was chosen)."""
+    ctx, build, model = st.ctx, st.build, st.model
+    if gamma_o.sym is None:
+        return _md_from_gamma_sx(model.M, model.G, model.G_perp, gamma, ctx.to_sx(free)), None, None
+    closed = _md_from_gamma(st.M, st.G, st.G_perp, sp.Matrix(_vec2(ctx.si, gamma_s, gamma_o.sym, sympy=True)), free)
+    entries = {ij: build.closed(closed[ij]) for ij in _UPPER}
+    simplified = _symmetric(entries)
+    algebra = _md_from_gamma_sx(model.M, model.G, model.G_perp, gamma, ctx.to_sx(free))
+    costs = [build.forms.cost(e, True) for e in (simplified, algebra)]
+    chose_simplified = costs[0] <= costs[1]
+    M_d = simplified if chose_simplified else algebra
+    shown = sp.Matrix(2, 2, lambda i, j: entries[min(i, j), max(i, j)].sym)
+    return M_d, shown, "the entries simplified" if chose_simplified else "M γ on the chosen γ"
+
+
+def _k1_residual(st: _Shared, gamma: ca.SX, gamma_s_sx: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """(K1) itself, −G⊥_s γᵀ (dM/ds) γ + γ_s d/ds (G⊥ M γ), and its scale (the sum of the
+    terms' sizes): exported as res_inertia, it vanishes identically when M is constant."""
+    model, shape_sx = st.model, st.shape_sx
+    dM = ca.jacobian(ca.vec(model.M), shape_sx).reshape((2, 2))
+    inertia_term = -model.G_perp[0, st.ctx.si] * ca.mtimes([gamma.T, dM, gamma])
+    transport_term = gamma_s_sx * ca.jacobian(ca.mtimes(model.G_perp, ca.mtimes(model.M, gamma)), shape_sx)
+    return inertia_term + transport_term, ca.fabs(inertia_term) + ca.fabs(transport_term)
+
+
+# --- K2 (constructive.md §2.3), for a constant M.
+
+def _kinetic_k2(st: _Shared, kin: K2) -> _Kinetic:
+    """K2: dM_d/ds = −φ G Gᵀ from a given M_d(s₀) makes (K) hold identically, whatever φ
+    (constructive.md §2.3), so M_d(s) = M_d(s₀) − ∫_{s₀}^s φ G Gᵀ (three quadratures), and
+    γ = M⁻¹ M_d G⊥ᵀ."""
+    ctx, build, model = st.ctx, st.build, st.model
+    si, oi = ctx.si, ctx.oi
+    phi = ctx.sympy(kin.phi)
+    s0 = float(kin.s0)
+    M_d0 = ctx.sympy(kin.M_d0)
+    GGt = st.G * st.G.T
+    entries = {}
+    for ij in _UPPER:
+        # M_d(s) = M_d(s₀) + ∫_s^{s₀} φ G Gᵀ = M_d(s₀) − ∫_{s₀}^s φ G Gᵀ.
+        integral = build.quadrature(f"M_d[{ij[0]}][{ij[1]}]", "K2", Piece(phi * GGt[ij], kin.phi * ca.mtimes(
+            model.G, model.G.T)[ij]), s0, record=False)
+        if integral.sym is not None:
+            entries[ij] = build.closed(M_d0[ij] - integral.sym)
+        else:
+            entries[ij] = Piece(None, ctx.to_sx(M_d0[ij]) - integral.sx)
+    M_d = _symmetric(entries)
+    M_d_closed = check = None
+    if all(p.sym is not None for p in entries.values()):
+        M_d_closed = sp.Matrix(2, 2, lambda i, j: entries[min(i, j), max(i, j)].sym)
+        residual = M_d_closed.diff(ctx.s) + phi * GGt
+        check = _verified(ctx, sum(sp.Abs(r) for r in residual), sum(sp.Abs(e) for e in (phi * GGt)) + 1e-300) \
+            if not all(symbolic.is_identically_zero(r, [ctx.s]) for r in residual) \
+            else "substituted back: zero exactly (sympy)"
+    phi_pair = _vec2(si, kin.phi, ca.SX(0))
+    inertia = RankOneInertia((phi_pair[0], phi_pair[1]), "constructive.md §2 (K2)",
+                             f"Inertia ODE residual dM_d/d{ctx.s_name} + φ G Gᵀ.")
+    gamma = ca.mtimes(ca.solve(model.M, M_d), model.G_perp.T)
+    gamma_closed = None
+    if M_d_closed is not None:
+        gamma_closed = (st.M.inv() * M_d_closed * st.G_perp.T).applyfunc(sp.cancel)
+        gamma_s = build.closed(gamma_closed[si])
+        ratio = Piece(sp.cancel(gamma_closed[oi] / gamma_closed[si]), gamma[oi] / gamma[si])
+    else:
+        gamma_s = Piece(None, gamma[si])
+        ratio = Piece(None, gamma[oi] / gamma[si])
+    _report_k2(st, phi, s0, M_d0, M_d_closed, check, gamma_closed)
+    return _Kinetic(M_d, gamma, gamma_s, ratio, inertia=inertia)
+
+
+# --- The potential (constructive.md §3).
+
+def _potential(st: _Shared, construction: Construction, kinetic: _Kinetic, unactuated: sp.Expr,
+               unactuated_sx: ca.SX, o_star: float) -> tuple[ca.SX, ca.SX]:
+    """V_d by characteristics (constructive.md §3): (15) γᵀ∇V_d = G⊥∇V is solved by
+
+        V_d = ∫_{s*}^s G⊥∇V/γ_s + Φ(z),  z = q_o − q_o* − ∫_{s*}^s γ_o/γ_s,
+
+    since γᵀ∇z = 0; Φ is the declared one, else (P/2) z². Returns (z, V_d)."""
+    ctx, build = st.ctx, st.build
+    gamma_s = kinetic.gamma_s
+    integrand = Piece(None if gamma_s.sym is None else unactuated / gamma_s.sym, unactuated_sx / gamma_s.sx)
+    (potential_name, potential_equation), (z_name, z_equation) = _potential_labels(ctx)
+    matched = build.quadrature(potential_name, potential_equation, integrand, st.s_star, with_gradient=True)
+    along = build.quadrature(z_name, z_equation, kinetic.ratio, st.s_star, with_gradient=True)
+    other = ctx.sx[ctx.o_name]
+    z = other - o_star - along.sx if o_star != 0 else other - along.sx
+    if construction.Phi is None:
+        if "P" not in {p.name for p in ctx.system.parameters}:
+            raise _fail(ctx.system, "Φ (constructive.md §3)", "the default Φ = (P/2) z² needs a gain named P")
+        Phi = ctx.sx["P"] / 2 * z**2
+    else:
+        Phi = construction.Phi(z)
+    V_d = matched.sx + Phi
+    _report_potential(st, default_phi=construction.Phi is None)
+    return z, V_d
+
+
+# ---------------------------------------------------------------------------------------------
+# The report's text for each step: what each derived function solves, and how it was solved.
+
+def _report_k1(st: _Shared, gamma_s: sp.Expr, gamma_o0: sp.Expr, free: sp.Expr, riccati: _Riccati,
+               gamma_o: Piece, M_d_shown: sp.Matrix | None, M_d_form: str | None) -> None:
+    """The items of K1: γ_o (its ODE, classified) and M_d."""
+    ctx, items = st.ctx, st.build.items
+    o = ctx.o_name
+    equation = (f"(K) with γ_{ctx.s_name} = {ctx.show(gamma_s)} and γ_{o}({st.s_star:g}) = "
+                f"{ctx.show(gamma_o0)}: γ_{o}' = A γ_{o}² + B γ_{o} + C, "
+                f"{riccati.kind} (A = {ctx.show(riccati.A)}, B = {ctx.show(riccati.B)}, "
+                f"C = {ctx.show(riccati.C)})")
+    if riccati.series is not None:
+        ser = riccati.series
+        items.append(Item(f"γ_{o}", equation, ser.method(), ser.describe(), ser))
+    else:
+        items.append(Item(f"γ_{o}", equation, riccati.method, ctx.show(gamma_o.sym)))
+    md_equation = f"M_d G⊥ᵀ = M γ, Gᵀ M_d G = {ctx.show(free)}"
+    if M_d_shown is not None:
+        items.append(Item("M_d", md_equation, f"algebra on γ (closed form; {M_d_form}, the cheaper per step)",
+                          ctx.show(M_d_shown)))
+    else:
+        items.append(Item("M_d", md_equation, "algebra on the series γ", "the same algebra on the series"))
+
+
+def _report_k2(st: _Shared, phi: sp.Expr, s0: float, M_d0: sp.Matrix, M_d_closed: sp.Matrix | None,
+               check: str | None, gamma_closed: sp.Matrix | None) -> None:
+    """The items of K2: M_d (its ODE, and how its solution was checked) and, when closed, γ."""
+    ctx, build = st.ctx, st.build
+    equation = (f"dM_d/d{ctx.s_name} = −φ G Gᵀ, φ = {sp.sstr(phi)}, M_d({sp.sstr(sp.nsimplify(s0, [sp.pi]))}) = "
+                f"{sp.sstr(M_d0.tolist())} (constructive.md §2, K2)")
+    if M_d_closed is not None:
+        build.items.append(Item("M_d", equation, f"closed form (sympy integrate), {check}",
+                                sp.sstr(M_d_closed.tolist())))
+    else:
+        build.items.append(Item("M_d", equation, series_method(build), "Chebyshev series, see below"))
+    if gamma_closed is not None:
+        build.items.append(Item("γ", "γ = M⁻¹ M_d G⊥ᵀ", "algebra (closed form)",
+                                sp.sstr([sp.factor_terms(sp.trigsimp(g)) for g in gamma_closed])))
+
+
+def _potential_labels(ctx: _Context) -> tuple[tuple[str, str], tuple[str, str]]:
+    """(name, equation) of the two quadratures of §3, as the report lists them."""
+    s, o = ctx.s_name, ctx.o_name
+    return ((f"∫ G⊥∇V/γ_{s}", "(15) along the characteristics (constructive.md §3)"),
+            (f"∫ γ_{o}/γ_{s}", f"γᵀ∇z = 0 (constructive.md §3): z = {o} − {o}* − ∫ γ_{o}/γ_{s}"))
+
+
+def _report_potential(st: _Shared, default_phi: bool) -> None:
+    """The item of V_d, the sum of §3 (its two quadratures record their own items)."""
+    st.build.items.append(Item("V_d", "(15): V_d = ∫ G⊥∇V/γ_s + Φ(z)", "the sum of the two",
+                               f"∫ G⊥∇V/γ_{st.ctx.s_name} + " + ("(P/2) z²" if default_phi else "Φ(z)")))
 
 
 def series_method(b: _Builder) -> str:
