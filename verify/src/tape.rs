@@ -133,7 +133,8 @@ impl<'m> Tape<'m> {
     /// then whatever the seeds differentiate with respect to (an affine change of coordinates
     /// `x = x₀ + T y` seeds input `k` with value `x₀ₖ + Σⱼ Tₖⱼ yⱼ` over the box of `y` and
     /// gradient row `Tₖ`). With `centered = Some((y_box, y_c, at_c))`, every node's value is
-    /// tightened by its Taylor forms in `y` around `y_c`, `at_c` the seeded slots at `y_c`.
+    /// tightened by its Taylor forms in `y` around `y_c`, `at_c` the seeded slots at `y_c`, and
+    /// its gradient by the gradient's mean-value form (`∇φ(c) + ∇²φ(Y)(Y − c)`).
     pub fn eval_seeded<const N: usize>(
         &self,
         seeds: &[Jet<N>],
@@ -202,6 +203,9 @@ impl<'m> Tape<'m> {
                 let pc = &at_c[out.len()];
                 if N > 0 && s.ok && s.smooth && pc.ok {
                     s.j.v = taylor(&s.j, &pc.j, &xa, &ca);
+                    if ybox.is_some() {
+                        tighten_gradient(&mut s.j, &pc.j, &xa, &ca);
+                    }
                 }
             }
             let s = if s.ok && !s.j.v.is_finite() {
@@ -244,6 +248,27 @@ pub fn center_box(x: &[Interval], c: &[f64], n: usize) -> Vec<Interval> {
         .enumerate()
         .map(|(i, xi)| if i < n { Interval::point(c[i]) } else { *xi })
         .collect()
+}
+
+/// The mean-value form of the gradient, `∇φ(X) ⊆ ∇φ(c) + ∇²φ(X)(X − c)` (Taylor's theorem
+/// for each `∂ᵢφ` along the segments from `c` in the convex box), intersected with the plain
+/// enclosure. `at_x` must be the jet of a function that is C² on the box `x`.
+fn tighten_gradient<const N: usize>(
+    at_x: &mut Jet<N>,
+    at_c: &Jet<N>,
+    x: &[Interval; N],
+    c: &[f64; N],
+) {
+    let d: [Interval; N] = core::array::from_fn(|i| x[i].sub(Interval::point(c[i])));
+    for i in 0..N {
+        let mut g = at_c.g[i];
+        for (h, dj) in at_x.h[i].iter().zip(&d) {
+            g = g.add(h.mul(*dj));
+        }
+        if let Some(t) = at_x.g[i].intersect(g) {
+            at_x.g[i] = t;
+        }
+    }
 }
 
 fn leaf<const N: usize>(v: Interval) -> Slot<N> {

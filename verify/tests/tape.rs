@@ -228,3 +228,84 @@ fn the_extended_vocabulary_is_enclosed_and_its_domains_are_checked() {
         "hypot away from the origin"
     );
 }
+
+#[test]
+fn seeded_centred_gradients_enclose_the_gradients_at_points_of_the_box() {
+    // The real loop's evaluation: inputs seeded as x = x₀ + T y over a box of y, every node's
+    // value and gradient tightened around the box's centre (the gradient by its mean-value
+    // form). At points of the box, the jets seeded at the point (an independent evaluation)
+    // must lie inside the box's enclosures, value and gradient.
+    use idapbc_verify::jet::Jet;
+    let mut rng = Rng(23);
+    let mut checked = 0;
+    for (name, m) in models() {
+        let p = m.default_params();
+        for f in m.functions.iter().filter(|f| f.inputs.len() == 5) {
+            let t = Tape::new(&m, f, &p).unwrap();
+            let dom: Vec<[f64; 2]> = f.inputs.iter().map(|&i| m.input(i).domain).collect();
+            for _ in 0..6 {
+                // T: the domain's half-widths, mixed.
+                let tm: [[f64; 5]; 5] = core::array::from_fn(|k| {
+                    let w = 0.5 * (dom[k][1] - dom[k][0]);
+                    core::array::from_fn(|j| {
+                        w * (if j == k { 1.0 } else { 0.0 } + 0.4 * (rng.next() - 0.5))
+                    })
+                });
+                let x0: [f64; 5] = core::array::from_fn(|k| 0.5 * (dom[k][0] + dom[k][1]));
+                let rel = 10f64.powf(-3.0 + 2.0 * rng.next());
+                let yb: [Interval; 5] = core::array::from_fn(|_| {
+                    let lo = -0.4 + (0.8 - rel) * rng.next();
+                    Interval::new(lo, lo + rel)
+                });
+                let yc: [f64; 5] = core::array::from_fn(|i| yb[i].mid());
+                let seeds = |y: &[Interval; 5]| -> Vec<Jet<5>> {
+                    (0..5)
+                        .map(|k| {
+                            let mut j = Jet::<5>::constant(Interval::point(x0[k]));
+                            for (i, yi) in y.iter().enumerate() {
+                                j.v = j.v.add(Interval::point(tm[k][i]).mul(*yi));
+                                j.g[i] = Interval::point(tm[k][i]);
+                            }
+                            j
+                        })
+                        .collect()
+                };
+                let (mut at_c, mut over, mut at_y) = (Vec::new(), Vec::new(), Vec::new());
+                t.eval_seeded::<5>(&seeds(&yc.map(Interval::point)), None, &mut at_c);
+                t.eval_seeded::<5>(&seeds(&yb), Some((&yb, &yc, &at_c)), &mut over);
+                for _ in 0..6 {
+                    let y: [Interval; 5] = core::array::from_fn(|i| {
+                        Interval::point(yb[i].lo + yb[i].width() * rng.next())
+                    });
+                    t.eval_seeded::<5>(&seeds(&y), None, &mut at_y);
+                    for (s, q) in over.iter().zip(&at_y) {
+                        if !(s.ok && s.smooth && q.ok) {
+                            continue;
+                        }
+                        let meets = |a: Interval, b: Interval| {
+                            a.lo - slack(a) <= b.hi + slack(b) && b.lo - slack(b) <= a.hi + slack(a)
+                        };
+                        assert!(
+                            meets(s.j.v, q.j.v),
+                            "{name}.{}: value {:?} vs {:?}",
+                            f.name,
+                            q.j.v,
+                            s.j.v
+                        );
+                        for k in 0..5 {
+                            assert!(
+                                meets(s.j.g[k], q.j.g[k]),
+                                "{name}.{}: ∂/∂y{k} {:?} at a point outside the box's {:?}",
+                                f.name,
+                                q.j.g[k],
+                                s.j.g[k]
+                            );
+                        }
+                        checked += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert!(checked > 1000, "{checked} nodes checked");
+}
