@@ -85,7 +85,18 @@ pub fn center(b: &[Interval]) -> Vec<f64> {
 pub fn prove<W>(
     root: Boxn,
     limits: Limits,
+    step: impl FnMut(&[Interval]) -> Step<W>,
+) -> (Proof<W>, u64) {
+    prove_until(root, limits, step, |_| None)
+}
+
+/// [`prove`], which also stops (unknown, with `give_up`'s reason) as soon as `give_up`, asked
+/// with the number of boxes evaluated before each box, answers.
+pub fn prove_until<W>(
+    root: Boxn,
+    limits: Limits,
     mut step: impl FnMut(&[Interval]) -> Step<W>,
+    mut give_up: impl FnMut(u64) -> Option<String>,
 ) -> (Proof<W>, u64) {
     let root_w: Vec<f64> = root.iter().map(|x| x.width()).collect();
     let mut stack = vec![root];
@@ -106,6 +117,9 @@ pub fn prove<W>(
                 Proof::Unknown("the time limit was reached".into(), b),
                 boxes,
             );
+        }
+        if let Some(why) = give_up(boxes) {
+            return (Proof::Unknown(why, b), boxes);
         }
         boxes += 1;
         match step(&b) {
@@ -233,5 +247,44 @@ pub fn minimize(
         let (l, r) = bisect(&top.b, i);
         push(l, top.lo, &mut best, &mut heap);
         push(r, top.lo, &mut best, &mut heap);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_search_given_up_is_unknown_with_the_reason() {
+        let limits = Limits {
+            max_boxes: 1000,
+            deadline: Instant::now() + std::time::Duration::from_secs(60),
+        };
+        // Never decided: split until given up at 10 boxes.
+        let (p, n) = prove_until::<()>(
+            vec![Interval::new(0.0, 1.0)],
+            limits,
+            |_| Step::Split(1),
+            |n| (n >= 10).then(|| "enough".to_string()),
+        );
+        assert_eq!(n, 10);
+        assert!(
+            matches!(p, Proof::Unknown(ref why, _) if why == "enough"),
+            "{p:?}"
+        );
+        // A search that is never given up proves what it proves.
+        let (p, _) = prove_until::<()>(
+            vec![Interval::new(0.0, 1.0)],
+            limits,
+            |b| {
+                if b[0].width() < 0.3 {
+                    Step::Done(1.0)
+                } else {
+                    Step::Split(1)
+                }
+            },
+            |_| None,
+        );
+        assert!(matches!(p, Proof::Proved(m) if m == 1.0), "{p:?}");
     }
 }
