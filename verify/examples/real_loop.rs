@@ -1,6 +1,7 @@
 //! The real loop's region of every model file given on the command line (default: the four
 //! shipped 2-DOF systems): `cargo run --release -p idapbc-verify --example real_loop -- [--c=C]
-//! [--max-boxes=N] [--time=S] [--refine=N] [--plain-nodes] [FILE…]`.
+//! [--max-boxes=N] [--time=S] [--refine=N] [--shift=A] [--samples=N] [--inner-boxes=N]
+//! [--q-identity] [--plain-nodes] [--no-quadratic-split] [--widest-split] [FILE…]`.
 
 use idapbc_verify::{certify_real_loop, RealLoopOptions};
 
@@ -20,10 +21,26 @@ fn main() {
             opts.shift = v.parse().expect("a number");
         } else if a == "--q-identity" {
             opts.domain_scaled_q = false;
+        } else if let Some(v) = a.strip_prefix("--samples=") {
+            opts.samples = v.parse().expect("a number");
+        } else if let Some(v) = a.strip_prefix("--inner-boxes=") {
+            opts.inner_boxes = v.parse().expect("a number");
+        } else if a == "--no-quadratic-split" {
+            opts.quadratic_split = false;
+        } else if a == "--widest-split" {
+            opts.smart_split = false;
         } else if a == "--plain-nodes" {
             opts.node_taylor = false;
         } else {
             files.push(a);
+        }
+    }
+    for f in &mut files {
+        if !f.contains('/') && !f.ends_with(".json") {
+            *f = format!(
+                "{}/../controller/model/{f}.json",
+                env!("CARGO_MANIFEST_DIR")
+            );
         }
     }
     if files.is_empty() {

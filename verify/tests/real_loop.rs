@@ -44,7 +44,7 @@ fn the_iwp_region_is_proved_and_its_containment_api_agrees_with_v() {
     let m = model("iwp");
     let r = certify_real_loop(&m, &m.default_params(), &quick()).expect("runs");
     assert_eq!(r.status, Status::Proved, "{}", r.summary());
-    assert!(r.c > 0.0 && r.r > 0.0 && r.r < r.c && r.c <= r.c_domain);
+    assert!(r.c > 0.0 && r.r > 0.0 && r.r <= r.c && r.c <= r.c_domain);
     assert_eq!(r.state, ["theta", "phi", "theta_dot", "phi_dot", "zeta"]);
     assert!(r.v_max < r.supply && r.supply == 24.0);
     // x* is rest at the origin for this model, and F(x*) is enclosed around 0.
@@ -84,6 +84,48 @@ fn the_iwp_region_is_proved_and_its_containment_api_agrees_with_v() {
     }
     let json = serde_json::to_value(&r).expect("serialisable");
     assert_eq!(json["status"], "proved");
+}
+
+#[test]
+fn the_iwp_region_is_proved_by_the_shell_too_and_the_whole_ball_covers_it() {
+    // The shell argument (V̇ < 0 on {r ≤ V ≤ c}, the quadratic split, the split rule) proves the
+    // level the contraction on the whole ball proves; each is a proof of its own.
+    let m = model("iwp");
+    let whole = certify_real_loop(&m, &m.default_params(), &quick()).expect("runs");
+    assert_eq!(whole.status, Status::Proved, "{}", whole.summary());
+    assert_eq!(whole.r, whole.c, "the whole ball: {}", whole.summary());
+    let shell_opts = RealLoopOptions {
+        whole_ball: false,
+        ..quick()
+    };
+    let shell = certify_real_loop(&m, &m.default_params(), &shell_opts).expect("runs");
+    assert_eq!(shell.status, Status::Proved, "{}", shell.summary());
+    assert!(
+        shell.r < shell.c && shell.c == whole.c,
+        "{}",
+        shell.summary()
+    );
+    assert!(shell.levels.iter().all(|l| !l.message.contains("whole")));
+}
+
+#[test]
+fn the_cart_poles_region_is_proved_by_contraction_on_the_whole_ball() {
+    // From the level the full search proves first (its ladder reaches it from c_dom/256).
+    let m = model("uips");
+    let opts = RealLoopOptions {
+        c_start: Some(8.5e-5),
+        ..quick()
+    };
+    let r = certify_real_loop(&m, &m.default_params(), &opts).expect("runs");
+    assert_eq!(r.status, Status::Proved, "{}", r.summary());
+    assert_eq!(r.r, r.c);
+    assert!(r.v_max < r.supply);
+    let b = r.bound_from_rest.expect("theta is guarded");
+    let mut x = r.x_star.clone();
+    x[1] = 0.999 * b;
+    assert!(r.contains(&x));
+    x[1] = 1.001 * b;
+    assert!(!r.contains(&x));
 }
 
 #[test]

@@ -27,6 +27,7 @@
 // Matrix code: indices read as the formulas do, and `!(x > 0.0)` refuses NaN on purpose.
 #![allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 
+use std::cell::Cell;
 use std::time::{Duration, Instant};
 
 use idapbc_codegen::interface::{self, primitive};
@@ -78,6 +79,21 @@ pub struct RealLoopOptions {
     pub inner_boxes: u64,
     /// The first level tried, if not the largest the domain allows.
     pub c_start: Option<f64>,
+    /// Bound `V̇` on a box of the shell as its quadratic part at `x*` (exactly) plus the Taylor
+    /// forms of the rest, as well as by the Taylor forms of `V̇` itself (docs §8).
+    pub quadratic_split: bool,
+    /// Bisect a box of the shell along the coordinate whose width contributes most to the
+    /// Taylor form of the condition that failed, rather than the widest.
+    pub smart_split: bool,
+    /// Try the contraction argument on the whole of `{V ≤ c}` first (no shell), when no
+    /// sample contradicts it, with up to `max_boxes` boxes.
+    pub whole_ball: bool,
+    /// Abandon a level's branch and bound once it projects more than twice `max_boxes` (from
+    /// the volume it has decided after a tenth of them), so that the budget reaches lower
+    /// levels.
+    pub abandon: bool,
+    /// The ratio between a level of the ladder and the next one down.
+    pub ladder: f64,
 }
 
 impl Default for RealLoopOptions {
@@ -92,6 +108,11 @@ impl Default for RealLoopOptions {
             shift: 0.5,
             inner_boxes: 200,
             c_start: None,
+            quadratic_split: true,
+            smart_split: true,
+            whole_ball: true,
+            abandon: true,
+            ladder: 0.25,
         }
     }
 }
@@ -518,6 +539,122 @@ fn enclose_inverse(m: &[[f64; DIM]; DIM], r: &[[f64; DIM]; DIM]) -> Option<[[Int
             Interval::new(next_down(r[i][j] - delta), next_up(r[i][j] + delta))
         })
     }))
+}
+
+/// At the point `y` (f64 midpoints: a measurement, not a proof): `V̇/V` and the largest
+/// eigenvalue of the symmetric part of `∂ẏ/∂y`. `None` where the law is not defined.
+fn point_rates(sys: &Sys, cs: &Coords, y: &[f64; DIM], w: &mut Work) -> Option<(f64, f64)> {
+    let yb = y.map(Interval::point);
+    let (e, _) = sys.centered(cs, &yb, y, w, false);
+    if !e.ok {
+        return None;
+    }
+    let yd = cs.ydot(&e.f);
+    let vv: f64 = y.iter().map(|v| v * v).sum();
+    let rate = vdot(&yb, &yd).v.mid() / vv;
+    let sym: [[f64; DIM]; DIM] = core::array::from_fn(|i| {
+        core::array::from_fn(|j| 0.5 * (yd[i].g[j].mid() + yd[j].g[i].mid()))
+    });
+    let u = jacobi_eigenvectors(sym);
+    let lam = (0..DIM)
+        .map(|k| {
+            (0..DIM)
+                .map(|i| (0..DIM).map(|j| u[i][k] * sym[i][j] * u[j][k]).sum::<f64>())
+                .sum::<f64>()
+        })
+        .fold(f64::NEG_INFINITY, f64::max);
+    Some((rate, lam))
+}
+
+/// The quadratic part of `V̇` at `x*`, `q(y) = Σᵢ sᵢ yᵢ²` (`sᵢ` the diagonal of
+/// `∂ẏ/∂y + ∂ẏ/∂yᵀ` at `y = 0`, f64 numbers taken exactly), and `s_max = maxᵢ sᵢ`.
+struct Quad {
+    s: [f64; DIM],
+    s_max: f64,
+}
+
+impl Quad {
+    /// `q` as a jet over `yb` (value, gradient `2 sᵢ yᵢ`, Hessian `2 diag(s)`), exact up to
+    /// outward rounding: the value is `Σ sᵢ yᵢ²` with `yᵢ²` the exact range of a square.
+    fn jet(&self, yb: &[Interval; DIM]) -> J5 {
+        let mut a = J5::constant(Interval::ZERO);
+        for i in 0..DIM {
+            a = a.add(&J5::var(yb[i], i).sq().scale(Interval::point(self.s[i])));
+        }
+        a
+    }
+}
+
+/// An upper bound of `V̇` on the part of the box `yb` where `|y|² ≥ r` (docs §8, the
+/// quadratic split): `V̇ = q + N` with `q` the quadratic part at `x*` ([`Quad`]) and `N = V̇ − q`
+/// the rest. `q` is bounded exactly (by `Σ sᵢ min yᵢ²`, and, when every `sᵢ < 0`, by
+/// `s_max |y|² ≤ s_max max(r, min |y|²)`), `N` by the Taylor forms of its jets (those of `V̇`
+/// less `q`'s), whose errors shrink with the nonlinearity and not with the distance to `x*`.
+/// Also bounded by the plain Taylor form of `V̇`; the smaller bound is returned.
+#[allow(clippy::too_many_arguments)]
+fn split_vdot(
+    vdx: &J5,
+    vdc: &J5,
+    yb: &[Interval; DIM],
+    yc: &[f64; DIM],
+    smooth: bool,
+    quad: &Quad,
+    vq: Interval,
+    r: f64,
+) -> f64 {
+    let plain = enclose(vdx, vdc, yb, yc, smooth).hi;
+    if !smooth {
+        return plain;
+    }
+    let qx = quad.jet(yb);
+    let qc = quad.jet(&yc.map(Interval::point));
+    let n = taylor(&vdx.sub(&qx), &vdc.sub(&qc), yb, yc);
+    let mut qhi = qx.v.hi;
+    if quad.s_max < 0.0 {
+        let least = Interval::point(vq.lo.max(r));
+        qhi = qhi.min(Interval::point(quad.s_max).mul(least).hi);
+    }
+    plain.min(n.add(Interval::point(qhi)).hi)
+}
+
+/// The coordinate whose width contributes most to the second-order Taylor form of `f` over
+/// `yb` around `yc` (`|∂ᵢf(c)| hᵢ + ½ Σⱼ |∂ᵢⱼf(Y)| hᵢ hⱼ`, `hᵢ` the half-widths).
+fn widest_term(fx: &J5, fc: &J5, yb: &[Interval; DIM], yc: &[f64; DIM]) -> Option<usize> {
+    let h: [f64; DIM] = core::array::from_fn(|i| (yb[i].hi - yc[i]).max(yc[i] - yb[i].lo));
+    let mut best = None;
+    let mut best_t = 0.0;
+    for i in 0..DIM {
+        let mut t = fc.g[i].mag() * h[i];
+        for j in 0..DIM {
+            t += 0.5 * fx.h[i][j].mag() * h[i] * h[j];
+        }
+        if t.is_finite() && t > best_t && h[i] > 0.0 {
+            best_t = t;
+            best = Some(i);
+        }
+    }
+    best
+}
+
+fn volume(b: &[Interval]) -> f64 {
+    b.iter().map(|i| i.width()).product()
+}
+
+/// Whether a branch and bound that has evaluated `n` boxes and decided the fraction `done`
+/// of its root's volume should be abandoned: after a tenth of `max_boxes`, when `n / done`
+/// projects more than twice `max_boxes` (a heuristic that only ever gives up: the level is
+/// then `unknown`, and the budget goes to the next level of the ladder).
+fn abandon(n: u64, done: f64, opts: &RealLoopOptions) -> Option<String> {
+    if !opts.abandon || n < opts.max_boxes / 10 || n == 0 {
+        return None;
+    }
+    let projected = n as f64 / done.max(1e-300);
+    (projected > 2.0 * opts.max_boxes as f64).then(|| {
+        format!(
+            "abandoned after {n} boxes: {:.2}% of the volume decided, about {projected:.3e} boxes projected",
+            100.0 * done
+        )
+    })
 }
 
 /// `V̇ = 2 yᵀ ẏ` as a jet in `y` over `yb`.
@@ -977,41 +1114,65 @@ pub fn certify_real_loop(
     // The inner set: contraction in |y| on every box of a cover of {|y|² ≤ r} (branch and
     // bound: a box of the cube [−√r, √r]⁵ outside the ball is discarded, one where the
     // conditions are undecided is split). Returns |v|'s bound and the boxes.
-    let inner = |r: f64, w: &mut Work| -> (Result<f64, String>, u64) {
+    // |ẏ(0)| = |M F(x*)|, certified: the margin the inner argument needs to make {V ≤ r}
+    // invariant by itself (docs §8, (8.3)).
+    let yd0 = {
+        let f0: [Interval; DIM] = core::array::from_fn(|j| e.f[j].v);
+        let n2 = (0..DIM).fold(Interval::ZERO, |a, i| {
+            let yi = (0..DIM).fold(Interval::ZERO, |b, j| {
+                b.add(Interval::point(mm[i][j]).mul(f0[j]))
+            });
+            a.add(yi.sq())
+        });
+        next_up(n2.sqrt().hi)
+    };
+    let inner = |r: f64, mu: f64, max_boxes: u64, w: &mut Work| -> (Result<f64, String>, u64) {
         let mut vmax: f64 = 0.0;
         let limits = Limits {
-            max_boxes: opts.inner_boxes,
+            max_boxes,
             deadline,
         };
-        let (proof, boxes) = bnb::prove::<String>(cube(r).to_vec(), limits, |b| {
-            if sum_sq(b).lo > r {
-                return Step::Done(f64::INFINITY);
-            }
-            let yb: [Interval; DIM] = core::array::from_fn(|i| b[i]);
-            let yc: [f64; DIM] = core::array::from_fn(|i| b[i].mid());
-            let (ex, ec) = sys.centered(&cs, &yb, &yc, w, true);
-            if !(ex.ok && ex.smooth && ec.ok) {
-                return Step::Split((1 << DIM) - 1);
-            }
-            let vm = enclose(&ex.v, &ec.v, &yb, &yc, true).mag();
-            if !(vm < supply) {
-                return Step::Split((1 << DIM) - 1);
-            }
-            let yd = cs.ydot(&ex.f);
-            let mut m = [[Interval::ZERO; DIM]; DIM];
-            for i in 0..DIM {
-                for j in 0..DIM {
-                    m[i][j] = yd[i].g[j].add(yd[j].g[i]).neg();
+        // −(J_y + J_yᵀ) − 2μI ≻ 0 on every box: 2μ enclosed upwards.
+        let two_mu = Interval::point(mu).twice().hi;
+        let vol = Cell::new(0.0);
+        let cube_volume = (2.0 * r.sqrt()).powi(DIM as i32);
+        let (proof, boxes) = bnb::prove_until::<String>(
+            cube(r).to_vec(),
+            limits,
+            |b| {
+                if sum_sq(b).lo > r {
+                    vol.set(vol.get() + volume(b));
+                    return Step::Done(f64::INFINITY);
                 }
-            }
-            match interval_cholesky(&m) {
-                Ok(least) => {
-                    vmax = vmax.max(vm);
-                    Step::Done(least)
+                let yb: [Interval; DIM] = core::array::from_fn(|i| b[i]);
+                let yc: [f64; DIM] = core::array::from_fn(|i| b[i].mid());
+                let (ex, ec) = sys.centered(&cs, &yb, &yc, w, true);
+                if !(ex.ok && ex.smooth && ec.ok) {
+                    return Step::Split((1 << DIM) - 1);
                 }
-                Err(_) => Step::Split((1 << DIM) - 1),
-            }
-        });
+                let vm = enclose(&ex.v, &ec.v, &yb, &yc, true).mag();
+                if !(vm < supply) {
+                    return Step::Split((1 << DIM) - 1);
+                }
+                let yd = cs.ydot(&ex.f);
+                let mut m = [[Interval::ZERO; DIM]; DIM];
+                for i in 0..DIM {
+                    for j in 0..DIM {
+                        m[i][j] = yd[i].g[j].add(yd[j].g[i]).neg();
+                    }
+                    m[i][i] = m[i][i].sub(Interval::point(two_mu));
+                }
+                match interval_cholesky(&m) {
+                    Ok(least) => {
+                        vmax = vmax.max(vm);
+                        vol.set(vol.get() + volume(b));
+                        Step::Done(least)
+                    }
+                    Err(_) => Step::Split((1 << DIM) - 1),
+                }
+            },
+            |n| abandon(n, vol.get() / cube_volume, opts),
+        );
         let res = match proof {
             Proof::Proved(_) => Ok(vmax),
             Proof::Refuted(w) => Err(w),
@@ -1020,6 +1181,22 @@ pub fn certify_real_loop(
             )),
         };
         (res, boxes)
+    };
+    // The quadratic part of V̇ at x*: the diagonal of ∂ẏ/∂y + ∂ẏ/∂yᵀ at y = 0.
+    let quad = {
+        let z = [0.0; DIM];
+        let (_, e0) = sys.centered(&cs, &z.map(Interval::point), &z, &mut w, false);
+        let yd = cs.ydot(&e0.f);
+        let s: [f64; DIM] = core::array::from_fn(|i| 2.0 * yd[i].g[i].mid());
+        let s_max = if s.iter().all(|v| v.is_finite()) {
+            s.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        } else {
+            0.0
+        };
+        Quad {
+            s: s.map(|v| if v.is_finite() { v } else { 0.0 }),
+            s_max,
+        }
     };
     let guard_dim = guarded;
     // 4. The levels.
@@ -1040,42 +1217,19 @@ pub fn certify_real_loop(
                 message,
             });
         };
-        // r: the largest of c/2, c/8, … for which the inner argument holds.
-        let mut r = c / 2.0;
-        let mut inner_v = None;
-        let mut why = String::new();
-        let mut inner_boxes = 0;
-        for _ in 0..40 {
-            let (res, n) = inner(r, w);
-            inner_boxes += n;
-            match res {
-                Ok(vm) => {
-                    inner_v = Some(vm);
-                    break;
-                }
-                Err(e) => why = e,
-            }
-            if Instant::now() > deadline {
-                break;
-            }
-            r /= 4.0;
-        }
-        out.boxes += inner_boxes;
-        let Some(inner_v) = inner_v else {
-            log(out, r, Status::Unknown, 0, format!("unknown: the inner contraction argument fails for every r tried ({inner_boxes} boxes): {why}"));
-            return (Status::Unknown, None, 0.0, 0.0);
-        };
-        // A point of the shell where a condition surely fails.
+        // A point of {V ≤ c} where a condition surely fails: |v| ≥ supply anywhere, V̇ ≥ 0 in
+        // {c/2 ≤ V ≤ c} (inside every shell tried, and where the whole-ball argument implies
+        // V̇ < 0).
         let check_point = |y: &[f64; DIM], w: &mut Work| -> Option<LoopWitness> {
             let yb = y.map(Interval::point);
             let (e, _) = sys.centered(&cs, &yb, y, w, false);
             let vv = sum_sq(&yb);
-            if vv.lo < r || vv.hi > c || !e.ok {
+            if vv.hi > c || !e.ok {
                 return None;
             }
             let vd = vdot(&yb, &cs.ydot(&e.f)).v;
             let x = cs.x_of(y);
-            if vd.lo >= 0.0 {
+            if vd.lo >= 0.0 && vv.lo >= 0.5 * c {
                 return Some(LoopWitness {
                     x,
                     v_level: vv.mid(),
@@ -1095,7 +1249,13 @@ pub fn certify_real_loop(
             }
             None
         };
-        // Samples of the shell, half of them on {V = c}: a cheap refutation.
+        // Samples of the ball, half of them on {V = c}: a cheap refutation. Also measured
+        // there (f64 midpoints, a diagnosis, never a claim): the largest V̇/V on {V = c} and
+        // in the shell, and the largest eigenvalue of sym(∂ẏ/∂y) on {V = c}.
+        let mut rate_top = f64::NEG_INFINITY;
+        let mut rate_shell = f64::NEG_INFINITY;
+        let mut lam_top = f64::NEG_INFINITY;
+        let mut lam_ball = f64::NEG_INFINITY;
         for k in 0..opts.samples {
             let mut u = uniform_in_ball(&mut rng, DIM);
             if k % 2 == 0 {
@@ -1105,10 +1265,18 @@ pub fn certify_real_loop(
                 }
             }
             let y: [f64; DIM] = core::array::from_fn(|i| u[i] * c.sqrt());
+            if let Some((rate, lam)) = point_rates(&sys, &cs, &y, w) {
+                if k % 2 == 0 {
+                    rate_top = rate_top.max(rate);
+                    lam_top = lam_top.max(lam);
+                }
+                rate_shell = rate_shell.max(rate);
+                lam_ball = lam_ball.max(lam);
+            }
             if let Some(wit) = check_point(&y, w) {
                 log(
                     out,
-                    r,
+                    0.0,
                     Status::Refuted,
                     0,
                     format!(
@@ -1116,39 +1284,148 @@ pub fn certify_real_loop(
                         wit.detail, wit.v_level
                     ),
                 );
-                return (Status::Refuted, Some(wit), r, 0.0);
+                return (Status::Refuted, Some(wit), 0.0, 0.0);
             }
         }
+        let sampled = format!(
+            "sampled: max V̇/V {rate_top:.3e} on {{V = c}}, {rate_shell:.3e} in the shell; max λ(sym ∂ẏ/∂y) {lam_top:.3e} on {{V = c}}, {lam_ball:.3e} in the ball"
+        );
+        // The whole ball {V ≤ c} by the contraction argument, if no sample of it contradicts
+        // that (the largest sampled eigenvalue of sym ∂ẏ/∂y is below −μ): then there is no
+        // shell, and {V ≤ c} is invariant because |ẏ(0)| < μ √c (docs §8, (8.3)).
+        let mu_c = Interval::point(yd0)
+            .div(Interval::point(c).sqrt())
+            .twice()
+            .hi;
+        if opts.whole_ball && lam_ball < -mu_c && mu_c.is_finite() {
+            let (res, n) = inner(c, mu_c, opts.max_boxes, w);
+            match res {
+                Ok(vm) => {
+                    log(
+                        out,
+                        c,
+                        Status::Proved,
+                        n,
+                        format!("proved: −(J_y + J_yᵀ) ≻ 2μI with μ = {mu_c:.3e} > |ẏ(0)|/√c on the whole of {{V ≤ c}} ({n} boxes), |v| ≤ {vm:.6e} V < {supply} V ({sampled})"),
+                    );
+                    return (Status::Proved, None, c, vm);
+                }
+                // The contraction argument needs first derivatives over the boxes, the
+                // shell's V̇ second ones: where the whole ball is out of reach, so is the
+                // shell (a choice of where the budget goes, not a claim).
+                Err(why) if opts.abandon => {
+                    log(out, c, Status::Unknown, n, format!("unknown: the contraction argument on the whole of {{V ≤ c}}: {why} ({sampled})"));
+                    return (Status::Unknown, None, 0.0, 0.0);
+                }
+                Err(_) => out.boxes += n,
+            }
+        }
+        let mut inner_boxes = 0;
+        // r: the largest of c/2, c/8, … for which the inner argument holds.
+        let mut r = c / 2.0;
+        let mut inner_v = None;
+        let mut why = String::new();
+        for _ in 0..40 {
+            let (res, n) = inner(r, 0.0, opts.inner_boxes, w);
+            inner_boxes += n;
+            match res {
+                Ok(vm) => {
+                    inner_v = Some(vm);
+                    break;
+                }
+                Err(e) => why = e,
+            }
+            if Instant::now() > deadline {
+                break;
+            }
+            r /= 4.0;
+        }
+        out.boxes += inner_boxes;
+        let Some(inner_v) = inner_v else {
+            log(out, r, Status::Unknown, 0, format!("unknown: the inner contraction argument fails for every r tried ({inner_boxes} boxes): {why}"));
+            return (Status::Unknown, None, 0.0, 0.0);
+        };
         // Branch and bound over the shell.
         let mut vmax = inner_v;
         let limits = Limits {
             max_boxes: opts.max_boxes,
             deadline,
         };
-        let (proof, boxes) = bnb::prove::<LoopWitness>(cube(c).to_vec(), limits, |b| {
-            let yb: [Interval; DIM] = core::array::from_fn(|i| b[i]);
-            let vq = sum_sq(b);
-            if vq.hi < r || vq.lo > c {
-                return Step::Done(f64::INFINITY);
-            }
-            let yc: [f64; DIM] = core::array::from_fn(|i| b[i].mid());
-            let (ex, ec) = sys.centered(&cs, &yb, &yc, w, opts.node_taylor);
-            if ex.ok {
-                let smooth = ex.smooth && ec.ok;
-                let vdx = vdot(&yb, &cs.ydot(&ex.f));
-                let vdc = vdot(&yc.map(Interval::point), &cs.ydot(&ec.f));
-                let vd = enclose(&vdx, &vdc, &yb, &yc, smooth);
-                let vv = enclose(&ex.v, &ec.v, &yb, &yc, smooth);
-                if vd.hi < 0.0 && vv.mag() < supply {
-                    vmax = vmax.max(vv.mag());
-                    return Step::Done(-vd.hi);
+        let vol = Cell::new(0.0);
+        let cube_volume = (2.0 * c.sqrt()).powi(DIM as i32);
+        let (proof, boxes) = bnb::prove_until::<LoopWitness>(
+            cube(c).to_vec(),
+            limits,
+            |b| {
+                let yb: [Interval; DIM] = core::array::from_fn(|i| b[i]);
+                let vq = sum_sq(b);
+                if vq.hi < r || vq.lo > c {
+                    vol.set(vol.get() + volume(b));
+                    return Step::Done(f64::INFINITY);
                 }
-            }
-            if let Some(wit) = check_point(&yc, w) {
-                return Step::Refuted(wit);
-            }
-            Step::Split((1 << DIM) - 1)
-        });
+                let yc: [f64; DIM] = core::array::from_fn(|i| b[i].mid());
+                let (ex, ec) = sys.centered(&cs, &yb, &yc, w, opts.node_taylor);
+                let ycp = yc.map(Interval::point);
+                let vdc = if ec.ok {
+                    Some(vdot(&ycp, &cs.ydot(&ec.f)))
+                } else {
+                    None
+                };
+                if ex.ok {
+                    let smooth = ex.smooth && ec.ok;
+                    let vdx = vdot(&yb, &cs.ydot(&ex.f));
+                    let vdc = vdc.unwrap_or_else(J5::entire);
+                    let vd = if opts.quadratic_split {
+                        split_vdot(&vdx, &vdc, &yb, &yc, smooth, &quad, vq, r)
+                    } else {
+                        enclose(&vdx, &vdc, &yb, &yc, smooth).hi
+                    };
+                    let vv = enclose(&ex.v, &ec.v, &yb, &yc, smooth);
+                    if vd < 0.0 && vv.mag() < supply {
+                        vmax = vmax.max(vv.mag());
+                        vol.set(vol.get() + volume(b));
+                        return Step::Done(-vd);
+                    }
+                    if opts.smart_split && smooth {
+                        // Bisect the coordinate whose width contributes most to the Taylor form
+                        // of the condition that failed.
+                        let (fx, fc) = if vd < 0.0 {
+                            (&ex.v, &ec.v)
+                        } else {
+                            (&vdx, &vdc)
+                        };
+                        if let Some(i) = widest_term(fx, fc, &yb, &yc) {
+                            return Step::Split(1 << i);
+                        }
+                    }
+                }
+                // The centre's evaluation is the point's (the same tapes at a point box).
+                let vc = sum_sq(&ycp);
+                if let (Some(vdc), true) = (vdc, vc.lo >= r && vc.hi <= c) {
+                    let x = cs.x_of(&yc);
+                    if vdc.v.lo >= 0.0 {
+                        return Step::Refuted(LoopWitness {
+                            x,
+                            v_level: vc.mid(),
+                            detail: format!("V̇ ∈ [{:.6e}, {:.6e}] ≥ 0", vdc.v.lo, vdc.v.hi),
+                        });
+                    }
+                    if ec.v.v.mig() >= supply {
+                        return Step::Refuted(LoopWitness {
+                            x,
+                            v_level: vc.mid(),
+                            detail: format!(
+                                "|v| ∈ [{:.6e}, {:.6e}] ≥ supply {supply}",
+                                ec.v.v.mig(),
+                                ec.v.v.mag()
+                            ),
+                        });
+                    }
+                }
+                Step::Split((1 << DIM) - 1)
+            },
+            |n| abandon(n, vol.get() / cube_volume, opts),
+        );
         match proof {
             Proof::Proved(m) => {
                 log(
@@ -1156,7 +1433,7 @@ pub fn certify_real_loop(
                     r,
                     Status::Proved,
                     boxes,
-                    format!("proved: V̇ ≤ −{m:.3e} on the shell, |v| ≤ {vmax:.6e} V < {supply} V"),
+                    format!("proved: V̇ ≤ −{m:.3e} on the shell, |v| ≤ {vmax:.6e} V < {supply} V ({sampled})"),
                 );
                 (Status::Proved, None, r, vmax)
             }
@@ -1166,7 +1443,10 @@ pub fn certify_real_loop(
                     r,
                     Status::Refuted,
                     boxes,
-                    format!("refuted: {} at V = {:.6e}", wit.detail, wit.v_level),
+                    format!(
+                        "refuted: {} at V = {:.6e} ({sampled})",
+                        wit.detail, wit.v_level
+                    ),
                 );
                 (Status::Refuted, Some(wit), r, 0.0)
             }
@@ -1184,7 +1464,7 @@ pub fn certify_real_loop(
                     Status::Unknown,
                     boxes,
                     format!(
-                        "unknown: {why} (near {}, V ≈ {:.4e})",
+                        "unknown: {why} (near {}, V ≈ {:.4e}; {sampled})",
                         at.join(", "),
                         sum_sq(&b).mid()
                     ),
@@ -1212,7 +1492,11 @@ pub fn certify_real_loop(
             break;
         }
         failed = Some(c);
-        c *= 0.5;
+        c *= if opts.ladder > 0.0 && opts.ladder < 1.0 {
+            opts.ladder
+        } else {
+            0.5
+        };
     }
     if let (Some(_), Some(mut hi)) = (best, failed) {
         for _ in 0..opts.refine {
@@ -1245,8 +1529,13 @@ pub fn certify_real_loop(
                 None => "the whole ellipsoid that fits the domain".to_string(),
                 Some(f) => format!("the next level up, {f:.6e}, was not proved"),
             };
+            let shell = if r < c {
+                format!("V̇ < 0 on {{{r:.3e} ≤ V ≤ c}}")
+            } else {
+                "V̇ < 0 on {V = c} by the contraction there".to_string()
+            };
             let msg = format!(
-                "proved: every solution of the real loop that starts in {{V < {c:.6e}}} stays in it (V̇ < 0 on {{{r:.3e} ≤ V ≤ c}}) and converges to the loop's unique equilibrium in {{V ≤ {r:.3e}}} (contraction in |·|_P there), x* up to |F(x*)| ≤ {fmax:.3e}; |v| ≤ {vm:.6e} < {supply} V, so saturation and anti-windup never act; {tail}"
+                "proved: every solution of the real loop that starts in {{V < {c:.6e}}} stays in it ({shell}) and converges to the loop's unique equilibrium in {{V ≤ {r:.3e}}} (contraction in |·|_P there), x* up to |F(x*)| ≤ {fmax:.3e}; |v| ≤ {vm:.6e} < {supply} V, so saturation and anti-windup never act; {tail}"
             );
             finish(out, Status::Proved, msg)
         }
