@@ -11,16 +11,18 @@
 //!    the coordinates scaled by the domain, `α` half the linearised loop's decay rate), `P ≻ 0`
 //!    by an interval Cholesky factorisation; if it is not, `A` is not Hurwitz and the result
 //!    is `refuted`. The search runs in `y = M (x − x*)`, `V = |y|²`, `P = MᵀM`.
-//! 4. The largest level `c` of a decreasing ladder (then refined by bisection) for which
-//!    interval branch and bound proves, on the shell `{r ≤ V ≤ c}` inside the box enclosing
-//!    the ellipsoid `{V ≤ c}`, `V = (x − x*)ᵀP(x − x*)`: `V̇ = 2(x − x*)ᵀP F(x) < 0` (the
-//!    second-order Taylor and mean-value forms of the jets), `|v| < supply`, and the law
-//!    defined. The ellipsoid's box lies inside every input's domain (by the choice of the
-//!    ladder's top). On the inner set `{V ≤ r}`: with `J` the interval Jacobian of `F` over a
-//!    box enclosing it, every symmetric `−(PJ + JᵀP)` is positive definite (interval Cholesky)
-//!    and `|v| < supply`: the loop is contracting in the norm `|·|_P` on the convex set
-//!    `{V ≤ r}`, which is forward invariant (`V̇ < 0` on `V = r`), so it holds exactly one
-//!    equilibrium, to which every solution in it converges.
+//! 4. The largest level `c` of a decreasing ladder (then refined by bisection) that one of two
+//!    arguments proves, after 4,000 samples of `{V ≤ c}` that may refute it. (a) Contraction
+//!    on the whole ball: over every box of a cover of `{V ≤ c}`, the law defined and C²,
+//!    `|v| < supply`, and every symmetric `−(J_y + J_yᵀ) − 2μI` positive definite (interval
+//!    Cholesky; `J_y` the interval Jacobian of `ẏ`, `μ = 2|ẏ(0)|/√c`): then `V̇ < 0` on
+//!    `{V = c}` and the loop contracts in `|·|_P` on the convex invariant set `{V ≤ c}`, so
+//!    it holds exactly one equilibrium, to which every solution in it converges. (b) Where a
+//!    sample contradicts (a): on the shell `{r ≤ V ≤ c}`, `V̇ = 2(x − x*)ᵀP F(x) < 0` (the
+//!    smaller of its Taylor form and that of its exact quadratic part at `x*` plus the rest),
+//!    `|v| < supply` and the law defined; and (a) with `μ = 0` on the inner set `{V ≤ r}`,
+//!    which is forward invariant (`V̇ < 0` on `V = r`). The ellipsoid lies inside every
+//!    input's domain (by the choice of the ladder's top).
 //!
 //! What the supervisor reads: [`RealLoop::value`], [`RealLoop::contains`].
 
@@ -88,7 +90,7 @@ pub struct RealLoopOptions {
     /// Try the contraction argument on the whole of `{V ≤ c}` first (no shell), when no
     /// sample contradicts it, with up to `max_boxes` boxes.
     pub whole_ball: bool,
-    /// Abandon a level's branch and bound once it projects more than twice `max_boxes` (from
+    /// Abandon a level's branch and bound once it projects more than `max_boxes` (from
     /// the volume it has decided after a tenth of them), so that the budget reaches lower
     /// levels.
     pub abandon: bool,
@@ -642,14 +644,14 @@ fn volume(b: &[Interval]) -> f64 {
 
 /// Whether a branch and bound that has evaluated `n` boxes and decided the fraction `done`
 /// of its root's volume should be abandoned: after a tenth of `max_boxes`, when `n / done`
-/// projects more than twice `max_boxes` (a heuristic that only ever gives up: the level is
+/// projects more than `max_boxes` (a heuristic that only ever gives up: the level is
 /// then `unknown`, and the budget goes to the next level of the ladder).
 fn abandon(n: u64, done: f64, opts: &RealLoopOptions) -> Option<String> {
     if !opts.abandon || n < opts.max_boxes / 10 || n == 0 {
         return None;
     }
     let projected = n as f64 / done.max(1e-300);
-    (projected > 2.0 * opts.max_boxes as f64).then(|| {
+    (projected > opts.max_boxes as f64).then(|| {
         format!(
             "abandoned after {n} boxes: {:.2}% of the volume decided, about {projected:.3e} boxes projected",
             100.0 * done
@@ -1115,7 +1117,7 @@ pub fn certify_real_loop(
     // bound: a box of the cube [−√r, √r]⁵ outside the ball is discarded, one where the
     // conditions are undecided is split). Returns |v|'s bound and the boxes.
     // |ẏ(0)| = |M F(x*)|, certified: the margin the inner argument needs to make {V ≤ r}
-    // invariant by itself (docs §8, (8.3)).
+    // invariant by itself (docs §8, (C5)).
     let yd0 = {
         let f0: [Interval; DIM] = core::array::from_fn(|j| e.f[j].v);
         let n2 = (0..DIM).fold(Interval::ZERO, |a, i| {
@@ -1167,6 +1169,22 @@ pub fn certify_real_loop(
                         vmax = vmax.max(vm);
                         vol.set(vol.get() + volume(b));
                         Step::Done(least)
+                    }
+                    Err(_) if opts.smart_split => {
+                        // Bisect the coordinate whose width widens J_y's entries most:
+                        // Σᵢⱼ |∂ⱼₖẏᵢ(Y)| hₖ.
+                        let mut best = (0.0, None);
+                        for k in 0..DIM {
+                            let h = 0.5 * yb[k].width();
+                            let t: f64 = (0..DIM)
+                                .map(|i| (0..DIM).map(|j| yd[i].h[j][k].mag()).sum::<f64>())
+                                .sum::<f64>()
+                                * h;
+                            if t.is_finite() && t > best.0 && h > 0.0 {
+                                best = (t, Some(k));
+                            }
+                        }
+                        Step::Split(best.1.map_or((1 << DIM) - 1, |k| 1 << k))
                     }
                     Err(_) => Step::Split((1 << DIM) - 1),
                 }
@@ -1280,7 +1298,7 @@ pub fn certify_real_loop(
                     Status::Refuted,
                     0,
                     format!(
-                        "refuted by a sample of the shell: {} at V = {:.6e}",
+                        "refuted by a sample of {{V ≤ c}}: {} at V = {:.6e}",
                         wit.detail, wit.v_level
                     ),
                 );
@@ -1292,7 +1310,7 @@ pub fn certify_real_loop(
         );
         // The whole ball {V ≤ c} by the contraction argument, if no sample of it contradicts
         // that (the largest sampled eigenvalue of sym ∂ẏ/∂y is below −μ): then there is no
-        // shell, and {V ≤ c} is invariant because |ẏ(0)| < μ √c (docs §8, (8.3)).
+        // shell, and {V ≤ c} is invariant because |ẏ(0)| < μ √c (docs §8, (C5)).
         let mu_c = Interval::point(yd0)
             .div(Interval::point(c).sqrt())
             .twice()
