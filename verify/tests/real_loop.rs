@@ -1,7 +1,8 @@
 //! `idapbc_verify::certify_real_loop`: the region of the loop as it runs (docs/math/certificate.md,
-//! "The loop as it runs"). The inertia-wheel pendulum's region is proved in about 10 s from
-//! the level the full search reaches; a destabilising gain or damping turned into negative
-//! damping must not be proved; the containment API; a model without a rig is an error.
+//! "The loop as it runs"). The inertia-wheel pendulum's region is proved from the level the full
+//! search reaches, by contraction on the whole ball and by the shell; the cart-pole's by
+//! contraction on the whole ball; a destabilising gain or damping turned into negative damping
+//! must not be proved; the containment API; a model without a rig is an error.
 
 use std::time::Duration;
 

@@ -401,6 +401,14 @@ impl<'m> Sys<'m> {
         )
     }
 
+    /// At the point `y` (jets seeded in `y`, as at a box's centre in [`Sys::centered`]).
+    fn point(&self, cs: &Coords, y: &[f64; DIM], w: &mut Work) -> Eval {
+        let sc = cs.seeds(&y.map(Interval::point));
+        self.step.eval_seeded::<DIM>(&sc, None, &mut w.sc);
+        self.plant.eval_seeded::<DIM>(&sc[..4], None, &mut w.pc);
+        Sys::of((&w.sc, &w.pc), &sc, self)
+    }
+
     /// At the point `x` (jets with respect to `x` itself).
     fn at_point(&self, x: &[f64], w: &mut Work) -> Eval {
         let pc: Boxn = x.iter().map(|&v| Interval::point(v)).collect();
@@ -545,9 +553,8 @@ fn enclose_inverse(m: &[[f64; DIM]; DIM], r: &[[f64; DIM]; DIM]) -> Option<[[Int
 
 /// At the point `y` (f64 midpoints: a measurement, not a proof): `V̇/V` and the largest
 /// eigenvalue of the symmetric part of `∂ẏ/∂y`. `None` where the law is not defined.
-fn point_rates(sys: &Sys, cs: &Coords, y: &[f64; DIM], w: &mut Work) -> Option<(f64, f64)> {
+fn point_rates(e: &Eval, cs: &Coords, y: &[f64; DIM]) -> Option<(f64, f64)> {
     let yb = y.map(Interval::point);
-    let (e, _) = sys.centered(cs, &yb, y, w, false);
     if !e.ok {
         return None;
     }
@@ -1238,9 +1245,8 @@ pub fn certify_real_loop(
         // A point of {V ≤ c} where a condition surely fails: |v| ≥ supply anywhere, V̇ ≥ 0 in
         // {c/2 ≤ V ≤ c} (inside every shell tried, and where the whole-ball argument implies
         // V̇ < 0).
-        let check_point = |y: &[f64; DIM], w: &mut Work| -> Option<LoopWitness> {
+        let check_point = |y: &[f64; DIM], e: &Eval| -> Option<LoopWitness> {
             let yb = y.map(Interval::point);
-            let (e, _) = sys.centered(&cs, &yb, y, w, false);
             let vv = sum_sq(&yb);
             if vv.hi > c || !e.ok {
                 return None;
@@ -1283,7 +1289,9 @@ pub fn certify_real_loop(
                 }
             }
             let y: [f64; DIM] = core::array::from_fn(|i| u[i] * c.sqrt());
-            if let Some((rate, lam)) = point_rates(&sys, &cs, &y, w) {
+            // One evaluation at the point (jets seeded in y) serves both.
+            let e = sys.point(&cs, &y, w);
+            if let Some((rate, lam)) = point_rates(&e, &cs, &y) {
                 if k % 2 == 0 {
                     rate_top = rate_top.max(rate);
                     lam_top = lam_top.max(lam);
@@ -1291,7 +1299,7 @@ pub fn certify_real_loop(
                 rate_shell = rate_shell.max(rate);
                 lam_ball = lam_ball.max(lam);
             }
-            if let Some(wit) = check_point(&y, w) {
+            if let Some(wit) = check_point(&y, &e) {
                 log(
                     out,
                     0.0,
