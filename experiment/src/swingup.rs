@@ -20,7 +20,7 @@ use crate::sim::{ControlError, DiscreteController, SampleOutput};
 use crate::system::System;
 
 /// `[swingup]` of a scenario: the run starts in the swing-up mode.
-#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SwingUpSpec {
     /// After the hand-over, leaving the certified region switches back to the swing-up
@@ -32,9 +32,46 @@ pub struct SwingUpSpec {
     /// The closed loop is then the certified one translated along it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub free: Option<String>,
+    /// The hand-over level as a fraction of the certified `c`, in (0, 1]: the supervisor
+    /// hands over where `V < handover · c`, inside the certified region, and the loop must
+    /// then stay in `V < c`. The certificate is about the continuous loop on the exact state;
+    /// a sampled loop on encoder counts that hands over at `c` itself can leave the region at
+    /// the next sample (docs/math/swingup.md §3). Default [`DEFAULT_HANDOVER`].
+    #[serde(default = "default_handover")]
+    pub handover: f64,
+}
+
+/// The default hand-over level, half the certified level (docs/math/swingup.md §3; the
+/// firmware's SIL, docs/firmware.md §8b, measured the margin it leaves).
+pub const DEFAULT_HANDOVER: f64 = 0.5;
+
+fn default_handover() -> f64 {
+    DEFAULT_HANDOVER
+}
+
+impl Default for SwingUpSpec {
+    fn default() -> Self {
+        SwingUpSpec {
+            recover: false,
+            free: None,
+            handover: DEFAULT_HANDOVER,
+        }
+    }
 }
 
 impl SwingUpSpec {
+    /// `handover`, checked: in (0, 1].
+    pub fn handover_level(&self) -> Result<f64, String> {
+        if self.handover > 0.0 && self.handover <= 1.0 {
+            Ok(self.handover)
+        } else {
+            Err(format!(
+                "handover = {} must be in (0, 1]: a fraction of the certified level c",
+                self.handover
+            ))
+        }
+    }
+
     /// `free`'s position in the state, checked: a configuration coordinate that the model's
     /// `plant` does not depend on.
     pub fn free_index(&self, system: &System) -> Result<Option<usize>, String> {
@@ -129,6 +166,8 @@ pub struct Supervisor {
     /// The law, which also carries the model's swing-up.
     law: GeneratedLaw,
     region: Arc<Region>,
+    /// The region at the hand-over level (`handover · c`).
+    inner: Region,
     supply: f64,
     recover: bool,
     /// The guarded coordinate when it is an angle: the law and the region see it wrapped
@@ -151,6 +190,7 @@ impl Supervisor {
         system: &'static System,
         law: GeneratedLaw,
         region: Arc<Region>,
+        handover: f64,
         supply: f64,
         recover: bool,
         free: Option<usize>,
@@ -158,9 +198,14 @@ impl Supervisor {
         let wrap = (0..2).find(|&i| {
             system.guard[i].iter().all(|b| b.is_finite()) && system.unit(system.state[i]) == "rad"
         });
+        let inner = Region {
+            c: region.c * handover,
+            ..(*region).clone()
+        };
         Supervisor {
             law,
             region,
+            inner,
             supply,
             recover,
             wrap,
@@ -213,7 +258,7 @@ impl DiscreteController for Supervisor {
         if let Some(i) = self.free {
             at[i] = self.region.x_star[i];
         }
-        if self.mode == Mode::SwingUp && self.region.contains(&at) {
+        if self.mode == Mode::SwingUp && self.inner.contains(&at) {
             // The hand-over: ζ = ζ*, and the free coordinate's origin where it is now.
             if let Some(i) = self.free {
                 self.offset += w[i] - self.region.x_star[i];
@@ -327,7 +372,8 @@ pub fn run_in(
         .ok_or_else(|| err("the scenario's actuator has no supply limit (v_max)".into()))?;
     let law = system.law(params, v.scenario.controller.config())?;
     let free = spec.free_index(system).map_err(err)?;
-    let mut sup = Supervisor::new(system, law, region, supply, spec.recover, free);
+    let handover = spec.handover_level().map_err(err)?;
+    let mut sup = Supervisor::new(system, law, region, handover, supply, spec.recover, free);
     let mut traj = crate::simulate_sampled(cfg, &mut sup)?;
     if let Some(i) = sup.wrap {
         traj.wrap_column(i, sup.region.x_star[i]);

@@ -34,6 +34,7 @@ fn the_hand_over_is_the_first_sample_inside_the_region_and_no_earlier() {
     let spec = SwingUpSpec {
         recover: true,
         free: None,
+        handover: 1.0,
     };
     let (traj, h) = run_in(&v, &v.config, &params, spec, r.clone()).unwrap();
     assert!(
@@ -74,6 +75,7 @@ fn leaving_the_region_after_the_hand_over_fails_the_run_by_name() {
     let spec = SwingUpSpec {
         recover: false,
         free: None,
+        handover: 1.0,
     };
     let e = run_in(&v, &v.config, &params, spec, r).unwrap_err();
     assert!(
@@ -96,6 +98,7 @@ fn free_is_only_a_coordinate_the_plant_does_not_depend_on() {
     let spec = |free: &str| SwingUpSpec {
         recover: true,
         free: Some(free.into()),
+        handover: 1.0,
     };
     let e = run_in(&v, &v.config, &params, spec("theta"), r.clone()).unwrap_err();
     assert!(matches!(e, Error::SwingUp { .. }), "{e}");
@@ -116,4 +119,36 @@ fn free_is_only_a_coordinate_the_plant_does_not_depend_on() {
         phi.abs() > 1.0,
         "the wheel's angle is not driven back to 0: φ(T) = {phi}"
     );
+}
+
+#[test]
+fn the_hand_over_waits_for_its_level_and_a_level_outside_0_1_is_refused() {
+    let v = prepared("uips-swingup");
+    let params = v.params(v.scenario.case(1).unwrap()).unwrap();
+    let r = region([1.0, 10.0, 0.01, 0.1, 0.0], 0.3);
+    let spec = |handover| SwingUpSpec {
+        recover: true,
+        free: None,
+        handover,
+    };
+    let first = |handover| {
+        let (traj, _) = run_in(&v, &v.config, &params, spec(handover), r.clone()).unwrap();
+        let mode = traj.column("mode").unwrap();
+        let i = mode.iter().position(|&m| m == 1.0).expect("a hand-over");
+        let s = traj.state(i).unwrap();
+        (traj.t[i], r.value(&[s[0], s[1], s[2], s[3], 0.0]))
+    };
+    let (t_full, _) = first(1.0);
+    let (t_half, v_half) = first(0.5);
+    // Half the level: later, and below half of c (1 % for the encoders' quantisation).
+    assert!(t_half > t_full, "{t_half} after {t_full}");
+    assert!(
+        v_half < 0.51 * r.c,
+        "V = {v_half} at the hand-over, c = {}",
+        r.c
+    );
+    for bad in [0.0, 1.5, f64::NAN] {
+        let e = run_in(&v, &v.config, &params, spec(bad), r.clone()).unwrap_err();
+        assert!(e.to_string().contains("must be in (0, 1]"), "{e}");
+    }
 }

@@ -129,18 +129,15 @@ pub struct Prepared {
     /// The system's rig.
     pub rig: &'static Rig,
     /// A swing-up scenario's (`[swingup]`): the region the real loop's certificate proved for
-    /// the case's gains, the hand-over at [`HANDOVER`] of it, the guarded angle wrapped.
+    /// the case's gains, the hand-over at the scenario's level of it (`handover`), the guarded
+    /// angle wrapped.
     pub swingup: Option<SwingUpConfig>,
 }
-
-/// The firmware's hand-over level of a swing-up run, as a fraction of the certified level:
-/// the board's state is estimated (docs/firmware.md, "The swing-up").
-pub const HANDOVER: f64 = 0.5;
 
 /// The firmware's swing-up settings of a scenario case with `[swingup]`: the real loop's
 /// certified region (`idapbc_experiment::swingup::region_of`, an error when none is proved),
 /// the guarded angle wrapped (the experiment supervisor's choice: the guarded coordinate in
-/// radians), the spec's free coordinate and `recover`.
+/// radians), the spec's free coordinate, `recover` and `handover`.
 fn swingup_config(
     variant: &idapbc_experiment::Prepared,
     spec: &idapbc_experiment::swingup::SwingUpSpec,
@@ -159,7 +156,9 @@ fn swingup_config(
         x_star: region.x_star,
         p: region.p,
         c: region.c,
-        handover: HANDOVER,
+        handover: spec
+            .handover_level()
+            .map_err(|e| anyhow!("{}: {e}", system.name))?,
         recover: spec.recover,
         wrap: wrap.map(|i| (i, counts[i])),
         free,
