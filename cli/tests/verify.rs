@@ -238,7 +238,8 @@ fn certify_loop_real_prints_the_region_writes_it_and_exits_1_unless_proved() {
     );
     for line in [
         "real loop: x = (theta, phi, theta_dot, phi_dot, zeta)",
-        "region {",
+        // An unproved loop states no region (no c, no bound of |v|).
+        "no region proved",
         "boxes ",
         "status: unknown",
         "supply 24 V",
