@@ -72,14 +72,14 @@ fn a_level_far_outside_the_region_is_caught_by_the_simulation_check() {
 #[test]
 #[ignore = "the 1,000-run check of every shipped system with a proved region (minutes)"]
 fn a_thousand_runs_per_system() {
+    // At the supervisor's limits, so that what it prints is the hand-over region's figures
+    // (BENCHMARKS.md). One system: IDAPBC_REGION_SYSTEM=uips.
+    let only = std::env::var("IDAPBC_REGION_SYSTEM").ok();
     for name in ["uips", "furuta", "iwp", "nxt"] {
-        let opts = RealLoopOptions {
-            max_boxes: 60_000,
-            refine: 1,
-            time: Duration::from_secs(150),
-            ..RealLoopOptions::default()
-        };
-        let (s, r) = region(name, &opts);
+        if only.as_deref().is_some_and(|o| o != name) {
+            continue;
+        }
+        let (s, r) = region(name, &idapbc_experiment::swingup::real_loop_options());
         println!("== {name}\n{}", r.summary());
         for l in &r.levels {
             println!(
