@@ -146,6 +146,13 @@ impl Reader<'_> {
     fn f64(&mut self) -> Option<f64> {
         self.take::<8>().map(f64::from_le_bytes)
     }
+    fn f64s<const K: usize>(&mut self) -> Option<[f64; K]> {
+        let mut a = [0.0; K];
+        for v in &mut a {
+            *v = self.f64()?;
+        }
+        Some(a)
+    }
 }
 
 /// Whether `frame` ends with the check of the rest and starts with `magic`.
@@ -412,13 +419,9 @@ impl<const P: usize> Setup<P> {
                 None => return Decoded::Corrupt,
             }
         }
-        let mut c = [0.0f64; 10];
-        for v in &mut c {
-            match r.f64() {
-                Some(x) => *v = x,
-                None => return Decoded::Corrupt,
-            }
-        }
+        let Some(c) = r.f64s::<10>() else {
+            return Decoded::Corrupt;
+        };
         let [rate_hz, pc0, pc1, velocity_cutoff_hz, v_max, v_supply, v_dz, band, mr0, mr1] = c;
         Decoded::Frame(Setup {
             system,
@@ -482,13 +485,9 @@ impl SwingUpFrame {
             return Decoded::Corrupt;
         }
         let mut r = Reader { buf: frame, at: 4 };
-        let mut v = [0.0f64; 32];
-        for x in &mut v {
-            match r.f64() {
-                Some(y) => *x = y,
-                None => return Decoded::Corrupt,
-            }
-        }
+        let Some(v) = r.f64s::<32>() else {
+            return Decoded::Corrupt;
+        };
         let (Some([recover, wrap, free, _]), Some(cpr)) = (r.take::<4>(), r.u32()) else {
             return Decoded::Corrupt;
         };
