@@ -272,6 +272,14 @@ fn monte_carlo_requests_are_refused_by_name() {
     assert!(err(&|s| s.output_dt = Some(0.007)).contains("output_dt"));
 }
 
+/// A search's history, bit for bit: (candidates evaluated, the best cost's bits).
+fn history_bits(r: &tune::TuneResult) -> Vec<(usize, u64)> {
+    r.history
+        .iter()
+        .map(|h| (h.evals, h.best.to_bits()))
+        .collect()
+}
+
 fn robust_spec(budget: usize, seed: u64) -> TuneSpec {
     let mut s = cs1_spec(budget);
     s.seed = seed;
@@ -306,13 +314,7 @@ fn a_20_candidate_robust_tune_repeats_for_a_seed_on_the_monte_carlo_s_draws() {
         "no candidate abandoned: the test shows nothing"
     );
     assert!(ra.sims < 2 * BATCH * a.evals, "{} simulations", ra.sims);
-    let hist = |r: &tune::TuneResult| -> Vec<(usize, u64)> {
-        r.history
-            .iter()
-            .map(|h| (h.evals, h.best.to_bits()))
-            .collect()
-    };
-    assert_eq!(hist(&a), hist(&b));
+    assert_eq!(history_bits(&a), history_bits(&b));
     // The history is the robust score: a non-increasing staircase from the start's to the
     // best's, which is the mean of its draws' objectives.
     assert_eq!(a.history[0].best, ra.start.cost);
@@ -396,13 +398,7 @@ fn a_robust_tune_whose_draws_run_elsewhere_is_the_same_tune() {
     assert_eq!(a.best, b.best);
     assert_eq!(a.start, b.start);
     assert_eq!((a.sims, a.abandoned), (b.sims, b.abandoned));
-    let bits = |r: &tune::TuneResult| -> Vec<(usize, u64)> {
-        r.history
-            .iter()
-            .map(|h| (h.evals, h.best.to_bits()))
-            .collect()
-    };
-    assert_eq!(bits(&here), bits(&there));
+    assert_eq!(history_bits(&here), history_bits(&there));
     // A runner that answers for other draws is refused by name, not used.
     let wrong = Remote {
         spec: spec.clone(),
