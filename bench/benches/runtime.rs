@@ -1,6 +1,7 @@
-//! The runtime law (`idapbc-runtime`: the model file's `iida_step` on a register tape) against
-//! the compiled law (`controller::systems::<name>::f64`) of every shipped system, in the same
-//! run; and the time to load the largest model file and compile its tapes.
+//! The runtime law (`idapbc-runtime`: the model file's `iida_step`, its tape compiled to native
+//! code at load time, and the same tape on the interpreter) against the compiled law
+//! (`controller::systems::<name>::f64`) of every shipped system, in the same run; and the time
+//! to load the largest model file and compile its tapes.
 //!
 //! `cargo bench -p idapbc-bench --bench runtime` (see BENCHMARKS.md, "The runtime law").
 //! Criterion times each row in its own window; the interleaved timing after it (each round a
@@ -12,7 +13,7 @@ use std::time::{Duration, Instant};
 use controller::Law;
 use criterion::Criterion;
 use idapbc_rng::SplitMix64;
-use idapbc_runtime::{Options, Runtime, RuntimeLaw};
+use idapbc_runtime::{Engine, Options, Runtime, RuntimeLaw};
 
 /// The number of benchmark states; a power of two.
 const N: usize = 1024;
@@ -24,6 +25,7 @@ struct Pair {
     states: Vec<[f64; 5]>,
     compiled: Box<dyn Fn(&[f64; 5]) -> f64>,
     runtime: Box<dyn Fn(&[f64; 5]) -> f64>,
+    interpreter: Box<dyn Fn(&[f64; 5]) -> f64>,
 }
 
 fn pair<M: Law<T = f64, State = [f64; 4]> + 'static>(
@@ -45,8 +47,15 @@ fn pair<M: Law<T = f64, State = [f64; 4]> + 'static>(
             s
         })
         .collect();
+    assert!(rt.is_native(), "{name}: this host has no native backend");
+    let interp = Options {
+        engine: Engine::Interpreter,
+        ..Options::default()
+    };
+    let rt_i = Runtime::from_json(json, &interp).expect("a shipped model loads");
     let c = M::build(&M::default_params());
     let l = RuntimeLaw::build(&rt.default_params());
+    let li = RuntimeLaw::build(&rt_i.default_params());
     // Every output is used, so that nothing is dropped as dead.
     Pair {
         name,
@@ -58,6 +67,10 @@ fn pair<M: Law<T = f64, State = [f64; 4]> + 'static>(
         }),
         runtime: Box::new(move |s| {
             let o = l.step(&s[..4], s[4]);
+            o.v + o.zeta_dot + o.u1 + o.h_d
+        }),
+        interpreter: Box::new(move |s| {
+            let o = li.step(&s[..4], s[4]);
             o.v + o.zeta_dot + o.u1 + o.h_d
         }),
     }
@@ -97,7 +110,11 @@ fn criterion_rows(c: &mut Criterion, pairs: &[Pair]) {
     g.warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(3));
     for p in pairs {
-        for (kind, f) in [("compiled", &p.compiled), ("runtime", &p.runtime)] {
+        for (kind, f) in [
+            ("compiled", &p.compiled),
+            ("runtime", &p.runtime),
+            ("interpreter", &p.interpreter),
+        ] {
             let mut i = 0usize;
             g.bench_function(format!("{}_{kind}", p.name), |b| {
                 b.iter(|| {
@@ -122,28 +139,32 @@ fn criterion_rows(c: &mut Criterion, pairs: &[Pair]) {
 /// per step and the median over rounds of the runtime/compiled ratio.
 fn interleaved(pairs: &[Pair]) {
     const ROUNDS: usize = 300;
-    let mut t = vec![(Vec::new(), Vec::new()); pairs.len()];
+    let mut t = vec![(Vec::new(), Vec::new(), Vec::new()); pairs.len()];
     for _ in 0..ROUNDS {
-        for (p, (c, r)) in pairs.iter().zip(&mut t) {
+        for (p, (c, r, i)) in pairs.iter().zip(&mut t) {
             c.push(batch(&p.states, &*p.compiled));
             r.push(batch(&p.states, &*p.runtime));
+            i.push(batch(&p.states, &*p.interpreter));
         }
     }
     println!();
     println!("runtime_step: interleaved, {ROUNDS} rounds of {BATCH} steps each");
-    println!("| system | compiled | runtime | runtime/compiled | tape: (instructions, blocks) of prelude, iida_step, iida_diag, plant |");
-    println!("|---|---:|---:|---:|---|");
-    for (p, (c, r)) in pairs.iter().zip(&mut t) {
+    println!("| system | compiled | runtime (native) | runtime/compiled | interpreter | interpreter/compiled | tape: (instructions, blocks) of prelude, iida_step, iida_diag, plant |");
+    println!("|---|---:|---:|---:|---:|---:|---|");
+    for (p, (c, r, i)) in pairs.iter().zip(&mut t) {
         let mut ratio: Vec<f64> = r.iter().zip(c.iter()).map(|(r, c)| r / c).collect();
+        let mut ratio_i: Vec<f64> = i.iter().zip(c.iter()).map(|(i, c)| i / c).collect();
         let sizes = Runtime::from_json(p.json, &Options::default())
             .map(|rt| rt.tape_sizes())
             .unwrap_or_default();
         println!(
-            "| {} | {:.1} ns | {:.1} ns | {:.2} | {:?} |",
+            "| {} | {:.1} ns | {:.1} ns | {:.2} | {:.1} ns | {:.2} | {:?} |",
             p.name,
             median(c),
             median(r),
             median(&mut ratio),
+            median(i),
+            median(&mut ratio_i),
             sizes
         );
     }

@@ -59,54 +59,37 @@ impl RuntimeLaw {
     /// (`Law::step`).
     #[inline]
     pub fn step(&self, s: &[f64], zeta: f64) -> Raw<f64> {
-        let inner = &*self.params.rt.0;
-        let o = &inner.step_out;
-        self.image.with(|r| {
-            for (&reg, &x) in inner.state_regs.iter().zip(s) {
-                r[reg.index()] = x;
-            }
-            r[inner.zeta.index()] = zeta;
-            inner.step.run(r);
-            Raw {
-                v: r[o.v.index()],
-                zeta_dot: r[o.zeta_dot.index()],
-                u1: r[o.u1.index()],
-                h_d: r[o.h_d.index()],
-            }
-        })
+        let mut o = [0.0; 4];
+        self.params.rt.0.step.call(&self.image, s, zeta, &mut o);
+        let [v, zeta_dot, u1, h_d] = o;
+        Raw {
+            v,
+            zeta_dot,
+            u1,
+            h_d,
+        }
     }
 
     /// The swing-up at a state (`Law::swingup`): `[v, E]`, `None` for a model without one.
     pub fn swingup(&self, s: &[f64]) -> Option<[f64; 2]> {
-        let inner = &*self.params.rt.0;
-        let (tape, v, e) = inner.swingup.as_ref()?;
-        Some(self.image.with(|r| {
-            for (&reg, &x) in inner.state_regs.iter().zip(s) {
-                r[reg.index()] = x;
-            }
-            tape.run(r);
-            [r[v.index()], r[e.index()]]
-        }))
+        let tape = self.params.rt.0.swingup.as_ref()?;
+        let mut o = [0.0; 2];
+        tape.call(&self.image, s, 0.0, &mut o);
+        Some(o)
     }
 
     /// u_es, u_di, u_c, H_d and ε at a state and ζ (`Law::diag`).
     pub fn diag(&self, s: &[f64], zeta: f64) -> Diagnostics<f64> {
-        let inner = &*self.params.rt.0;
-        let o = &inner.diag_out;
-        self.image.with(|r| {
-            for (&reg, &x) in inner.state_regs.iter().zip(s) {
-                r[reg.index()] = x;
-            }
-            r[inner.zeta.index()] = zeta;
-            inner.diag.run(r);
-            Diagnostics {
-                u_es: r[o.u_es.index()],
-                u_di: r[o.u_di.index()],
-                u_c: r[o.u_c.index()],
-                h_d: r[o.h_d.index()],
-                eps: r[o.eps.index()],
-            }
-        })
+        let mut o = [0.0; 5];
+        self.params.rt.0.diag.call(&self.image, s, zeta, &mut o);
+        let [u_es, u_di, u_c, h_d, eps] = o;
+        Diagnostics {
+            u_es,
+            u_di,
+            u_c,
+            h_d,
+            eps,
+        }
     }
 
     /// ∂v/∂ζ, parameter-only (`Law::dv_dzeta`).

@@ -21,10 +21,12 @@
 //! for bit: the same passes, the same op semantics (codegen's `interp`, libm), `sincos` where
 //! the emitter pairs a sine and a cosine.
 
-#![forbid(unsafe_code)]
+// Unsafe code is in `jit` alone (calling the native code, freeing it): see its safety notes.
+#![deny(unsafe_code)]
 #![warn(missing_docs)]
 
 mod error;
+mod jit;
 mod law;
 mod load;
 mod plant;
@@ -35,3 +37,4 @@ pub use error::{LoadError, UnknownParam};
 pub use law::{Compiled, DynLaw, RuntimeLaw};
 pub use load::{Options, Params, Runtime, PLANT};
 pub use plant::RuntimePlant;
+pub use tape::Engine;

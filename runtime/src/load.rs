@@ -11,7 +11,7 @@ use idapbc_codegen::{compile, parse, CompileOptions, PassOptions};
 
 use crate::error::{LoadError, UnknownParam};
 use crate::regs::Image;
-use crate::tape::{Layout, Reg, Tape};
+use crate::tape::{Engine, Layout, Reg, Tape};
 
 /// The physical plant q̈ = f + g v + g_dist d (a JSON function of every design).
 pub const PLANT: &str = "plant";
@@ -23,45 +23,20 @@ pub struct Options {
     /// reciprocals. Faster, but not exact (a unit or two in the last place per division), so
     /// off by default: without it a tape returns the generated f64 code's bits.
     pub reciprocals: bool,
+    /// How the law's, the diagnostics', the plant's and the swing-up's tapes run (the
+    /// prelude, once per parameter set, always on the interpreter).
+    pub engine: Engine,
 }
 
 /// A loaded model: its IR and its compiled tapes, shared (cheap to clone).
 #[derive(Clone, Debug)]
 pub struct Runtime(pub(crate) Arc<Inner>);
 
-/// The outputs of `iida_step`.
-#[derive(Debug)]
-pub(crate) struct StepOut {
-    pub(crate) v: Reg,
-    pub(crate) zeta_dot: Reg,
-    pub(crate) u1: Reg,
-    pub(crate) h_d: Reg,
-}
-
-/// The outputs of `iida_diag`.
-#[derive(Debug)]
-pub(crate) struct DiagOut {
-    pub(crate) u_es: Reg,
-    pub(crate) u_di: Reg,
-    pub(crate) u_c: Reg,
-    pub(crate) h_d: Reg,
-    pub(crate) eps: Reg,
-}
-
-/// The plant function's registers: `q1, q2, q̇1, q̇2` and the outputs.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct PlantRegs {
-    pub(crate) state: [Reg; 4],
-    pub(crate) f: [Reg; 2],
-    pub(crate) g: [Reg; 2],
-    pub(crate) g_dist: [Reg; 2],
-}
-
 /// The plant function's tape, for a 2-DOF model.
 #[derive(Debug)]
 pub(crate) struct PlantTape {
+    /// Bound to `(q1, q2, q̇1, q̇2) → (f, g, g_dist)`, six outputs.
     pub(crate) tape: Tape,
-    pub(crate) regs: PlantRegs,
     /// The state names.
     pub(crate) names: [&'static str; 4],
     /// Whether each coordinate is an angle (unit `rad`).
@@ -73,8 +48,6 @@ pub(crate) struct Inner {
     pub(crate) model: Model,
     /// The state inputs (q, then q̇) and their registers.
     pub(crate) state: Vec<&'static str>,
-    pub(crate) state_regs: Vec<Reg>,
-    pub(crate) zeta: Reg,
     pub(crate) guard: Vec<[f64; 2]>,
     pub(crate) param_names: Vec<&'static str>,
     pub(crate) integral: Vec<ParamId>,
@@ -86,16 +59,16 @@ pub(crate) struct Inner {
     param_regs: Vec<Reg>,
     /// The hoisted values, computed when the parameters are set.
     prelude: Tape,
+    /// Bound to `(state, ζ) → (v, ζ̇, u1, H_d)`.
     pub(crate) step: Tape,
-    pub(crate) step_out: StepOut,
+    /// Bound to `(state, ζ) → (u_es, u_di, u_c, H_d, ε)`.
     pub(crate) diag: Tape,
-    pub(crate) diag_out: DiagOut,
     /// ∂v/∂ζ: parameter-only, so a register of the image.
     pub(crate) dv_dzeta: Reg,
     /// `None` for a model that is not 2-DOF.
     pub(crate) plant: Option<PlantTape>,
-    /// The swing-up's tape and its `v`, `E` registers; `None` for a model without one.
-    pub(crate) swingup: Option<(Tape, Reg, Reg)>,
+    /// The swing-up's tape, bound to `state → (v, E)`; `None` for a model without one.
+    pub(crate) swingup: Option<Tape>,
     /// Instructions and blocks per tape: prelude, iida_step, iida_diag, plant.
     pub(crate) sizes: [(usize, usize); 4],
 }
@@ -249,7 +222,7 @@ impl Runtime {
             .iter()
             .map(|id| pre_regs[id.index()])
             .collect();
-        let mut tapes = Vec::with_capacity(4);
+        let mut tapes = Vec::with_capacity(5);
         for f in &program.functions {
             tapes.push(layout.compile(&f.graph, &slots).map_err(|_| too_large())?);
         }
@@ -264,42 +237,48 @@ impl Runtime {
         let ((diag, diag_regs), diag_f) = diag;
         let ((_, dv_regs), dv_f) = dv;
         let ((plant_tape, plant_regs), plant_f) = pl;
+        let state_ids: Vec<_> = iface.state().collect();
+        let state_regs: Vec<Reg> = state_ids.iter().map(|&i| layout.input(i)).collect();
+        let zeta = Some(layout.input(iface.zeta));
+        let e = opts.engine;
         // The interface checked its outputs `v` and `E`: scalars, at these positions.
         let swingup = match (&iface.swingup, tapes.next()) {
-            (Some(sw), Some(((tape, regs), f))) => Some((
-                tape,
-                regs[f.outputs[sw.v].nodes[0].index()],
-                regs[f.outputs[sw.e].nodes[0].index()],
+            (Some(sw), Some(((tape, regs), f))) => Some(tape.bind(
+                e,
+                &state_regs,
+                None,
+                &[
+                    regs[f.outputs[sw.v].nodes[0].index()],
+                    regs[f.outputs[sw.e].nodes[0].index()],
+                ],
             )),
             _ => None,
         };
-        let step_out = StepOut {
-            v: scalar(step_f, &step_regs, STEP, "v")?,
-            zeta_dot: scalar(step_f, &step_regs, STEP, "zeta_dot")?,
-            u1: scalar(step_f, &step_regs, STEP, "u1")?,
-            h_d: scalar(step_f, &step_regs, STEP, "H_d")?,
-        };
-        let diag_out = DiagOut {
-            u_es: scalar(diag_f, &diag_regs, DIAG, "u_es")?,
-            u_di: scalar(diag_f, &diag_regs, DIAG, "u_di")?,
-            u_c: scalar(diag_f, &diag_regs, DIAG, "u_c")?,
-            h_d: scalar(diag_f, &diag_regs, DIAG, "H_d")?,
-            eps: scalar(diag_f, &diag_regs, DIAG, "eps")?,
-        };
+        let step_out = [
+            scalar(step_f, &step_regs, STEP, "v")?,
+            scalar(step_f, &step_regs, STEP, "zeta_dot")?,
+            scalar(step_f, &step_regs, STEP, "u1")?,
+            scalar(step_f, &step_regs, STEP, "H_d")?,
+        ];
+        let step = step.bind(e, &state_regs, zeta, &step_out);
+        let diag_out = [
+            scalar(diag_f, &diag_regs, DIAG, "u_es")?,
+            scalar(diag_f, &diag_regs, DIAG, "u_di")?,
+            scalar(diag_f, &diag_regs, DIAG, "u_c")?,
+            scalar(diag_f, &diag_regs, DIAG, "H_d")?,
+            scalar(diag_f, &diag_regs, DIAG, "eps")?,
+        ];
+        let diag = diag.bind(e, &state_regs, zeta, &diag_out);
         let dv_dzeta = scalar(dv_f, &dv_regs, DV_DZETA, "dv_dzeta")?;
 
-        let state_ids: Vec<_> = iface.state().collect();
         let plant = match (&iface.q[..], &iface.q_dot[..]) {
             (&[q1, q2], &[v1, v2]) => {
                 let name = |i| intern(&model.input(i).name);
+                let [f, g, gd] = ["f", "g", "g_dist"].map(|o| pair(plant_f, &plant_regs, PLANT, o));
+                let outs = [f?, g?, gd?].concat();
+                let state = [q1, q2, v1, v2].map(|i| layout.input(i));
                 Some(PlantTape {
-                    regs: PlantRegs {
-                        state: [q1, q2, v1, v2].map(|i| layout.input(i)),
-                        f: pair(plant_f, &plant_regs, PLANT, "f")?,
-                        g: pair(plant_f, &plant_regs, PLANT, "g")?,
-                        g_dist: pair(plant_f, &plant_regs, PLANT, "g_dist")?,
-                    },
-                    tape: plant_tape,
+                    tape: plant_tape.bind(e, &state, None, &outs),
                     names: [q1, q2, v1, v2].map(name),
                     angle: [q1, q2].map(|i| model.input(i).unit == "rad"),
                 })
@@ -318,8 +297,6 @@ impl Runtime {
                 .iter()
                 .map(|&i| intern(&model.input(i).name))
                 .collect(),
-            state_regs: state_ids.iter().map(|&i| layout.input(i)).collect(),
-            zeta: layout.input(iface.zeta),
             guard: state_ids
                 .iter()
                 .map(|&i| {
@@ -343,9 +320,7 @@ impl Runtime {
             param_regs: model.param_ids().map(|(id, _)| layout.param(id)).collect(),
             prelude,
             step,
-            step_out,
             diag,
-            diag_out,
             dv_dzeta,
             plant,
             swingup,
@@ -388,6 +363,16 @@ impl Runtime {
             rt: self.clone(),
             values: self.0.model.default_params(),
         }
+    }
+
+    /// True if every tape that runs per step (the law's, the diagnostics', the plant's and the
+    /// swing-up's) runs native code: [`Engine::Native`] on a host Cranelift has a backend for.
+    pub fn is_native(&self) -> bool {
+        let i = &*self.0;
+        i.step.is_native()
+            && i.diag.is_native()
+            && i.plant.as_ref().is_none_or(|p| p.tape.is_native())
+            && i.swingup.as_ref().is_none_or(Tape::is_native)
     }
 
     /// The instructions and blocks (runs of one kind) of each tape: the prelude (once per

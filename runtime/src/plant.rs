@@ -8,16 +8,14 @@ use std::f64::consts::TAU;
 use plant::{PlantModel, State};
 
 use crate::error::LoadError;
-use crate::load::{Params, PlantRegs, Runtime};
+use crate::load::{Params, Runtime};
 use crate::regs::Image;
-use crate::tape::Reg;
 
 /// A model file's plant at one parameter set.
 #[derive(Clone, Debug)]
 pub struct RuntimePlant {
     params: Params,
     image: Image,
-    regs: PlantRegs,
     names: [&'static str; 4],
     /// −(g·g_dist)/(g_dist·g_dist) at rest: the `k` of `d = −k v_d`.
     voltage_to_d: f64,
@@ -41,7 +39,6 @@ impl RuntimePlant {
             });
         };
         let mut p = RuntimePlant {
-            regs: pt.regs,
             names: pt.names,
             image: params.rt.image(&params.values),
             params: params.clone(),
@@ -82,26 +79,12 @@ impl RuntimePlant {
     /// `f`, `g` and `g_dist` at `s`.
     #[inline]
     pub fn terms(&self, s: &State) -> ([f64; 2], [f64; 2], [f64; 2]) {
-        self.eval(s, |r, k| {
-            let at = |k: [Reg; 2]| [r[k[0].index()], r[k[1].index()]];
-            (at(k.f), at(k.g), at(k.g_dist))
-        })
-    }
-
-    /// Runs the plant tape at `s` and reads its registers with `read`.
-    #[inline]
-    fn eval<R>(&self, s: &State, mut read: impl FnMut(&[f64], &PlantRegs) -> R) -> R {
-        let inner = &*self.params.rt.0;
-        self.image.with(|r| {
-            for (&reg, &x) in self.regs.state.iter().zip(s) {
-                r[reg.index()] = x;
-            }
-            // Always there: `new` refuses a model without one.
-            if let Some(pt) = &inner.plant {
-                pt.tape.run(r);
-            }
-            read(r, &self.regs)
-        })
+        let mut o = [0.0; 6];
+        // Always there: `new` refuses a model without one.
+        if let Some(pt) = &self.params.rt.0.plant {
+            pt.tape.call(&self.image, s, 0.0, &mut o);
+        }
+        ([o[0], o[1]], [o[2], o[3]], [o[4], o[5]])
     }
 }
 
@@ -112,10 +95,8 @@ impl PlantModel for RuntimePlant {
 
     #[inline]
     fn accel(&self, s: &State, v: f64, d: f64) -> [f64; 2] {
-        self.eval(s, |r, k| {
-            let at = |k: Reg| r[k.index()];
-            [0, 1].map(|i| at(k.f[i]) + at(k.g[i]) * v + at(k.g_dist[i]) * d)
-        })
+        let (f, g, g_dist) = self.terms(s);
+        [0, 1].map(|i| f[i] + g[i] * v + g_dist[i] * d)
     }
 
     fn voltage_to_d(&self) -> f64 {

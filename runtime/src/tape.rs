@@ -13,6 +13,9 @@ use idapbc_codegen::emit::sin_cos_pairs;
 use idapbc_codegen::interp::{apply_binary, apply_unary};
 use idapbc_codegen::ir::{BinOp, Const, Graph, Id, InputId, Node, ParamId, Slot, UnOp};
 
+use crate::jit::{self, Native};
+use crate::regs::Image;
+
 /// A register: an index into a register file of the [`Layout`] that handed it out.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Debug)]
 pub struct Reg(u32);
@@ -115,6 +118,11 @@ impl Instr {
         std::iter::once(a).chain(b)
     }
 
+    /// Every register it reads or writes.
+    pub(crate) fn registers(self) -> impl Iterator<Item = u32> {
+        self.reads().chain(self.writes())
+    }
+
     /// The registers it writes.
     fn writes(self) -> impl Iterator<Item = u32> {
         let (k, r) = self.split();
@@ -137,11 +145,30 @@ struct Block {
 /// dependencies computes the same values; the tape uses the one with the fewest changes of
 /// kind (greedily), because a change of kind is an indirect branch the processor may not
 /// predict, while a block is a tight loop that it does.
-#[derive(Clone, Debug, Default, PartialEq)]
+///
+/// With [`Engine::Native`] the tape also has native code for the host ([`crate::jit`]),
+/// which [`Tape::run`] runs instead: the same values, bit for bit.
+#[derive(Clone, Debug, Default)]
 pub struct Tape {
     code: Vec<Instr>,
     blocks: Vec<Block>,
     ops: Vec<[u32; 3]>,
+    /// What [`Tape::call`] reads and writes: the registers of the state, of ζ, of the outputs.
+    state: Vec<Reg>,
+    zeta: Option<Reg>,
+    outputs: Vec<Reg>,
+    native: Option<Native>,
+}
+
+/// How a tape runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Engine {
+    /// Native code compiled at load time (Cranelift), where the host has a backend; the
+    /// interpreter elsewhere ([`Tape::is_native`] says which).
+    #[default]
+    Native,
+    /// The register interpreter alone: the reference the native code is tested against.
+    Interpreter,
 }
 
 impl Tape {
@@ -205,10 +232,73 @@ impl Tape {
         }
         let code: Vec<Instr> = order.iter().map(|&i| code[i]).collect();
         let ops = code.iter().map(|i| i.split().1).collect();
-        Tape { code, blocks, ops }
+        Tape {
+            code,
+            blocks,
+            ops,
+            state: Vec::new(),
+            zeta: None,
+            outputs: Vec::new(),
+            native: None,
+        }
     }
 
-    /// Runs the tape on `r`, a register file of the layout it was compiled in.
+    /// The tape as a function for [`Tape::call`]: `s[k]` goes to register `state[k]`, ζ to
+    /// `zeta`, and `out[j]` receives register `outputs[j]`. With [`Engine::Native`] on a host
+    /// Cranelift has a backend for, it also gets native code (otherwise it runs on the
+    /// interpreter).
+    pub(crate) fn bind(
+        mut self,
+        engine: Engine,
+        state: &[Reg],
+        zeta: Option<Reg>,
+        outputs: &[Reg],
+    ) -> Self {
+        if engine == Engine::Native {
+            let b = jit::Binding {
+                state,
+                zeta,
+                outputs,
+            };
+            self.native = jit::compile(&self.code, &b).ok();
+        }
+        self.state = state.to_vec();
+        self.zeta = zeta;
+        self.outputs = outputs.to_vec();
+        self
+    }
+
+    /// True if [`Tape::call`] runs native code.
+    pub fn is_native(&self) -> bool {
+        self.native.is_some()
+    }
+
+    /// The outputs of the bound function ([`Tape::bind`]) at state `s` and `zeta`, into `out`
+    /// (in the order of the binding's outputs), at the parameter set of `image`.
+    #[inline]
+    pub(crate) fn call(&self, image: &Image, s: &[f64], zeta: f64, out: &mut [f64]) {
+        match &self.native {
+            Some(n) if s.len() >= self.state.len() && out.len() >= self.outputs.len() => {
+                n.call(image.values(), s, zeta, out)
+            }
+            _ => image.with(|r| {
+                for (&reg, &x) in self.state.iter().zip(s) {
+                    r[reg.index()] = x;
+                }
+                if let Some(z) = self.zeta {
+                    r[z.index()] = zeta;
+                }
+                self.run(r);
+                for (o, &reg) in out.iter_mut().zip(&self.outputs) {
+                    *o = r[reg.index()];
+                }
+            }),
+        }
+    }
+
+    /// Runs the tape on the interpreter, on `r`, a register file of the layout it was
+    /// compiled in (the prelude runs this way, and a tape without native code in
+    /// [`Tape::call`]).
     ///
     /// Every register index is below the layout's size, which is the length of every register
     /// file the crate makes (`Layout::len`), so no index is out of range.

@@ -3,7 +3,7 @@
 
 use controller::{Law, Raw};
 use idapbc_rng::SplitMix64;
-use idapbc_runtime::{Options, Runtime, RuntimeLaw, RuntimePlant};
+use idapbc_runtime::{Engine, Options, Runtime, RuntimeLaw, RuntimePlant};
 use plant::PlantModel;
 
 const STATES: usize = 10_000;
@@ -143,17 +143,27 @@ fn law_deviation<M: Law<T = f64>>(rt: &Runtime, _opts: &Options) -> Deviation {
     dev
 }
 
+/// Both engines: the native code (the default) and the interpreter it is checked against.
+const ENGINES: [Engine; 2] = [Engine::Native, Engine::Interpreter];
+
 #[test]
 fn the_runtime_law_is_the_compiled_law_at_10000_states() {
     for sys in systems() {
-        let opts = Options::default();
-        let rt = Runtime::from_json(sys.json, &opts).unwrap();
-        let dev = (sys.law)(&rt, &opts);
-        println!(
-            "{}: largest relative deviation {:e} ({dev:?})",
-            sys.name, dev.rel
-        );
-        assert!(dev.rel <= 1e-14, "{}: {dev:?}", sys.name);
+        for engine in ENGINES {
+            let opts = Options {
+                engine,
+                ..Options::default()
+            };
+            let rt = Runtime::from_json(sys.json, &opts).unwrap();
+            #[cfg(any(target_arch = "x86_64", target_arch = "aarch64"))]
+            assert_eq!(rt.is_native(), engine == Engine::Native, "{}", sys.name);
+            let dev = (sys.law)(&rt, &opts);
+            println!(
+                "{} ({engine:?}): largest relative deviation {:e} ({dev:?})",
+                sys.name, dev.rel
+            );
+            assert!(dev.rel <= 1e-14, "{} ({engine:?}): {dev:?}", sys.name);
+        }
     }
 }
 
@@ -164,7 +174,10 @@ fn the_runtime_law_is_the_compiled_law_at_10000_states() {
 #[test]
 fn with_reciprocals_the_runtime_law_stays_within_1e_10() {
     for sys in systems() {
-        let opts = Options { reciprocals: true };
+        let opts = Options {
+            reciprocals: true,
+            ..Options::default()
+        };
         let rt = Runtime::from_json(sys.json, &opts).unwrap();
         let dev = (sys.law)(&rt, &opts);
         println!(
@@ -184,50 +197,56 @@ fn with_reciprocals_the_runtime_law_stays_within_1e_10() {
 #[test]
 fn the_json_plant_is_the_hand_written_plant_at_10000_states() {
     for sys in systems() {
-        let rt = Runtime::from_json(sys.json, &Options::default()).unwrap();
-        let hand = (sys.family.build)(&plant::PlantSpec::default()).unwrap();
-        // The JSON plant at the hand-written plant's physical parameters, by name.
-        let mut p = rt.default_params();
-        for (name, v) in hand.params() {
+        for engine in ENGINES {
+            let opts = Options {
+                engine,
+                ..Options::default()
+            };
+            let rt = Runtime::from_json(sys.json, &opts).unwrap();
+            let hand = (sys.family.build)(&plant::PlantSpec::default()).unwrap();
+            // The JSON plant at the hand-written plant's physical parameters, by name.
+            let mut p = rt.default_params();
+            for (name, v) in hand.params() {
+                assert!(
+                    p.set(name, v),
+                    "{}: {name} is not a parameter of the model",
+                    sys.name
+                );
+            }
+            let json = RuntimePlant::new(&p).unwrap();
+            assert_eq!(json.state_names(), hand.state_names(), "{}", sys.name);
+            let k = (json.voltage_to_d(), hand.voltage_to_d());
             assert!(
-                p.set(name, v),
-                "{}: {name} is not a parameter of the model",
+                (k.0 - k.1).abs() <= 1e-12 * k.1.abs(),
+                "{}: voltage_to_d {k:?}",
                 sys.name
             );
-        }
-        let json = RuntimePlant::new(&p).unwrap();
-        assert_eq!(json.state_names(), hand.state_names(), "{}", sys.name);
-        let k = (json.voltage_to_d(), hand.voltage_to_d());
-        assert!(
-            (k.0 - k.1).abs() <= 1e-12 * k.1.abs(),
-            "{}: voltage_to_d {k:?}",
-            sys.name
-        );
-        let d_domain = {
-            let m = rt.model();
-            let iface = m.interface.as_ref().unwrap();
-            m.input(iface.d.expect("a d input")).domain
-        };
-        // The rig's supply, as its model file declares it.
-        let v_max = rt.model().rig.as_ref().expect("a shipped rig").supply;
-        let mut r = SplitMix64::new(0xD1CE);
-        let (mut dev, mut plain) = (Deviation::default(), Deviation::default());
-        for s in states(&rt, STATES, 0xACCE1) {
-            let (v, d) = (uniform(&mut r, [-v_max, v_max]), uniform(&mut r, d_domain));
-            let x = [s[0], s[1], s[2], s[3]];
-            let (a, b) = (json.accel(&x, v, d), hand.accel(&x, v, d));
-            let (f, g, gd) = json.terms(&x);
-            let at = [s[0], s[1], s[2], s[3], v, d];
-            for (i, what) in ["q1_ddot", "q2_ddot"].into_iter().enumerate() {
-                let scale = f[i].abs() + (g[i] * v).abs() + (gd[i] * d).abs();
-                dev.see_scaled(what, a[i], b[i], scale, at);
-                plain.see(what, a[i], b[i], at);
+            let d_domain = {
+                let m = rt.model();
+                let iface = m.interface.as_ref().unwrap();
+                m.input(iface.d.expect("a d input")).domain
+            };
+            // The rig's supply, as its model file declares it.
+            let v_max = rt.model().rig.as_ref().expect("a shipped rig").supply;
+            let mut r = SplitMix64::new(0xD1CE);
+            let (mut dev, mut plain) = (Deviation::default(), Deviation::default());
+            for s in states(&rt, STATES, 0xACCE1) {
+                let (v, d) = (uniform(&mut r, [-v_max, v_max]), uniform(&mut r, d_domain));
+                let x = [s[0], s[1], s[2], s[3]];
+                let (a, b) = (json.accel(&x, v, d), hand.accel(&x, v, d));
+                let (f, g, gd) = json.terms(&x);
+                let at = [s[0], s[1], s[2], s[3], v, d];
+                for (i, what) in ["q1_ddot", "q2_ddot"].into_iter().enumerate() {
+                    let scale = f[i].abs() + (g[i] * v).abs() + (gd[i] * d).abs();
+                    dev.see_scaled(what, a[i], b[i], scale, at);
+                    plain.see(what, a[i], b[i], at);
+                }
             }
+            println!(
+                "{} ({engine:?}): largest deviation relative to the terms {:e} ({dev:?}); to the result {:e} ({plain:?})",
+                sys.name, dev.rel, plain.rel
+            );
+            assert!(dev.rel <= 1e-12, "{}: {dev:?}", sys.name);
         }
-        println!(
-            "{}: largest deviation relative to the terms {:e} ({dev:?}); to the result {:e} ({plain:?})",
-            sys.name, dev.rel, plain.rel
-        );
-        assert!(dev.rel <= 1e-12, "{}: {dev:?}", sys.name);
     }
 }
