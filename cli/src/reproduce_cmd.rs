@@ -1,6 +1,7 @@
-//! `idapbc reproduce`: every shipped case study of every system, with CSVs, SVG figures,
-//! `report.md`, and each system's certificate (`certificates/<system>.json`). The plan is
-//! `idapbc_experiment::reproduce_plan`, the runs and outputs `idapbc_report::reproduce`.
+//! `idapbc reproduce`: every shipped case study of every system, or the scenarios given (a
+//! model file's among them), with CSVs, SVG figures, `report.md`, and each system's
+//! certificate (`certificates/<system>.json`). The plan is `idapbc_experiment::reproduce_plan`
+//! (or `reproduce_plan_of`), the runs and outputs `idapbc_report::reproduce`.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -17,10 +18,14 @@ pub use idapbc_report::reproduce::{CERTIFY_RESIDUAL_BOXES, DEFAULT_CSV_EVERY};
 /// `idapbc reproduce`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
+    /// The scenarios to reproduce: shipped names or TOML paths (a model file's scenario, with
+    /// `model =`, among them). None: every shipped case study, and the swing-up section.
+    pub scenarios: Vec<String>,
     /// Output directory.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
-    /// Write every output step to the CSVs (about 150 MB) instead of every 10th.
+    /// Write every output step to the CSVs (for every shipped case study, about 317 MB)
+    /// instead of every 10th.
     #[arg(long)]
     pub full_rate: bool,
 }
@@ -60,10 +65,15 @@ pub fn reproduce(
 
 /// The `idapbc reproduce` command.
 pub fn run(args: &Args) -> Result<()> {
-    let plan = default_plan()?;
+    let shipped = args.scenarios.is_empty();
+    let plan = if shipped {
+        default_plan()?
+    } else {
+        idapbc_experiment::reproduce_plan_of(&args.scenarios)?
+    };
     let t0 = Instant::now();
     let every = if args.full_rate { 1 } else { DEFAULT_CSV_EVERY };
-    let o = reproduce(&plan, &args.out, every, true, true)?;
+    let o = reproduce(&plan, &args.out, every, true, shipped)?;
     print_out(&format!(
         "idapbc reproduce: {} scenario variants, {} runs in {:.2} s: {} CSVs ({}), {} figures, {} certificates, {}\n",
         plan.len(),

@@ -121,6 +121,18 @@ fn simulate_refuses_csv_every_0_and_a_directory() {
 }
 
 #[test]
+fn reproduce_refuses_one_scenario_twice_before_writing_anything() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = idapbc_in(dir.path(), &["reproduce", "cs1", "cs1", "--out", "rep"]);
+    assert_eq!(
+        refused(&out),
+        "idapbc: error: scenario cs1 is given twice to reproduce (by name or in two files); \
+         each needs its own name"
+    );
+    assert!(!dir.path().join("rep").exists(), "nothing written");
+}
+
+#[test]
 fn verify_refuses_no_points() {
     let out = idapbc(&["verify", "--model", &model("uips"), "--points", "0"]);
     assert_eq!(

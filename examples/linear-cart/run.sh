@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The worked example end to end, as a user runs it from this folder (or a copy of it anywhere):
-# design → simulate → tune → Monte Carlo → certify → codegen. `idapbc` is the installed binary
+# design → simulate → tune → Monte Carlo → certify → reproduce → codegen. `idapbc` is the installed binary
 # (`cargo install --path cli`), or the one IDAPBC names. Every output goes to out/ here.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -23,5 +23,8 @@ step "the certificate: every condition proved over the domain, for the frictionl
 t "$idapbc" verify --model linear_cart.json --certify --damping none --out out/linear_cart.cert.json
 step "the certificate of Proposition 2 (the integral law)"
 t "$idapbc" verify --model linear_cart.json --certify --damping none --law iida --out out/linear_cart-iida.cert.json
+step "the report: the scenario's runs, figure, summary and certificates, as for the shipped case studies"
+t "$idapbc" reproduce disturbance.toml --out out/report
+test -s out/report/report.md && test -s out/report/figures/disturbance.svg && test -s out/report/certificates/linear_cart-iida.json
 step "the f32 firmware law"
 t "$idapbc" codegen --model linear_cart.json --float f32 --out out/linear_cart_f32.rs

@@ -112,6 +112,10 @@ pub enum Error {
         partner: String,
         why: &'static str,
     },
+    /// Two scenarios of one `reproduce` plan with the same name: their CSVs and figures
+    /// would overwrite each other.
+    #[error("scenario {name} is given twice to reproduce (by name or in two files); each needs its own name")]
+    PlanDuplicate { name: String },
     /// A scenario the tools wrote that does not serialise (a bug).
     #[error("cannot serialise {what}: {cause}")]
     ScenarioToml {

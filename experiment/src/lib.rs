@@ -45,7 +45,7 @@ pub mod tune;
 pub use error::{Error, Result};
 pub use law::GeneratedLaw;
 pub use run::{
-    load_scenario, reproduce_plan, run_case, run_variant, run_variant_case, shipped_names,
+    load_scenario, reproduce_plan, reproduce_plan_of, run_case, run_variant, run_variant_case, shipped_names,
     Prepared, SHIPPED,
 };
 

@@ -296,6 +296,22 @@ pub fn reproduce_plan() -> Result<Vec<Prepared>> {
     Ok(plan)
 }
 
+/// The plan of `idapbc reproduce SCENARIO…`: each scenario (a shipped name or a TOML path, a
+/// model file's scenario included) with its `[reproduce] actuators` variants, in the order
+/// given. Refused if two have one name.
+pub fn reproduce_plan_of(scenarios: &[String]) -> Result<Vec<Prepared>> {
+    let mut plan: Vec<Prepared> = Vec::new();
+    for arg in scenarios {
+        let sc = load_scenario(arg)?;
+        if plan.iter().any(|v| v.scenario.name == sc.name) {
+            return Err(Error::PlanDuplicate { name: sc.name });
+        }
+        plan.extend(Prepared::all_of(&sc)?);
+    }
+    check_plan(&plan)?;
+    Ok(plan)
+}
+
 /// The scenarios of a plan refer to each other rightly: each `[reproduce] side_by_side`
 /// names a scenario of the plan, of the same system.
 pub fn check_plan(plan: &[Prepared]) -> Result<()> {

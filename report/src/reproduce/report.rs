@@ -387,7 +387,13 @@ fn variant_section(o: &mut String, system: &System, v: &Prepared, s: &Summary) {
 /// The whole report; figures are at `figures/<variant>.svg`, CSVs beside the report.
 /// The certificates' section: per system and damping, each check's status and margin, and the
 /// region of attraction. No seconds: the report is deterministic.
-fn certificates(o: &mut String, certs: &[Certificate], residual_boxes: u64) {
+/// `files`: the plan has a model file's system (its full run names the file).
+fn certificates(o: &mut String, certs: &[Certificate], residual_boxes: u64, files: bool) {
+    let file = if files {
+        "<the model file>"
+    } else {
+        "controller/model/<system>.json"
+    };
     if certs.is_empty() {
         return;
     }
@@ -402,7 +408,7 @@ fn certificates(o: &mut String, certs: &[Certificate], residual_boxes: u64) {
          system's model file with its default parameters: each condition is proved over the whole \
          domain box, refuted with a witness, or unknown within the limits (the residuals' bounds \
          here at {residual_boxes} boxes each; the full runs are `idapbc verify --model \
-         controller/model/<system>.json --certify [--law iida]`). Each system has two: plain \
+         {file} --certify [--law iida]`). Each system has two: plain \
          IDA-PBC, and the integral law at the model's default gains by Proposition 2 (`--law \
          iida`: the mismatch bound λ, the condition on c1/c2, and a sublevel set of \
          L = H_d + ½ c3 ε̃²). Where the model's own friction makes the energy's decrease fail, \
@@ -497,12 +503,27 @@ pub fn render(
 ) -> String {
     let mut o = String::new();
     let _ = writeln!(o, "# The case studies, reproduced\n");
+    // A plan of the shipped systems only keeps the text it has always had.
+    let files = plan.iter().any(|v| v.system.file().is_some());
+    let (law, plant) = if files {
+        (
+            "the system's model file (`controller/model/<system>.json` for a shipped \
+             system, the file a scenario's `model =` names otherwise)",
+            "the independent, hand-written model of the `plant` crate for a shipped system, and \
+             the model file's own `plant` function for a model file's",
+        )
+    } else {
+        (
+            "`controller/model/<system>.json`",
+            "the independent, hand-written model of the `plant` crate",
+        )
+    };
     let _ = writeln!(
         o,
         "Made by `idapbc reproduce`. In every run the controller is the generated iIDA-PBC \
-         (IDA-PBC when its integral gains are 0) of `controller/model/<system>.json`, on its \
+         (IDA-PBC when its integral gains are 0) of {law}, on its \
          nominal parameters (the scenario's plant parameters and the case's gains); the plant is \
-         the independent, hand-written model of the `plant` crate. Each case's trajectory is in \
+         {plant}. Each case's trajectory is in \
          `<scenario>-case<N>.csv` beside this file, every number below is also in \
          `summary.json`. NMAE and NRMSE are plain fractions, normalised by the range of the \
          signal under test. Settling time t_s: of the initial transient (up to the disturbance \
@@ -588,6 +609,6 @@ pub fn render(
             }
         }
     }
-    certificates(&mut o, certs, residual_boxes);
+    certificates(&mut o, certs, residual_boxes, files);
     o
 }
