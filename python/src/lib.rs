@@ -1,7 +1,7 @@
 //! `idapbc._core`: the Rust side of the Python package `idapbc`.
 //!
-//! A model file's law on idapbc-runtime's register tapes (the same bits as the generated f64
-//! code), its plant on the runtime's `plant` tape (the one a simulation of the file runs), any
+//! A model file's law on idapbc-runtime's tapes, as native code (the same bits as the
+//! generated f64 code), its plant on the runtime's `plant` tape (the one a simulation of the file runs), any
 //! function of the file through codegen's interpreter, a scenario's simulation and
 //! summary (idapbc-experiment, idapbc-report), and the certificate (idapbc-verify). Batched
 //! loops run with the GIL released. The Python modules (`idapbc/__init__.py`) wrap these in

@@ -4,8 +4,8 @@
   :func:`shipped` one; :meth:`System.design` runs the design engine (``idapbc_design``,
   shipped in this package) and returns a :class:`Design`: its law, certificate, generated code
   and python-control systems, with nothing written to disk unless you :meth:`Design.save` it.
-* :func:`open` a model file (``idapbc-graph`` JSON): its law on the runtime's register tapes
-  (the same bits as the generated f64 code), :meth:`Law.function` for any function of the
+* :func:`open` a model file (``idapbc-graph`` JSON): its law on the runtime's tapes, native
+  code compiled when it loads (the same bits as the generated f64 code), :meth:`Law.function` for any function of the
   file, :meth:`Model.certify` for the certificate of ``idapbc verify --certify``.
 * :func:`simulate` a scenario (a shipped name or a TOML path): the trajectories as numpy
   arrays and the summary of ``idapbc simulate``.

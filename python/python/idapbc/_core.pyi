@@ -61,8 +61,8 @@ class LawOutput:
         """``{"v": …, "zeta_dot": …, "u1": …, "H_d": …}``."""
 
 class Law:
-    """The law of a model at one parameter set, on the runtime's register tapes (the bits of
-    the generated f64 code). Built by :meth:`Model.law`."""
+    """The law of a model at one parameter set, on the runtime's tapes as native code (the
+    bits of the generated f64 code). Built by :meth:`Model.law`."""
 
     @property
     def state(self) -> list[str]:
