@@ -1,7 +1,8 @@
 //! `idapbc reproduce`: every shipped case study of every system, or the scenarios given (a
 //! model file's among them), with CSVs, SVG figures, `report.md`, and each system's
 //! certificate (`certificates/<system>.json`). The plan is `idapbc_experiment::reproduce_plan`
-//! (or `reproduce_plan_of`), the runs and outputs `idapbc_report::reproduce`.
+//! (or `reproduce_plan_of`), the runs `idapbc_experiment::reproduce`, the outputs
+//! `idapbc_report::reproduce`.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -35,7 +36,8 @@ pub fn default_plan() -> Result<Vec<Prepared>> {
     Ok(idapbc_experiment::reproduce_plan()?)
 }
 
-/// Runs a plan into `out` (`idapbc_report::reproduce::reproduce`), with a progress bar; with
+/// Runs a plan (`idapbc_experiment::reproduce::reproduce`) with a progress bar, and writes it
+/// into `out` (`idapbc_report::reproduce::write`); with
 /// `with_swingup`, also the swing-up section (the shipped swing-up scenarios and the real
 /// loop's certificates).
 pub fn reproduce(
@@ -55,12 +57,12 @@ pub fn reproduce(
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
-    let o = lib::reproduce(plan, out, csv_every, with_swingup, &|what| {
+    let ran = idapbc_experiment::reproduce::reproduce(plan, with_swingup, &|what| {
         bar.set_message(what.to_string());
         bar.inc(1);
     });
     bar.finish_and_clear();
-    Ok(o?)
+    Ok(lib::write(plan, ran?, out, csv_every)?)
 }
 
 /// The `idapbc reproduce` command.

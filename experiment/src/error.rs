@@ -112,6 +112,13 @@ pub enum Error {
         partner: String,
         why: &'static str,
     },
+    /// A system's certificate over the whole domain failed (a model the verifier refuses).
+    #[error("certificate of {what}")]
+    Certificate {
+        what: String,
+        #[source]
+        source: idapbc_verify::VerifyError,
+    },
     /// Two scenarios of one `reproduce` plan with the same name: their CSVs and figures
     /// would overwrite each other.
     #[error("scenario {name} is given twice to reproduce (by name or in two files); each needs its own name")]

@@ -32,6 +32,7 @@ pub mod metrics;
 pub mod montecarlo;
 pub mod region;
 pub mod replay;
+pub mod reproduce;
 pub mod robust;
 pub mod run;
 pub mod scenario;
@@ -45,8 +46,8 @@ pub mod tune;
 pub use error::{Error, Result};
 pub use law::GeneratedLaw;
 pub use run::{
-    load_scenario, reproduce_plan, reproduce_plan_of, run_case, run_variant, run_variant_case, shipped_names,
-    Prepared, SHIPPED,
+    load_scenario, reproduce_plan, reproduce_plan_of, run_case, run_variant, run_variant_case,
+    shipped_names, Prepared, SHIPPED,
 };
 
 pub use scenario::{Case, Scenario, ScenarioError};

@@ -5,14 +5,12 @@
 use std::fmt::Write as _;
 use std::path::Path;
 
-use rayon::prelude::*;
-
 use idapbc_experiment::cost::FAIL_COST;
 use idapbc_experiment::montecarlo::{McResult, McRun};
 use idapbc_experiment::robust::BATCH;
 use idapbc_experiment::summary::{fmt, fmt_metric};
 use idapbc_experiment::tune::{Progress, TuneResult, TuneSpec};
-use idapbc_experiment::{run_variant_case, Case, Prepared};
+use idapbc_experiment::{Case, Prepared};
 
 use crate::figures::{self, FigureError, Line};
 use crate::text::symbol;
@@ -248,13 +246,9 @@ impl TuneReport<'_> {
     pub fn figures(&self, out: &Path) -> Result<(), FigureError> {
         let (v, rows, res) = (self.v, self.rows, self.res);
         let tuned = self.tuned();
-        let trajs: Vec<_> = rows
-            .par_iter()
-            .map(|r| run_variant_case(v, &r.case))
-            .collect();
         let mut lines = Vec::new();
-        for (i, (r, t)) in rows.iter().zip(&trajs).enumerate() {
-            if let Ok(t) = t {
+        for (i, r) in rows.iter().enumerate() {
+            if let Some(t) = &r.trajectory {
                 lines.push(Line {
                     label: format!("{}: {}", r.name, gains_text(&r.case, &tuned)),
                     traj: t,

@@ -231,3 +231,51 @@ fn anyhow_and_rayon_are_where_the_map_says() {
     // Not vacuous: the scan sees the dependencies every crate has.
     assert!(depending_on("idapbc-codegen").len() >= 5);
 }
+
+/// The calls that run something: a simulation, a search, a Monte Carlo, a certificate.
+const RUNS: [&str; 14] = [
+    "run_variant_case(",
+    "run_variant(",
+    "run_case(",
+    "run_plan(",
+    "run_all(",
+    "montecarlo(",
+    "certify(",
+    "certify_real_loop(",
+    "real_loop(",
+    "measure_basin(",
+    "swingups(",
+    "reproduce(",
+    "tune_with(",
+    "session(",
+];
+
+#[test]
+fn the_report_crate_runs_nothing_it_is_not_handed() {
+    let mut rs = Vec::new();
+    files(&root().join("report/src"), "", &mut rs);
+    let rs: Vec<String> = rs.into_iter().filter(|f| f.ends_with(".rs")).collect();
+    assert!(rs.len() >= 8, "the scan sees report's files: {rs:?}");
+    let mut found = Vec::new();
+    for f in &rs {
+        let text = std::fs::read_to_string(root().join("report/src").join(f)).unwrap();
+        for (n, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            for call in RUNS {
+                // A call, not a definition or a method of the same name on a value.
+                let at = code.find(call);
+                if at.is_some_and(|i| !code[..i].ends_with("fn ") && !code[..i].ends_with('.')) {
+                    found.push(format!("report/src/{f}:{}: {}", n + 1, line.trim()));
+                }
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "report runs these itself:\n{}",
+        found.join("\n")
+    );
+    // Not vacuous: the same scan finds the runs where they are.
+    let text = std::fs::read_to_string(root().join("experiment/src/reproduce.rs")).unwrap();
+    assert!(RUNS.iter().any(|c| text.contains(c)));
+}

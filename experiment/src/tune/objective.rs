@@ -364,11 +364,20 @@ pub fn score_run(
 /// Scores one case of a variant (a full simulation). Never fails for a bad response: a failed
 /// run is a score; an error is an internal problem (a missing column, a bad metric window).
 pub fn score(obj: &Objective, v: &Prepared, case: &Case) -> Result<(Score, Option<CaseSummary>)> {
+    scored_run(obj, v, case).map(|(s, summary, _)| (s, summary))
+}
+
+/// [`score`], and the run's trajectory (`None` for a failed run), for a figure of it.
+pub fn scored_run(
+    obj: &Objective,
+    v: &Prepared,
+    case: &Case,
+) -> Result<(Score, Option<CaseSummary>, Option<crate::Trajectory>)> {
     let run = run_variant_case(v, case);
     let summary = match &run {
         Ok(traj) => Some(summary::summarize(v, case, traj, None, None)?),
         Err(_) => None,
     };
     let s = score_run(obj, v, &Targets::of(v, case)?, &run)?;
-    Ok((s, summary))
+    Ok((s, summary, run.ok()))
 }

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::objective::{score, Score};
+use super::objective::{scored_run, Score};
 use super::search::{fresh_check, tune, Progress, TuneResult, TuneSpec};
 use super::space::with_gains;
 use crate::error::{Error, Result};
@@ -25,6 +25,8 @@ pub struct Row {
     pub case: Case,
     pub score: Score,
     pub summary: Option<CaseSummary>,
+    /// The run the score is of (`None` if it failed), for `tune.svg`.
+    pub trajectory: Option<crate::Trajectory>,
 }
 
 /// The stages of a session, for a progress display.
@@ -158,12 +160,13 @@ pub fn session(
     let rows: Vec<Row> = jobs
         .into_par_iter()
         .map(|(name, case)| {
-            let (score, summary) = score(&spec.objective, v, &case)?;
+            let (score, summary, trajectory) = scored_run(&spec.objective, v, &case)?;
             Ok(Row {
                 name,
                 case,
                 score,
                 summary,
+                trajectory,
             })
         })
         .collect::<Result<_>>()?;

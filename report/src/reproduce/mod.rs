@@ -1,9 +1,6 @@
-//! `idapbc reproduce`: every (scenario, case) of a plan run, with its CSVs, SVG figures,
-//! `summary.json`, each system's certificate (`certificates/<system>.json`) and `report.md`
-//! ([`report::render`]).
-//!
-//! Every (prepared scenario, case) is an independent job; jobs run in parallel (rayon) and
-//! results are put back in their order, so the output is the same whatever the scheduling.
+//! `idapbc reproduce`'s output: what `idapbc_experiment::reproduce` ran, written as CSVs, SVG
+//! figures, `summary.json`, each system's certificate (`certificates/<system>.json`) and
+//! `report.md` ([`report::render`]).
 
 pub mod report;
 pub mod swingup;
@@ -11,86 +8,20 @@ pub mod swingup;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use idapbc_experiment::reproduce::Reproduced;
 use idapbc_experiment::summary::{summary, Summary};
-use idapbc_experiment::{run_variant_case, Case, Prepared, System, Trajectory};
-use idapbc_verify::certify::{Certificate, Damping, Law, Options, Status};
+use idapbc_experiment::{Prepared, Trajectory};
+use idapbc_verify::certify::{Certificate, Damping, Law};
 use rayon::prelude::*;
 
 use crate::figures::{self, Line};
 use crate::{create_dir, write_csv, write_file, Error, Result};
 
-/// The residuals' bound of the certificates that `reproduce` runs, in boxes per residual (the
-/// closed-loop checks run in full). `idapbc verify --certify` bounds them further by default.
-pub const CERTIFY_RESIDUAL_BOXES: u64 = 1000;
+pub use idapbc_experiment::reproduce::CERTIFY_RESIDUAL_BOXES;
 
 /// The CSV row step of `reproduce` by default: every 10th output step (10 ms for the shipped
 /// 1 ms grids). The numbers of the report are computed on the full grid either way.
 pub const DEFAULT_CSV_EVERY: usize = 10;
-
-/// The systems of a plan, in its order.
-fn systems(plan: &[Prepared]) -> Vec<&'static System> {
-    let mut systems: Vec<&'static System> = Vec::new();
-    for v in plan {
-        if !systems.iter().any(|s| std::ptr::eq(*s, v.system)) {
-            systems.push(v.system);
-        }
-    }
-    systems
-}
-
-/// The certificates of every system of the plan, in its order: for plain IDA-PBC and for the
-/// integral law at the model's default gains (Proposition 2), each as the model is and, where
-/// its friction refutes the energy's decrease, also with `--damping none`.
-pub fn certificates(plan: &[Prepared]) -> Result<Vec<Certificate>> {
-    let opts = |damping, law| Options {
-        residual_boxes: CERTIFY_RESIDUAL_BOXES,
-        damping,
-        law,
-        ..Options::default()
-    };
-    let certify = |s: &System, damping, law| {
-        let m = s.model();
-        idapbc_verify::certify(m, &m.default_params(), &opts(damping, law)).map_err(|source| {
-            Error::Certificate {
-                what: format!(
-                    "{}{}{}",
-                    s.name,
-                    match law {
-                        Law::Ida => "",
-                        Law::Iida => " (iIDA-PBC)",
-                    },
-                    match damping {
-                        Damping::Model => "",
-                        Damping::None => " (damping none)",
-                    }
-                ),
-                source,
-            }
-        })
-    };
-    let per_system: Vec<Result<Vec<Certificate>>> = systems(plan)
-        .par_iter()
-        .map(|s| {
-            let mut v = Vec::new();
-            for (law, rate) in [(Law::Ida, "dissipation"), (Law::Iida, "iida_condition")] {
-                let given = certify(s, Damping::Model, law)?;
-                let refuted = given
-                    .check(rate)
-                    .is_some_and(|k| k.status == Status::Refuted);
-                v.push(given);
-                if refuted {
-                    v.push(certify(s, Damping::None, law)?);
-                }
-            }
-            Ok(v)
-        })
-        .collect();
-    let mut out = Vec::new();
-    for r in per_system {
-        out.extend(r?);
-    }
-    Ok(out)
-}
 
 /// A certificate's file name without `.json`: `<system>[-iida][-damping-none]`.
 pub fn certificate_stem(c: &Certificate) -> String {
@@ -159,48 +90,34 @@ pub fn runs(plan: &[Prepared]) -> usize {
     plan.iter().map(|v| v.scenario.cases.len()).sum()
 }
 
-/// Runs a plan into `out`: CSVs (every `csv_every`-th row), `figures/<name>.svg`,
-/// `summary.json`, `certificates/<system>[-iida][-damping-none].json`, `report.md`; with
-/// `with_swingup` also the swing-up section ([`swingup::run`]: the shipped swing-up scenarios
-/// and the real loop's certificates). `done` is called after each run with its name (from
-/// rayon's threads; for a progress bar).
-pub fn reproduce(
-    plan: &[Prepared],
-    out: &Path,
-    csv_every: usize,
-    with_swingup: bool,
-    done: &(dyn Fn(&str) + Sync),
-) -> Result<Output> {
+/// Writes what a reproduce ran ([`idapbc_experiment::reproduce::reproduce`] of `plan`) into
+/// `out`: CSVs (every `csv_every`-th row), `figures/<name>.svg`, `summary.json`,
+/// `certificates/<system>[-iida][-damping-none].json`, `report.md`; with the swing-up section
+/// if it ran ([`swingup::write`]).
+pub fn write(plan: &[Prepared], ran: Reproduced, out: &Path, csv_every: usize) -> Result<Output> {
+    let Reproduced {
+        trajs,
+        certificates: certs,
+        swingups,
+    } = ran;
     create_dir(&out.join("figures"))?;
-    let jobs: Vec<(usize, &Case)> = plan
-        .iter()
-        .enumerate()
-        .flat_map(|(vi, v)| v.scenario.cases.iter().map(move |c| (vi, c)))
+    // The CSVs, in parallel.
+    let jobs: Vec<(usize, u32, &Trajectory)> = (trajs.iter().enumerate())
+        .flat_map(|(vi, m)| m.iter().map(move |(&n, t)| (vi, n, t)))
         .collect();
-    // Each job simulates and writes its CSV, so that the writing overlaps the other runs.
-    let results: Vec<Result<(Trajectory, String, PathBuf)>> = jobs
+    let written: Vec<Result<(String, PathBuf)>> = jobs
         .par_iter()
-        .map(|&(vi, case)| {
-            let v = &plan[vi];
-            let r = run_variant_case(v, case)
-                .map_err(Error::from)
-                .and_then(|t| {
-                    let name = v.csv_name(case.number);
-                    let path = write_csv(out, &name, &t, csv_every)?;
-                    Ok((t, name, path))
-                });
-            done(&format!("{} case {}", v.name, case.number));
-            r
+        .map(|&(vi, n, t)| {
+            let name = plan[vi].csv_name(n);
+            let path = write_csv(out, &name, t, csv_every)?;
+            Ok((name, path))
         })
         .collect();
-
-    let mut trajs: Vec<BTreeMap<u32, Trajectory>> = plan.iter().map(|_| BTreeMap::new()).collect();
     let mut names: Vec<BTreeMap<u32, String>> = plan.iter().map(|_| BTreeMap::new()).collect();
     let mut csvs = Vec::new();
-    for (&(vi, case), r) in jobs.iter().zip(results) {
-        let (t, name, path) = r?;
-        trajs[vi].insert(case.number, t);
-        names[vi].insert(case.number, name);
+    for (&(vi, n, _), r) in jobs.iter().zip(written) {
+        let (name, path) = r?;
+        names[vi].insert(n, name);
         csvs.push(path);
     }
     csvs.sort();
@@ -236,7 +153,6 @@ pub fn reproduce(
         source,
     })?;
     write_file(&out.join("summary.json"), &json)?;
-    let certs = certificates(plan)?;
     let dir = out.join("certificates");
     create_dir(&dir)?;
     for c in &certs {
@@ -246,8 +162,8 @@ pub fn reproduce(
     let mut md = report::render(plan, &summaries, &certs, CERTIFY_RESIDUAL_BOXES);
     let mut figs = figs;
     let mut csvs = csvs;
-    if with_swingup {
-        let sw = swingup::run(out, csv_every)?;
+    if let Some(ran) = &swingups {
+        let sw = swingup::write(out, csv_every, ran)?;
         md.push('\n');
         md.push_str(&sw.markdown);
         figs.extend(sw.figures);

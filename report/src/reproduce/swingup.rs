@@ -1,15 +1,16 @@
-//! `reproduce`'s swing-up section (docs/math/swingup.md): each shipped swing-up scenario run
-//! from hanging (its CSV with the `mode` column, its figure), the swing-up metrics, and the
-//! real loop's certificate each run handed over into (`certificates/<system>-real-loop.json`,
-//! with its seconds; the markdown has no timings, so that it stays deterministic).
+//! `reproduce`'s swing-up section (docs/math/swingup.md), written from what
+//! `idapbc_experiment::reproduce::swingups` ran: each shipped swing-up scenario's runs from
+//! hanging (its CSV with the `mode` column, its figure), the swing-up metrics, and the real
+//! loop's certificate each run handed over into (`certificates/<system>-real-loop.json`, with
+//! its seconds; the markdown has no timings, so that it stays deterministic).
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use idapbc_experiment::reproduce::SwingUps;
 use idapbc_experiment::summary::fmt;
-use idapbc_experiment::swingup::{self, CaseRun};
-use idapbc_experiment::{Prepared, System, SYSTEMS};
-use idapbc_verify::RealLoop;
+use idapbc_experiment::swingup;
+use idapbc_experiment::{System, SYSTEMS};
 
 use crate::figures::{self, Line};
 use crate::text::{esc, symbol, unit};
@@ -51,39 +52,8 @@ fn panels(system: &System) -> Vec<(String, String)> {
     p
 }
 
-/// The model's defaults, by name (a system with no swing-up scenario is certified there).
-fn defaults(system: &System) -> Vec<(String, f64)> {
-    system
-        .model()
-        .params
-        .iter()
-        .map(|p| (p.name.clone(), p.default))
-        .collect()
-}
-
-/// Runs the section into `out`.
-pub fn run(out: &Path, csv_every: usize) -> Result<Output> {
-    let plan: Vec<Prepared> = swingup::shipped()?;
-    // The certificates first, in parallel (minutes each where they end unknown at their time
-    // limit); the runs and the table below find them in swingup::real_loop's cache.
-    let mut wanted: Vec<(&'static System, Vec<(String, f64)>)> = Vec::new();
-    for v in &plan {
-        for c in &v.scenario.cases {
-            wanted.push((v.system, v.params(c)?));
-        }
-    }
-    for s in SYSTEMS.iter() {
-        if !wanted.iter().any(|(w, _)| std::ptr::eq(*w, s)) {
-            wanted.push((s, defaults(s)));
-        }
-    }
-    {
-        use rayon::prelude::*;
-        wanted
-            .par_iter()
-            .map(|(s, p)| swingup::real_loop(s, p).map(|_| ()))
-            .collect::<idapbc_experiment::Result<Vec<()>>>()?;
-    }
+/// Writes the section into `out`.
+pub fn write(out: &Path, csv_every: usize, ran: &SwingUps) -> Result<Output> {
     let mut o = Output::default();
     let md = &mut o.markdown;
     let _ = writeln!(
@@ -105,12 +75,9 @@ pub fn run(out: &Path, csv_every: usize) -> Result<Output> {
         "| scenario | case | hand-over [s] | settled [s] | max \\|v\\| [V] | travel | balanced |"
     );
     let _ = writeln!(md, "|---|---|---|---|---|---|---|");
-    let mut certified: Vec<(&'static System, Vec<(String, f64)>)> = Vec::new();
-    for v in &plan {
-        let runs: Vec<CaseRun> = swingup::run_all(v);
+    for (v, runs) in ran.plan.iter().zip(&ran.runs) {
         let mut lines_of = Vec::new();
-        for r in &runs {
-            let label = format!("{} case {}", v.name, r.case);
+        for r in runs {
             match &r.outcome {
                 Ok((traj, m)) => {
                     let name = v.csv_name(r.case);
@@ -144,21 +111,6 @@ pub fn run(out: &Path, csv_every: usize) -> Result<Output> {
                         esc(&r.label),
                         esc(e)
                     );
-                    let _ = label;
-                }
-            }
-            if let Ok(p) = v.params(v.scenario.case(r.case).ok_or_else(|| {
-                Error::from(idapbc_experiment::Error::NoCase {
-                    scenario: v.name.clone(),
-                    case: r.case,
-                    known: String::new(),
-                })
-            })?) {
-                if !certified
-                    .iter()
-                    .any(|(s, q)| std::ptr::eq(*s, v.system) && *q == p)
-                {
-                    certified.push((v.system, p));
                 }
             }
         }
@@ -192,9 +144,6 @@ pub fn run(out: &Path, csv_every: usize) -> Result<Output> {
                 s.name
             );
         }
-        if !certified.iter().any(|(c, _)| std::ptr::eq(*c, s)) {
-            certified.push((s, defaults(s)));
-        }
     }
     let _ = writeln!(
         md,
@@ -217,26 +166,26 @@ pub fn run(out: &Path, csv_every: usize) -> Result<Output> {
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
     let dir = out.join("certificates");
     create_dir(&dir)?;
-    for (k, (s, p)) in certified.iter().enumerate() {
-        let cert: std::sync::Arc<RealLoop> = swingup::real_loop(s, p)?;
-        let name = if certified[..k].iter().any(|(c, _)| std::ptr::eq(*c, *s)) {
+    for (k, region) in ran.regions.iter().enumerate() {
+        let (s, cert) = (region.system, &region.cert);
+        let name = if ran.regions[..k].iter().any(|c| std::ptr::eq(c.system, s)) {
             format!("{}-real-loop-{k}.json", s.name)
         } else {
             format!("{}-real-loop.json", s.name)
         };
-        let json = serde_json::to_string_pretty(&*cert).map_err(|source| Error::Json {
+        let json = serde_json::to_string_pretty(&**cert).map_err(|source| Error::Json {
             what: "a real-loop certificate",
             source,
         })?;
         let path = dir.join(&name);
         write_file(&path, &json)?;
         o.certificates.push(path);
-        let basin = idapbc_experiment::region::measure_basin(s, &cert, 14, 30.0)?;
+        let basin = &region.basin;
         let measured = basin
             .as_ref()
             .map(|b| format!("±{}", fmt(b.offset)))
             .unwrap_or_else(|| "—".into());
-        let ratio = match (&basin, cert.bound_from_rest) {
+        let ratio = match (basin, cert.bound_from_rest) {
             (Some(b), Some(c))
                 if cert.status == idapbc_verify::certify::Status::Proved && b.offset > 0.0 =>
             {
