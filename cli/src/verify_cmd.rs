@@ -37,6 +37,10 @@ pub struct Args {
     /// With --certify: the most boxes a residual's bound may evaluate.
     #[arg(long, requires = "certify", default_value_t = Options::default().residual_boxes, allow_negative_numbers = true)]
     pub residual_boxes: u64,
+    /// With --certify --loop real: the most boxes of the whole search, over every level (a
+    /// limit that gives the same region on every machine; without it the time limit ends it).
+    #[arg(long, requires = "certify")]
+    pub total_boxes: Option<u64>,
     /// With --certify: the time limit of the whole certificate, in seconds.
     #[arg(long, requires = "certify", default_value_t = Options::default().time.as_secs_f64(), allow_negative_numbers = true)]
     pub time: f64,
@@ -110,9 +114,19 @@ pub fn run(args: &Args) -> Result<bool> {
                 args.time
             );
         }
+        match (args.total_boxes, args.loop_kind) {
+            (Some(0), _) => anyhow::bail!(
+                "--total-boxes must be at least 1 (the most boxes of the whole real-loop search)"
+            ),
+            (Some(_), k) if k != LoopArg::Real => {
+                anyhow::bail!("--total-boxes applies only with --loop real")
+            }
+            _ => {}
+        }
         if args.loop_kind == LoopArg::Real {
             let opts = RealLoopOptions {
                 max_boxes: args.max_boxes,
+                total_boxes: args.total_boxes.unwrap_or(u64::MAX),
                 time: Duration::from_secs_f64(args.time),
                 ..RealLoopOptions::default()
             };

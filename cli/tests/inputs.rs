@@ -143,6 +143,31 @@ fn verify_refuses_no_points() {
 }
 
 #[test]
+fn verify_refuses_total_boxes_0_and_total_boxes_without_the_real_loop() {
+    let m = model("iwp");
+    let out = idapbc(&[
+        "verify",
+        "--model",
+        &m,
+        "--certify",
+        "--loop",
+        "real",
+        "--total-boxes",
+        "0",
+    ]);
+    assert_eq!(
+        refused(&out),
+        "idapbc: error: --total-boxes must be at least 1 (the most boxes of the whole real-loop \
+         search)"
+    );
+    let out = idapbc(&["verify", "--model", &m, "--certify", "--total-boxes", "5"]);
+    assert_eq!(
+        refused(&out),
+        "idapbc: error: --total-boxes applies only with --loop real"
+    );
+}
+
+#[test]
 fn a_version_written_as_a_string_says_it_must_be_the_integer_2() {
     let dir = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(model("uips")).unwrap();

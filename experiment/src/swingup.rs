@@ -388,12 +388,14 @@ pub fn run_in(
     ))
 }
 
-/// The certificate's limits for a hand-over region: BENCHMARKS.md's measured search (60,000
-/// boxes per level, 150 s), which proves the inertia-wheel pendulum's region in about 30 s.
+/// The certificate's limits for a hand-over region: 60,000 boxes per level and 150,000 over
+/// the whole search, so that the region a run hands over into is the same on every machine
+/// (BENCHMARKS.md, "The real loop's region"); the time limit, an hour, is only a safety net.
 pub fn real_loop_options() -> idapbc_verify::RealLoopOptions {
     idapbc_verify::RealLoopOptions {
         max_boxes: 60_000,
-        time: std::time::Duration::from_secs(150),
+        total_boxes: 150_000,
+        time: std::time::Duration::from_secs(3600),
         ..Default::default()
     }
 }

@@ -173,3 +173,45 @@ fn the_lyapunov_solution_of_a_diagonal_system_is_diagonal() {
         }
     }
 }
+
+/// A search ended by its box budget is the same search wherever it runs: run twice, it tries
+/// the same levels with the same boxes and proves the same level, and it is not marked as
+/// time-limited. One the clock ends is marked.
+#[test]
+fn a_box_budget_gives_the_same_region_every_time_and_a_time_limit_is_marked() {
+    let m = model("iwp");
+    let budget = RealLoopOptions {
+        max_boxes: 4_000,
+        total_boxes: 2_000,
+        time: Duration::from_secs(600),
+        ..RealLoopOptions::default()
+    };
+    let a = certify_real_loop(&m, &m.default_params(), &budget).expect("runs");
+    let b = certify_real_loop(&m, &m.default_params(), &budget).expect("runs");
+    let levels = |r: &idapbc_verify::RealLoop| -> Vec<(u64, u64, Status)> {
+        r.levels
+            .iter()
+            .map(|l| (l.c.to_bits(), l.boxes, l.status))
+            .collect()
+    };
+    assert!(!a.time_limited, "{}", a.summary());
+    assert_eq!(levels(&a), levels(&b));
+    assert_eq!(
+        (a.c.to_bits(), a.boxes, a.status),
+        (b.c.to_bits(), b.boxes, b.status)
+    );
+    // The budget stopped it: no level started once the total was reached, and the last level
+    // started below it.
+    let before_last: u64 = a.boxes - a.levels.last().map_or(0, |l| l.boxes);
+    assert!(a.boxes >= budget.total_boxes, "{}", a.summary());
+    assert!(before_last < budget.total_boxes, "{}", a.summary());
+    assert!(a.levels.len() < 60, "{}", a.summary());
+
+    let clock = RealLoopOptions {
+        time: Duration::from_millis(1),
+        ..RealLoopOptions::default()
+    };
+    let t = certify_real_loop(&m, &m.default_params(), &clock).expect("runs");
+    assert!(t.time_limited, "{}", t.summary());
+    assert!(t.summary().contains("the time limit stopped the search"));
+}

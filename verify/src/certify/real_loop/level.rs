@@ -65,6 +65,19 @@ impl LevelLog {
 }
 
 impl Search<'_, '_> {
+    /// Whether the search's budget is spent: the total of boxes (a limit that depends on the
+    /// model alone), or the time limit (marked in `out`, since it depends on the machine).
+    fn spent(&self, out: &mut RealLoop) -> bool {
+        if out.boxes >= self.opts.total_boxes {
+            return true;
+        }
+        if Instant::now() > self.deadline {
+            out.time_limited = true;
+            return true;
+        }
+        false
+    }
+
     /// The largest level proved: down the ladder from the first level until one is proved,
     /// then `refine` bisection steps (geometric) between it and the smallest one that was
     /// not (§8, step 4). The last witness goes into `out.witness`.
@@ -76,7 +89,7 @@ impl Search<'_, '_> {
         let mut last_witness = None;
         let mut last_status = Status::Unknown;
         for _ in 0..60 {
-            if Instant::now() > self.deadline {
+            if self.spent(out) {
                 break;
             }
             let (s, wit, r, vm) = self.attempt(c, &mut rng, out, w);
@@ -97,7 +110,7 @@ impl Search<'_, '_> {
         }
         if let (Some(_), Some(mut hi)) = (best, failed) {
             for _ in 0..self.opts.refine {
-                if Instant::now() > self.deadline {
+                if self.spent(out) {
                     break;
                 }
                 let lo = best.expect("proved").0;
@@ -115,6 +128,10 @@ impl Search<'_, '_> {
             failed = Some(hi);
         }
         out.witness = last_witness;
+        // A branch and bound the clock cut short ends its level as unknown: mark it too.
+        if Instant::now() > self.deadline {
+            out.time_limited = true;
+        }
         Found {
             best,
             failed,
@@ -230,6 +247,7 @@ impl Search<'_, '_> {
                 Err(e) => why = e,
             }
             if Instant::now() > self.deadline {
+                out.time_limited = true;
                 break;
             }
             r /= 4.0;
@@ -316,7 +334,6 @@ impl Found {
         guarded: Option<usize>,
         fmax: f64,
         supply: f64,
-        deadline: Instant,
     ) -> (Status, String) {
         let Found {
             best,
@@ -356,7 +373,7 @@ impl Found {
                     ),
                     _ => format!(
                         "no level proved ({}; last: {last})",
-                        if Instant::now() > deadline {
+                        if out.time_limited {
                             "the time limit was reached"
                         } else {
                             "every level tried failed"

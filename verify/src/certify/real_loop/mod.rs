@@ -74,7 +74,12 @@ pub const REAL_LOOP_FORMAT: &str = "idapbc-real-loop-region";
 pub struct RealLoopOptions {
     /// The most boxes one level's branch and bound may evaluate.
     pub max_boxes: u64,
-    /// The time limit of the whole search.
+    /// The most boxes of the whole search, over every level: a level starts only while fewer
+    /// have been evaluated (and stops at `max_boxes`). What the search proves then depends on
+    /// the model and these limits alone, not on the machine. `u64::MAX`: no such limit.
+    pub total_boxes: u64,
+    /// The time limit of the whole search. A search it stops is marked
+    /// ([`RealLoop::time_limited`]): what it proved then depends on the machine and its load.
     pub time: Duration,
     /// Bisection steps between the largest level proved and the smallest one that was not.
     pub refine: u32,
@@ -116,6 +121,7 @@ impl Default for RealLoopOptions {
     fn default() -> Self {
         RealLoopOptions {
             max_boxes: 2_000_000,
+            total_boxes: u64::MAX,
             time: Duration::from_secs(600),
             refine: 4,
             samples: 4000,
@@ -210,6 +216,9 @@ pub struct RealLoop {
     pub boxes: u64,
     /// Seconds, over the whole search.
     pub seconds: f64,
+    /// True if the time limit ([`RealLoopOptions::time`]) stopped the search before its box
+    /// limits did: another machine, or the same under another load, may prove another level.
+    pub time_limited: bool,
     /// Proved (the region is certified), refuted (`A` is not Hurwitz, or a witness at every
     /// level tried), unknown (a limit).
     pub status: Status,
@@ -310,6 +319,13 @@ impl RealLoop {
             self.seconds,
             self.levels.len()
         ));
+        if self.time_limited {
+            s.push_str(
+                "  the time limit stopped the search: another machine, or this one under another \
+                 load, may prove another level (--total-boxes gives a limit that does not depend \
+                 on the machine)\n",
+            );
+        }
         s.push_str(&format!("  status: {st}\n  {}\n", self.message));
         s
     }
@@ -397,6 +413,7 @@ fn unproved_region(model: &Model, lp: &Loop) -> RealLoop {
         levels: Vec::new(),
         boxes: 0,
         seconds: 0.0,
+        time_limited: false,
         status: Status::Unknown,
         message: String::new(),
         witness: None,
@@ -447,5 +464,5 @@ fn construct(
         names: &lp.names,
     };
     let found = search.levels(c_dom, out, &mut w);
-    Ok(found.conclude(out, &pcert, lp.guarded, eq.fmax, lp.supply, deadline))
+    Ok(found.conclude(out, &pcert, lp.guarded, eq.fmax, lp.supply))
 }
