@@ -2,10 +2,9 @@
 //! (controller::systems::furuta::f64) against docs/math/furuta.md, computed here independently:
 //! J_2 = (α₁ y₁ + α₂ y₂) W with y = M_d⁻¹ p and α = (S₁₁/2, S₁₂),
 //! S = M_d (dM⁻¹/dα) M_d + γ2 dM_d/dα, the derivatives by central differences of the closed
-//! forms. Also the domain guard at |α| = 0.45.
+//! forms. (The domain guard: tests/tests/controller_guard.rs, for every system.)
 
 use controller::systems::furuta::f64::{Model, Params};
-use controller::{Config, IIdaPbc, StepError};
 
 struct Cf {
     p: Params,
@@ -176,24 +175,4 @@ fn predictions_are_section_3() {
     }
     // The documented value: θ* ≈ 1.0695 rad for d = 0.005 N m.
     assert!((m.predictions(0.005).x_ida[0] - 1.0695).abs() < 5e-4);
-}
-
-#[test]
-fn outside_the_domain_is_an_error_never_a_voltage() {
-    let mut c = IIdaPbc::<Model>::new(&Params::DEFAULT, Config::default()).unwrap();
-    for al in [0.45, -0.45, 0.4499999] {
-        assert!(
-            c.step(&[0.1, al, 0.0, 0.0], 1e-3).unwrap().v.is_finite(),
-            "inside at {al}"
-        );
-    }
-    for al in [0.4500001, -0.4500001, 0.5, 0.62, -1.0, 3.0] {
-        let e = c.step(&[0.1, al, 0.0, 0.0], 1e-3).unwrap_err();
-        assert!(
-            matches!(e, StepError::OutOfDomain { name: "alpha", lo, hi, .. } if lo == -0.45 && hi == 0.45),
-            "{al}: {e}"
-        );
-    }
-    // θ is not guarded: the law is defined for any arm angle.
-    assert!(c.step(&[4.0, 0.1, 0.0, 0.0], 1e-3).is_ok());
 }

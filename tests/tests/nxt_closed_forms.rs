@@ -2,11 +2,10 @@
 //! (controller::systems::nxt::f64) against docs/math/nxt.md, computed here independently from
 //! Yamamoto's parameters: M = Tᵀ E T, the K1 closed forms of section 2, and
 //! J_2 = (α₁ y₁ + α₂ y₂) W with y = M_d⁻¹ p and α = (S₁₁/2, S₁₂),
-//! S = M_d (dM⁻¹/dψ) M_d + γ_ψ dM_d/dψ, the derivatives by central differences. Also the
-//! domain guard at |ψ| = 1.
+//! S = M_d (dM⁻¹/dψ) M_d + γ_ψ dM_d/dψ, the derivatives by central differences. (The domain
+//! guard: tests/tests/controller_guard.rs, for every system.)
 
 use controller::systems::nxt::f64::{Model, Params};
-use controller::{Config, IIdaPbc, StepError};
 
 struct Cf {
     p: Params,
@@ -162,28 +161,4 @@ fn predictions_are_section_3() {
     // The documented values: β₀ = −15.447, φ* = 0.2590 rad for d = 0.02 N m.
     assert!((beta + 15.447).abs() < 1e-3);
     assert!((m.predictions(0.02).x_ida[0] - 0.2590).abs() < 5e-5);
-}
-
-#[test]
-fn outside_the_domain_is_an_error_never_a_voltage() {
-    // The engine's domain of ψ (nxt.design.md): |ψ| ≤ 0.99, inside M_d > 0 (|ψ| < 1.0286).
-    let [lo_psi, hi_psi] = <Model as controller::Law>::GUARD[1];
-    assert_eq!((lo_psi, hi_psi), (-0.99, 0.99));
-    let mut c = IIdaPbc::<Model>::new(&Params::DEFAULT, Config::default()).unwrap();
-    for psi in [0.99, -0.99, 0.9899999] {
-        assert!(
-            c.step(&[0.1, psi, 0.0, 0.0], 1e-3).unwrap().v.is_finite(),
-            "inside at {psi}"
-        );
-    }
-    // Beyond |ψ| = 1.0286 M_d is not even positive definite.
-    for psi in [0.9900001, -0.9900001, 1.03, -1.5, 3.0] {
-        let e = c.step(&[0.1, psi, 0.0, 0.0], 1e-3).unwrap_err();
-        assert!(
-            matches!(e, StepError::OutOfDomain { name: "psi", lo, hi, .. } if lo == lo_psi && hi == hi_psi),
-            "{psi}: {e}"
-        );
-    }
-    // φ is not guarded: the law is defined for any motor angle.
-    assert!(c.step(&[40.0, 0.1, 0.0, 0.0], 1e-3).is_ok());
 }
