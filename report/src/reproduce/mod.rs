@@ -161,7 +161,6 @@ pub fn write(plan: &[Prepared], ran: Reproduced, out: &Path, csv_every: usize) -
     }
     let mut md = report::render(plan, &summaries, &certs, CERTIFY_RESIDUAL_BOXES);
     let mut figs = figs;
-    let mut csvs = csvs;
     if let Some(ran) = &swingups {
         let sw = swingup::write(out, csv_every, ran)?;
         md.push('\n');
