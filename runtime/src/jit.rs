@@ -1,5 +1,5 @@
-//! Native code for a tape: each [`Tape`](crate::tape::Tape) compiled at load time by Cranelift
-//! into one straight-line function over the register file.
+//! Native code for a tape: each bound [`Tape`](crate::tape::Tape) compiled at load time by
+//! Cranelift into one straight-line function from the state and ζ to the tape's outputs.
 //!
 //! Why: the interpreter pays a dispatch per instruction and keeps every value in memory, about
 //! 2.3 ns an instruction, five to seven times the compiled law's step (BENCHMARKS.md, "The
@@ -99,9 +99,12 @@ impl Native {
     }
 }
 
-/// Why a tape has no native code (it then runs on the interpreter).
+/// Why a tape has no native code: the host has no Cranelift backend, or Cranelift refused the
+/// function. The tape then runs on the interpreter ([`crate::Runtime::is_native`] says so).
 #[derive(Debug)]
-pub(crate) struct Unsupported(#[allow(dead_code)] pub(crate) String);
+pub(crate) struct Unsupported(
+    #[allow(dead_code, reason = "read through Debug only")] pub(crate) String,
+);
 
 // The functions the code calls: the interpreter's op semantics, with the C ABI.
 
