@@ -34,13 +34,6 @@ pub enum Error {
         #[source]
         source: FigureError,
     },
-    /// A system's certificate failed (a model the verifier refuses).
-    #[error("certificate of {what}")]
-    Certificate {
-        what: String,
-        #[source]
-        source: idapbc_verify::VerifyError,
-    },
     /// A file or directory that cannot be written.
     #[error("cannot {what} {path}")]
     Io {
