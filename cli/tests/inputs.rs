@@ -380,10 +380,16 @@ fn design_refusals_are_one_line_naming_the_file_or_the_system() {
             d.join("boom.py").display()
         )
     );
+    // The shipped systems, by name: the registry's.
+    let mut shipped: Vec<&str> = idapbc_experiment::SYSTEMS.iter().map(|s| s.name).collect();
+    shipped.sort_unstable();
     assert_eq!(
         refused(&idapbc_in(d, &["design", "--model", "nosuch"])),
-        "idapbc_design: error: no shipped system named 'nosuch'; the shipped systems are \
-         furuta, iwp, nxt, uips (or give a system module's path)"
+        format!(
+            "idapbc_design: error: no shipped system named 'nosuch'; the shipped systems are \
+             {} (or give a system module's path)",
+            shipped.join(", ")
+        )
     );
     // An output under a regular file cannot be written: said before the design runs.
     std::fs::write(d.join("file"), "").unwrap();

@@ -75,7 +75,7 @@ fn a_thousand_runs_per_system() {
     // At the supervisor's limits, so that what it prints is the hand-over region's figures
     // (BENCHMARKS.md). One system: IDAPBC_REGION_SYSTEM=uips.
     let only = std::env::var("IDAPBC_REGION_SYSTEM").ok();
-    for name in ["uips", "furuta", "iwp", "nxt"] {
+    for name in idapbc_experiment::SYSTEMS.iter().map(|s| s.name) {
         if only.as_deref().is_some_and(|o| o != name) {
             continue;
         }

@@ -12,6 +12,7 @@ import pytest
 
 from idapbc_design import __main__ as cli
 from idapbc_design import export
+from idapbc_design.systems import REGISTRY
 
 from conftest import MODELS
 
@@ -121,8 +122,9 @@ def test_a_module_outside_the_class_is_refused_naming_its_file(tmp_path, capsys)
 
 def test_an_unknown_system_is_one_line_without_usage(capsys, tmp_path):
     err = refused_in_one_line(capsys, "--model", "nosuch", "--out", str(tmp_path / "x.json"))
+    shipped = ", ".join(sorted(REGISTRY))  # the registry's names, not typed again
     assert err == ("idapbc_design: error: no shipped system named 'nosuch'; the shipped systems are "
-                   "furuta, iwp, nxt, uips (or give a system module's path)")
+                   f"{shipped} (or give a system module's path)")
     err = refused_in_one_line(capsys, "--model", "iwp", "--option", "novalue", "--out", str(tmp_path / "x.json"))
     assert err == "idapbc_design: error: --option takes KEY=VALUE, got 'novalue'"
 

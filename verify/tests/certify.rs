@@ -488,8 +488,8 @@ fn a_proof_at_the_default_parameters_holds_there_only() {
 
 #[test]
 fn max_boxes_is_a_strict_limit_of_every_check() {
-    for name in ["uips", "iwp", "furuta", "nxt"] {
-        let m = parse(&std::fs::read(model_dir().join(format!("{name}.json"))).unwrap());
+    for (name, json) in shipped() {
+        let m = parse(&json);
         for max in [1, 30, 200] {
             let o = Options {
                 max_boxes: max,
@@ -549,8 +549,8 @@ fn lambda_min(r: [f64; 3]) -> f64 {
 #[test]
 fn the_friction_case_holds_in_an_independent_evaluation() {
     use idapbc_verify::certify::FrictionKind;
-    for name in ["uips", "iwp", "furuta", "nxt"] {
-        let m = parse(&std::fs::read(model_dir().join(format!("{name}.json"))).unwrap());
+    for (name, json) in shipped() {
+        let m = parse(&json);
         let c = run(&m, &limited(Damping::Model));
         let f = c
             .friction

@@ -224,7 +224,17 @@ fn run(system: &str) -> (Counts, Counts) {
 
 #[test]
 fn no_mutant_of_a_shipped_model_is_certified() {
-    let systems = ["uips", "iwp", "furuta", "nxt"];
+    // Every shipped model file, by name.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../controller/model");
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert!(names.len() >= 4, "the shipped models: {names:?}");
+    let systems: Vec<&str> = names.iter().map(String::as_str).collect();
     let results: Vec<(&str, (Counts, Counts))> = std::thread::scope(|s| {
         let handles: Vec<_> = systems
             .chunks(2)
