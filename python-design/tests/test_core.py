@@ -81,16 +81,25 @@ def test_a_wrong_inertia_is_refused_by_the_name_of_a_residual(name):
     assert rep.name in msg and rep.equation in msg and "=" in msg
 
 
-def test_j2_set_to_zero_is_refused_unless_zero_is_the_solution():
-    """J_2 = 0 fails (14) for the cart-pole and the rotary pendulum; for the inertia-wheel
-    pendulum (constant M and M_d) zero is what the derivation gives."""
+def test_j2_set_to_zero_is_refused_unless_zero_is_the_solution(designs):
+    """J_2 = 0 fails (14) wherever the derivation gives a J_2 that is not identically zero
+    (the cart-pole, the rotary pendulum, the robot), and passes where it is zero (the
+    inertia-wheel pendulum, whose M and M_d are constant). Which is which is read from each
+    system's derived J_2, not listed here."""
+    zero_somewhere = False
     for name in SYSTEMS:
+        derived = designs[name].ex["J2"]
+        is_zero = all(ca.is_equal(derived[i, j], 0) or derived[i, j].is_zero()
+                      for i in range(derived.shape[0]) for j in range(derived.shape[1]))
+        zero_somewhere |= is_zero
         design = core.build(REGISTRY[name], derive_j2=False)
-        if name == "iwp":
+        if is_zero:
             checks.check_residuals(design, points=300)
             continue
         with pytest.raises(checks.DesignError, match=r"res_kinetic \(14\)"):
             checks.check_residuals(design, points=300)
+    # Not vacuous: a shipped system has J_2 = 0 as its solution.
+    assert zero_somewhere
 
 
 @pytest.mark.parametrize("name", SYSTEMS)
