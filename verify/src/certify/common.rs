@@ -258,6 +258,45 @@ impl Timer {
     }
 }
 
+/// A check begun: its name, its statement and its clock. Every way a check ends builds its
+/// [`Check`] here, so that the check modules do not each spell the struct out.
+pub(crate) struct Begun {
+    name: String,
+    statement: String,
+    timer: Timer,
+}
+
+impl Begun {
+    pub(crate) fn new(name: impl Into<String>, statement: String, timer: Timer) -> Self {
+        Begun {
+            name: name.into(),
+            statement,
+            timer,
+        }
+    }
+
+    /// The check's result, with the seconds since it began.
+    pub(crate) fn end(
+        &self,
+        status: Status,
+        margin: Option<f64>,
+        witness: Option<Witness>,
+        message: String,
+        boxes: u64,
+    ) -> Check {
+        Check {
+            name: self.name.clone(),
+            statement: self.statement.clone(),
+            status,
+            margin,
+            witness,
+            message,
+            boxes,
+            seconds: self.timer.secs(),
+        }
+    }
+}
+
 pub(crate) fn unknown_message(why: &str, b: &[Interval], names: &[String]) -> String {
     let at: Vec<String> = names
         .iter()

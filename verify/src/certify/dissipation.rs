@@ -218,15 +218,9 @@ pub(crate) fn check_dissipation(
 ) -> Result<(Check, Dissipation), VerifyError> {
     let timer = Timer(Instant::now());
     let names = q_names(ctx);
-    let mk = |status, margin, witness, message: String, boxes| Check {
-        name: name.into(),
-        statement: statement.clone(),
-        status,
-        margin,
-        witness,
-        message,
-        boxes,
-        seconds: timer.secs(),
+    let begun = Begun::new(name, statement, timer);
+    let mk = |status, margin, witness, message: String, boxes| {
+        begun.end(status, margin, witness, message, boxes)
     };
     let parts = match Parts::new(ctx) {
         Ok(p) => p,

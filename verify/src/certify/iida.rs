@@ -108,16 +108,9 @@ fn sup(
 pub(crate) fn check_mismatch(ctx: &Ctx, g: &Gains) -> Result<(Check, Option<f64>), VerifyError> {
     let timer = Timer(Instant::now());
     let statement = "Assumption 1 (b), (39): ‖ξ̃(q)‖ = |K̂_v − K_v| GᵀG ≤ λ at every q of the domain, ξ̃ of (38) the damping gain's mismatch".to_string();
-    let mk = |status, margin, message: String, boxes| Check {
-        name: "mismatch_bound".into(),
-        statement: statement.clone(),
-        status,
-        margin,
-        witness: None,
-        message,
-        boxes,
-        seconds: timer.secs(),
-    };
+    let begun = Begun::new("mismatch_bound", statement, timer);
+    let mk =
+        |status, margin, message: String, boxes| begun.end(status, margin, None, message, boxes);
     let parts = Parts::new(ctx)?;
     let d = g.delta().abs();
     let Some(([lo, hi], at, boxes, conv)) = sup(ctx, &parts, |g, _| g[0].sq().add(&g[1].sq()))

@@ -30,15 +30,9 @@ pub(crate) fn check_potential(
     let deps = t.output_deps(k);
     let statement = "q* is the strict minimum of V_d on the domain: ∇V_d(q*) = 0, ∇²V_d > 0 on a box B around q* (so V_d is strictly convex there) and V_d(q) > V_d(q*) on the rest of the domain".to_string();
     let names = q_names(ctx);
-    let mk = |status, margin, witness, message: String, boxes| Check {
-        name: "potential_minimum".into(),
-        statement: statement.clone(),
-        status,
-        margin,
-        witness,
-        message,
-        boxes,
-        seconds: timer.secs(),
+    let begun = Begun::new("potential_minimum", statement, timer);
+    let mk = |status, margin, witness, message: String, boxes| {
+        begun.end(status, margin, witness, message, boxes)
     };
     if !inside(&point_box(qstar), &ctx.qdom) {
         return Ok((

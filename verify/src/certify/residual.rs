@@ -22,15 +22,9 @@ pub(crate) fn check_residual(ctx: &Ctx, f: &Function) -> Result<Check, VerifyErr
         "{} ({}): every entry of `residual` is identically 0 on the domain",
         f.name, f.equation
     );
-    let mk = |status, margin, witness, message: String, boxes| Check {
-        name: f.name.clone(),
-        statement: statement.clone(),
-        status,
-        margin,
-        witness,
-        message,
-        boxes,
-        seconds: timer.secs(),
+    let begun = Begun::new(f.name.clone(), statement, timer);
+    let mk = |status, margin, witness, message: String, boxes| {
+        begun.end(status, margin, witness, message, boxes)
     };
     let t = ctx.tape(f)?;
     let root: Boxn = f

@@ -28,16 +28,9 @@ pub(crate) fn region_of_attraction(
     let timer = Timer(Instant::now());
     let statement = "∇V_d ≠ 0 on the region of attraction's sublevel set {V_d < c} outside B: q* is the only critical point of V_d there".to_string();
     let names = q_names(ctx);
-    let mk = |status, margin, message: String, boxes| Check {
-        name: "critical_points".into(),
-        statement: statement.clone(),
-        status,
-        margin,
-        witness: None,
-        message,
-        boxes,
-        seconds: timer.secs(),
-    };
+    let begun = Begun::new("critical_points", statement, timer);
+    let mk =
+        |status, margin, message: String, boxes| begun.end(status, margin, None, message, boxes);
     let none = |why: String| RoaResult {
         level: None,
         rest: None,

@@ -196,27 +196,16 @@ const CLOSED_LOOP_COVERS: [&str; 8] = [
 
 /// A tie's check: refuted at a point, proved by the design's proof `residual` (its check
 /// `proof`, run with the residuals), or unknown.
-#[allow(clippy::too_many_arguments)]
 fn tie_check(
     ctx: &Ctx,
-    name: &str,
-    statement: String,
+    begun: Begun,
     residual: &str,
     extra_cover: &[&str],
     proofs: &[Check],
     scanned: Result<Scan, String>,
-    timer: &Timer,
 ) -> Check {
-    let mk = |status, margin, witness, message: String| Check {
-        name: name.into(),
-        statement: statement.clone(),
-        status,
-        margin,
-        witness,
-        message,
-        boxes: 0,
-        seconds: timer.secs(),
-    };
+    let mk =
+        |status, margin, witness, message: String| begun.end(status, margin, witness, message, 0);
     let scan = match scanned {
         Ok(s) => s,
         Err(why) => return mk(Status::Unknown, None, None, format!("unknown: {why}")),
@@ -309,13 +298,11 @@ pub(crate) fn check_closed_loop(ctx: &Ctx, proofs: &[Check]) -> Check {
     });
     tie_check(
         ctx,
-        "closed_loop",
-        statement,
+        Begun::new("closed_loop", statement, timer),
         interface::RES_CLOSED_LOOP,
         &[],
         proofs,
         scanned,
-        &timer,
     )
 }
 
@@ -342,13 +329,11 @@ pub(crate) fn check_closed_loop_iida(ctx: &Ctx, proofs: &[Check]) -> Check {
     });
     tie_check(
         ctx,
-        "closed_loop_iida",
-        statement,
+        Begun::new("closed_loop_iida", statement, timer),
         interface::RES_CLOSED_LOOP_IIDA,
         &[primitive::G_D],
         proofs,
         scanned,
-        &timer,
     )
 }
 
@@ -356,16 +341,9 @@ pub(crate) fn check_closed_loop_iida(ctx: &Ctx, proofs: &[Check]) -> Check {
 pub(crate) fn check_compositions(ctx: &Ctx) -> Check {
     let timer = Timer(Instant::now());
     let statement = format!("every derived graph the file carries (R_d, H_d, grad_H_d, M_d_inv, u_es, u_di, u_c, u1, voltage, zeta_dot, iida_diag, dv_dzeta, iida_step's u1 and H_d) equals its definition from the primitive graphs, within {REL_TOL:e}, at {} enclosed points of the domain; the certificate uses its own compositions, never these graphs", POINTS);
-    let mk = |status, margin, witness, message: String| Check {
-        name: "compositions".into(),
-        statement: statement.clone(),
-        status,
-        margin,
-        witness,
-        message,
-        boxes: 0,
-        seconds: timer.secs(),
-    };
+    let begun = Begun::new("compositions", statement, timer);
+    let mk =
+        |status, margin, witness, message: String| begun.end(status, margin, witness, message, 0);
     let graphs = match Graphs::new(ctx) {
         Ok(g) => g,
         Err(why) => return mk(Status::Unknown, None, None, format!("unknown: {why}")),
