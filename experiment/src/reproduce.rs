@@ -25,7 +25,7 @@ const BASIN_STEPS: u32 = 14;
 const BASIN_SECONDS: f64 = 30.0;
 
 /// The systems of a plan, in its order.
-pub fn systems(plan: &[Prepared]) -> Vec<&'static System> {
+fn systems(plan: &[Prepared]) -> Vec<&'static System> {
     let mut systems: Vec<&'static System> = Vec::new();
     for v in plan {
         if !systems.iter().any(|s| std::ptr::eq(*s, v.system)) {
