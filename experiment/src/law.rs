@@ -49,19 +49,20 @@ impl GeneratedLaw {
     }
 }
 
-/// The registry's constructor for the model `L`: parameters by name (every one the model
-/// has, as [`crate::System::controller_params`] gives them), validated by the generated
-/// `Params::validate`.
+/// The registry's constructor for the model `L`: a value per parameter in the model file's
+/// order ([`crate::params::ControllerParams::values`]), which is `L::PARAMS`'s (the same
+/// file generated both), validated by the generated `Params::validate`.
 pub(crate) fn build_law<L>(
-    params: &[(&str, f64)],
+    values: &[f64],
     config: Config<f64>,
 ) -> Result<GeneratedLaw, controller::ParamError>
 where
     L: Law<T = f64, State = [f64; 4]> + Send + Sync + 'static,
 {
-    // The names come from the same model file as `L` (System::controller_params).
-    let p = params_by_name::<L>(params.iter().copied())
-        .unwrap_or_else(|name| panic!("{name} is not a parameter of the model"));
+    debug_assert_eq!(values.len(), L::PARAMS.len(), "one value per parameter");
+    // `L::PARAMS` are the names of the model `values` is in the order of: each is found.
+    let p = params_by_name::<L>(L::PARAMS.iter().copied().zip(values.iter().copied()))
+        .unwrap_or_else(|name| panic!("{name} is a name of L::PARAMS, so of the model"));
     Ok(GeneratedLaw {
         law: Box::new(IIdaPbc::<L>::new(&p, config)?),
     })

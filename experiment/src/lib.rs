@@ -30,6 +30,7 @@ pub mod error;
 pub mod law;
 pub mod metrics;
 pub mod montecarlo;
+pub mod params;
 pub mod region;
 pub mod replay;
 pub mod reproduce;
@@ -45,6 +46,7 @@ pub mod tune;
 
 pub use error::{Error, Result};
 pub use law::GeneratedLaw;
+pub use params::ControllerParams;
 pub use run::{
     load_scenario, reproduce_plan, reproduce_plan_of, run_case, run_variant, run_variant_case,
     shipped_names, Prepared, SHIPPED,

@@ -92,14 +92,8 @@ fn region_index(region: &RealLoop, plant: &dyn PlantModel) -> std::result::Resul
 
 /// The law at the model file's default gains and physical values (the certificate's), with
 /// this config.
-fn law(system: &System, config: Config<f64>) -> Result<GeneratedLaw> {
-    let m = system.model();
-    let params: Vec<(String, f64)> = m
-        .params
-        .iter()
-        .map(|p| (p.name.clone(), p.default))
-        .collect();
-    Ok(system.law(&params, config)?)
+fn law(system: &'static System, config: Config<f64>) -> Result<GeneratedLaw> {
+    Ok(system.law(&system.default_params()?, config)?)
 }
 
 fn v_of(region: &RealLoop, tr: &Trajectory, i: usize) -> f64 {
@@ -113,7 +107,7 @@ fn v_of(region: &RealLoop, tr: &Trajectory, i: usize) -> f64 {
 /// unsaturated. A state of the plant that differs from the region's is an error in the result
 /// (every run fails), not a panic.
 pub fn check_region(
-    system: &System,
+    system: &'static System,
     region: &RealLoop,
     level: f64,
     runs: usize,
@@ -198,7 +192,7 @@ pub fn check_region(
 /// law sampled at `fs` (saturation at the supply, anti-windup), the actuator saturated at the
 /// supply, `V(x(T)) ≤ 1e-6 · V(x(0))`.
 fn converges(
-    system: &System,
+    system: &'static System,
     region: &RealLoop,
     plant: &Arc<dyn PlantModel>,
     u: usize,
@@ -237,7 +231,7 @@ fn converges(
 /// (assuming the converging offsets are an interval around 0). `None` if the region has no
 /// guarded coordinate.
 pub fn measure_basin(
-    system: &System,
+    system: &'static System,
     region: &RealLoop,
     steps: u32,
     duration: f64,

@@ -14,7 +14,9 @@ use rayon::prelude::*;
 
 use crate::region::{measure_basin, Basin};
 use crate::swingup::{self, CaseRun};
-use crate::{run_variant_case, Case, Error, Prepared, Result, System, Trajectory, SYSTEMS};
+use crate::{
+    run_variant_case, Case, ControllerParams, Error, Prepared, Result, System, Trajectory, SYSTEMS,
+};
 
 /// The residuals' bound of the certificates that `reproduce` runs, in boxes per residual (the
 /// closed-loop checks run in full). `idapbc verify --certify` bounds them further by default.
@@ -136,16 +138,6 @@ pub struct SwingUps {
     pub regions: Vec<Region>,
 }
 
-/// The model's defaults, by name (a system with no swing-up scenario is certified there).
-fn defaults(system: &System) -> Vec<(String, f64)> {
-    system
-        .model()
-        .params
-        .iter()
-        .map(|p| (p.name.clone(), p.default))
-        .collect()
-}
-
 /// Runs the swing-up section: the real loop's certificates first, in parallel (minutes each
 /// where they end unknown at their time limit; the runs find them in [`swingup::real_loop`]'s
 /// cache), then every case from hanging, then each region's measured basin.
@@ -153,31 +145,30 @@ pub fn swingups() -> Result<SwingUps> {
     let plan: Vec<Prepared> = swingup::shipped()?;
     // Each (system, parameters) once: every case's parameters, in the plan's order, then the
     // defaults of a system without a swing-up scenario.
-    let mut wanted: Vec<(&'static System, Vec<(String, f64)>)> = Vec::new();
+    let mut wanted: Vec<ControllerParams> = Vec::new();
     for v in &plan {
         for c in &v.scenario.cases {
             if let Ok(p) = v.params(c) {
-                if !wanted
-                    .iter()
-                    .any(|(s, q)| std::ptr::eq(*s, v.system) && *q == p)
-                {
-                    wanted.push((v.system, p));
+                if !wanted.contains(&p) {
+                    wanted.push(p);
                 }
             }
         }
     }
     for s in SYSTEMS.iter() {
-        if !wanted.iter().any(|(w, _)| std::ptr::eq(*w, s)) {
-            wanted.push((s, defaults(s)));
+        if !wanted.iter().any(|w| std::ptr::eq(w.system(), s)) {
+            // A system with no swing-up scenario is certified at its model's defaults.
+            wanted.push(s.default_params()?);
         }
     }
     let certs: Vec<Arc<RealLoop>> = wanted
         .par_iter()
-        .map(|(s, p)| swingup::real_loop(s, p))
+        .map(swingup::real_loop)
         .collect::<Result<_>>()?;
     let runs: Vec<Vec<CaseRun>> = plan.iter().map(swingup::run_all).collect();
     let mut regions = Vec::with_capacity(wanted.len());
-    for ((system, _), cert) in wanted.into_iter().zip(certs) {
+    for (params, cert) in wanted.into_iter().zip(certs) {
+        let system = params.system();
         let basin = measure_basin(system, &cert, BASIN_STEPS, BASIN_SECONDS)?;
         regions.push(Region {
             system,

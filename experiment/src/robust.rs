@@ -20,6 +20,7 @@ use crate::cost::Targets;
 use crate::draws::{DrawSpec, Drawn};
 use crate::error::{Error, Result};
 use crate::montecarlo;
+use crate::params::ControllerParams;
 use crate::run::{run_case, Prepared};
 use crate::scenario::Case;
 use crate::tune::{self, Objective};
@@ -237,7 +238,7 @@ impl RobustEval {
         &self,
         obj: &Objective,
         targets: &Targets,
-        params: &[(String, f64)],
+        params: &ControllerParams,
         d: &Drawn,
     ) -> Result<DrawScore> {
         let base = &self.base;
@@ -287,7 +288,7 @@ impl RobustEval {
         &self,
         obj: &Objective,
         targets: &Targets,
-        params: &[(String, f64)],
+        params: &ControllerParams,
         batch: &[Drawn],
     ) -> Result<Vec<DrawScore>> {
         batch

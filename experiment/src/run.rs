@@ -7,6 +7,7 @@ use std::path::Path;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::params::ControllerParams;
 use crate::scenario::{Case, Scenario};
 use crate::sim::{simulate_continuous, simulate_sampled, ControlMode, SimConfig};
 use crate::system::System;
@@ -125,6 +126,10 @@ pub struct Prepared {
     pub config: SimConfig,
     /// The actuator, as a word: a preset name, or `custom (...)`.
     pub actuator: String,
+    /// Each of the scenario's cases, with its controller parameters: resolved once, when
+    /// the scenario is. Kept with the case it resolves, so that a variant whose cases are
+    /// replaced (tune's fresh check) never reads another case's.
+    resolved: Vec<(Case, ControllerParams)>,
 }
 
 impl Prepared {
@@ -161,6 +166,21 @@ impl Prepared {
         if config.actuator != own {
             description = format!("{description} [run with the {word} actuator instead]");
         }
+        let nominal = scenario.nominal_params(&*config.plant)?;
+        let resolved = scenario
+            .cases
+            .iter()
+            .map(|c| {
+                system
+                    .controller_params(&nominal, &c.gains)
+                    .map(|p| (c.clone(), p))
+                    .map_err(|source| crate::ScenarioError::Gain {
+                        name: scenario.name.clone(),
+                        case: c.number,
+                        source,
+                    })
+            })
+            .collect::<std::result::Result<Vec<_>, _>>()?;
         Ok(Prepared {
             name: name.to_owned(),
             scenario,
@@ -168,6 +188,7 @@ impl Prepared {
             description,
             config,
             actuator: word,
+            resolved,
         })
     }
 
@@ -211,8 +232,13 @@ impl Prepared {
     }
 
     /// The controller's parameters of a case: the case's gains, and the physical parameters
-    /// of the controller's model (`[controller] model`, else the simulated plant).
-    pub fn params(&self, case: &Case) -> Result<Vec<(String, f64)>> {
+    /// of the controller's model (`[controller] model`, else the simulated plant). One of the
+    /// scenario's own cases was resolved with the scenario; another (a tune candidate, with
+    /// its own gains) is resolved now.
+    pub fn params(&self, case: &Case) -> Result<ControllerParams> {
+        if let Some((_, p)) = self.resolved.iter().find(|(c, _)| c == case) {
+            return Ok(p.clone());
+        }
         let nominal = self.scenario.nominal_params(&*self.config.plant)?;
         Ok(self.system.controller_params(&nominal, &case.gains)?)
     }
@@ -225,7 +251,7 @@ impl Prepared {
 pub fn run_case(
     system: &System,
     cfg: &SimConfig,
-    params: &[(String, f64)],
+    params: &ControllerParams,
     config: controller::Config<f64>,
 ) -> Result<Trajectory> {
     let mut law = system.law(params, config)?;

@@ -333,7 +333,7 @@ pub struct Handover {
 /// `mode` column says which law had the loop.
 pub fn run_case(
     v: &crate::Prepared,
-    params: &[(String, f64)],
+    params: &crate::ControllerParams,
     spec: SwingUpSpec,
 ) -> crate::Result<(crate::Trajectory, Handover)> {
     run_on(v, &v.config, params, spec)
@@ -343,10 +343,10 @@ pub fn run_case(
 pub fn run_on(
     v: &crate::Prepared,
     cfg: &crate::SimConfig,
-    params: &[(String, f64)],
+    params: &crate::ControllerParams,
     spec: SwingUpSpec,
 ) -> crate::Result<(crate::Trajectory, Handover)> {
-    let region = region_of(v.system, params)?;
+    let region = region_of(params)?;
     run_in(v, cfg, params, spec, region)
 }
 
@@ -354,7 +354,7 @@ pub fn run_on(
 pub fn run_in(
     v: &crate::Prepared,
     cfg: &crate::SimConfig,
-    params: &[(String, f64)],
+    params: &crate::ControllerParams,
     spec: SwingUpSpec,
     region: Arc<Region>,
 ) -> crate::Result<(crate::Trajectory, Handover)> {
@@ -403,16 +403,14 @@ pub fn real_loop_options() -> idapbc_verify::RealLoopOptions {
 /// The real loop's certificate of a system at a parameter set (`verify --certify --loop
 /// real`), proved once per (system, parameters) and kept for the process: a Monte Carlo's runs
 /// share the nominal controller's, and `reproduce` reports the one its runs handed over into.
-pub fn real_loop(
-    system: &'static System,
-    params: &[(String, f64)],
-) -> crate::Result<Arc<idapbc_verify::RealLoop>> {
+pub fn real_loop(params: &crate::ControllerParams) -> crate::Result<Arc<idapbc_verify::RealLoop>> {
+    let system = params.system();
     use std::collections::HashMap;
     use std::sync::Mutex;
     type Key = (&'static str, Vec<u64>);
     type Cell = Arc<Mutex<Option<Arc<idapbc_verify::RealLoop>>>>;
     static CACHE: Mutex<Option<HashMap<Key, Cell>>> = Mutex::new(None);
-    let values: Vec<f64> = params.iter().map(|(_, v)| *v).collect();
+    let values = params.values();
     let key: Key = (system.name, values.iter().map(|v| v.to_bits()).collect());
     // One cell per key, locked while it is proved: parallel runs of one case wait for the
     // first one's proof instead of each proving it again.
@@ -427,7 +425,7 @@ pub fn real_loop(
     if let Some(r) = slot.as_ref() {
         return Ok(r.clone());
     }
-    let cert = idapbc_verify::certify_real_loop(system.model(), &values, &real_loop_options())
+    let cert = idapbc_verify::certify_real_loop(system.model(), values, &real_loop_options())
         .map_err(|e| crate::Error::SwingUp {
             system: system.name,
             why: format!("the real loop's certificate: {e}"),
@@ -439,12 +437,13 @@ pub fn real_loop(
 
 /// The hand-over region of a system at a parameter set: [`real_loop`]'s. An unproved region
 /// is an error: the supervisor hands over nowhere else.
-pub fn region_of(system: &'static System, params: &[(String, f64)]) -> crate::Result<Arc<Region>> {
+pub fn region_of(params: &crate::ControllerParams) -> crate::Result<Arc<Region>> {
+    let system = params.system();
     let err = |why: String| crate::Error::SwingUp {
         system: system.name,
         why,
     };
-    let cert = real_loop(system, params)?;
+    let cert = real_loop(params)?;
     if cert.status != idapbc_verify::Status::Proved || !(cert.c > 0.0) {
         return Err(err(format!(
             "the real loop has no certified region to hand over into ({:?}): {}",

@@ -14,6 +14,7 @@ use idapbc_runtime::{LoadError, Runtime, RuntimeLaw, RuntimePlant};
 use plant::{Actuator, PlantError, PlantModel, PlantSpec};
 
 use crate::law::{build_law, GeneratedLaw};
+use crate::params::ControllerParams;
 
 /// Why a system's controller cannot be built for a case.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -240,7 +241,7 @@ enum Source {
 }
 
 /// A registry entry's constructor of its f64 law (`build_law::<Model>`).
-type LawBuilder = fn(&[(&str, f64)], Config<f64>) -> Result<GeneratedLaw, controller::ParamError>;
+type LawBuilder = fn(&[f64], Config<f64>) -> Result<GeneratedLaw, controller::ParamError>;
 
 impl std::fmt::Debug for System {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -448,16 +449,18 @@ impl System {
     }
 
     /// Every parameter of the controller for a case, in the model's order: each physical one
-    /// from the nominal plant, each gain from `gains` or else the model's default; every value
-    /// checked against the model file's constraint.
+    /// from the nominal plant (matched by name: the hand-written plant's names are checked
+    /// against the model's by a generic test), each gain from `gains` or else the model's
+    /// default; every value checked against the model file's constraint. This is where a
+    /// case's names are resolved, once.
     pub fn controller_params(
-        &self,
+        &'static self,
         nominal: &[(&str, f64)],
         gains: &BTreeMap<String, f64>,
-    ) -> Result<Vec<(String, f64)>, LawError> {
+    ) -> Result<ControllerParams, LawError> {
         let m = self.model();
         for name in gains.keys() {
-            match m.params.iter().find(|p| &p.name == name) {
+            match m.param_id(name).map(|id| m.param(id)) {
                 Some(p) if p.kind == ParamKind::Gain => {}
                 Some(_) => {
                     return Err(LawError::PhysicalAsGain {
@@ -474,61 +477,50 @@ impl System {
                 }
             }
         }
-        m.params
+        let values = m
+            .params
             .iter()
-            .map(|p| {
-                let v = match p.kind {
-                    ParamKind::Gain => gains.get(&p.name).copied().unwrap_or(p.default),
-                    ParamKind::Physical => nominal
-                        .iter()
-                        .find(|(n, _)| *n == p.name)
-                        .map(|(_, v)| *v)
-                        .ok_or_else(|| LawError::MissingPhysical {
-                            system: self.name,
-                            name: p.name.clone(),
-                        })?,
-                };
-                if !p.constraint.holds(v) {
-                    return Err(LawError::BadValue {
+            .map(|p| match p.kind {
+                ParamKind::Gain => Ok(gains.get(&p.name).copied().unwrap_or(p.default)),
+                ParamKind::Physical => nominal
+                    .iter()
+                    .find(|(n, _)| *n == p.name)
+                    .map(|(_, v)| *v)
+                    .ok_or_else(|| LawError::MissingPhysical {
                         system: self.name,
                         name: p.name.clone(),
-                        value: v,
-                        requirement: p.constraint.requirement(),
-                        doc: p.doc.clone(),
-                    });
-                }
-                Ok((p.name.clone(), v))
+                    }),
             })
-            .collect()
+            .collect::<Result<Vec<f64>, LawError>>()?;
+        ControllerParams::checked(self, values)
+    }
+
+    /// The model's own defaults, physical parameters included: the design's nominal law.
+    pub fn default_params(&'static self) -> Result<ControllerParams, LawError> {
+        let values = self.model().params.iter().map(|p| p.default).collect();
+        ControllerParams::checked(self, values)
     }
 
     /// The generated iIDA-PBC (IDA-PBC when the integral gains are 0) on these parameters.
     pub fn law(
         &self,
-        params: &[(String, f64)],
+        params: &ControllerParams,
         config: Config<f64>,
     ) -> Result<GeneratedLaw, LawError> {
+        debug_assert!(
+            std::ptr::eq(params.system(), self),
+            "another system's parameters"
+        );
         let err = |source| LawError::Param {
             system: self.name,
             source,
         };
         match &self.source {
-            Source::Compiled { law, .. } => {
-                let pairs: Vec<(&str, f64)> =
-                    params.iter().map(|(n, v)| (n.as_str(), *v)).collect();
-                law(&pairs, config).map_err(err)
-            }
+            Source::Compiled { law, .. } => law(params.values(), config).map_err(err),
             Source::File { runtime, .. } => {
                 let mut p = runtime.default_params();
-                for (name, v) in params {
-                    // The names are the model's own (System::controller_params).
-                    if !p.set(name, *v) {
-                        return Err(LawError::UnknownGain {
-                            system: self.name,
-                            name: name.clone(),
-                            known: self.gains().join(", "),
-                        });
-                    }
+                for (id, _, v) in params.iter() {
+                    p.set_id(id, v);
                 }
                 p.validate().map_err(err)?;
                 let law = IIdaPbc::with_kernel(RuntimeLaw::build(&p), config).map_err(err)?;
@@ -537,22 +529,39 @@ impl System {
         }
     }
 
-    /// Evaluates a function of the model file with the interpreter, at these parameters (in
-    /// the model's order, as [`System::controller_params`] gives them).
+    /// Evaluates a function of the model file with the interpreter, at these parameters.
     pub fn eval(
         &self,
         function: &str,
         inputs: &[f64],
-        params: &[(String, f64)],
+        params: &ControllerParams,
     ) -> Result<Vec<Vec<f64>>, idapbc_codegen::Error> {
-        let values: Vec<f64> = params.iter().map(|(_, v)| *v).collect();
-        self.model().eval(function, inputs, &values)
+        self.model().eval(function, inputs, params.values())
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `build_law` hands a compiled law its values by position: that is right only if the
+    /// compiled `PARAMS` are the model file's parameters, in its order.
+    #[test]
+    fn every_compiled_laws_parameters_are_its_model_files_in_order() {
+        macro_rules! check {
+            ($($name:ident),*) => {$(
+                let s = lookup(stringify!($name)).unwrap();
+                let names: Vec<&str> = s.model().params.iter().map(|p| p.name.as_str()).collect();
+                assert_eq!(
+                    names,
+                    <controller::systems::$name::f64::Model as Law>::PARAMS,
+                    "{}",
+                    s.name
+                );
+            )*};
+        }
+        controller::with_systems!(check);
+    }
 
     #[test]
     fn every_input_has_a_symbol_and_a_name_has_one_symbol_in_every_system() {

@@ -246,18 +246,13 @@ fn sil(b: &mut Board) -> Result<idapbc_experiment::Trajectory, String> {
 /// The region `idapbc verify --model iwp --certify --loop real` proves for the scenario's
 /// gains, at the first level of its ladder that it proves (no bisection after it: about 10 s).
 fn certified(v: &idapbc_experiment::Prepared) -> SwingUpConfig {
-    let params: Vec<f64> = v
-        .params(v.case(1).unwrap())
-        .unwrap()
-        .iter()
-        .map(|p| p.1)
-        .collect();
+    let params = v.params(v.case(1).unwrap()).unwrap();
     let opts = idapbc_verify::RealLoopOptions {
         max_boxes: 60_000,
         refine: 0,
         ..Default::default()
     };
-    let cert = idapbc_verify::certify_real_loop(v.system.model(), &params, &opts).unwrap();
+    let cert = idapbc_verify::certify_real_loop(v.system.model(), params.values(), &opts).unwrap();
     assert_eq!(
         cert.status,
         idapbc_verify::Status::Proved,

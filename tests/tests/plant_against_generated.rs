@@ -110,11 +110,13 @@ fn every_shipped_rig_is_its_model_files() {
             .controller_params(&plant.params(), &Default::default())
             .unwrap();
         // The file's defaults are the hand-written plant's first preset.
-        for (name, v) in &params {
-            if let Some(d) = system.model().params.iter().find(|p| &p.name == name) {
-                if d.kind == idapbc_codegen::ir::ParamKind::Physical {
-                    assert_eq!(*v, d.default, "{}: {name} of the first preset", system.name);
-                }
+        for (_, d, v) in params.iter() {
+            if d.kind == idapbc_codegen::ir::ParamKind::Physical {
+                assert_eq!(
+                    v, d.default,
+                    "{}: {} of the first preset",
+                    system.name, d.name
+                );
             }
         }
         for (i, (&f, h)) in file.per_rev.iter().zip(plant.per_rev()).enumerate() {

@@ -88,7 +88,10 @@ fn cs2_meets_21_and_remark_6() {
         let u_star = g_d0 * d;
         assert!((p.u1 - u_star).abs() < 1e-15, "u* is g_d(0) d");
         // v* = (u* − f1(0))/g1(0) = (R/kt) d.
-        let pm: BTreeMap<_, _> = params.iter().cloned().collect();
+        let pm: BTreeMap<_, _> = params
+            .iter()
+            .map(|(_, d, v)| (d.name.as_str(), v))
+            .collect();
         assert!((p.v - pm["R"] / pm["kt"] * d).abs() < 1e-12, "v* {}", p.v);
         // The spec prints u* ≈ 3.14 (not π).
         assert_eq!(

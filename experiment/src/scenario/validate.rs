@@ -2,7 +2,7 @@
 //! system, and its cases, domain and metrics make sense, so that a bad file fails at load
 //! with a named error rather than part-way through a batch of runs.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeSet;
 
 use super::{Scenario, ScenarioError};
 use crate::sim::ControlMode;
@@ -51,15 +51,6 @@ impl Scenario {
             return Err(ScenarioError::NoCases(name()));
         }
         let nominal = self.nominal_params(&*cfg.plant)?;
-        let defaults = system.controller_params(&nominal, &BTreeMap::new());
-        if let Ok(params) = defaults {
-            system
-                .law(&params, self.controller.config())
-                .map_err(|source| ScenarioError::Controller {
-                    name: name(),
-                    source,
-                })?;
-        }
         let integral = system.integral_gains();
         let mut seen = BTreeSet::new();
         for c in &self.cases {
@@ -75,11 +66,19 @@ impl Scenario {
                     case: c.number,
                 });
             }
-            system
+            let params = system
                 .controller_params(&nominal, &c.gains)
                 .map_err(|source| ScenarioError::Gain {
                     name: name(),
                     case: c.number,
+                    source,
+                })?;
+            // The `[controller]` settings, on every case's own parameters: a setting the law
+            // refuses is the file's error, whatever the case.
+            system
+                .law(&params, self.controller.config())
+                .map_err(|source| ScenarioError::Controller {
+                    name: name(),
                     source,
                 })?;
             let positive = system

@@ -2,7 +2,7 @@
 //! (log for a gain that must be > 0 or >= 0), checked against the model's gains and
 //! constraints; and the case with a candidate's gains set.
 
-use idapbc_codegen::ir::{Constraint, ParamKind};
+use idapbc_codegen::ir::{Constraint, ParamKind, ParamRole};
 
 use super::TuneSpec;
 use crate::error::{Error, Result};
@@ -68,10 +68,14 @@ pub fn default_gains(v: &Prepared, case: &Case) -> Result<Vec<String>> {
             s
         })
         .collect();
-    let v_of = |params: &[(String, f64)]| -> Result<Vec<f64>> {
+    // The interpreter on raw values: a perturbed gain may leave its constraint, and only
+    // whether v moves is asked.
+    let v_of = |values: &[f64]| -> Result<Vec<f64>> {
         let mut out = Vec::new();
         for s in &states {
-            let r = system.eval(idapbc_codegen::interface::STEP, s, params)?;
+            let r = system
+                .model()
+                .eval(idapbc_codegen::interface::STEP, s, values)?;
             out.push(
                 r.first()
                     .and_then(|o| o.first())
@@ -81,20 +85,16 @@ pub fn default_gains(v: &Prepared, case: &Case) -> Result<Vec<String>> {
         }
         Ok(out)
     };
-    let v0 = v_of(&base)?;
+    let v0 = v_of(base.values())?;
     let mut used = Vec::new();
-    for g in system.gains() {
-        if integral.contains(&g) {
+    for (id, decl, val) in base.iter() {
+        if decl.kind != ParamKind::Gain || decl.role == Some(ParamRole::Integral) {
             continue;
         }
-        let mut p = base.clone();
-        for (n, val) in &mut p {
-            if n == g {
-                *val = if *val == 0.0 { 1.0 } else { 1.5 * *val };
-            }
-        }
-        if v_of(&p)? != v0 {
-            used.push(g.to_string());
+        let mut moved = base.values().to_vec();
+        moved[id.index()] = if val == 0.0 { 1.0 } else { 1.5 * val };
+        if v_of(&moved)? != v0 {
+            used.push(decl.name.clone());
         }
     }
     Ok(used)

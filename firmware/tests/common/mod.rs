@@ -33,7 +33,11 @@ pub fn variant(name: &str) -> Prepared {
 /// The controller's parameters of a case in the float of `L`, by name.
 pub fn params<L: Law>(v: &Prepared, case: u32) -> L::Params {
     let p = v.params(v.case(case).unwrap()).unwrap();
-    params_by_name::<L>(p.iter().map(|(n, x)| (n.as_str(), L::T::from_f64(*x)))).unwrap()
+    params_by_name::<L>(
+        p.iter()
+            .map(|(_, d, x)| (d.name.as_str(), L::T::from_f64(x))),
+    )
+    .unwrap()
 }
 
 /// The board's encoders, loaded by the harness with the plant's quantised measurement.

@@ -124,8 +124,8 @@ pub struct Prepared {
     pub sim: SimConfig,
     /// The firmware's configuration.
     pub config: Config,
-    /// The controller's parameters by name (the nominal plant's and the case's gains).
-    pub params: Vec<(String, f64)>,
+    /// The controller's parameters (the nominal plant's and the case's gains).
+    pub params: idapbc_experiment::ControllerParams,
     /// The system's rig.
     pub rig: &'static Rig,
     /// A swing-up scenario's (`[swingup]`): the region the real loop's certificate proved for
@@ -141,11 +141,11 @@ pub struct Prepared {
 fn swingup_config(
     variant: &idapbc_experiment::Prepared,
     spec: &idapbc_experiment::swingup::SwingUpSpec,
-    params: &[(String, f64)],
+    params: &idapbc_experiment::ControllerParams,
     counts: [u32; 2],
 ) -> Result<SwingUpConfig> {
     let system = variant.system;
-    let region = idapbc_experiment::swingup::region_of(system, params)?;
+    let region = idapbc_experiment::swingup::region_of(params)?;
     let free = spec
         .free_index(system)
         .map_err(|e| anyhow!("{}: {e}", system.name))?;
@@ -545,8 +545,12 @@ fn column_gap(a: &Trajectory, b: &Trajectory, name: &str) -> Result<(f64, bool)>
 
 fn run_system<L: Law<T = f32>, const P: usize>(prep: Prepared, elf: &Path) -> Result<PilRun> {
     let system = prep.variant.system.name;
-    let params = params_by_name::<L>(prep.params.iter().map(|(n, x)| (n.as_str(), *x as f32)))
-        .map_err(|n| anyhow!("{system}: the model has no parameter {n}"))?;
+    let params = params_by_name::<L>(
+        prep.params
+            .iter()
+            .map(|(_, d, x)| (d.name.as_str(), x as f32)),
+    )
+    .map_err(|n| anyhow!("{system}: the model has no parameter {n}"))?;
     let what = format!("{} case {}", prep.variant.name, prep.case);
 
     let t0 = Instant::now();

@@ -56,7 +56,12 @@ fn a_scenario_becomes_the_sampled_loop_of_its_rig() {
     assert_eq!(p.config.max_rate, [10.0, 50.0]);
     assert_eq!(p.config.dead_zone, None);
     // The case's gains, on the nominal plant.
-    let gain = |n: &str| p.params.iter().find(|(k, _)| k == n).map(|(_, v)| *v);
+    let gain = |n: &str| {
+        p.params
+            .iter()
+            .find(|(_, d, _)| d.name == n)
+            .map(|(_, _, v)| v)
+    };
     assert_eq!(
         (gain("c1"), gain("c3"), gain("k")),
         (Some(0.2), Some(0.2), Some(5.0))
