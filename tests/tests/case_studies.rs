@@ -1,7 +1,7 @@
 //! Every system's case studies (docs/math/<name>.md, section 4) with the generated controller on
 //! the independent plant: each case of a scenario settles at the equilibrium its model file
 //! predicts (section 3), within the supply and the certified domain. One generic check, driven
-//! by what each system declares below (its scenarios with their d, its tolerances, its bounds),
+//! by what each system declares below (its scenarios, its tolerances, its bounds),
 //! plus the few facts that are one system's own (`extra`).
 //!
 //! The cart-pole's case studies (the paper's printed numbers, CS3, CS4, EXP, the integrator
@@ -10,14 +10,15 @@
 
 use std::collections::BTreeMap;
 
-use idapbc_experiment::summary::{summary, Summary};
+use idapbc_experiment::summary::{constant_d, summary, Summary};
 use idapbc_experiment::{load_scenario, run_variant, Prepared, Trajectory};
 
 /// What a system's case studies must show.
 struct Expect {
     system: &'static str,
-    /// The scenarios whose every case meets the predictions, each with its matched d.
-    predicted: &'static [(&'static str, f64)],
+    /// The scenarios whose every case meets the predictions. Each one's matched d is its
+    /// TOML's (`scenarios.rs` checks that against the doc).
+    predicted: &'static [&'static str],
     /// q* and ζ* at T: relative (to max(|q*|, 1) and ζ*) tolerance.
     tol: f64,
     /// v* at T: absolute tolerance (V).
@@ -47,7 +48,7 @@ const EXPECT: &[Expect] = &[
     },
     Expect {
         system: "iwp",
-        predicted: &[("iwp-cs2", 0.1), ("iwp-vd", 0.23)],
+        predicted: &["iwp-cs2", "iwp-vd"],
         tol: 1e-4,
         v_tol: 1e-4,
         v_bound: 24.0, // the assumed 24 V supply
@@ -57,7 +58,7 @@ const EXPECT: &[Expect] = &[
     },
     Expect {
         system: "furuta",
-        predicted: &[("furuta-cs2", 0.005), ("furuta-vd", 0.0025)],
+        predicted: &["furuta-cs2", "furuta-vd"],
         // θ of the slowest integral case is still 2e-4 rad from 0 at T.
         tol: 1e-3,
         v_tol: 1e-3,
@@ -68,7 +69,7 @@ const EXPECT: &[Expect] = &[
     },
     Expect {
         system: "nxt",
-        predicted: &[("nxt-cs2", 0.02), ("nxt-vd", 2.0 * 0.317 / 6.69 * 0.5)],
+        predicted: &["nxt-cs2", "nxt-vd"],
         // φ of the slowest integral case (2, pole −0.45/s) is still 1.6e-4 rad from 0 at T.
         tol: 1e-3,
         v_tol: 1e-3,
@@ -104,8 +105,9 @@ fn every_registered_system_declares_its_case_studies() {
 #[test]
 fn every_case_settles_at_the_predicted_equilibrium() {
     for e in EXPECT {
-        for &(name, d) in e.predicted {
+        for &name in e.predicted {
             let (v, trajs, s) = run(name);
+            let d = constant_d(&v).unwrap_or_else(|| panic!("{name}: no constant matched d"));
             assert_eq!(v.system.name, e.system, "{name}");
             let q = &v.system.state[..2];
             let header = format!("t,{},zeta,u1,v,d", v.system.state.join(","));
