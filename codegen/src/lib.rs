@@ -104,6 +104,7 @@ pub mod interface;
 pub mod interp;
 pub mod ir;
 pub mod kernels;
+pub mod meta;
 pub mod passes;
 pub mod render;
 pub mod schema;

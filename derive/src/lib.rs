@@ -75,6 +75,104 @@ pub fn model(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
     }
 }
 
+/// Expands to an expression of type `idapbc_codegen::meta::Meta`: a model file's metadata
+/// (names, units, domains, parameters, rig, each function's outputs and which inputs they
+/// depend on), as Rust values written at compile time, so that the program never parses the
+/// file. `meta!("path")`, or `meta!(uips, dir = "../controller/model")` for
+/// `"<dir>/uips.json"`; the path as for `model!`. The crate needs `idapbc-codegen`.
+#[proc_macro]
+pub fn meta(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
+    let input = TokenStream::from(input);
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| expand_meta(input)));
+    match result {
+        Ok(Ok(ts)) => ts.into(),
+        Ok(Err(e)) => e.to_compile_error().into(),
+        Err(_) => syn::Error::new(
+            Span::call_site(),
+            "idapbc_derive::meta!: internal error (a bug in idapbc-codegen; please report it)",
+        )
+        .to_compile_error()
+        .into(),
+    }
+}
+
+/// `meta!`'s arguments: the file's path.
+struct MetaArgs {
+    path: LitStr,
+}
+
+impl Parse for MetaArgs {
+    fn parse(input: ParseStream<'_>) -> syn::Result<Self> {
+        if input.peek(LitStr) {
+            let path = input.parse()?;
+            if !input.is_empty() {
+                input.parse::<Token![,]>()?;
+            }
+            if !input.is_empty() {
+                return Err(input.error("meta!(\"path\") takes no option"));
+            }
+            return Ok(MetaArgs { path });
+        }
+        let name: Ident = input
+            .parse()
+            .map_err(|e| syn::Error::new(e.span(), "expected a path or a system's name"))?;
+        let mut dir = "model".to_string();
+        if !input.is_empty() {
+            input.parse::<Token![,]>()?;
+            let key: Ident = input.parse()?;
+            if key != "dir" {
+                return Err(syn::Error::new(
+                    key.span(),
+                    format!("unknown option `{key}`: expected dir"),
+                ));
+            }
+            input.parse::<Token![=]>()?;
+            dir = input.parse::<LitStr>()?.value();
+            if !input.is_empty() {
+                input.parse::<Token![,]>()?;
+            }
+        }
+        if !input.is_empty() {
+            return Err(input.error("unexpected tokens after the options"));
+        }
+        Ok(MetaArgs {
+            path: LitStr::new(&format!("{dir}/{name}.json"), name.span()),
+        })
+    }
+}
+
+fn expand_meta(input: TokenStream) -> syn::Result<TokenStream> {
+    let MetaArgs { path: lit } = syn::parse2(input)?;
+    let (path, model) = read_model(&lit)?;
+    let table = idapbc_codegen::meta::Meta::of(&model).tokens();
+    let abs = std::fs::canonicalize(&path).unwrap_or(path);
+    let abs = LitStr::new(&abs.to_string_lossy(), lit.span());
+    Ok(quote! {{
+        // Cargo rebuilds the crate when an `include_bytes!`'d file changes.
+        const _: &[u8] = include_bytes!(#abs);
+        #table
+    }})
+}
+
+/// The file at `lit` (relative to the crate's manifest), read and parsed.
+fn read_model(lit: &LitStr) -> syn::Result<(PathBuf, idapbc_codegen::Model)> {
+    let rel = lit.value();
+    let base = std::env::var_os("IDAPBC_DERIVE_MANIFEST_DIR")
+        .or_else(|| std::env::var_os("CARGO_MANIFEST_DIR"))
+        .map(PathBuf::from)
+        .unwrap_or_default();
+    let path = base.join(&rel);
+    let bytes = std::fs::read(&path).map_err(|e| {
+        syn::Error::new(
+            lit.span(),
+            format!("cannot read the model `{rel}` (relative to CARGO_MANIFEST_DIR): {e}"),
+        )
+    })?;
+    let model = parse(&bytes)
+        .map_err(|e| syn::Error::new(lit.span(), format!("`{rel}` is not a valid model: {e}")))?;
+    Ok((path, model))
+}
+
 /// A list `[a, b, …]` and the span of its brackets.
 struct NameList {
     span: Span,
@@ -222,19 +320,7 @@ fn expand(input: TokenStream) -> syn::Result<TokenStream> {
         return Err(syn::Error::new(Span::call_site(), "expected a path"));
     };
     let rel = lit.value();
-    let base = std::env::var_os("IDAPBC_DERIVE_MANIFEST_DIR")
-        .or_else(|| std::env::var_os("CARGO_MANIFEST_DIR"))
-        .map(PathBuf::from)
-        .unwrap_or_default();
-    let path = base.join(&rel);
-    let bytes = std::fs::read(&path).map_err(|e| {
-        syn::Error::new(
-            lit.span(),
-            format!("cannot read the model `{rel}` (relative to CARGO_MANIFEST_DIR): {e}"),
-        )
-    })?;
-    let model = parse(&bytes)
-        .map_err(|e| syn::Error::new(lit.span(), format!("`{rel}` is not a valid model: {e}")))?;
+    let (path, model) = read_model(&lit)?;
 
     let mut errors = None;
     if let Some(list) = &args.params {

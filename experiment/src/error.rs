@@ -67,15 +67,9 @@ pub enum Error {
         label: String,
         cause: Box<Error>,
     },
-    /// The model file's `predictions` function failed.
-    #[error("{system}: predictions: {cause}")]
-    Predictions {
-        system: &'static str,
-        cause: idapbc_codegen::Error,
-    },
-    /// The model file has no `predictions` function, or it lacks an output.
-    #[error("{system}: {what}")]
-    NoPredictions { system: &'static str, what: String },
+    /// The model's `predictions` cannot be evaluated.
+    #[error(transparent)]
+    Predictions(#[from] crate::system::PredictionsError),
     /// A plant whose `observe` gives fewer values than it declares observables.
     #[error("{system}: observe gave no value for {name}")]
     Observe { system: &'static str, name: String },

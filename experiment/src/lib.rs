@@ -58,5 +58,7 @@ pub use sim::{
     ControlMode, ControlOutput, DiscreteController, EulerZoh, SampleOutput, SimConfig, SimError,
 };
 pub use summary::{CaseSummary, Num, Summary};
-pub use system::{load_file, lookup, LawError, Plants, Rig, System, SYSTEMS};
+pub use system::{
+    load_file, lookup, LawError, Plants, Predicted, PredictionsError, Rig, System, SYSTEMS,
+};
 pub use trajectory::Trajectory;

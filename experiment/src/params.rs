@@ -24,7 +24,7 @@ impl ControllerParams {
     /// The values in the model's order, each checked against its declaration's constraint:
     /// the constructor every other one goes through, so a held value is a valid one.
     pub(crate) fn checked(system: &'static System, values: Vec<f64>) -> Result<Self, LawError> {
-        let decls = &system.model().params;
+        let decls = &system.meta().params;
         debug_assert_eq!(decls.len(), values.len(), "one value per parameter");
         for (p, &v) in decls.iter().zip(&values) {
             if !p.constraint.holds(v) {
@@ -62,7 +62,7 @@ impl ControllerParams {
     /// Each parameter's id, declaration and value, in the model's order.
     pub fn iter(&self) -> impl Iterator<Item = (ParamId, &'static ParamDecl, f64)> + '_ {
         self.system
-            .model()
+            .meta()
             .param_ids()
             .zip(self.values.iter())
             .map(|((id, d), &v)| (id, d, v))
@@ -72,7 +72,7 @@ impl ControllerParams {
     /// gain perturbed to see whether the law depends on it. A physical parameter among
     /// `changes` is refused by name, since it is the plant's.
     pub fn with_gains(&self, changes: &[(ParamId, f64)]) -> Result<Self, LawError> {
-        let model = self.system.model();
+        let model = self.system.meta();
         let mut values = self.values.to_vec();
         for &(id, v) in changes {
             let p = model.param(id);
@@ -129,7 +129,7 @@ mod tests {
     fn another_case_is_resolved_on_its_own_gains() {
         let v = cs2();
         let mut c = v.scenario.cases[0].clone();
-        let k = v.system.model().param_id("k").unwrap();
+        let k = v.system.meta().param_id("k").unwrap();
         let before = v.params(&c).unwrap().get(k);
         c.gains.insert("k".into(), before + 1.0);
         assert_eq!(v.params(&c).unwrap().get(k), before + 1.0);
@@ -139,7 +139,7 @@ mod tests {
     fn a_changed_gain_is_checked_again_and_a_physical_parameter_is_refused() {
         let v = cs2();
         let p = v.params(&v.scenario.cases[0]).unwrap();
-        let m = v.system.model();
+        let m = v.system.meta();
         let k = m.param_id("k").unwrap();
         assert_eq!(p.with_gains(&[(k, 7.0)]).unwrap().get(k), 7.0);
         assert!(matches!(

@@ -247,7 +247,7 @@ pub fn measure_basin(
     if region_index(region, &*plant).is_err() {
         return Ok(None);
     }
-    let m = system.model();
+    let m = system.meta();
     let dom = m
         .inputs
         .iter()

@@ -75,7 +75,7 @@ pub fn certificates(plan: &[Prepared]) -> Result<Vec<Certificate>> {
         ..Options::default()
     };
     let certify = |s: &System, damping, law| {
-        let m = s.model();
+        let m = s.graphs();
         idapbc_verify::certify(m, &m.default_params(), &opts(damping, law)).map_err(|source| {
             Error::Certificate {
                 what: format!(

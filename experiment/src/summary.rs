@@ -204,61 +204,19 @@ pub fn constant_d(v: &Prepared) -> Option<f64> {
 /// The outputs of the model file's `predictions(d)` for a case's parameters.
 pub fn predictions_of(v: &Prepared, case: &Case, d: f64) -> Result<Predictions> {
     let params = v.params(case)?;
-    let out = v
-        .system
-        .eval(idapbc_codegen::interface::PREDICTIONS, &[d], &params)
-        .map_err(|cause| Error::Predictions {
-            system: v.system.name,
-            cause,
-        })?;
-    let f = v
-        .system
-        .model()
-        .function(idapbc_codegen::interface::PREDICTIONS)
-        .ok_or_else(|| Error::NoPredictions {
-            system: v.system.name,
-            what: "the model has no predictions".into(),
-        })?;
-    let get = |name: &str| -> Result<&Vec<f64>> {
-        f.outputs
-            .iter()
-            .position(|o| o.name == name)
-            .and_then(|i| out.get(i))
-            .ok_or_else(|| Error::NoPredictions {
-                system: v.system.name,
-                what: format!("predictions has no output {name}"),
-            })
-    };
+    let p = v.system.predictions(&params, d)?;
     let plain = case.is_plain_ida_pbc(v.system);
-    use idapbc_codegen::interface::prediction;
-    let x = get(if plain {
-        prediction::X_IDA
-    } else {
-        prediction::X_IIDA
-    })?;
+    let x = if plain { &p.x_ida } else { &p.x_iida };
     let mut q = Named::default();
     for (name, value) in v.system.state[..2].iter().zip(x) {
         q.push(name, *value);
     }
-    let scalar = |name| {
-        get(name)?
-            .first()
-            .copied()
-            .ok_or_else(|| Error::NoPredictions {
-                system: v.system.name,
-                what: format!("the predictions' output {name} is empty"),
-            })
-    };
     Ok(Predictions {
         d,
         q,
-        zeta: if plain {
-            None
-        } else {
-            Some(scalar(prediction::ZETA_STAR)?)
-        },
-        u1: scalar(prediction::U_STAR)?,
-        v: scalar(prediction::V_STAR)?,
+        zeta: if plain { None } else { Some(p.zeta_star) },
+        u1: p.u_star,
+        v: p.v_star,
     })
 }
 

@@ -11,7 +11,6 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 use idapbc_codegen::interface::swingup as names;
-use idapbc_codegen::ir::Function;
 use plant::State;
 use serde::{Deserialize, Serialize};
 
@@ -87,11 +86,11 @@ impl SwingUpSpec {
                     system.state[0], system.state[1]
                 )
             })?;
-        let model = system.model();
-        let input = model.input_id(n);
-        let plant = model.function(idapbc_codegen::interface::primitive::PLANT);
+        let meta = system.meta();
+        let input = meta.input_id(n);
+        let plant = meta.function(idapbc_codegen::interface::primitive::PLANT);
         match (input, plant) {
-            (Some(g), Some(f)) if !depends_on(f, g) => Ok(Some(i)),
+            (Some(g), Some(f)) if !f.depends_on(g) => Ok(Some(i)),
             (_, None) => Err("the model has no `plant` to show that it does not depend on it".into()),
             _ => Err(format!(
                 "free = {n:?}: the model's plant depends on it, so the loop is not the certified one translated along it"
@@ -100,31 +99,9 @@ impl SwingUpSpec {
     }
 }
 
-/// Whether `f`'s outputs depend on input `input` (a reachability walk of its graph).
-pub fn depends_on(f: &Function, input: idapbc_codegen::ir::InputId) -> bool {
-    use idapbc_codegen::ir::Node;
-    let nodes = f.graph.nodes();
-    let mut seen = vec![false; nodes.len()];
-    let mut stack: Vec<usize> = f
-        .outputs
-        .iter()
-        .flat_map(|o| o.nodes.iter().map(|id| id.index()))
-        .collect();
-    while let Some(i) = stack.pop() {
-        if std::mem::replace(&mut seen[i], true) {
-            continue;
-        }
-        match nodes[i] {
-            Node::Input(g) if g == input => return true,
-            n => stack.extend(n.children().map(|c| c.index())),
-        }
-    }
-    false
-}
-
 /// Whether a system's model file has a swing-up (its module declares the gains).
 pub fn can_swing_up(system: &System) -> bool {
-    system.model().function(names::FUNCTION).is_some()
+    system.meta().function(names::FUNCTION).is_some()
 }
 
 /// The hand-over region `{V(x) < c}`, `V(x) = (x − x*)ᵀ P (x − x*)`, over `x = (q, q̇, ζ)`.
@@ -425,7 +402,7 @@ pub fn real_loop(params: &crate::ControllerParams) -> crate::Result<Arc<idapbc_v
     if let Some(r) = slot.as_ref() {
         return Ok(r.clone());
     }
-    let cert = idapbc_verify::certify_real_loop(system.model(), values, &real_loop_options())
+    let cert = idapbc_verify::certify_real_loop(system.graphs(), values, &real_loop_options())
         .map_err(|e| crate::Error::SwingUp {
             system: system.name,
             why: format!("the real loop's certificate: {e}"),

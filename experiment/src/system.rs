@@ -10,6 +10,7 @@ use std::sync::{Mutex, OnceLock};
 
 use controller::{Config, IIdaPbc, Law};
 use idapbc_codegen::ir::{Model, ParamDecl, ParamKind, ParamRole};
+use idapbc_codegen::meta::Meta;
 use idapbc_runtime::{LoadError, Runtime, RuntimeLaw, RuntimePlant};
 use plant::{Actuator, PlantError, PlantModel, PlantSpec};
 
@@ -233,15 +234,86 @@ enum Source {
     /// Compiled into the workspace from its model file's bytes.
     Compiled {
         json: &'static [u8],
-        model: OnceLock<Model>,
+        /// The file's metadata, written as Rust by `idapbc_derive::meta!` at compile time.
+        table: fn() -> Meta,
+        meta: OnceLock<Meta>,
+        /// The file's graphs, parsed on first use: only a certificate, or a check of the law
+        /// against its graph, needs them.
+        graphs: OnceLock<Model>,
         law: LawBuilder,
+        predictions: PredictionsFn,
     },
     /// A model file loaded at run time.
-    File { path: PathBuf, runtime: Runtime },
+    File {
+        path: PathBuf,
+        runtime: Runtime,
+        meta: Meta,
+    },
 }
 
 /// A registry entry's constructor of its f64 law (`build_law::<Model>`).
 type LawBuilder = fn(&[f64], Config<f64>) -> Result<GeneratedLaw, controller::ParamError>;
+
+/// A registry entry's compiled `predictions(d)` at parameter values in the model's order.
+type PredictionsFn = fn(&[f64], f64) -> Predicted;
+
+/// What a model's `predictions(d)` gives (codegen::interface::prediction): the equilibria of
+/// plain IDA-PBC and of iIDA-PBC at a constant matched disturbance d, with ζ*, u* and v*.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Predicted {
+    /// Plain IDA-PBC's equilibrium (q, q̇).
+    pub x_ida: Vec<f64>,
+    /// iIDA-PBC's equilibrium (q*, 0).
+    pub x_iida: Vec<f64>,
+    /// iIDA-PBC's ζ*.
+    pub zeta_star: f64,
+    /// The generalised input at rest.
+    pub u_star: f64,
+    /// The voltage at rest.
+    pub v_star: f64,
+}
+
+/// Why a model's predictions cannot be evaluated.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PredictionsError {
+    #[error("{system}: the model has no function `predictions`")]
+    Missing { system: &'static str },
+    #[error("{system}: `predictions` has no output {output}, or not of {len} value(s)")]
+    Output {
+        system: &'static str,
+        output: &'static str,
+        len: usize,
+    },
+    #[error("{system}: predictions: {source}")]
+    Eval {
+        system: &'static str,
+        source: idapbc_codegen::Error,
+    },
+}
+
+/// The compiled `predictions` of the model `M` (a registry entry's [`PredictionsFn`]): the
+/// generated function's output struct, field by field (its names are the interface's).
+macro_rules! predictions_of {
+    ($m:ty) => {
+        |values: &[f64], d: f64| -> Predicted {
+            let p = controller::params_by_name::<$m>(
+                <$m as Law>::PARAMS
+                    .iter()
+                    .copied()
+                    .zip(values.iter().copied()),
+            )
+            .unwrap_or_else(|name| panic!("{name} is a name of PARAMS, so of the model"));
+            let o = <$m as Law>::build(&p).predictions(d);
+            Predicted {
+                x_ida: o.x_ida.to_vec(),
+                x_iida: o.x_iida.to_vec(),
+                zeta_star: o.zeta_star,
+                u_star: o.u_star,
+                v_star: o.v_star,
+            }
+        }
+    };
+}
 
 impl std::fmt::Debug for System {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -261,8 +333,11 @@ macro_rules! system {
             guard: <controller::systems::$name::f64::Model as Law>::GUARD,
             source: Source::Compiled {
                 json: controller::systems::$name::MODEL_JSON,
-                model: OnceLock::new(),
+                table: || idapbc_derive::meta!($name, dir = "../controller/model"),
+                meta: OnceLock::new(),
+                graphs: OnceLock::new(),
                 law: build_law::<controller::systems::$name::f64::Model>,
+                predictions: predictions_of!(controller::systems::$name::f64::Model),
             },
             rig: OnceLock::new(),
         }
@@ -345,6 +420,7 @@ pub fn load_file(path: &Path) -> Result<&'static System, LawError> {
         guard: leak_slice(runtime.guard().to_vec()),
         source: Source::File {
             path: key.clone(),
+            meta: Meta::of(runtime.model()),
             runtime,
         },
         rig: OnceLock::new(),
@@ -366,20 +442,81 @@ impl System {
     /// if its design module declares one (every shipped one does).
     pub fn rig(&self) -> Option<&Rig> {
         self.rig
-            .get_or_init(|| self.model().rig.as_ref().and_then(Rig::of))
+            .get_or_init(|| self.meta().rig.as_ref().and_then(Rig::of))
             .as_ref()
     }
 
-    /// The model file's metadata (units, docs, domains, parameters) and its functions, for
-    /// the interpreter. The same bytes were validated when `model!` expanded them at compile
-    /// time, so this cannot fail.
-    pub fn model(&self) -> &Model {
+    /// The model file's metadata: units, docs, domains, parameters, the rig, and each
+    /// function's outputs. A shipped system's was written as Rust at compile time
+    /// (`idapbc_derive::meta!`), so running one never parses its file.
+    pub fn meta(&self) -> &Meta {
         match &self.source {
-            Source::Compiled { json, model, .. } => model.get_or_init(|| {
+            Source::Compiled { table, meta, .. } => meta.get_or_init(table),
+            Source::File { meta, .. } => meta,
+        }
+    }
+
+    /// The model file's graphs, for a certificate (`idapbc_verify`) and for checks of a law
+    /// against its graph. A shipped system's are parsed on first use (the bytes `model!`
+    /// validated at compile time, so this cannot fail); nothing that runs, summarises or
+    /// tunes a case needs them.
+    pub fn graphs(&self) -> &Model {
+        match &self.source {
+            Source::Compiled { json, graphs, .. } => graphs.get_or_init(|| {
                 idapbc_codegen::parse(json)
                     .expect("the model file was validated by model! at compile time")
             }),
             Source::File { runtime, .. } => runtime.model(),
+        }
+    }
+
+    /// Whether [`System::graphs`] has been asked for (always, for a model file's system):
+    /// what a test checks to show that running a shipped system parses nothing.
+    pub fn graphs_parsed(&self) -> bool {
+        match &self.source {
+            Source::Compiled { graphs, .. } => graphs.get().is_some(),
+            Source::File { .. } => true,
+        }
+    }
+
+    /// The model's `predictions(d)` at these parameters: the compiled function for a shipped
+    /// system, the interpreter on the file's graph for a model file's.
+    pub fn predictions(
+        &self,
+        params: &ControllerParams,
+        d: f64,
+    ) -> Result<Predicted, PredictionsError> {
+        use idapbc_codegen::interface::{prediction, PREDICTIONS};
+        let system = self.name;
+        match &self.source {
+            Source::Compiled { predictions, .. } => Ok(predictions(params.values(), d)),
+            Source::File { runtime, meta, .. } => {
+                let f = meta
+                    .function(PREDICTIONS)
+                    .ok_or(PredictionsError::Missing { system })?;
+                let out = runtime
+                    .model()
+                    .eval(PREDICTIONS, &[d], params.values())
+                    .map_err(|source| PredictionsError::Eval { system, source })?;
+                let get = |output: &'static str, len: usize| {
+                    f.output(output)
+                        .and_then(|i| out.get(i))
+                        .filter(|v| v.len() == len)
+                        .ok_or(PredictionsError::Output {
+                            system,
+                            output,
+                            len,
+                        })
+                };
+                let n = self.state.len();
+                Ok(Predicted {
+                    x_ida: get(prediction::X_IDA, n)?.clone(),
+                    x_iida: get(prediction::X_IIDA, n)?.clone(),
+                    zeta_star: get(prediction::ZETA_STAR, 1)?[0],
+                    u_star: get(prediction::U_STAR, 1)?[0],
+                    v_star: get(prediction::V_STAR, 1)?[0],
+                })
+            }
         }
     }
 
@@ -403,7 +540,7 @@ impl System {
     /// The unit of an input (`x` → `m`), or of the standard output `u1`/`v`, as the model
     /// file states it ("" if it states none).
     pub fn unit(&self, name: &str) -> &str {
-        let m = self.model();
+        let m = self.meta();
         if let Some(i) = m.inputs.iter().find(|i| i.name == name) {
             return &i.unit;
         }
@@ -415,7 +552,7 @@ impl System {
 
     /// The display symbol the model file gives its input `name`, if it gives one.
     pub fn symbol(&self, name: &str) -> Option<&str> {
-        self.model()
+        self.meta()
             .inputs
             .iter()
             .find(|i| i.name == name)
@@ -424,7 +561,7 @@ impl System {
 
     /// The declarations of the integral gains (c1, c2, c3), in the model's order.
     pub fn integral_decls(&self) -> impl Iterator<Item = &ParamDecl> {
-        self.model()
+        self.meta()
             .params
             .iter()
             .filter(|p| p.role == Some(ParamRole::Integral))
@@ -437,7 +574,7 @@ impl System {
 
     /// The declarations of the model's gains, in the model's order.
     pub fn gain_decls(&self) -> impl Iterator<Item = &ParamDecl> {
-        self.model()
+        self.meta()
             .params
             .iter()
             .filter(|p| p.kind == ParamKind::Gain)
@@ -458,7 +595,7 @@ impl System {
         nominal: &[(&str, f64)],
         gains: &BTreeMap<String, f64>,
     ) -> Result<ControllerParams, LawError> {
-        let m = self.model();
+        let m = self.meta();
         for name in gains.keys() {
             match m.param_id(name).map(|id| m.param(id)) {
                 Some(p) if p.kind == ParamKind::Gain => {}
@@ -497,7 +634,7 @@ impl System {
 
     /// The model's own defaults, physical parameters included: the design's nominal law.
     pub fn default_params(&'static self) -> Result<ControllerParams, LawError> {
-        let values = self.model().params.iter().map(|p| p.default).collect();
+        let values = self.meta().params.iter().map(|p| p.default).collect();
         ControllerParams::checked(self, values)
     }
 
@@ -529,20 +666,72 @@ impl System {
         }
     }
 
-    /// Evaluates a function of the model file with the interpreter, at these parameters.
+    /// Evaluates a function of the model file with the interpreter on its graph
+    /// ([`System::graphs`]), at these parameters: for checks of a law against its graph.
     pub fn eval(
         &self,
         function: &str,
         inputs: &[f64],
         params: &ControllerParams,
     ) -> Result<Vec<Vec<f64>>, idapbc_codegen::Error> {
-        self.model().eval(function, inputs, params.values())
+        self.graphs().eval(function, inputs, params.values())
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A shipped system's metadata table is its model file's: `meta!` wrote it from the same
+    /// bytes the law was generated from, and this reads those bytes again to check it.
+    #[test]
+    fn every_compiled_metadata_table_is_its_model_files() {
+        for s in &SYSTEMS {
+            assert_eq!(s.meta(), &Meta::of(s.graphs()), "{}", s.name);
+        }
+    }
+
+    /// The compiled `predictions` computes the interpreter's bits, on every shipped
+    /// scenario's cases and at d = 0 and at each scenario's constant d.
+    #[test]
+    fn compiled_predictions_are_the_interpreters_bit_for_bit() {
+        use idapbc_codegen::interface::{prediction, PREDICTIONS};
+        let mut checked = 0;
+        for name in crate::shipped_names() {
+            let sc = crate::load_scenario(name).unwrap();
+            let v = crate::Prepared::new(&sc.name.clone(), sc, None).unwrap();
+            let f = v.system.graphs().function(PREDICTIONS).unwrap();
+            let at = |o: &str| f.outputs.iter().position(|x| x.name == o).unwrap();
+            for c in &v.scenario.cases {
+                let p = v.params(c).unwrap();
+                for d in [0.0, crate::summary::constant_d(&v).unwrap_or(0.25)] {
+                    let got = v.system.predictions(&p, d).unwrap();
+                    let want = v.system.eval(PREDICTIONS, &[d], &p).unwrap();
+                    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                    let what = format!("{name} case {} d {d}", c.number);
+                    assert_eq!(
+                        bits(&got.x_ida),
+                        bits(&want[at(prediction::X_IDA)]),
+                        "{what}"
+                    );
+                    assert_eq!(
+                        bits(&got.x_iida),
+                        bits(&want[at(prediction::X_IIDA)]),
+                        "{what}"
+                    );
+                    for (g, o) in [
+                        (got.zeta_star, prediction::ZETA_STAR),
+                        (got.u_star, prediction::U_STAR),
+                        (got.v_star, prediction::V_STAR),
+                    ] {
+                        assert_eq!(g.to_bits(), want[at(o)][0].to_bits(), "{what}: {o}");
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 20, "{checked} cases checked");
+    }
 
     /// `build_law` hands a compiled law its values by position: that is right only if the
     /// compiled `PARAMS` are the model file's parameters, in its order.
@@ -551,7 +740,7 @@ mod tests {
         macro_rules! check {
             ($($name:ident),*) => {$(
                 let s = lookup(stringify!($name)).unwrap();
-                let names: Vec<&str> = s.model().params.iter().map(|p| p.name.as_str()).collect();
+                let names: Vec<&str> = s.meta().params.iter().map(|p| p.name.as_str()).collect();
                 assert_eq!(
                     names,
                     <controller::systems::$name::f64::Model as Law>::PARAMS,
@@ -567,7 +756,7 @@ mod tests {
     fn every_input_has_a_symbol_and_a_name_has_one_symbol_in_every_system() {
         let mut seen: BTreeMap<&str, (&str, &str)> = BTreeMap::new();
         for s in &SYSTEMS {
-            for i in &s.model().inputs {
+            for i in &s.meta().inputs {
                 let sym = i.symbol.as_deref().unwrap_or_else(|| {
                     panic!(
                         "{}: input {} has no symbol in its model file",

@@ -15,7 +15,7 @@ use idapbc_verify::{certify_real_loop, RealLoop, RealLoopOptions, Status};
 
 fn region(name: &str, opts: &RealLoopOptions) -> (&'static System, RealLoop) {
     let s = lookup(name).expect("a shipped system");
-    let m = s.model();
+    let m = s.graphs();
     let r = certify_real_loop(m, &m.default_params(), opts).expect("a 2-DOF model with a rig");
     (s, r)
 }

@@ -37,7 +37,7 @@ fn common_settings() {
         let raw: toml::Table = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
         for (c, r) in sc.cases.iter().zip(raw["cases"].as_array().unwrap()) {
             assert_eq!(c.gains.len(), s.gains().len(), "{n} case {}", c.number);
-            for p in s.model().params.iter().filter(|p| r.get(&p.name).is_some()) {
+            for p in s.meta().params.iter().filter(|p| r.get(&p.name).is_some()) {
                 let v = r[&p.name]
                     .as_float()
                     .or(r[&p.name].as_integer().map(|i| i as f64));

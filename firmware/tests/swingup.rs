@@ -252,7 +252,7 @@ fn certified(v: &idapbc_experiment::Prepared) -> SwingUpConfig {
         refine: 0,
         ..Default::default()
     };
-    let cert = idapbc_verify::certify_real_loop(v.system.model(), params.values(), &opts).unwrap();
+    let cert = idapbc_verify::certify_real_loop(v.system.graphs(), params.values(), &opts).unwrap();
     assert_eq!(
         cert.status,
         idapbc_verify::Status::Proved,

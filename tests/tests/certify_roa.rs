@@ -24,7 +24,7 @@ fn certificate(model: &idapbc_codegen::ir::Model, damping: Damping) -> Certifica
 fn from_rest_at_95_percent_of_the_rest_bound_plain_ida_pbc_settles() {
     let mut simulated = Vec::new();
     for system in SYSTEMS.iter() {
-        let model = system.model();
+        let model = system.graphs();
         let cert = [Damping::Model, Damping::None]
             .into_iter()
             .map(|d| certificate(model, d))
@@ -107,7 +107,7 @@ fn from_rest_at_95_percent_of_the_rest_bound_iida_pbc_with_a_mismatched_gain_set
     use idapbc_verify::certify::Law;
     let mut simulated = Vec::new();
     for system in SYSTEMS.iter() {
-        let model = system.model();
+        let model = system.graphs();
         let kv_at = |name: &str| model.params.iter().position(|p| p.name == name).unwrap();
         let (kv, kv_hat) = (kv_at("K_v"), kv_at("K_v_hat"));
         let certified = [1.5, 1.25, 1.1].into_iter().find_map(|factor| {

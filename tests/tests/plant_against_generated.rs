@@ -23,7 +23,7 @@ impl Rng {
 fn every_plant_equals_the_generated_plant_function() {
     let mut rng = Rng(0x5eed_1234_abcd_0001);
     for system in SYSTEMS.iter() {
-        let model = system.model();
+        let model = system.meta();
         let dom = |n: &str| model.inputs.iter().find(|i| i.name == n).unwrap().domain;
         let d_dom = dom("d");
         let mut worst = 0.0f64;
@@ -93,7 +93,7 @@ fn the_test_can_fail() {
 fn every_shipped_rig_is_its_model_files() {
     for system in SYSTEMS.iter() {
         let file = system
-            .model()
+            .meta()
             .rig
             .as_ref()
             .unwrap_or_else(|| panic!("{}: the model file declares no rig", system.name));

@@ -34,7 +34,7 @@ impl Case {
     /// the model does not declare as a gain is an error naming it and the model's gains (a
     /// value for it would be made up, and a NaN would only surface as a failed run).
     pub fn gain(&self, system: &System, name: &str) -> Result<f64, LawError> {
-        match system.model().params.iter().find(|p| p.name == name) {
+        match system.meta().params.iter().find(|p| p.name == name) {
             Some(p) if p.kind == ParamKind::Gain => Ok(self.gain_of(p)),
             Some(_) => Err(LawError::PhysicalAsGain {
                 system: system.name,

@@ -117,7 +117,7 @@ impl Scenario {
     fn inherit_default_gains(&mut self) -> Result<(), ScenarioError> {
         let system = self.system()?;
         for c in &mut self.cases {
-            for p in &system.model().params {
+            for p in &system.meta().params {
                 if p.kind == idapbc_codegen::ir::ParamKind::Gain {
                     c.gains.entry(p.name.clone()).or_insert(p.default);
                 }
@@ -137,7 +137,7 @@ impl Scenario {
             source,
         })?;
         let physical: Vec<&str> = file
-            .model()
+            .meta()
             .params
             .iter()
             .filter(|p| p.kind == idapbc_codegen::ir::ParamKind::Physical)

@@ -15,7 +15,7 @@ impl Scenario {
         let cfg = self.sim_config()?;
         if self.swingup.is_some() {
             if system
-                .model()
+                .meta()
                 .function(idapbc_codegen::interface::swingup::FUNCTION)
                 .is_none()
             {

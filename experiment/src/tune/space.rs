@@ -6,8 +6,10 @@ use idapbc_codegen::ir::{Constraint, ParamKind, ParamRole};
 
 use super::TuneSpec;
 use crate::error::{Error, Result};
+use crate::params::ControllerParams;
 use crate::run::Prepared;
 use crate::scenario::Case;
+use crate::sim::ContinuousController;
 
 /// One tuned gain: its search interval and how it is searched.
 #[derive(Debug, Clone, PartialEq)]
@@ -50,49 +52,38 @@ pub fn default_gains(v: &Prepared, case: &Case) -> Result<Vec<String>> {
         return Ok(integral.iter().map(|s| s.to_string()).collect());
     }
     let base = v.params(case)?;
-    let states: Vec<Vec<f64>> = (1..=3)
+    let states: Vec<plant::State> = (1..=3)
         .map(|k| {
             let f = 0.1 * f64::from(k);
-            let mut s: Vec<f64> = system
-                .guard
-                .iter()
-                .map(|[lo, hi]| {
-                    if lo.is_finite() && hi.is_finite() {
-                        f * (hi - lo) / 2.0
-                    } else {
-                        f
-                    }
-                })
-                .collect();
-            s.push(0.0); // ζ
-            s
+            std::array::from_fn(|i| {
+                let [lo, hi] = system.guard[i];
+                if lo.is_finite() && hi.is_finite() {
+                    f * (hi - lo) / 2.0
+                } else {
+                    f
+                }
+            })
         })
         .collect();
-    // The interpreter on raw values: a perturbed gain may leave its constraint, and only
-    // whether v moves is asked.
-    let v_of = |values: &[f64]| -> Result<Vec<f64>> {
-        let mut out = Vec::new();
-        for s in &states {
-            let r = system
-                .model()
-                .eval(idapbc_codegen::interface::STEP, s, values)?;
-            out.push(
-                r.first()
-                    .and_then(|o| o.first())
-                    .copied()
-                    .unwrap_or(f64::NAN),
-            );
-        }
-        Ok(out)
+    // The law's unsaturated voltage at those states, ζ = 0.
+    let v_of = |params: &ControllerParams| -> Result<Vec<f64>> {
+        let mut law = system.law(params, controller::Config::default())?;
+        states
+            .iter()
+            .map(|s| {
+                ContinuousController::eval(&mut law, 0.0, *s, 0.0)
+                    .map(|o| o.v)
+                    .map_err(|e| Error::Space(format!("the law at {s:?}: {e}")))
+            })
+            .collect()
     };
-    let v0 = v_of(base.values())?;
+    let v0 = v_of(&base)?;
     let mut used = Vec::new();
     for (id, decl, val) in base.iter() {
         if decl.kind != ParamKind::Gain || decl.role == Some(ParamRole::Integral) {
             continue;
         }
-        let mut moved = base.values().to_vec();
-        moved[id.index()] = if val == 0.0 { 1.0 } else { 1.5 * val };
+        let moved = base.with_gains(&[(id, if val == 0.0 { 1.0 } else { 1.5 * val })])?;
         if v_of(&moved)? != v0 {
             used.push(decl.name.clone());
         }
@@ -119,7 +110,7 @@ pub fn dimensions(v: &Prepared, spec: &TuneSpec) -> Result<Vec<Dimension>> {
             return Err(Error::Space(format!("case {} is plain IDA-PBC (integral gains 0): tuning {g} alone would mix the two designs; tune an iIDA-PBC case", case.number)));
         }
     }
-    let model = v.system.model();
+    let model = v.system.meta();
     let mut dims: Vec<Dimension> = Vec::new();
     for name in &names {
         let p = model

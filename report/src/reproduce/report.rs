@@ -564,7 +564,7 @@ pub fn render(
             .zip(summaries)
             .filter(|(v, _)| std::ptr::eq(v.system, system))
             .collect();
-        let spec = system.model().spec.clone().unwrap_or_default();
+        let spec = system.meta().spec.clone().unwrap_or_default();
         let _ = writeln!(o, "## System `{}` ({spec})\n", system.name);
         predictions(&mut o, system, &group);
         let mut done: Vec<&str> = Vec::new();
