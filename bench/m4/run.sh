@@ -13,6 +13,8 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 root=$(pwd)
 out=${1:-target/m4}
+# The cross build's target directory (IDAPBC_M4_TARGET_DIR, default target/cross).
+cross=${IDAPBC_M4_TARGET_DIR:-$root/target/cross}
 mkdir -p "$out"
 out=$(cd "$out" && pwd)
 if ! why=$(scripts/setup-cross.sh --check 2>&1); then
@@ -54,9 +56,9 @@ for system in uips iwp furuta nxt; do
   fi
 done
 (cd bench/m4 && IDAPBC_M4_CASADI_DIR="$c" \
-  RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1 CARGO_TARGET_DIR="$root/target/cross" \
+  RUSTC=/usr/bin/rustc RUSTC_BOOTSTRAP=1 CARGO_TARGET_DIR="$cross" \
   /usr/bin/cargo build --release --locked)
-bins="$root/target/cross/thumbv7em-none-eabihf/release"
+bins="$cross/thumbv7em-none-eabihf/release"
 for b in bare ours ours_libm casadi_double casadi_float \
          ours_iwp casadi_float_iwp ours_furuta casadi_float_furuta ours_nxt casadi_float_nxt \
          ours_recip ours_recip_iwp ours_recip_furuta ours_recip_nxt; do
