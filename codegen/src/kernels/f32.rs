@@ -39,6 +39,11 @@ const PIO2_3: f32 = 7.5495336204767227172851562e-8;
 const PIO2_4: f32 = 2.563344e-12;
 /// The largest |x| for which the argument reduction of [`sincos`] is accurate (tested).
 pub const SINCOS_MAX: f32 = 256.0;
+/// The largest |x| of [`sincos`]'s inlined path, `reduce_near` (k = round(x · 2/π) is −1, 0
+/// or 1 there); larger ones go through the cold `sincos_wide`.
+pub const SINCOS_NEAR: f32 = 2.0;
+/// π/2 = PIO2_HI + PIO2_LO + PIO2_LO2 (24 significant bits each), for `reduce_near`.
+const PIO2_LO2: f32 = -1.7151245e-15;
 /// sin r = r + r z (S1 + z (S2 + z S3)), z = r², |r| ≤ π/4.
 const S1: f32 = -1.6666664e-1;
 /// See `S1`.
@@ -75,6 +80,24 @@ fn reduce_pio2(x: f32) -> (f32, f32, u32) {
     (r, r_lo, q)
 }
 
+/// x = k π/2 + r + r_lo for |x| ≤ `SINCOS_NEAR`, where k is −1, 0 or 1: returns (r, r_lo,
+/// k mod 4). With |k| ≤ 1 the products k·PIO2_HI and k·PIO2_LO are exact, and so is
+/// t1 = x − k·PIO2_HI (x and PIO2_HI are multiples of 2^-24 and |t1| < 1); r = t1 − k·PIO2_LO
+/// rounds once, and its error is recovered exactly (Fast2Sum: t1 is 0 or at least 2^-24 in
+/// magnitude, above |PIO2_LO|) into r_lo together with the last part, so
+/// |r_lo| ≤ ulp(r)/2 + 2^-49. x = k π/2 + r + r_lo to within 2^-73 or so.
+#[inline(always)]
+fn reduce_near(x: f32) -> (f32, f32, u32) {
+    let big = x * FRAC_2_PI + MAGIC;
+    let q = big.to_bits() & 3;
+    let k = big - MAGIC;
+    let t1 = x - k * PIO2_HI;
+    let p2 = k * PIO2_LO;
+    let r = t1 - p2;
+    let r_lo = ((t1 - r) - p2) - k * PIO2_LO2;
+    (r, r_lo, q)
+}
+
 /// sin(r + r_lo) for |r| ≤ π/4 (with z = r²): sin r + r_lo cos r, cos r ≈ 1.
 #[inline(always)]
 fn sin_poly(r: f32, r_lo: f32, z: f32) -> f32 {
@@ -93,25 +116,32 @@ fn cos_poly(r: f32, r_lo: f32, z: f32) -> f32 {
 /// The bits of 2^-12: below it, sin x rounds to x and cos x to 1.
 const SINCOS_TINY_BITS: u32 = 0x3980_0000;
 
-/// 2^-12 ≤ |x| ≤ `SINCOS_MAX`, as one unsigned compare on the bits (false for NaN).
+/// 2^-12 ≤ |x| ≤ `SINCOS_NEAR`, as one unsigned compare on the bits (false for NaN).
 #[inline(always)]
-fn sincos_in_range(x: f32) -> bool {
+fn sincos_near(x: f32) -> bool {
     (x.to_bits() & 0x7fff_ffff).wrapping_sub(SINCOS_TINY_BITS)
-        <= SINCOS_MAX.to_bits() - SINCOS_TINY_BITS
+        <= SINCOS_NEAR.to_bits() - SINCOS_TINY_BITS
 }
 
 /// (sin x, cos x) off the main path. |x| < 2^-12: (x, 1), the correctly rounded values
-/// (|sin x − x| ≤ |x|³/6 and x²/2 are below half an ulp). NaN and ±∞: NaN. A finite
+/// (|sin x − x| ≤ |x|³/6 and x²/2 are below half an ulp). `SINCOS_NEAR` < |x| ≤ `SINCOS_MAX`:
+/// the four-part reduction `reduce_pio2`, as accurate. NaN and ±∞: NaN. A finite
 /// |x| > `SINCOS_MAX`: the same reduction with k rounded by a saturating conversion and r
 /// clamped to [−π/4, π/4], so both values are finite and in [−1, 1] (but inaccurate).
 #[cold]
 #[inline(never)]
 fn sincos_wide(x: f32) -> (f32, f32) {
-    if x.to_bits() & 0x7fff_ffff < SINCOS_TINY_BITS {
+    let ax = x.to_bits() & 0x7fff_ffff;
+    if ax < SINCOS_TINY_BITS {
         return (x, 1.0);
     }
-    if x.to_bits() & 0x7fff_ffff >= 0x7f80_0000 {
+    if ax >= 0x7f80_0000 {
         return (f32::NAN, f32::NAN);
+    }
+    if ax <= SINCOS_MAX.to_bits() {
+        let (r, r_lo, q) = reduce_pio2(x);
+        let z = r * r;
+        return quadrant(sin_poly(r, r_lo, z), cos_poly(r, r_lo, z), q);
     }
     let t = x * FRAC_2_PI;
     let k = (t + if t < 0.0 { -0.5 } else { 0.5 }) as i32;
@@ -138,13 +168,14 @@ fn quadrant(s: f32, c: f32, q: u32) -> (f32, f32) {
     }
 }
 
-/// sin x and cos x with one argument reduction. Accurate for |x| ≤ `SINCOS_MAX`.
+/// sin x and cos x with one argument reduction. Accurate for |x| ≤ `SINCOS_MAX`; the inlined
+/// path is 2^-12 ≤ |x| ≤ `SINCOS_NEAR` (every shipped law's angle), the rest is `sincos_wide`.
 #[inline]
 pub fn sincos(x: f32) -> (f32, f32) {
-    if !sincos_in_range(x) {
+    if !sincos_near(x) {
         return sincos_wide(x);
     }
-    let (r, r_lo, q) = reduce_pio2(x);
+    let (r, r_lo, q) = reduce_near(x);
     let z = r * r;
     quadrant(sin_poly(r, r_lo, z), cos_poly(r, r_lo, z), q)
 }
@@ -219,7 +250,7 @@ fn log_special(x: f32) -> f32 {
     log_normal((x * 33554432.0).to_bits(), 25)
 }
 
-/// π/2 = PIO2_HI + PIO2_LO.
+/// π/2 = PIO2_HI + PIO2_LO (+ PIO2_LO2).
 const PIO2_HI: f32 = 1.5707964;
 /// See `PIO2_HI`.
 const PIO2_LO: f32 = -4.371139e-8;

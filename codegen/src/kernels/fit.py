@@ -80,7 +80,7 @@ def constants():
         out[f"PIO2_{k + 1}"] = v
     for name, v in zip(("LN2_HI", "LN2_LO"), split(mp.log(2), 12, 2)):
         out[name] = v
-    for name, v in zip(("PIO2_HI", "PIO2_LO"), split(mp.pi / 2, 24, 2)):
+    for name, v in zip(("PIO2_HI", "PIO2_LO", "PIO2_LO2"), split(mp.pi / 2, 24, 3)):
         out[name] = v
     for name, v in zip(("PIO4_HI", "PIO4_LO"), split(mp.pi / 4, 24, 2)):
         out[name] = v
