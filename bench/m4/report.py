@@ -160,8 +160,9 @@ def step_pcs(out, name):
     return {a: v for a, v in pcs.items() if not any(lo <= a < hi for lo, hi in skip)}
 
 
-def by_function(out, name):
-    """Cycles per step of each function of the step (inlined kernels named by the debug info)."""
+def function_of(out, name):
+    """{address: the step's function it belongs to} over the traced addresses outside the
+    harness (inlined kernels named by the debug info)."""
     pcs = trace(out, name)["pcs"]
     addrs = sorted(pcs, key=lambda a: int(a, 16))
     text = subprocess.run(
@@ -184,10 +185,22 @@ def by_function(out, name):
         if kern:
             key = "kernels::" + kern[0].split("::kernels::")[1]
         elif any("iida_step" in f for f in chain[:-1]):
-            key = "the law (iida_step outside the kernels)"
+            key = LAW
         else:
             key = chain[-1].split("::")[-1] if "::" in chain[-1] else chain[-1]
-        res[key] = res.get(key, 0) + pcs[a][1] / 1024
+        res[int(a, 16)] = key
+    return res
+
+
+LAW = "the law (iida_step outside the kernels)"
+
+
+def by_function(out, name):
+    """Cycles per step of each function of the step (inlined kernels named by the debug info)."""
+    pcs = trace(out, name)["pcs"]
+    res = {}
+    for a, key in function_of(out, name).items():
+        res[key] = res.get(key, 0) + pcs[f"{a:x}"][1] / 1024
     return sorted(res.items(), key=lambda kv: -kv[1])
 
 
@@ -256,6 +269,55 @@ def floor_report(out, med):
             f"| {sysname} | {arith} | {n} | {f} | {loads} | {law} | {kern:.0f} | {call:.0f} | {step:.0f} | {med[r]['trm']:.0f} | "
             f"{0.4 * med[c]['fused1']:.0f} | {step / med[c]['fused1']:.3f} |"
         )
+
+
+def gap_report(out, med):
+    """The step's cycles by component (mean per step, cycle table, our MACs at 3): the kernels,
+    the step function's call (its wrapper less the bare loop's), and the law outside the kernels
+    by op class; beside each, the fewest the floor allows, and the 0.4 × CasADi budget."""
+    from cycles import classify, parse_objdump
+    from trace import objdump
+
+    print()
+    print(
+        "Where the cycles go, against the target (mean cycles per step under the cycle table; the law is iida_step outside "
+        "the kernels; fewest: one VDIV per distinct state-dependent divisor, one cycle per arithmetic op and per value read, "
+        "as in the floor above; the kernels and the call have no floor of their own here, they are as measured):"
+    )
+    print()
+    print(
+        "| code | kernels | the call | law: VDIV | law: fp arithmetic | law: loads, stores | law: other | total | "
+        "fewest law: VDIV | fewest law: arithmetic | fewest law: values read | 0.4 × CasADi, VFMA at 1 | over it |"
+    )
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    bare_call = sum(v for k, v in by_function(out, "bare") if k.startswith("m4_step_"))
+    for (sysname, o, c), (_, r) in zip(SYSTEMS, RECIP):
+        arith, n, f, loads = law_ops(sysname)
+        for name, label in ((o, sysname), (r, f"{sysname}, reciprocals")):
+            fun = function_of(out, name)
+            prog = parse_objdump(objdump(out / f"{name}.elf"))
+            row = dict(kern=0.0, call=0.0, div=0.0, arith=0.0, mem=0.0, other=0.0)
+            for a, (cnt, cyc) in step_pcs(out, name).items():
+                key, cls = fun.get(a, "?"), classify(prog[a])[1]
+                if key.startswith("kernels::"):
+                    row["kern"] += cyc / 1024
+                elif key != LAW:
+                    row["call"] += cyc / 1024
+                elif cls == "div/sqrt":
+                    row["div"] += cyc / 1024
+                elif cls in ("fp arith/move", "fp mac"):
+                    row["arith"] += cyc / 1024
+                elif cls in ("fp load/store", "int load/store"):
+                    row["mem"] += cyc / 1024
+                else:
+                    row["other"] += cyc / 1024
+            row["call"] -= bare_call
+            total = sum(row.values())
+            budget = 0.4 * med[c]["fused1"]
+            print(
+                f"| {label} | {row['kern']:.0f} | {row['call']:.0f} | {row['div']:.0f} | {row['arith']:.0f} | {row['mem']:.0f} | "
+                f"{row['other']:.0f} | {total:.0f} | {14 * f} | {arith + n - f} | {loads} | {budget:.0f} | {total - budget:.0f} |"
+            )
 
 
 def cycles_report(out):
@@ -347,6 +409,7 @@ def cycles_report(out):
             f"{median(kern):.0f} ({max(kern)}) | {dist - par + median(kern):.0f} ({dist - par + max(kern)}) | {median(vr):.0f} ({max(vr)}) |"
         )
     floor_report(out, med)
+    gap_report(out, med)
     print()
     print("Cycles per step by op class (mean over the states; the step's own code, the harness's functions left out, so the step's wrapper, its call and return are in):")
     print()
