@@ -7,7 +7,8 @@
 # bench/m4/cycles.py, bench/m4/trace.py), flash and RAM of each step; the same ours-against-
 # CasADi's-float-C rows for iwp, furuta and nxt; the `ours_recip*` rows (every system's step with
 # the opt-in, inexact reciprocals pass: a measured proposal, build.rs); the divisions of each
-# law; the llvm-mca cross-check (bench/m4/mca.py). Usage: bench/m4/run.sh [OUT_DIR] (default target/m4).
+# law; the llvm-mca cross-check (bench/m4/mca.py). Usage: bench/m4/run.sh [OUT_DIR] (default target/m4);
+# the cross build goes to $IDAPBC_M4_TARGET_DIR (default target/cross).
 # Prints `skipped: <why>` and exits 0 without the cross tools (scripts/setup-cross.sh).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
