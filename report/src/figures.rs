@@ -95,6 +95,30 @@ fn color(i: usize) -> RGBColor {
     RGBColor(r, g, b)
 }
 
+/// The height of a title's line (font 20).
+const TITLE_LINE: u32 = 26;
+
+/// A title's lines: at most as many characters as fit the figure's width at font 20 (about
+/// 10 px each, generously for the viewer's sans-serif).
+fn title_lines(title: &str) -> Vec<String> {
+    crate::text::wrap(title, (WIDTH as usize - 32) / 10)
+}
+
+fn draw_title<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    lines: &[String],
+) -> Result<()> {
+    for (i, line) in lines.iter().enumerate() {
+        area.draw_text(
+            line,
+            &TextStyle::from((FONT, 20).into_font()).color(&BLACK),
+            (16, 10 + (TITLE_LINE * i as u32) as i32),
+        )
+        .map_err(err)?;
+    }
+    Ok(())
+}
+
 /// Min/max per bucket, in time order: at most `2 buckets` points that keep every extremum.
 pub fn decimate(t: &[f64], y: &[f64], buckets: usize) -> Vec<(f64, f64)> {
     let n = t.len().min(y.len());
@@ -215,22 +239,19 @@ pub fn scenario_figure(
     }
     let cols = legend_columns(lines);
     let rows = lines.len().div_ceil(cols) as u32;
-    let header = 44 + 24 * rows;
+    let title_lines = title_lines(title);
+    let extra = TITLE_LINE * (title_lines.len() as u32 - 1);
+    let header = 44 + extra + 24 * rows;
     let height = header + PANEL_H * panels.len() as u32;
     let root = SVGBackend::new(path, (WIDTH, height)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let (top, body) = root.split_vertically(header);
-    top.draw_text(
-        title,
-        &TextStyle::from((FONT, 20).into_font()).color(&BLACK),
-        (16, 10),
-    )
-    .map_err(err)?;
+    draw_title(&top, &title_lines)?;
     // Legend: a line sample and the label, `cols` entries per row.
     let col_w = (WIDTH as i32 - 32) / cols as i32;
     for (i, l) in lines.iter().enumerate() {
         let (r, c) = ((i / cols) as i32, (i % cols) as i32);
-        let (x, y) = (16 + c * col_w, 48 + r * 24);
+        let (x, y) = (16 + c * col_w, 48 + extra as i32 + r * 24);
         let style = color(l.color).stroke_width(3);
         if l.dashed {
             for k in 0..3 {
@@ -372,17 +393,13 @@ pub fn histogram_figure(path: &Path, title: &str, panels: &[Histogram], bins: us
     if panels.is_empty() || bins == 0 {
         return Err(no_data(format!("{title}: nothing to plot")));
     }
-    let header = 44;
+    let title_lines = title_lines(title);
+    let header = 44 + TITLE_LINE * (title_lines.len() as u32 - 1);
     let height = header + 260 * panels.len() as u32;
     let root = SVGBackend::new(path, (WIDTH, height)).into_drawing_area();
     root.fill(&WHITE).map_err(err)?;
     let (top, body) = root.split_vertically(header);
-    top.draw_text(
-        title,
-        &TextStyle::from((FONT, 20).into_font()).color(&BLACK),
-        (16, 10),
-    )
-    .map_err(err)?;
+    draw_title(&top, &title_lines)?;
     for (area, h) in body.split_evenly((panels.len(), 1)).iter().zip(panels) {
         let vals: Vec<f64> = h.values.iter().copied().filter(|v| v.is_finite()).collect();
         if vals.is_empty() {

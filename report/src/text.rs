@@ -46,9 +46,44 @@ pub fn titled(name: &str, description: &str) -> String {
     }
 }
 
+/// A title broken at spaces into lines of at most `max` characters (a word longer than that
+/// gets a line of its own): a figure's title is drawn in full, never clipped at the edge.
+pub fn wrap(text: &str, max: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    let mut cur = String::new();
+    for word in text.split(' ') {
+        let fits = cur.chars().count() + 1 + word.chars().count() <= max;
+        if cur.is_empty() {
+            cur = word.to_string();
+        } else if fits {
+            cur.push(' ');
+            cur.push_str(word);
+        } else {
+            lines.push(std::mem::replace(&mut cur, word.to_string()));
+        }
+    }
+    lines.push(cur);
+    lines
+}
+
 #[cfg(test)]
 mod title_tests {
-    use super::titled;
+    use super::{titled, wrap};
+
+    #[test]
+    fn a_long_title_wraps_at_spaces_and_loses_nothing() {
+        let t = "exp-compensated: EXP with dead-zone compensation (centred on the integral \
+                 action) and tuned gains, rig actuator, 1 kHz sampled control";
+        let lines = wrap(t, 40);
+        assert!(lines.len() > 1);
+        assert!(lines.iter().all(|l| l.chars().count() <= 40), "{lines:?}");
+        assert_eq!(lines.join(" "), t);
+        assert_eq!(wrap("short", 40), ["short"]);
+        assert_eq!(
+            wrap("a_word_longer_than_the_line x", 10),
+            ["a_word_longer_than_the_line", "x"]
+        );
+    }
 
     #[test]
     fn a_title_names_its_scenario_once() {
