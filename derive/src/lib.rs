@@ -61,18 +61,7 @@ use syn::{bracketed, Ident, LitStr, Token};
 /// Expands to the generated model code of a JSON file; see the crate documentation.
 #[proc_macro]
 pub fn model(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
-    let input = TokenStream::from(input);
-    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| expand(input)));
-    match result {
-        Ok(Ok(ts)) => ts.into(),
-        Ok(Err(e)) => e.to_compile_error().into(),
-        Err(_) => syn::Error::new(
-            Span::call_site(),
-            "idapbc_derive::model!: internal error (a bug in idapbc-codegen; please report it)",
-        )
-        .to_compile_error()
-        .into(),
-    }
+    guarded("model", expand, input)
 }
 
 /// Expands to an expression of type `idapbc_codegen::meta::Meta`: a model file's metadata
@@ -82,14 +71,25 @@ pub fn model(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
 /// `"<dir>/uips.json"`; the path as for `model!`. The crate needs `idapbc-codegen`.
 #[proc_macro]
 pub fn meta(input: proc_macro::TokenStream) -> proc_macro::TokenStream {
+    guarded("meta", expand_meta, input)
+}
+
+/// Runs a macro's expansion: its error as a `compile_error!`, and a panic of the code
+/// generator caught and said as one, never a proc-macro panic.
+fn guarded(
+    name: &str,
+    expand: fn(TokenStream) -> syn::Result<TokenStream>,
+    input: proc_macro::TokenStream,
+) -> proc_macro::TokenStream {
     let input = TokenStream::from(input);
-    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| expand_meta(input)));
-    match result {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| expand(input))) {
         Ok(Ok(ts)) => ts.into(),
         Ok(Err(e)) => e.to_compile_error().into(),
         Err(_) => syn::Error::new(
             Span::call_site(),
-            "idapbc_derive::meta!: internal error (a bug in idapbc-codegen; please report it)",
+            format!(
+                "idapbc_derive::{name}!: internal error (a bug in idapbc-codegen; please report it)"
+            ),
         )
         .to_compile_error()
         .into(),
