@@ -16,6 +16,7 @@ use std::process::Command;
 
 fn main() {
     println!("cargo::rustc-check-cfg=cfg(casadi_c)");
+    println!("cargo::rustc-check-cfg=cfg(casadi_c_systems)");
     println!("cargo::rerun-if-changed=build.rs");
     println!("cargo::rerun-if-changed=casadi_c.py");
     println!("cargo::rerun-if-env-changed=IDAPBC_PYTHON");
@@ -48,6 +49,16 @@ fn main() {
             (why, String::new(), String::new())
         }
     };
+    if skip.is_empty() {
+        match generate_systems(&manifest, &root, &out.join("casadi_systems")) {
+            Ok(()) => println!("cargo::rustc-cfg=casadi_c_systems"),
+            Err(why) => {
+                println!(
+                    "cargo::warning=idapbc-bench: the other systems' CasADi C is skipped: {why}"
+                )
+            }
+        }
+    }
     let n_hoisted = stat(&stats, "n_hoisted").unwrap_or(0);
     let gen = format!(
         "/// Why the CasADi C benchmarks are skipped (empty when they run).\n\
@@ -89,6 +100,50 @@ fn generate_fast(root: &Path, out: &Path) {
             .unwrap_or_else(|e| panic!("generating {name} from {}: {e}", json.display()));
         std::fs::write(out.join(name), src).expect("write the generated file");
     }
+}
+
+/// The other shipped systems (the cart-pole is [`generate_and_compile`]'s): CasADi's C of each
+/// one's `iida_step` (`bench/casadi_c.py --system <name>`), its exported names prefixed with
+/// the system's (`casadi_<name>_iida_step`, …) so that the four link into one crate, compiled
+/// like the cart-pole's into `libidapbc_casadi_c_<name>.a`. For `examples/x86_<name>.rs`.
+fn generate_systems(manifest: &Path, root: &Path, dir: &Path) -> Result<(), String> {
+    let py = python(root);
+    for sys in ["iwp", "furuta", "nxt"] {
+        let d = dir.join(sys);
+        let run = Command::new(&py)
+            .arg(manifest.join("casadi_c.py"))
+            .args(["--system", sys, "--out"])
+            .arg(&d)
+            .env("PYTHONDONTWRITEBYTECODE", "1")
+            .output()
+            .map_err(|e| format!("cannot run {}: {e}", py.display()))?;
+        if !run.status.success() {
+            return Err(format!(
+                "bench/casadi_c.py --system {sys} failed: {}",
+                String::from_utf8_lossy(&run.stderr)
+                    .lines()
+                    .last()
+                    .unwrap_or("")
+            ));
+        }
+        let c = std::fs::read_to_string(d.join("iida_step_casadi.c"))
+            .map_err(|e| format!("{sys}: {e}"))?
+            .replace("iida_step_casadi_", &format!("{sys}_iida_step_casadi_"))
+            .replace("casadi_iida", &format!("casadi_{sys}_iida"));
+        let file = d.join(format!("{sys}_casadi.c"));
+        std::fs::write(&file, c).map_err(|e| format!("{sys}: {e}"))?;
+        cc::Build::new()
+            .file(&file)
+            .include(&d)
+            .define("CODEGEN_PREFIX", format!("{sys}_casadi_").as_str())
+            .opt_level(3)
+            .debug(false)
+            .warnings(false)
+            .cargo_warnings(false)
+            .try_compile(&format!("idapbc_casadi_c_{sys}"))
+            .map_err(|e| format!("compiling {sys}'s CasADi C failed: {e}"))?;
+    }
+    Ok(())
 }
 
 fn stat(stats: &str, key: &str) -> Option<usize> {

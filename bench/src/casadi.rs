@@ -181,6 +181,36 @@ impl CasadiHoisted {
     }
 }
 
+/// `casadi_iida_step` with the parameters `p` passed by the caller (what [`Casadi::step`] does
+/// with its own copy); for `crate::systems`.
+#[inline]
+#[must_use]
+pub fn step_with(p: &[f64; Params::NAMES.len()], s: &[f64; 5]) -> [f64; 4] {
+    #[cfg(casadi_c)]
+    {
+        let mut out = [0.0f64; 4];
+        let o = out.as_mut_ptr();
+        let arg = [s.as_ptr(), p.as_ptr()];
+        // SAFETY: as in `Casadi::step`.
+        unsafe {
+            let res = [o, o.add(1), o.add(2), o.add(3)];
+            ffi::casadi_iida_step(
+                arg.as_ptr(),
+                res.as_ptr(),
+                core::ptr::null_mut(),
+                core::ptr::null_mut(),
+                0,
+            );
+        }
+        out
+    }
+    #[cfg(not(casadi_c))]
+    {
+        let _ = (p, s);
+        [f64::NAN; 4]
+    }
+}
+
 /// The work sizes CasADi reports for `casadi_iida_step` (`[sz_arg, sz_res, sz_iw, sz_w]`).
 #[cfg(casadi_c)]
 #[must_use]

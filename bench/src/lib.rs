@@ -16,6 +16,7 @@
 
 pub mod casadi;
 pub mod handwritten;
+pub mod systems;
 
 /// The generated model with `math = std` (the product uses `libm`).
 pub mod gen_std {
