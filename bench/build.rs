@@ -8,8 +8,10 @@
 //! `python3`).
 //!
 //! Writes `$OUT_DIR/casadi_gen.rs` (the skip reason, the compiler command, CasADi's counts)
-//! and sets `cfg(casadi_c)` when the C is linked. Cheap: one Python run (≈ 0.5 s) and one C
-//! file, only when the script or the design package changes.
+//! and sets `cfg(casadi_c)` when the C is linked. Then the same for the other shipped systems'
+//! `iida_step` (iwp, furuta, nxt; `cfg(casadi_c_systems)`, for `examples/x86_<system>.rs`).
+//! Cheap: four Python runs (≈ 0.5 s each) and four C files, only when the script or the design
+//! package changes.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
