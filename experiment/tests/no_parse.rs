@@ -3,12 +3,13 @@
 //! certificate, or a check of the law against its graph, reads the graphs
 //! (`System::graphs`). One test in its own binary, so that no other test parses first.
 
+use idapbc_experiment::montecarlo::{montecarlo, McSpec};
 use idapbc_experiment::summary::summary;
 use idapbc_experiment::tune::space::default_gains;
 use idapbc_experiment::{load_scenario, run_variant, Prepared, SYSTEMS};
 
 #[test]
-fn loading_running_summarising_and_choosing_gains_parse_no_model_file() {
+fn loading_running_summarising_choosing_gains_and_a_monte_carlo_parse_no_model_file() {
     for name in ["cs2", "iwp-vd", "furuta-cs2", "nxt-cs2"] {
         let sc = load_scenario(name).unwrap();
         let v = Prepared::new(&sc.name.clone(), sc, None).unwrap();
@@ -20,6 +21,11 @@ fn loading_running_summarising_and_choosing_gains_parse_no_model_file() {
             "{name}: the summary has the predictions"
         );
         default_gains(&v, &v.scenario.cases[0]).unwrap();
+        let mc = McSpec {
+            catchable: true,
+            ..McSpec::new(first, 0.1, 4, 1)
+        };
+        assert_eq!(montecarlo(&v, &mc, &|| {}).unwrap().runs.len(), 4, "{name}");
         let _ = (v.system.rig(), v.system.unit("v"), v.system.gains());
     }
     for s in SYSTEMS.iter() {
