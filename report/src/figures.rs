@@ -205,6 +205,21 @@ fn tick(v: f64, span: f64) -> String {
     }
 }
 
+/// A log axis's tick label: three significant digits below 1000 (`3.16`, `31.6`), the integer
+/// above (`3162`), no float noise.
+fn significant(x: f64) -> String {
+    if !(1e-3..1e5).contains(&x.abs()) {
+        return format!("{x:.1e}");
+    }
+    let decimals = (2 - x.abs().log10().floor() as i32).max(0) as usize;
+    let s = format!("{x:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
 fn err<E: std::fmt::Display>(e: E) -> FigureError {
     FigureError::Draw(e.to_string())
 }
@@ -405,12 +420,19 @@ pub fn histogram_figure(path: &Path, title: &str, panels: &[Histogram], bins: us
         if vals.is_empty() {
             return Err(no_data(format!("{title}: no finite values of {}", h.label)));
         }
+        // Positive values over two decades or more (a Monte Carlo's max |v|) are binned by
+        // their logarithm, so that the settled runs' spread is not one bin beside the
+        // failures' tail.
+        let log = log_bins(&vals, h.reference);
+        let tx = |v: f64| if log { v.log10() } else { v };
+        let vals: Vec<f64> = vals.into_iter().map(tx).collect();
+        let reference = h.reference.filter(|r| r.is_finite()).map(tx);
         let (mut lo, mut hi) = vals
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
                 (a.min(v), b.max(v))
             });
-        if let Some(r) = h.reference.filter(|r| r.is_finite()) {
+        if let Some(r) = reference {
             lo = lo.min(r);
             hi = hi.max(r);
         }
@@ -422,11 +444,11 @@ pub fn histogram_figure(path: &Path, title: &str, panels: &[Histogram], bins: us
         let width = (hi - lo) / bins as f64;
         let mut counts = vec![0u32; bins];
         let mut red = vec![0u32; bins];
-        for (k, v) in h.values.iter().enumerate() {
+        for (k, &v) in h.values.iter().enumerate() {
             if !v.is_finite() {
                 continue;
             }
-            let i = (((v - lo) / width) as usize).min(bins - 1);
+            let i = (((tx(v) - lo) / width) as usize).min(bins - 1);
             counts[i] += 1;
             if h.flagged.and_then(|f| f.get(k)).copied().unwrap_or(false) {
                 red[i] += 1;
@@ -443,9 +465,14 @@ pub fn histogram_figure(path: &Path, title: &str, panels: &[Histogram], bins: us
             .y_label_area_size(70)
             .build_cartesian_2d(lo..hi, (floor..ceil).log_scale())
             .map_err(err)?;
+        let x_desc = if log {
+            format!("{} (log bins)", h.label)
+        } else {
+            h.label.clone()
+        };
         chart
             .configure_mesh()
-            .x_desc(h.label.as_str())
+            .x_desc(x_desc.as_str())
             .y_desc("runs (log)")
             .y_label_formatter(&|v| {
                 if (v.log10() - v.log10().round()).abs() < 1e-9 {
@@ -454,7 +481,13 @@ pub fn histogram_figure(path: &Path, title: &str, panels: &[Histogram], bins: us
                     String::new()
                 }
             })
-            .x_label_formatter(&|v| tick(*v, hi - lo))
+            .x_label_formatter(&|v| {
+                if log {
+                    significant(10f64.powf(*v))
+                } else {
+                    tick(*v, hi - lo)
+                }
+            })
             .x_labels(10)
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 16))
@@ -494,7 +527,7 @@ pub fn histogram_figure(path: &Path, title: &str, panels: &[Histogram], bins: us
                     }),
             )
             .map_err(err)?;
-        if let Some(r) = h.reference.filter(|r| r.is_finite()) {
+        if let Some(r) = reference {
             chart
                 .draw_series(LineSeries::new(
                     vec![(r, floor), (r, ceil)],
@@ -507,9 +540,45 @@ pub fn histogram_figure(path: &Path, title: &str, panels: &[Histogram], bins: us
     Ok(())
 }
 
+/// Whether a histogram's values are binned by their logarithm: all positive (the reference
+/// too, if there is one) and spanning two decades or more.
+fn log_bins(vals: &[f64], reference: Option<f64>) -> bool {
+    let (lo, hi) = vals
+        .iter()
+        .chain(reference.iter())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    lo > 0.0 && hi / lo >= 100.0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn log_ticks_have_three_significant_digits() {
+        assert_eq!(significant(10f64.powf(0.5)), "3.16");
+        assert_eq!(significant(10f64.powf(1.5)), "31.6");
+        assert_eq!(significant(10f64.powf(3.5)), "3162");
+        assert_eq!(significant(10.0), "10");
+        assert_eq!(significant(1e-16), "1.0e-16");
+    }
+
+    #[test]
+    fn positive_values_over_two_decades_are_binned_by_their_logarithm() {
+        assert!(log_bins(&[0.5, 3.0, 5000.0], None));
+        assert!(!log_bins(&[0.5, 3.0, 40.0], None), "under two decades");
+        assert!(
+            !log_bins(&[0.0, 3.0, 5000.0], None),
+            "a zero has no logarithm"
+        );
+        assert!(!log_bins(&[-31.0, 0.1, 31.0], None), "signed values");
+        assert!(
+            !log_bins(&[0.5, 5000.0], Some(-1.0)),
+            "a negative reference"
+        );
+    }
 
     #[test]
     fn decimation_keeps_extrema_and_ends() {
