@@ -72,7 +72,6 @@ mod ffi {
 /// `casadi_iida_step(x[5], p[N]) -> (v, ζ̇, u1, H_d)`, the parameters passed at every call.
 #[derive(Clone, Debug)]
 pub struct Casadi {
-    #[allow(dead_code)]
     p: [f64; Params::NAMES.len()],
 }
 
@@ -87,38 +86,13 @@ impl Casadi {
     #[inline]
     #[must_use]
     pub fn step(&self, s: &[f64; 5]) -> [f64; 4] {
-        #[cfg(casadi_c)]
-        {
-            let mut out = [0.0f64; 4];
-            let o = out.as_mut_ptr();
-            // SX functions need no work vectors (casadi_iida_step_work: sz_iw = sz_w = 0).
-            let arg = [s.as_ptr(), self.p.as_ptr()];
-            // SAFETY: `arg` holds the 2 inputs (5 and 18 entries), `res` the 4 scalar outputs,
-            // as the generated signature `(x[5], p[N]) -> (v, zeta_dot, u1, H_d)` needs.
-            unsafe {
-                let res = [o, o.add(1), o.add(2), o.add(3)];
-                ffi::casadi_iida_step(
-                    arg.as_ptr(),
-                    res.as_ptr(),
-                    core::ptr::null_mut(),
-                    core::ptr::null_mut(),
-                    0,
-                );
-            }
-            out
-        }
-        #[cfg(not(casadi_c))]
-        {
-            let _ = s;
-            [f64::NAN; 4]
-        }
+        step_with(&self.p, s)
     }
 }
 
 /// `casadi_iida_pre(p) -> e` once, then `casadi_iida_step_hoisted(x, p, e)` per step.
 #[derive(Clone, Debug)]
 pub struct CasadiHoisted {
-    #[allow(dead_code)]
     p: [f64; Params::NAMES.len()],
     #[allow(dead_code)]
     e: [f64; N_HOISTED],
@@ -190,8 +164,10 @@ pub fn step_with(p: &[f64; Params::NAMES.len()], s: &[f64; 5]) -> [f64; 4] {
     {
         let mut out = [0.0f64; 4];
         let o = out.as_mut_ptr();
+        // SX functions need no work vectors (casadi_iida_step_work: sz_iw = sz_w = 0).
         let arg = [s.as_ptr(), p.as_ptr()];
-        // SAFETY: as in `Casadi::step`.
+        // SAFETY: `arg` holds the 2 inputs (5 and 18 entries), `res` the 4 scalar outputs,
+        // as the generated signature `(x[5], p[N]) -> (v, zeta_dot, u1, H_d)` needs.
         unsafe {
             let res = [o, o.add(1), o.add(2), o.add(3)];
             ffi::casadi_iida_step(
